@@ -1,0 +1,435 @@
+//! The Hill-type muscle-tendon unit of eq. 3.5 and fig. 3.12: a contractile element (CE) with a
+//! parallel element (PE) and a series element (SE, the tendon), with pennation.
+//!
+//! * Contractile force, eq. 3.5: `F_CE = F_max·q(t)·f(l)·g(v)`.
+//! * Pennation, constant-thickness (planimetric) geometry (Huijing & Woittiez 1984; as in
+//!   OpenSim): the fibre's width `w = l_opt·sin α_opt` is constant, so
+//!   `l_M = sqrt((l_MT − l_T)² + w²)` and `cos α = (l_MT − l_T)/l_M`.
+//! * Projection onto the tendon: `F_SE = F_fibre·cos α` (Zajac 1989; OpenSim). The chapter
+//!   writes `F_SE = F_CE / cos α`; that would make a pennate fibre *stronger* along the line of
+//!   pull than along itself, which violates the force balance at the fibre-aponeurosis junction
+//!   (only the fibre force's component along the tendon is transmitted). musco uses `cos α`.
+//! * The passive element is parallel to the CE only (OpenSim's arrangement), or, as in the
+//!   chapter's `F_mus = F_SE + F_PE`, spans the whole unit ([`PassiveArrangement`]).
+//! * Fibre damping `β·ṽ` (Millard et al. 2013) is part of the fibre force, as in OpenSim's
+//!   `DeGrooteFregly2016Muscle`: `F_M = F_max(q·f_L·f_V + f_P + β·ṽ)`, ṽ the normalised
+//!   lengthening velocity.
+//!
+//! Velocities of lengths (`fiber_velocity`, `muscle_tendon_velocity`) are time derivatives,
+//! positive when lengthening; the force-velocity curve is evaluated at the normalised
+//! *shortening* velocity `ν = −v_M/(v_max·l_opt)`, the chapter's convention.
+
+use serde::{Deserialize, Serialize};
+
+use crate::error::{require_non_negative, require_positive, Error, Result};
+use crate::muscle::{
+    ActiveForceLengthCurve, ForceVelocityCurve, PassiveForceLengthCurve, TendonForceLengthCurve,
+};
+use crate::roots::{solve_bracketed, solve_monotone};
+
+/// Where the passive parallel element sits (fig. 3.12).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize)]
+#[serde(rename_all = "kebab-case")]
+pub enum PassiveArrangement {
+    /// PE parallel to the contractile element only, in series with the tendon (OpenSim).
+    #[default]
+    ParallelToFiber,
+    /// PE across the whole muscle-tendon unit: `F_mus = F_SE + F_PE` (eq. 3.5). Its normalised
+    /// length is `1 + (l_MT − l_MT,slack)/l_opt` with `l_MT,slack = l_opt·cos α_opt + l_ts`.
+    AcrossUnit,
+}
+
+/// Whether the tendon stretches.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize)]
+#[serde(rename_all = "kebab-case")]
+pub enum TendonCompliance {
+    /// Tendon length fixed at its slack length: fibre length and velocity follow from the
+    /// muscle-tendon length and its rate.
+    #[default]
+    Rigid,
+    /// The tendon follows its force-length curve; the normalised tendon force is a state.
+    Elastic,
+}
+
+/// Parameters of one Hill-type muscle-tendon unit.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct HillTypeMuscle {
+    /// F_max, maximal isometric force at the optimal fibre length [N] (eq. 3.3).
+    pub max_isometric_force: f64,
+    /// l_opt, optimal fibre length [m].
+    pub optimal_fiber_length: f64,
+    /// l_ts, tendon slack length [m].
+    pub tendon_slack_length: f64,
+    /// α_opt, pennation angle at the optimal fibre length [rad], in [0, π/2).
+    #[serde(default)]
+    pub pennation_angle_at_optimal: f64,
+    /// v_max, maximal contraction velocity [optimal fibre lengths per second].
+    #[serde(default = "HillTypeMuscle::default_max_contraction_velocity")]
+    pub max_contraction_velocity: f64,
+    /// β, fibre damping (dimensionless, in units of F_max per normalised velocity).
+    #[serde(default)]
+    pub fiber_damping: f64,
+    /// Active force-length curve f(l) of eq. 3.3.
+    #[serde(default)]
+    pub force_length: ActiveForceLengthCurve,
+    /// Force-velocity curve g(v) of eq. 3.2.
+    #[serde(default)]
+    pub force_velocity: ForceVelocityCurve,
+    /// Passive parallel element.
+    #[serde(default)]
+    pub passive: PassiveForceLengthCurve,
+    /// Where the passive element sits.
+    #[serde(default)]
+    pub passive_arrangement: PassiveArrangement,
+    /// Series element (tendon) curve.
+    #[serde(default)]
+    pub tendon_curve: TendonForceLengthCurve,
+    /// Rigid or elastic tendon.
+    #[serde(default)]
+    pub tendon: TendonCompliance,
+}
+
+/// Fibre geometry at one instant.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct FiberGeometry {
+    /// l_M [m].
+    pub fiber_length: f64,
+    /// cos α.
+    pub cos_pennation: f64,
+}
+
+/// Every force of the unit at one instant [N].
+#[derive(Debug, Clone, Copy, PartialEq, Default)]
+pub struct MuscleForces {
+    /// F_CE = F_max·q·f(l)·g(v), along the fibre (eq. 3.5).
+    pub active_fiber_force: f64,
+    /// F_PE, along the fibre (parallel-to-fibre) or along the line of pull (across-unit).
+    pub passive_force: f64,
+    /// Damping force along the fibre, F_max·β·ṽ.
+    pub damping_force: f64,
+    /// Total force along the fibre (CE + damping, + PE when parallel to the fibre).
+    pub fiber_force: f64,
+    /// F_SE = fibre force × cos α (Zajac 1989).
+    pub tendon_force: f64,
+    /// Force at the unit's ends, F_mus = F_SE (+ F_PE when across the unit).
+    pub muscle_tendon_force: f64,
+}
+
+/// The full state of the unit at one instant, as written to output files.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct MuscleState {
+    /// l_MT [m].
+    pub muscle_tendon_length: f64,
+    /// l_M [m].
+    pub fiber_length: f64,
+    /// dl_M/dt [m/s], positive when lengthening.
+    pub fiber_velocity: f64,
+    /// l_T [m].
+    pub tendon_length: f64,
+    /// α [rad].
+    pub pennation_angle: f64,
+    /// The forces.
+    pub forces: MuscleForces,
+}
+
+impl HillTypeMuscle {
+    fn default_max_contraction_velocity() -> f64 {
+        10.0
+    }
+
+    /// A unit with the given F_max, l_opt and l_ts and every other setting at its default
+    /// (no pennation, v_max = 10 l_opt/s, Gaussian f(l), Hill g(v), exponential PE, rigid tendon).
+    pub fn new(max_isometric_force: f64, optimal_fiber_length: f64, tendon_slack_length: f64) -> Self {
+        Self {
+            max_isometric_force,
+            optimal_fiber_length,
+            tendon_slack_length,
+            pennation_angle_at_optimal: 0.0,
+            max_contraction_velocity: Self::default_max_contraction_velocity(),
+            fiber_damping: 0.0,
+            force_length: ActiveForceLengthCurve::default(),
+            force_velocity: ForceVelocityCurve::default(),
+            passive: PassiveForceLengthCurve::default(),
+            passive_arrangement: PassiveArrangement::default(),
+            tendon_curve: TendonForceLengthCurve::default(),
+            tendon: TendonCompliance::default(),
+        }
+    }
+
+    /// Checks every parameter, naming fields under `prefix` (e.g. `muscle`).
+    pub fn validate(&self, prefix: &str) -> Result<()> {
+        require_positive(&format!("{prefix}.max_isometric_force"), self.max_isometric_force)?;
+        require_positive(&format!("{prefix}.optimal_fiber_length"), self.optimal_fiber_length)?;
+        require_positive(&format!("{prefix}.tendon_slack_length"), self.tendon_slack_length)?;
+        require_positive(
+            &format!("{prefix}.max_contraction_velocity"),
+            self.max_contraction_velocity,
+        )?;
+        require_non_negative(&format!("{prefix}.fiber_damping"), self.fiber_damping)?;
+        let alpha = self.pennation_angle_at_optimal;
+        if !(alpha.is_finite() && (0.0..std::f64::consts::FRAC_PI_2).contains(&alpha)) {
+            return Err(Error::invalid(
+                format!("{prefix}.pennation_angle_at_optimal"),
+                format!("must lie in [0, π/2) rad (below 90°), got {alpha} rad"),
+            ));
+        }
+        self.force_length.validate(&format!("{prefix}.force_length"))?;
+        self.force_velocity.validate(&format!("{prefix}.force_velocity"))?;
+        self.passive.validate(&format!("{prefix}.passive"))?;
+        self.tendon_curve.validate(&format!("{prefix}.tendon_curve"))
+    }
+
+    /// The constant fibre width `w = l_opt·sin α_opt` [m] (planimetric model).
+    pub fn fiber_width(&self) -> f64 {
+        self.optimal_fiber_length * self.pennation_angle_at_optimal.sin()
+    }
+
+    /// Muscle-tendon length at which the unit is slack with the fibre at its optimal length:
+    /// `l_opt·cos α_opt + l_ts` [m].
+    pub fn slack_muscle_tendon_length(&self) -> f64 {
+        self.optimal_fiber_length * self.pennation_angle_at_optimal.cos() + self.tendon_slack_length
+    }
+
+    /// Fibre length and pennation from the fibre's projection on the line of pull,
+    /// `l_MT − l_T` [m], which must be positive.
+    pub fn fiber_geometry(&self, projected_length: f64) -> Result<FiberGeometry> {
+        if !(projected_length.is_finite() && projected_length > 0.0) {
+            return Err(Error::NoSolution(format!(
+                "the fibre's projection on the line of pull is {projected_length} m: the \
+                 muscle-tendon length is shorter than the tendon"
+            )));
+        }
+        let w = self.fiber_width();
+        let fiber_length = projected_length.hypot(w);
+        Ok(FiberGeometry {
+            fiber_length,
+            cos_pennation: projected_length / fiber_length,
+        })
+    }
+
+    /// Fibre geometry from the fibre length itself (`l_M > w` required).
+    pub fn geometry_from_fiber_length(&self, fiber_length: f64) -> Result<FiberGeometry> {
+        let w = self.fiber_width();
+        if !(fiber_length.is_finite() && fiber_length > w) {
+            return Err(Error::NoSolution(format!(
+                "fibre length {fiber_length} m is not longer than the fibre width {w} m"
+            )));
+        }
+        Ok(FiberGeometry {
+            fiber_length,
+            cos_pennation: (fiber_length * fiber_length - w * w).sqrt() / fiber_length,
+        })
+    }
+
+    /// Normalised length of the passive element (fibre length, or the whole unit's length for
+    /// [`PassiveArrangement::AcrossUnit`]).
+    fn passive_normalized_length(&self, fiber_length: f64, muscle_tendon_length: f64) -> f64 {
+        match self.passive_arrangement {
+            PassiveArrangement::ParallelToFiber => fiber_length / self.optimal_fiber_length,
+            PassiveArrangement::AcrossUnit => {
+                1.0 + (muscle_tendon_length - self.slack_muscle_tendon_length())
+                    / self.optimal_fiber_length
+            }
+        }
+    }
+
+    /// All forces for activation `q`, fibre length and velocity (dl_M/dt) and pennation, at
+    /// muscle-tendon length `muscle_tendon_length` (which only the across-unit PE needs).
+    pub fn forces(
+        &self,
+        activation: f64,
+        geometry: FiberGeometry,
+        fiber_velocity: f64,
+        muscle_tendon_length: f64,
+    ) -> MuscleForces {
+        let f_max = self.max_isometric_force;
+        let normalized_length = geometry.fiber_length / self.optimal_fiber_length;
+        let nu = -fiber_velocity / (self.max_contraction_velocity * self.optimal_fiber_length);
+        let active_fiber_force = f_max
+            * activation
+            * self.force_length.value(normalized_length)
+            * self.force_velocity.value(nu);
+        let damping_force = -f_max * self.fiber_damping * nu;
+        let passive_force = f_max
+            * self
+                .passive
+                .value(self.passive_normalized_length(geometry.fiber_length, muscle_tendon_length));
+        let (fiber_force, across) = match self.passive_arrangement {
+            PassiveArrangement::ParallelToFiber => {
+                (active_fiber_force + damping_force + passive_force, 0.0)
+            }
+            PassiveArrangement::AcrossUnit => (active_fiber_force + damping_force, passive_force),
+        };
+        let tendon_force = fiber_force * geometry.cos_pennation;
+        MuscleForces {
+            active_fiber_force,
+            passive_force,
+            damping_force,
+            fiber_force,
+            tendon_force,
+            muscle_tendon_force: tendon_force + across,
+        }
+    }
+
+    /// Rigid tendon: the state of the unit at length `l_MT` and lengthening rate `v_MT`.
+    /// The fibre velocity is `v_M = v_MT·cos α` (exact for constant width).
+    pub fn rigid_tendon_state(
+        &self,
+        activation: f64,
+        muscle_tendon_length: f64,
+        muscle_tendon_velocity: f64,
+    ) -> Result<MuscleState> {
+        let geometry = self.fiber_geometry(muscle_tendon_length - self.tendon_slack_length)?;
+        let fiber_velocity = muscle_tendon_velocity * geometry.cos_pennation;
+        Ok(MuscleState {
+            muscle_tendon_length,
+            fiber_length: geometry.fiber_length,
+            fiber_velocity,
+            tendon_length: self.tendon_slack_length,
+            pennation_angle: geometry.cos_pennation.acos(),
+            forces: self.forces(activation, geometry, fiber_velocity, muscle_tendon_length),
+        })
+    }
+
+    /// Solves the fibre force balance along the fibre for the normalised shortening velocity ν:
+    /// `q·f_L·g(ν) − β·ν = target`, where `target` is the required fibre force over F_max less
+    /// the passive force (when parallel to the fibre). The left side strictly decreases in ν.
+    ///
+    /// This is where the inversion of g(v) is singular at zero activation; with fibre damping
+    /// β > 0 the equation always has exactly one root (Millard et al. 2013), without it the
+    /// root exists only for `q·f_L > 0` and a target inside the curve's range.
+    pub fn solve_shortening_velocity(
+        &self,
+        activation: f64,
+        normalized_length: f64,
+        target: f64,
+    ) -> Result<f64> {
+        let scale = activation * self.force_length.value(normalized_length);
+        let beta = self.fiber_damping;
+        if beta == 0.0 {
+            if scale <= 0.0 {
+                return Err(Error::NoSolution(format!(
+                    "the fibre force balance cannot be inverted for the fibre velocity: \
+                     activation × f(l) = {scale} and there is no fibre damping \
+                     (set fiber_damping > 0, e.g. 0.01)"
+                )));
+            }
+            let g = target / scale;
+            let nu = self.force_velocity.inverse(g);
+            if !nu.is_finite() {
+                return Err(Error::NoSolution(format!(
+                    "required force-velocity multiplier {g} is outside the curve's range \
+                     (set fiber_damping > 0 to allow it)"
+                )));
+            }
+            return Ok(nu);
+        }
+        let fv = &self.force_velocity;
+        solve_monotone(
+            |nu| (scale * fv.value(nu) - beta * nu - target, scale * fv.derivative(nu) - beta),
+            0.0,
+            0.5,
+            1e-14,
+        )
+        .ok_or_else(|| {
+            Error::NoSolution(format!(
+                "no fibre velocity balances a normalised fibre force of {target}"
+            ))
+        })
+    }
+
+    /// Elastic tendon: the state of the unit and the rate of change of the normalised tendon
+    /// force f̃_T (the state), at length `l_MT` and lengthening rate `v_MT`.
+    ///
+    /// The tendon force fixes the tendon length (`l_T = l_ts·f_T⁻¹(f̃_T)`), hence the fibre
+    /// geometry; the fibre force balance `F_max·f̃_T = F_fibre·cos α` gives the fibre velocity;
+    /// the tendon then stretches at `v_T = v_MT − v_M/cos α`, so
+    /// `df̃_T/dt = f_T'(l̃_T)·v_T/l_ts`.
+    pub fn elastic_tendon_derivative(
+        &self,
+        activation: f64,
+        normalized_tendon_force: f64,
+        muscle_tendon_length: f64,
+        muscle_tendon_velocity: f64,
+    ) -> Result<(f64, MuscleState)> {
+        let normalized_tendon_length = self.tendon_curve.inverse(normalized_tendon_force);
+        let tendon_length = self.tendon_slack_length * normalized_tendon_length;
+        let geometry = self.fiber_geometry(muscle_tendon_length - tendon_length)?;
+        let normalized_length = geometry.fiber_length / self.optimal_fiber_length;
+        let passive_along_fiber = match self.passive_arrangement {
+            PassiveArrangement::ParallelToFiber => self.passive.value(normalized_length),
+            PassiveArrangement::AcrossUnit => 0.0,
+        };
+        let target = normalized_tendon_force / geometry.cos_pennation - passive_along_fiber;
+        let nu = self.solve_shortening_velocity(activation, normalized_length, target)?;
+        let fiber_velocity = -nu * self.max_contraction_velocity * self.optimal_fiber_length;
+        let tendon_velocity = muscle_tendon_velocity - fiber_velocity / geometry.cos_pennation;
+        let derivative = self.tendon_curve.derivative(normalized_tendon_length) * tendon_velocity
+            / self.tendon_slack_length;
+        let forces = self.forces(activation, geometry, fiber_velocity, muscle_tendon_length);
+        Ok((
+            derivative,
+            MuscleState {
+                muscle_tendon_length,
+                fiber_length: geometry.fiber_length,
+                fiber_velocity,
+                tendon_length,
+                pennation_angle: geometry.cos_pennation.acos(),
+                forces,
+            },
+        ))
+    }
+
+    /// The isometric tendon-force residual `f̃_T − (q·f_L + f_P)·cos α` (ν = 0) at tendon force
+    /// f̃_T and length `l_MT`; its root is the static equilibrium of an elastic tendon.
+    pub fn isometric_equilibrium_residual(
+        &self,
+        activation: f64,
+        normalized_tendon_force: f64,
+        muscle_tendon_length: f64,
+    ) -> Result<f64> {
+        let tendon_length =
+            self.tendon_slack_length * self.tendon_curve.inverse(normalized_tendon_force);
+        let geometry = self.fiber_geometry(muscle_tendon_length - tendon_length)?;
+        let forces = self.forces(activation, geometry, 0.0, muscle_tendon_length);
+        Ok(normalized_tendon_force - forces.tendon_force / self.max_isometric_force)
+    }
+
+    /// The normalised tendon force at which an elastic tendon is in static equilibrium with a
+    /// fibre at rest (ν = 0), for activation `q` and length `l_MT` — the natural initial state.
+    pub fn equilibrium_tendon_force(&self, activation: f64, muscle_tendon_length: f64) -> Result<f64> {
+        // The residual increases with f̃_T (tendon stretches, fibre shortens); find where the
+        // projection still is positive, then bracket.
+        let min_force = self.tendon_curve.min_force().max(0.0);
+        let mut high = 1.0;
+        let residual = |f: f64| {
+            self.isometric_equilibrium_residual(activation, f, muscle_tendon_length)
+                .unwrap_or(f64::INFINITY)
+        };
+        let r_low = residual(min_force);
+        if r_low >= 0.0 {
+            return Ok(min_force);
+        }
+        while residual(high) < 0.0 {
+            high *= 2.0;
+            if high > 1e6 {
+                return Err(Error::NoSolution(format!(
+                    "no tendon force balances the fibre at l_MT = {muscle_tendon_length} m"
+                )));
+            }
+        }
+        // Plain bisection (a NaN slope disables the Newton step): this runs once per start.
+        solve_bracketed(
+            |f| (residual(f), f64::NAN),
+            min_force,
+            high,
+            1e-15,
+        )
+        .ok_or_else(|| {
+            Error::NoSolution(format!(
+                "no tendon force balances the fibre at l_MT = {muscle_tendon_length} m"
+            ))
+        })
+    }
+}
