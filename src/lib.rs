@@ -10,7 +10,9 @@
 #![warn(missing_docs)]
 #![allow(confusable_idents, mixed_script_confusables)]
 
+pub mod cli;
 pub mod error;
+pub mod io;
 pub mod muscle;
 pub mod roots;
 

@@ -1,1 +1,4 @@
-fn main() {}
+//! The `musco` binary: see [`musco::cli`].
+fn main() -> std::process::ExitCode {
+    musco::cli::main()
+}

@@ -1,0 +1,4 @@
+//! Reading and writing files: problem files (TOML), data sets (CSV), results.
+
+pub mod output;
+pub mod problem_file;
