@@ -46,6 +46,14 @@ pub enum Error {
     /// A nonlinear equation of the model has no solution in its domain.
     #[error("{0}")]
     NoSolution(String),
+    /// Results could not be serialised (CSV, JSON).
+    #[error("could not write {what}: {message}")]
+    Serialization {
+        /// What was being written.
+        what: String,
+        /// The serialiser's message.
+        message: String,
+    },
     /// Reading or writing a file failed.
     #[error("{path}: {source}")]
     Io {
@@ -75,7 +83,10 @@ pub fn require_positive(field: &str, value: f64) -> Result<()> {
     if value.is_finite() && value > 0.0 {
         Ok(())
     } else {
-        Err(Error::invalid(field, format!("must be a finite number > 0, got {value}")))
+        Err(Error::invalid(
+            field,
+            format!("must be a finite number > 0, got {value}"),
+        ))
     }
 }
 
@@ -84,7 +95,10 @@ pub fn require_non_negative(field: &str, value: f64) -> Result<()> {
     if value.is_finite() && value >= 0.0 {
         Ok(())
     } else {
-        Err(Error::invalid(field, format!("must be a finite number ≥ 0, got {value}")))
+        Err(Error::invalid(
+            field,
+            format!("must be a finite number ≥ 0, got {value}"),
+        ))
     }
 }
 
@@ -93,6 +107,9 @@ pub fn require_in_range(field: &str, value: f64, low: f64, high: f64) -> Result<
     if value.is_finite() && value >= low && value <= high {
         Ok(())
     } else {
-        Err(Error::invalid(field, format!("must lie in [{low}, {high}], got {value}")))
+        Err(Error::invalid(
+            field,
+            format!("must lie in [{low}, {high}], got {value}"),
+        ))
     }
 }

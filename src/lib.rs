@@ -15,5 +15,6 @@ pub mod error;
 pub mod io;
 pub mod muscle;
 pub mod roots;
+pub mod sim;
 
 pub use error::{Error, Result};

@@ -201,6 +201,7 @@ pub enum ActivationDynamics {
     /// Winters & Stark (1985), eq. 3.6.
     WintersStark(WintersStark),
     /// De Groote et al. (2016), as in OpenSim.
+    #[serde(rename = "de-groote-2016")]
     DeGroote2016(DeGrooteActivation),
     /// One linear first-order stage.
     FirstOrder(FirstOrderActivation),
@@ -236,11 +237,50 @@ impl ActivationDynamics {
 
     /// Writes the time derivatives of `state` at excitation `u` into `out`.
     pub fn derivatives_into(&self, u: f64, state: &[f64], out: &mut [f64]) {
+        self.derivatives_on_branch(u, state, self.branch(state), out);
+    }
+
+    /// Which branch of a switching model the states are on: for Winters–Stark with τ_a ≠ τ_d,
+    /// `Some(true)` while N_a > ψ (activating, τ_a) and `Some(false)` otherwise (τ_d); `None`
+    /// for models without a switch.
+    pub fn branch(&self, state: &[f64]) -> Option<bool> {
+        match self {
+            Self::WintersStark(ws)
+                if ws.activation_time_constant != ws.deactivation_time_constant =>
+            {
+                Some(state[0] > state[1])
+            }
+            _ => None,
+        }
+    }
+
+    /// The switching function N_a − ψ whose sign selects the branch (zero on the switch).
+    pub fn switching_function(&self, state: &[f64]) -> f64 {
+        match self {
+            Self::WintersStark(_) => state[0] - state[1],
+            Self::DeGroote2016(_) | Self::FirstOrder(_) => 0.0,
+        }
+    }
+
+    /// Like [`ActivationDynamics::derivatives_into`], with the branch of a switching model held
+    /// fixed (so that an integrator can step exactly up to the switch and beyond it).
+    pub fn derivatives_on_branch(
+        &self,
+        u: f64,
+        state: &[f64],
+        branch: Option<bool>,
+        out: &mut [f64],
+    ) {
         match self {
             Self::WintersStark(ws) => {
                 let (n_a, psi) = (state[0], state[1]);
+                let tau = match branch {
+                    Some(true) => ws.activation_time_constant,
+                    Some(false) => ws.deactivation_time_constant,
+                    None => ws.calcium_time_constant(n_a, psi),
+                };
                 out[0] = (u - n_a) / ws.excitation_time_constant;
-                out[1] = (n_a - psi) / ws.calcium_time_constant(n_a, psi);
+                out[1] = (n_a - psi) / tau;
             }
             Self::DeGroote2016(dg) => out[0] = dg.derivative(u, state[0]),
             Self::FirstOrder(fo) => out[0] = (u - state[0]) / fo.time_constant,

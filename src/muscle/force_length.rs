@@ -117,8 +117,18 @@ pub struct DeGrooteForceLength {
 impl DeGrooteForceLength {
     /// (b1j, b2j, b3j, b4j) for j = 1, 2, 3, from OpenSim's `DeGrooteFregly2016Muscle.h`.
     pub const COEFFICIENTS: [[f64; 4]; 3] = [
-        [0.8150671134243542, 1.055033428970575, 0.162384573599574, 0.063303448465465],
-        [0.433004984392647, 0.716775413397760, -0.029947116970696, 0.200356847296188],
+        [
+            0.8150671134243542,
+            1.055033428970575,
+            0.162384573599574,
+            0.063303448465465,
+        ],
+        [
+            0.433004984392647,
+            0.716775413397760,
+            -0.029947116970696,
+            0.200356847296188,
+        ],
         [0.1, 1.0, 0.353553390593274, 0.0],
     ];
 
@@ -169,8 +179,10 @@ pub enum ActiveForceLengthCurve {
     /// Gaussian-like, configurable width.
     Gaussian(GaussianForceLength),
     /// Gordon, Huxley & Julian (1966) sarcomere curve.
+    #[serde(rename = "gordon-1966")]
     Gordon1966(GordonForceLength),
     /// De Groote et al. (2016), as in OpenSim.
+    #[serde(rename = "de-groote-2016")]
     DeGroote2016(DeGrooteForceLength),
 }
 

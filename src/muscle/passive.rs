@@ -112,6 +112,7 @@ pub enum PassiveForceLengthCurve {
     /// Thelen (2003) exponential.
     Exponential(ExponentialPassive),
     /// De Groote et al. (2016), as in OpenSim.
+    #[serde(rename = "de-groote-2016")]
     DeGroote2016(DeGrootePassive),
 }
 

@@ -127,6 +127,7 @@ pub enum TendonForceLengthCurve {
     /// Exponential (chapter 3.3.2.4).
     Exponential(ExponentialTendon),
     /// De Groote et al. (2016), as in OpenSim.
+    #[serde(rename = "de-groote-2016")]
     DeGroote2016(DeGrooteTendon),
 }
 

@@ -1,0 +1,116 @@
+//! Simulation results as CSV: the time series of one run, and one row per run of a sweep.
+//! Column names carry their units (`_s`, `_m`, `_m_per_s`, `_rad`, `_N`).
+
+use crate::error::{Error, Result};
+use crate::sim::{problem::Run, SimulationResult, Trajectory};
+
+/// The trajectory as CSV text.
+pub fn trajectory_csv(trajectory: &Trajectory) -> Result<Vec<u8>> {
+    let mut writer = csv::Writer::from_writer(Vec::new());
+    let mut header = vec!["time_s".to_string(), "excitation".to_string()];
+    header.extend(
+        trajectory
+            .activation_state_names
+            .iter()
+            .map(|s| s.to_string()),
+    );
+    header.extend(
+        [
+            "active_state",
+            "muscle_tendon_length_m",
+            "fiber_length_m",
+            "fiber_velocity_m_per_s",
+            "tendon_length_m",
+            "pennation_angle_rad",
+            "active_fiber_force_N",
+            "passive_force_N",
+            "damping_force_N",
+            "fiber_force_N",
+            "tendon_force_N",
+            "muscle_tendon_force_N",
+        ]
+        .map(String::from),
+    );
+    let csv_error = |e: csv::Error| serialization(e.to_string());
+    writer.write_record(&header).map_err(csv_error)?;
+    for s in &trajectory.samples {
+        let m = &s.muscle;
+        let f = &m.forces;
+        let mut row = vec![s.time, s.excitation];
+        row.extend(&s.activation_states);
+        row.extend([
+            s.activation,
+            m.muscle_tendon_length,
+            m.fiber_length,
+            m.fiber_velocity,
+            m.tendon_length,
+            m.pennation_angle,
+            f.active_fiber_force,
+            f.passive_force,
+            f.damping_force,
+            f.fiber_force,
+            f.tendon_force,
+            f.muscle_tendon_force,
+        ]);
+        writer
+            .write_record(row.iter().map(|v| format!("{v:e}")))
+            .map_err(csv_error)?;
+    }
+    writer
+        .into_inner()
+        .map_err(|e| serialization(e.to_string()))
+}
+
+/// One row per run: the swept value and the summary numbers.
+pub fn sweep_csv(parameter: &str, runs: &[Run], results: &[SimulationResult]) -> Result<Vec<u8>> {
+    let mut writer = csv::Writer::from_writer(Vec::new());
+    let csv_error = |e: csv::Error| serialization(e.to_string());
+    writer
+        .write_record([
+            parameter,
+            "peak_force_N",
+            "time_to_peak_s",
+            "final_force_N",
+            "final_active_fiber_force_N",
+            "final_passive_force_N",
+            "final_fiber_length_m",
+            "ripple_peak_to_trough_N",
+            "ripple_mean_force_N",
+            "ripple_fraction",
+            "isotonic_shortening_velocity_m_per_s",
+            "isotonic_fiber_length_m",
+            "step_change",
+        ])
+        .map_err(csv_error)?;
+    let optional = |v: Option<f64>| v.map_or(String::new(), |v| format!("{v:e}"));
+    for (run, result) in runs.iter().zip(results) {
+        let s = &result.summary;
+        writer
+            .write_record([
+                optional(run.value),
+                format!("{:e}", s.peak_force),
+                format!("{:e}", s.time_to_peak),
+                format!("{:e}", s.final_force),
+                format!("{:e}", s.final_active_fiber_force),
+                format!("{:e}", s.final_passive_force),
+                format!("{:e}", s.final_fiber_length),
+                optional(s.ripple.map(|r| r.peak_to_trough)),
+                optional(s.ripple.map(|r| r.mean_force)),
+                optional(s.ripple.map(|r| r.fraction)),
+                optional(s.isotonic.map(|i| i.fiber_shortening_velocity)),
+                optional(s.isotonic.map(|i| i.fiber_length)),
+                format!("{:e}", result.step_change),
+            ])
+            .map_err(csv_error)?;
+    }
+    writer
+        .into_inner()
+        .map_err(|e| serialization(e.to_string()))
+}
+
+fn serialization(message: String) -> Error {
+    Error::Serialization {
+        what: "CSV".into(),
+        message,
+    }
+}
