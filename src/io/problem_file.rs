@@ -47,6 +47,58 @@ fn located_message(text: &str, error: &toml::de::Error) -> String {
     }
 }
 
+/// The 1-based line on which the dotted key `field` (e.g. `muscle.force_length.width`) is
+/// written in TOML `text`, found by following `[table]` headers; `None` if it is not written
+/// there (a default) or is inside an inline table.
+pub fn line_of_key(text: &str, field: &str) -> Option<usize> {
+    let mut table = String::new();
+    for (index, raw) in text.lines().enumerate() {
+        let line = raw.split('#').next().unwrap_or("").trim();
+        if let Some(header) = line.strip_prefix('[') {
+            table = header
+                .trim_start_matches('[')
+                .trim_end_matches(']')
+                .trim()
+                .to_string();
+            continue;
+        }
+        let Some((key, _)) = line.split_once('=') else {
+            continue;
+        };
+        let key = key.trim().trim_matches('"');
+        let path = if table.is_empty() {
+            key.to_string()
+        } else {
+            format!("{table}.{key}")
+        };
+        if path == field {
+            return Some(index + 1);
+        }
+    }
+    None
+}
+
+/// Turns a validation error of a problem read from `path` (text `text`) into a located
+/// [`Error::ProblemFile`]: "line L (key `a.b`): reason".
+pub fn locate_error(error: Error, text: &str, path: &Path) -> Error {
+    match error {
+        Error::InvalidParameter { field, reason } => {
+            let at = line_of_key(text, &field)
+                .map(|line| format!("line {line} (key `{field}`)"))
+                .unwrap_or_else(|| format!("key `{field}`"));
+            Error::ProblemFile {
+                path: path.to_path_buf(),
+                message: format!("{at}: {reason}"),
+            }
+        }
+        Error::ProblemFile { .. } | Error::DataFile { .. } | Error::Io { .. } => error,
+        other => Error::ProblemFile {
+            path: path.to_path_buf(),
+            message: other.to_string(),
+        },
+    }
+}
+
 /// 1-based line and column of byte `offset` in `text`.
 pub fn line_and_column(text: &str, offset: usize) -> (usize, usize) {
     let before = &text[..offset.min(text.len())];
@@ -89,6 +141,15 @@ mod tests {
         assert!(err.contains("p.toml"), "{err}");
         assert!(err.contains("line 3"), "{err}");
         assert!(err.contains("valu"), "{err}");
+    }
+
+    #[test]
+    fn keys_are_found_under_their_tables() {
+        let text = "name = \"x\"\n[muscle]\nwidth = 1\n[muscle.force_length]\n# c\nwidth = 2 # w\n";
+        assert_eq!(line_of_key(text, "name"), Some(1));
+        assert_eq!(line_of_key(text, "muscle.width"), Some(3));
+        assert_eq!(line_of_key(text, "muscle.force_length.width"), Some(6));
+        assert_eq!(line_of_key(text, "muscle.force_length.kind"), None);
     }
 
     #[test]

@@ -8,6 +8,7 @@ use std::path::Path;
 use serde::{Deserialize, Serialize};
 
 use crate::error::{Error, Result};
+use crate::io::problem_file;
 use crate::muscle::{ActivationDynamics, HillTypeMuscle};
 use crate::sim::{Excitation, LoadingCondition, Simulation, SimulationSettings};
 
@@ -106,12 +107,15 @@ pub struct Run {
 impl SimulationProblem {
     /// Reads, completes (excitation tables) and validates a problem file.
     pub fn load(path: &Path) -> Result<Self> {
-        let mut problem: SimulationProblem = crate::io::problem_file::load(path)?;
-        problem.excitation.load_table(path)?;
-        problem.validate().map_err(|e| Error::ProblemFile {
+        let text = std::fs::read_to_string(path).map_err(|source| Error::Io {
             path: path.to_path_buf(),
-            message: e.to_string(),
+            source,
         })?;
+        let mut problem: SimulationProblem = problem_file::parse(&text, path)?;
+        problem.excitation.load_table(path)?;
+        problem
+            .validate()
+            .map_err(|e| problem_file::locate_error(e, &text, path))?;
         Ok(problem)
     }
 
