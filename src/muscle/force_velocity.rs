@@ -201,10 +201,13 @@ impl HillForceVelocity {
         }
     }
 
-    /// ν at which g(ν) = `force` (the exact inverse of both branches); `force` must lie in
-    /// (−1/c, plateau).
+    /// ν at which g(ν) = `force` (the exact inverse of both branches); NaN outside the curve's
+    /// range (−1/c, plateau).
     pub fn inverse(&self, force: f64) -> f64 {
         let c = self.shape_factor;
+        if !(force > -1.0 / c && force < self.eccentric.plateau) {
+            return f64::NAN;
+        }
         if force <= 1.0 {
             (1.0 - force) / (1.0 + c * force)
         } else {
@@ -329,7 +332,8 @@ impl ForceVelocityCurve {
         }
     }
 
-    /// ν at which g(ν) equals `force` (both curves are strictly decreasing in ν).
+    /// ν at which g(ν) equals `force` (both curves are strictly decreasing in ν); NaN where
+    /// the curve never reaches `force`.
     pub fn inverse(&self, force: f64) -> f64 {
         match self {
             Self::Hill(c) => c.inverse(force),

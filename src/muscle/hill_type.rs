@@ -374,7 +374,9 @@ impl HillTypeMuscle {
         muscle_tendon_length: f64,
         muscle_tendon_velocity: f64,
     ) -> Result<(f64, MuscleState)> {
-        if !(normalized_tendon_force > self.tendon_curve.min_force()) {
+        if normalized_tendon_force.is_nan()
+            || normalized_tendon_force <= self.tendon_curve.min_force()
+        {
             return Err(Error::NoSolution(format!(
                 "the normalised tendon force {normalized_tendon_force} is outside the tendon \
                  curve's range (above {}): an integration step too long for this stiff tendon?",

@@ -388,7 +388,7 @@ impl Simulation {
         a: f64,
         b: f64,
         step: f64,
-        x: &mut Vec<f64>,
+        x: &mut [f64],
     ) -> Result<()> {
         let n_act = self.activation.state_count();
         let steps = ((b - a) / step - 1e-9).ceil().max(1.0) as usize;
@@ -396,9 +396,10 @@ impl Simulation {
         let mut t = a;
         let mut branch = self.activation.branch(&x[..n_act]);
         let mut trial = vec![0.0; x.len()];
+        let mut work = RungeKuttaWorkspace::new(x.len());
         while t < b - 1e-15 * b.abs().max(1.0) {
             let h_step = h.min(b - t);
-            self.rk4_step(phase, a, b, t, h_step, x, branch, &mut trial)?;
+            self.rk4_step(phase, (a, b), t, h_step, x, branch, &mut work, &mut trial)?;
             let crossed = branch.is_some_and(|side| {
                 let g = self.activation.switching_function(&trial[..n_act]);
                 if side {
@@ -417,7 +418,16 @@ impl Simulation {
             let (mut inside, mut outside) = (0.0, 1.0);
             for _ in 0..60 {
                 let theta = 0.5 * (inside + outside);
-                self.rk4_step(phase, a, b, t, theta * h_step, x, branch, &mut trial)?;
+                self.rk4_step(
+                    phase,
+                    (a, b),
+                    t,
+                    theta * h_step,
+                    x,
+                    branch,
+                    &mut work,
+                    &mut trial,
+                )?;
                 let g = self.activation.switching_function(&trial[..n_act]);
                 if (g > 0.0) == side {
                     inside = theta;
@@ -425,7 +435,16 @@ impl Simulation {
                     outside = theta;
                 }
             }
-            self.rk4_step(phase, a, b, t, outside * h_step, x, branch, &mut trial)?;
+            self.rk4_step(
+                phase,
+                (a, b),
+                t,
+                outside * h_step,
+                x,
+                branch,
+                &mut work,
+                &mut trial,
+            )?;
             x.copy_from_slice(&trial);
             t += outside * h_step;
             branch = Some(!side);
@@ -434,52 +453,41 @@ impl Simulation {
     }
 
     /// One classical Runge–Kutta step of length h from (t, x) into `out`, with u taken on the
-    /// input segment [a, b] and the activation branch held fixed.
+    /// input segment and the activation branch held fixed.
     #[allow(clippy::too_many_arguments)]
     fn rk4_step(
         &self,
         phase: Phase,
-        a: f64,
-        b: f64,
+        (a, b): (f64, f64),
         t: f64,
         h: f64,
         x: &[f64],
         branch: Option<bool>,
+        work: &mut RungeKuttaWorkspace,
         out: &mut [f64],
     ) -> Result<()> {
-        let n = x.len();
         let u_at = |t: f64| self.excitation.value_within(t, a, b);
-        let (mut k1, mut k2, mut k3, mut k4) =
-            (vec![0.0; n], vec![0.0; n], vec![0.0; n], vec![0.0; n]);
-        let mut stage = vec![0.0; n];
-        self.evaluate(phase, t, u_at(t), x, branch, &mut k1)?;
-        for i in 0..n {
+        let RungeKuttaWorkspace {
+            k1,
+            k2,
+            k3,
+            k4,
+            stage,
+        } = work;
+        self.evaluate(phase, t, u_at(t), x, branch, k1)?;
+        for i in 0..x.len() {
             stage[i] = x[i] + 0.5 * h * k1[i];
         }
-        self.evaluate(
-            phase,
-            t + 0.5 * h,
-            u_at(t + 0.5 * h),
-            &stage,
-            branch,
-            &mut k2,
-        )?;
-        for i in 0..n {
+        self.evaluate(phase, t + 0.5 * h, u_at(t + 0.5 * h), stage, branch, k2)?;
+        for i in 0..x.len() {
             stage[i] = x[i] + 0.5 * h * k2[i];
         }
-        self.evaluate(
-            phase,
-            t + 0.5 * h,
-            u_at(t + 0.5 * h),
-            &stage,
-            branch,
-            &mut k3,
-        )?;
-        for i in 0..n {
+        self.evaluate(phase, t + 0.5 * h, u_at(t + 0.5 * h), stage, branch, k3)?;
+        for i in 0..x.len() {
             stage[i] = x[i] + h * k3[i];
         }
-        self.evaluate(phase, t + h, u_at(t + h), &stage, branch, &mut k4)?;
-        for i in 0..n {
+        self.evaluate(phase, t + h, u_at(t + h), stage, branch, k4)?;
+        for i in 0..x.len() {
             out[i] = x[i] + h / 6.0 * (k1[i] + 2.0 * k2[i] + 2.0 * k3[i] + k4[i]);
         }
         Ok(())
@@ -523,5 +531,26 @@ impl Simulation {
             activation_state_names: self.activation.state_names(),
             samples,
         })
+    }
+}
+
+/// Stage buffers of one Runge–Kutta step, allocated once per segment.
+struct RungeKuttaWorkspace {
+    k1: Vec<f64>,
+    k2: Vec<f64>,
+    k3: Vec<f64>,
+    k4: Vec<f64>,
+    stage: Vec<f64>,
+}
+
+impl RungeKuttaWorkspace {
+    fn new(n: usize) -> Self {
+        Self {
+            k1: vec![0.0; n],
+            k2: vec![0.0; n],
+            k3: vec![0.0; n],
+            k4: vec![0.0; n],
+            stage: vec![0.0; n],
+        }
     }
 }
