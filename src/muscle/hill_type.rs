@@ -116,6 +116,41 @@ pub struct MuscleForces {
     pub muscle_tendon_force: f64,
 }
 
+/// The residual of the implicit elastic-tendon formulation and its exact partial derivatives.
+///
+/// De Groote et al. (2016), as OpenSim Moco imposes it at every collocation point: with the
+/// normalised tendon force f̃_T as state and its rate ḟ_T as an extra control,
+/// `r = f̃_T − F_M·cos α / F_max = 0`, where `l_T = l_ts·f_T⁻¹(f̃_T)`, the fibre geometry follows
+/// from `l_MT − l_T`, `v_T = l_ts·ḟ_T / f_T'(l̃_T)` and `v_M = (v_MT − v_T)·cos α`.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct TendonEquilibrium {
+    /// r (dimensionless, in units of F_max).
+    pub residual: f64,
+    /// ∂r/∂q.
+    pub d_activation: f64,
+    /// ∂r/∂f̃_T.
+    pub d_tendon_force: f64,
+    /// ∂r/∂ḟ_T.
+    pub d_tendon_force_rate: f64,
+    /// ∂r/∂l_MT [1/m].
+    pub d_muscle_tendon_length: f64,
+    /// ∂r/∂v_MT [s/m].
+    pub d_muscle_tendon_velocity: f64,
+}
+
+/// A rigid-tendon muscle-tendon force and its exact partial derivatives.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct RigidTendonForce {
+    /// F_mus [N].
+    pub force: f64,
+    /// ∂F_mus/∂q [N].
+    pub d_activation: f64,
+    /// ∂F_mus/∂l_MT [N/m].
+    pub d_muscle_tendon_length: f64,
+    /// ∂F_mus/∂v_MT [N·s/m].
+    pub d_muscle_tendon_velocity: f64,
+}
+
 /// The full state of the unit at one instant, as written to output files.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct MuscleState {
@@ -459,5 +494,231 @@ impl HillTypeMuscle {
                 "no tendon force balances the fibre at l_MT = {muscle_tendon_length} m"
             ))
         })
+    }
+
+    /// The fibre force over F_max, `m = q·f_L·g(ν) + f_P + β·ṽ` (f_P only when parallel to the
+    /// fibre), and its partials (∂m/∂q, ∂m/∂l̃_M, ∂m/∂ṽ) at normalised length `l` and
+    /// normalised lengthening velocity `v_tilde = −ν`.
+    fn normalized_fiber_force(&self, activation: f64, l: f64, v_tilde: f64) -> [f64; 4] {
+        let (f_l, g) = (
+            self.force_length.value(l),
+            self.force_velocity.value(-v_tilde),
+        );
+        let (passive, passive_slope) = match self.passive_arrangement {
+            PassiveArrangement::ParallelToFiber => {
+                (self.passive.value(l), self.passive.derivative(l))
+            }
+            PassiveArrangement::AcrossUnit => (0.0, 0.0),
+        };
+        [
+            activation * f_l * g + passive + self.fiber_damping * v_tilde,
+            f_l * g,
+            activation * self.force_length.derivative(l) * g + passive_slope,
+            -activation * f_l * self.force_velocity.derivative(-v_tilde) + self.fiber_damping,
+        ]
+    }
+
+    /// The implicit elastic-tendon residual (De Groote et al. 2016) and its exact partials at
+    /// activation q, normalised tendon force f̃_T and its rate ḟ_T [1/s], muscle-tendon length
+    /// l_MT [m] and lengthening rate v_MT [m/s]. See [`TendonEquilibrium`].
+    pub fn tendon_equilibrium(
+        &self,
+        activation: f64,
+        normalized_tendon_force: f64,
+        normalized_tendon_force_rate: f64,
+        muscle_tendon_length: f64,
+        muscle_tendon_velocity: f64,
+    ) -> Result<TendonEquilibrium> {
+        let (l_opt, l_ts) = (self.optimal_fiber_length, self.tendon_slack_length);
+        let velocity_scale = self.max_contraction_velocity * l_opt;
+        let tendon = &self.tendon_curve;
+        let normalized_tendon_length = tendon.inverse(normalized_tendon_force);
+        let slope = tendon.derivative(normalized_tendon_length);
+        if !(slope.is_finite() && slope > 0.0) {
+            return Err(Error::NoSolution(format!(
+                "the tendon curve is flat at the normalised tendon force {normalized_tendon_force}: \
+                 the implicit formulation needs a tendon force inside the curve's stiff range"
+            )));
+        }
+        // κ = dl̃_T/df̃_T = 1/f_T', dκ/df̃_T = −f_T''·κ³.
+        let kappa = 1.0 / slope;
+        let d_kappa = -tendon.second_derivative(normalized_tendon_length) * kappa * kappa * kappa;
+        let geometry =
+            self.fiber_geometry(muscle_tendon_length - l_ts * normalized_tendon_length)?;
+        let (fiber_length, cos_alpha) = (geometry.fiber_length, geometry.cos_pennation);
+        let width = self.fiber_width();
+        let tendon_velocity = l_ts * normalized_tendon_force_rate * kappa;
+        let relative_velocity = muscle_tendon_velocity - tendon_velocity;
+        let fiber_velocity = relative_velocity * cos_alpha;
+        let [m, dm_da, dm_dl, dm_dv] = self.normalized_fiber_force(
+            activation,
+            fiber_length / l_opt,
+            fiber_velocity / velocity_scale,
+        );
+
+        // Derivatives of the projection p = l_MT − l_T and the tendon velocity.
+        let d_cos_dp = width * width / (fiber_length * fiber_length * fiber_length);
+        let partial = |dp: f64, d_relative_velocity: f64| {
+            let d_fiber_length = cos_alpha * dp;
+            let d_cos = d_cos_dp * dp;
+            let d_fiber_velocity = d_relative_velocity * cos_alpha + relative_velocity * d_cos;
+            -((dm_dl * d_fiber_length / l_opt + dm_dv * d_fiber_velocity / velocity_scale)
+                * cos_alpha
+                + m * d_cos)
+        };
+        let dp_dforce = -l_ts * kappa;
+        let dv_t_dforce = l_ts * normalized_tendon_force_rate * d_kappa;
+        Ok(TendonEquilibrium {
+            residual: normalized_tendon_force - m * cos_alpha,
+            d_activation: -dm_da * cos_alpha,
+            d_tendon_force: 1.0 + partial(dp_dforce, -dv_t_dforce),
+            d_tendon_force_rate: partial(0.0, -l_ts * kappa),
+            d_muscle_tendon_length: partial(1.0, 0.0),
+            d_muscle_tendon_velocity: partial(0.0, 1.0),
+        })
+    }
+
+    /// The rigid-tendon muscle-tendon force F_mus and its exact partials at activation q,
+    /// length l_MT and lengthening rate v_MT (see [`HillTypeMuscle::rigid_tendon_state`]).
+    pub fn rigid_tendon_force(
+        &self,
+        activation: f64,
+        muscle_tendon_length: f64,
+        muscle_tendon_velocity: f64,
+    ) -> Result<RigidTendonForce> {
+        let l_opt = self.optimal_fiber_length;
+        let velocity_scale = self.max_contraction_velocity * l_opt;
+        let geometry = self.fiber_geometry(muscle_tendon_length - self.tendon_slack_length)?;
+        let (fiber_length, cos_alpha) = (geometry.fiber_length, geometry.cos_pennation);
+        let width = self.fiber_width();
+        let fiber_velocity = muscle_tendon_velocity * cos_alpha;
+        let [m, dm_da, dm_dl, dm_dv] = self.normalized_fiber_force(
+            activation,
+            fiber_length / l_opt,
+            fiber_velocity / velocity_scale,
+        );
+        let d_cos = width * width / (fiber_length * fiber_length * fiber_length);
+        let (across, across_slope) = match self.passive_arrangement {
+            PassiveArrangement::ParallelToFiber => (0.0, 0.0),
+            PassiveArrangement::AcrossUnit => {
+                let l = self.passive_normalized_length(fiber_length, muscle_tendon_length);
+                (self.passive.value(l), self.passive.derivative(l) / l_opt)
+            }
+        };
+        let f_max = self.max_isometric_force;
+        let d_length = (dm_dl * cos_alpha / l_opt
+            + dm_dv * muscle_tendon_velocity * d_cos / velocity_scale)
+            * cos_alpha
+            + m * d_cos;
+        Ok(RigidTendonForce {
+            force: f_max * (m * cos_alpha + across),
+            d_activation: f_max * dm_da * cos_alpha,
+            d_muscle_tendon_length: f_max * (d_length + across_slope),
+            d_muscle_tendon_velocity: f_max * dm_dv * cos_alpha * cos_alpha / velocity_scale,
+        })
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::muscle::{DeGrooteForceLength, DeGrooteForceVelocity, DeGrootePassive};
+
+    fn pennate_muscle(arrangement: PassiveArrangement) -> HillTypeMuscle {
+        HillTypeMuscle {
+            pennation_angle_at_optimal: 0.3,
+            fiber_damping: 0.02,
+            passive_arrangement: arrangement,
+            force_length: ActiveForceLengthCurve::DeGroote2016(DeGrooteForceLength::default()),
+            force_velocity: ForceVelocityCurve::DeGroote2016(DeGrooteForceVelocity::default()),
+            passive: PassiveForceLengthCurve::DeGroote2016(DeGrootePassive::default()),
+            ..HillTypeMuscle::new(600.0, 0.12, 0.20)
+        }
+    }
+
+    /// Central difference of `f` at `x` with a relative step.
+    fn central(f: impl Fn(f64) -> f64, x: f64) -> f64 {
+        let h = 1e-6 * x.abs().max(1e-3);
+        (f(x + h) - f(x - h)) / (2.0 * h)
+    }
+
+    fn close(exact: f64, approximate: f64, label: &str) {
+        let tolerance = 1e-6 * exact.abs().max(1e-2);
+        assert!(
+            (exact - approximate).abs() <= tolerance,
+            "{label}: exact {exact}, FD {approximate}"
+        );
+    }
+
+    #[test]
+    fn tendon_equilibrium_partials_match_finite_differences() {
+        for arrangement in [
+            PassiveArrangement::ParallelToFiber,
+            PassiveArrangement::AcrossUnit,
+        ] {
+            let muscle = pennate_muscle(arrangement);
+            let (q, f, rate, l, v) = (0.6, 0.4, 2.5, 0.33, -0.15);
+            let r = |q: f64, f: f64, rate: f64, l: f64, v: f64| {
+                muscle
+                    .tendon_equilibrium(q, f, rate, l, v)
+                    .unwrap()
+                    .residual
+            };
+            let e = muscle.tendon_equilibrium(q, f, rate, l, v).unwrap();
+            close(e.d_activation, central(|x| r(x, f, rate, l, v), q), "q");
+            close(e.d_tendon_force, central(|x| r(q, x, rate, l, v), f), "f̃_T");
+            close(
+                e.d_tendon_force_rate,
+                central(|x| r(q, f, x, l, v), rate),
+                "ḟ_T",
+            );
+            close(
+                e.d_muscle_tendon_length,
+                central(|x| r(q, f, rate, x, v), l),
+                "l_MT",
+            );
+            close(
+                e.d_muscle_tendon_velocity,
+                central(|x| r(q, f, rate, l, x), v),
+                "v_MT",
+            );
+        }
+    }
+
+    #[test]
+    fn tendon_equilibrium_vanishes_on_the_explicit_solution() {
+        // The explicit formulation's tendon-force rate at a state must make the implicit
+        // residual zero there (both describe the same dynamics).
+        let muscle = pennate_muscle(PassiveArrangement::ParallelToFiber);
+        let (q, f, l, v) = (0.7, 0.5, 0.32, 0.1);
+        let (rate, _) = muscle.elastic_tendon_derivative(q, f, l, v).unwrap();
+        let e = muscle.tendon_equilibrium(q, f, rate, l, v).unwrap();
+        assert!(e.residual.abs() < 1e-12, "residual {}", e.residual);
+    }
+
+    #[test]
+    fn rigid_tendon_force_and_partials() {
+        for arrangement in [
+            PassiveArrangement::ParallelToFiber,
+            PassiveArrangement::AcrossUnit,
+        ] {
+            let muscle = pennate_muscle(arrangement);
+            let (q, l, v) = (0.45, 0.335, -0.4);
+            let force = |q: f64, l: f64, v: f64| muscle.rigid_tendon_force(q, l, v).unwrap().force;
+            let state = muscle.rigid_tendon_state(q, l, v).unwrap();
+            let rigid = muscle.rigid_tendon_force(q, l, v).unwrap();
+            assert!((rigid.force - state.forces.muscle_tendon_force).abs() < 1e-9);
+            close(rigid.d_activation, central(|x| force(x, l, v), q), "q");
+            close(
+                rigid.d_muscle_tendon_length,
+                central(|x| force(q, x, v), l),
+                "l_MT",
+            );
+            close(
+                rigid.d_muscle_tendon_velocity,
+                central(|x| force(q, l, x), v),
+                "v_MT",
+            );
+        }
     }
 }

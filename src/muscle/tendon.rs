@@ -47,6 +47,16 @@ impl ExponentialTendon {
         (k / e0) * (k * (l - 1.0) / e0).exp() / (k.exp() - 1.0)
     }
 
+    /// d²f_T/dl̃_T².
+    pub fn second_derivative(&self, l: f64) -> f64 {
+        if l <= 1.0 {
+            return 0.0;
+        }
+        let k = self.shape_factor;
+        let e0 = self.strain_at_one_norm_force;
+        (k / e0) * (k / e0) * (k * (l - 1.0) / e0).exp() / (k.exp() - 1.0)
+    }
+
     /// l̃_T at which f_T = `force`: `1 + (ε0/k)·ln(1 + force·(exp(k) − 1))`; the slack length
     /// for force ≤ 0.
     pub fn inverse(&self, force: f64) -> f64 {
@@ -106,6 +116,12 @@ impl DeGrooteTendon {
         Self::C1 * k * (k * (l - Self::C2)).exp()
     }
 
+    /// d²f_T/dl̃_T² = c1·kT²·exp(kT(l̃_T − c2)).
+    pub fn second_derivative(&self, l: f64) -> f64 {
+        let k = self.stiffness_exponent();
+        Self::C1 * k * k * (k * (l - Self::C2)).exp()
+    }
+
     /// OpenSim's inverse: l̃_T = ln((f_T + c3)/c1)/kT + c2.
     pub fn inverse(&self, force: f64) -> f64 {
         ((force + Self::C3) / Self::C1).ln() / self.stiffness_exponent() + Self::C2
@@ -154,6 +170,14 @@ impl TendonForceLengthCurve {
         }
     }
 
+    /// d²f_T/dl̃_T².
+    pub fn second_derivative(&self, l: f64) -> f64 {
+        match self {
+            Self::Exponential(c) => c.second_derivative(l),
+            Self::DeGroote2016(c) => c.second_derivative(l),
+        }
+    }
+
     /// l̃_T at which f_T = `force`.
     pub fn inverse(&self, force: f64) -> f64 {
         match self {
@@ -184,6 +208,30 @@ impl TendonForceLengthCurve {
                 &format!("{prefix}.strain_at_one_norm_force"),
                 c.strain_at_one_norm_force,
             ),
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn second_derivative_matches_finite_difference_of_the_slope() {
+        let curves = [
+            TendonForceLengthCurve::DeGroote2016(DeGrooteTendon::default()),
+            TendonForceLengthCurve::Exponential(ExponentialTendon::default()),
+        ];
+        for curve in curves {
+            for l in [1.005, 1.02, 1.04, 1.06] {
+                let h = 1e-7;
+                let fd = (curve.derivative(l + h) - curve.derivative(l - h)) / (2.0 * h);
+                let exact = curve.second_derivative(l);
+                assert!(
+                    (fd - exact).abs() < 1e-6 * exact.abs(),
+                    "{curve:?} at {l}: {exact} vs {fd}"
+                );
+            }
         }
     }
 }
