@@ -15,6 +15,7 @@ pub mod error;
 pub mod io;
 pub mod muscle;
 pub mod roots;
+pub mod scp;
 pub mod sim;
 
 pub use error::{Error, Result};

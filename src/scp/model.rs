@@ -1,0 +1,110 @@
+//! The continuous-time optimal control problem that the sequential convex programming solver
+//! transcribes: states x, controls u, explicit dynamics ẋ = f(t, x, u), path equalities
+//! g(t, x, u) = 0 at every collocation point, bounds, fixed initial and final values, and the
+//! effort objective ∫ Σ_j w_j u_j² dt.
+//!
+//! A model reports its functions together with their exact Jacobians on a fixed sparsity
+//! pattern, so that the collocation Jacobian has a pattern that does not change between
+//! iterations.
+
+use crate::error::Result;
+
+/// One nonzero of the per-point Jacobian of `[f; g]` with respect to `[x; u]`.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub struct JacobianEntry {
+    /// Row: `0..states` are the dynamics f, `states..` the path constraints g.
+    pub row: usize,
+    /// Column: `0..states` are the states x, `states..` the controls u.
+    pub column: usize,
+}
+
+/// What a model reports at one point.
+#[derive(Debug, Clone, PartialEq)]
+pub struct PointEvaluation {
+    /// f(t, x, u), one per state.
+    pub dynamics: Vec<f64>,
+    /// g(t, x, u), one per path constraint.
+    pub path: Vec<f64>,
+    /// Jacobian values in the order of [`ContinuousModel::jacobian_pattern`].
+    pub jacobian: Vec<f64>,
+}
+
+/// Simple bounds and boundary values of one state or control.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct VariableInfo {
+    /// Lower bound.
+    pub lower: f64,
+    /// Upper bound.
+    pub upper: f64,
+    /// Fixed value at t = 0, if any.
+    pub initial: Option<f64>,
+    /// Fixed value at t = T, if any.
+    pub final_value: Option<f64>,
+}
+
+impl VariableInfo {
+    /// Bounds without boundary values.
+    pub fn bounded(lower: f64, upper: f64) -> Self {
+        Self {
+            lower,
+            upper,
+            initial: None,
+            final_value: None,
+        }
+    }
+}
+
+/// A continuous-time model with exact derivatives.
+pub trait ContinuousModel {
+    /// Names of the states (output column labels).
+    fn state_names(&self) -> Vec<String>;
+    /// Names of the controls.
+    fn control_names(&self) -> Vec<String>;
+    /// Number of path equalities g = 0.
+    fn path_count(&self) -> usize;
+    /// Bounds and boundary values of each state.
+    fn state_info(&self) -> Vec<VariableInfo>;
+    /// Bounds of each control.
+    fn control_info(&self) -> Vec<VariableInfo>;
+    /// Effort weight w_j of each control in ∫ Σ w_j u_j² dt.
+    fn control_weights(&self) -> Vec<f64>;
+    /// The structurally nonzero entries of ∂[f; g]/∂[x; u].
+    fn jacobian_pattern(&self) -> Vec<JacobianEntry>;
+    /// Evaluates f, g and the Jacobian values at (t, x, u) into `out`.
+    fn evaluate(&self, t: f64, x: &[f64], u: &[f64], out: &mut PointEvaluation) -> Result<()>;
+    /// Typical magnitude of each state (scales trust regions and residuals).
+    fn state_scales(&self) -> Vec<f64> {
+        self.state_info()
+            .iter()
+            .map(|i| scale_of(i.lower, i.upper))
+            .collect()
+    }
+    /// Typical magnitude of each control.
+    fn control_scales(&self) -> Vec<f64> {
+        self.control_info()
+            .iter()
+            .map(|i| scale_of(i.lower, i.upper))
+            .collect()
+    }
+}
+
+/// A magnitude for a variable with bounds [lower, upper].
+fn scale_of(lower: f64, upper: f64) -> f64 {
+    let span = upper - lower;
+    if span.is_finite() && span > 0.0 {
+        span
+    } else {
+        1.0
+    }
+}
+
+impl PointEvaluation {
+    /// Buffers for `model`.
+    pub fn for_model(model: &dyn ContinuousModel) -> Self {
+        Self {
+            dynamics: vec![0.0; model.state_names().len()],
+            path: vec![0.0; model.path_count()],
+            jacobian: vec![0.0; model.jacobian_pattern().len()],
+        }
+    }
+}

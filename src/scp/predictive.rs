@@ -1,0 +1,545 @@
+//! Predictive models: one skeletal degree of freedom driven by Hill-type muscles, with the
+//! skeleton's motion unknown.
+//!
+//! * [`Skeleton::Slider`]: a point mass m on a line, `m·ẍ = m·g_x + Σ_i d_i·F_i`, where the
+//!   muscle i pulls along −d_i (its length is `l_MT = offset_i + d_i·x`).
+//! * [`Skeleton::Hinge`]: a segment with inertia I about the joint,
+//!   `I·θ̈ = Σ_i r_i·F_i − m·g·d·cos θ − k·θ̇` (fig. 3.11: joint moment from moment arms), with
+//!   constant moment arms r_i (`l_MT = l_ref,i − r_i·(θ − θ_ref,i)`).
+//!
+//! States `[q, q̇, per muscle: activation states…, (normalised tendon force)]`, controls
+//! `[per muscle: excitation, (tendon-force rate)]`; an elastic tendon adds the implicit
+//! equilibrium residual of De Groote et al. (2016) as a path constraint
+//! (`HillTypeMuscle::tendon_equilibrium`). Every Jacobian entry is exact.
+
+use serde::{Deserialize, Serialize};
+
+use crate::error::{require_positive, Error, Result};
+use crate::muscle::{ActivationDynamics, HillTypeMuscle, TendonCompliance};
+use crate::scp::model::{ContinuousModel, JacobianEntry, PointEvaluation, VariableInfo};
+
+/// Bounds and boundary values of one variable, as written in a problem file.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct Bounds {
+    /// Lower bound.
+    pub lower: f64,
+    /// Upper bound.
+    pub upper: f64,
+    /// Value at t = 0, if fixed.
+    #[serde(default)]
+    pub initial: Option<f64>,
+    /// Value at t = T, if fixed.
+    #[serde(default, rename = "final")]
+    pub final_value: Option<f64>,
+}
+
+impl Bounds {
+    fn info(&self) -> VariableInfo {
+        VariableInfo {
+            lower: self.lower,
+            upper: self.upper,
+            initial: self.initial,
+            final_value: self.final_value,
+        }
+    }
+
+    fn validate(&self, field: &str) -> Result<()> {
+        let ok = |v: f64| (self.lower..=self.upper).contains(&v);
+        if !(self.lower <= self.upper) || self.lower.is_nan() || self.upper.is_nan() {
+            return Err(Error::invalid(
+                format!("{field}.lower"),
+                format!(
+                    "lower bound {} is above the upper bound {}",
+                    self.lower, self.upper
+                ),
+            ));
+        }
+        for (name, value) in [("initial", self.initial), ("final", self.final_value)] {
+            if let Some(v) = value {
+                if !ok(v) {
+                    return Err(Error::invalid(
+                        format!("{field}.{name}"),
+                        format!("{v} is outside the bounds [{}, {}]", self.lower, self.upper),
+                    ));
+                }
+            }
+        }
+        Ok(())
+    }
+}
+
+/// The skeletal degree of freedom.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[serde(tag = "kind", rename_all = "kebab-case", deny_unknown_fields)]
+pub enum Skeleton {
+    /// A point mass on a line.
+    Slider {
+        /// m [kg].
+        mass: f64,
+        /// Gravity along +x [m/s²] (9.81 for a vertical slider with x downward).
+        #[serde(default)]
+        gravity: f64,
+        /// Position x [m].
+        position: Bounds,
+        /// Velocity ẋ [m/s].
+        velocity: Bounds,
+    },
+    /// A segment rotating about a joint.
+    Hinge {
+        /// I about the joint [kg·m²].
+        inertia: f64,
+        /// m·g·d, the gravity moment at θ = 0 [N·m] (the segment horizontal at θ = 0).
+        #[serde(default)]
+        gravity_moment: f64,
+        /// Viscous joint damping k [N·m·s/rad].
+        #[serde(default)]
+        damping: f64,
+        /// Angle θ [rad].
+        angle: Bounds,
+        /// Angular velocity θ̇ [rad/s].
+        angular_velocity: Bounds,
+    },
+}
+
+/// How a muscle's length depends on the coordinate.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[serde(tag = "kind", rename_all = "kebab-case", deny_unknown_fields)]
+pub enum MuscleAttachment {
+    /// Slider: `l_MT = offset + direction·x`.
+    Linear {
+        /// Length at x = 0 [m].
+        #[serde(default)]
+        offset: f64,
+        /// ±1: the muscle lengthens (+1) or shortens (−1) as x grows.
+        #[serde(default = "one")]
+        direction: f64,
+    },
+    /// Hinge: constant moment arm r, `l_MT = reference_length − r·(θ − reference_angle)`.
+    MomentArm {
+        /// r [m] (positive: the muscle flexes, θ grows as it shortens).
+        moment_arm: f64,
+        /// l_MT at the reference angle [m].
+        reference_length: f64,
+        /// The reference angle [rad].
+        #[serde(default)]
+        reference_angle: f64,
+    },
+}
+
+fn one() -> f64 {
+    1.0
+}
+
+impl MuscleAttachment {
+    /// (l_MT, dl_MT/dq) at coordinate q.
+    fn length(&self, q: f64) -> (f64, f64) {
+        match *self {
+            Self::Linear { offset, direction } => (offset + direction * q, direction),
+            Self::MomentArm {
+                moment_arm,
+                reference_length,
+                reference_angle,
+            } => (
+                reference_length - moment_arm * (q - reference_angle),
+                -moment_arm,
+            ),
+        }
+    }
+}
+
+/// One actuator of a predictive model.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct PredictiveMuscle {
+    /// Name (output labels `/forceset/<name>`).
+    pub name: String,
+    /// The Hill-type unit.
+    pub model: HillTypeMuscle,
+    /// Its activation dynamics.
+    pub activation: ActivationDynamics,
+    /// How its length follows the coordinate.
+    pub attachment: MuscleAttachment,
+    /// Activation at t = 0, if fixed.
+    #[serde(default)]
+    pub initial_activation: Option<f64>,
+    /// Normalised tendon force at t = 0, if fixed (elastic tendon).
+    #[serde(default)]
+    pub initial_tendon_force: Option<f64>,
+    /// Effort weight of the excitation.
+    #[serde(default = "one")]
+    pub weight: f64,
+}
+
+/// A one-degree-of-freedom predictive model.
+#[derive(Debug, Clone, PartialEq)]
+pub struct PredictiveModel {
+    /// The skeleton.
+    pub skeleton: Skeleton,
+    /// The muscles.
+    pub muscles: Vec<PredictiveMuscle>,
+    /// Bounds of the tendon-force rate control (Moco: ±1000 /s).
+    pub tendon_force_rate_bound: f64,
+    layout: Vec<MuscleLayout>,
+    pattern: Vec<JacobianEntry>,
+}
+
+/// Where a muscle's variables sit.
+#[derive(Debug, Clone, Copy, PartialEq)]
+struct MuscleLayout {
+    first_activation_state: usize,
+    activation_states: usize,
+    tendon_state: Option<usize>,
+    excitation: usize,
+    tendon_rate: Option<usize>,
+    path: Option<usize>,
+}
+
+impl PredictiveModel {
+    /// Builds and validates the model.
+    pub fn new(skeleton: Skeleton, muscles: Vec<PredictiveMuscle>) -> Result<Self> {
+        match &skeleton {
+            Skeleton::Slider {
+                mass,
+                position,
+                velocity,
+                ..
+            } => {
+                require_positive("skeleton.mass", *mass)?;
+                position.validate("skeleton.position")?;
+                velocity.validate("skeleton.velocity")?;
+            }
+            Skeleton::Hinge {
+                inertia,
+                angle,
+                angular_velocity,
+                damping,
+                ..
+            } => {
+                require_positive("skeleton.inertia", *inertia)?;
+                crate::error::require_non_negative("skeleton.damping", *damping)?;
+                angle.validate("skeleton.angle")?;
+                angular_velocity.validate("skeleton.angular_velocity")?;
+            }
+        }
+        if muscles.is_empty() {
+            return Err(Error::invalid(
+                "muscles",
+                "a predictive problem needs at least one muscle",
+            ));
+        }
+        let mut layout = Vec::with_capacity(muscles.len());
+        let mut state = 2;
+        let mut control = 0;
+        let mut path = 0;
+        for (i, muscle) in muscles.iter().enumerate() {
+            let prefix = format!("muscles[{i}]");
+            muscle.model.validate(&format!("{prefix}.model"))?;
+            muscle
+                .activation
+                .validate(&format!("{prefix}.activation"))?;
+            require_positive(&format!("{prefix}.weight"), muscle.weight)?;
+            let activation_states = muscle.activation.state_count();
+            let elastic = muscle.model.tendon == TendonCompliance::Elastic;
+            layout.push(MuscleLayout {
+                first_activation_state: state,
+                activation_states,
+                tendon_state: elastic.then_some(state + activation_states),
+                excitation: control,
+                tendon_rate: elastic.then_some(control + 1),
+                path: elastic.then_some(path),
+            });
+            state += activation_states + usize::from(elastic);
+            control += 1 + usize::from(elastic);
+            path += usize::from(elastic);
+        }
+        let mut model = Self {
+            skeleton,
+            muscles,
+            tendon_force_rate_bound: 1000.0,
+            layout,
+            pattern: Vec::new(),
+        };
+        model.pattern = model.build_pattern();
+        Ok(model)
+    }
+
+    fn state_count(&self) -> usize {
+        self.layout.last().map_or(2, |l| {
+            l.first_activation_state + l.activation_states + usize::from(l.tendon_state.is_some())
+        })
+    }
+
+    fn build_pattern(&self) -> Vec<JacobianEntry> {
+        let nx = self.state_count();
+        let entry = |row: usize, column: usize| JacobianEntry { row, column };
+        let mut pattern = vec![entry(0, 1), entry(1, 0), entry(1, 1)];
+        for l in &self.layout {
+            // Acceleration depends on the muscle force: activation (rigid) or tendon force.
+            match l.tendon_state {
+                None => pattern.push(entry(1, l.first_activation_state + l.activation_states - 1)),
+                Some(s) => pattern.push(entry(1, s)),
+            }
+            for a in 0..l.activation_states {
+                let row = l.first_activation_state + a;
+                for b in 0..l.activation_states {
+                    pattern.push(entry(row, l.first_activation_state + b));
+                }
+                if a == 0 {
+                    pattern.push(entry(row, nx + l.excitation));
+                }
+            }
+            if let (Some(s), Some(rate), Some(p)) = (l.tendon_state, l.tendon_rate, l.path) {
+                pattern.push(entry(s, nx + rate));
+                let row = nx + p;
+                let activation = l.first_activation_state + l.activation_states - 1;
+                for column in [0, 1, activation, s, nx + rate] {
+                    pattern.push(entry(row, column));
+                }
+            }
+        }
+        pattern
+    }
+
+    fn coordinate_bounds(&self) -> (Bounds, Bounds) {
+        match self.skeleton {
+            Skeleton::Slider {
+                position, velocity, ..
+            } => (position, velocity),
+            Skeleton::Hinge {
+                angle,
+                angular_velocity,
+                ..
+            } => (angle, angular_velocity),
+        }
+    }
+}
+
+impl ContinuousModel for PredictiveModel {
+    fn state_names(&self) -> Vec<String> {
+        let (q, v) = match self.skeleton {
+            Skeleton::Slider { .. } => (
+                "/jointset/slider/position/value",
+                "/jointset/slider/position/speed",
+            ),
+            Skeleton::Hinge { .. } => {
+                ("/jointset/hinge/angle/value", "/jointset/hinge/angle/speed")
+            }
+        };
+        let mut names = vec![q.to_string(), v.to_string()];
+        for (muscle, l) in self.muscles.iter().zip(&self.layout) {
+            let stages = muscle.activation.state_names();
+            for (a, stage) in stages.iter().enumerate() {
+                // The last activation state is the activation q of eq. 3.5.
+                let label = if a + 1 == l.activation_states {
+                    "activation"
+                } else {
+                    stage
+                };
+                names.push(format!("/forceset/{}/{label}", muscle.name));
+            }
+            if l.tendon_state.is_some() {
+                names.push(format!("/forceset/{}/normalized_tendon_force", muscle.name));
+            }
+        }
+        names
+    }
+
+    fn control_names(&self) -> Vec<String> {
+        let mut names = Vec::new();
+        for (muscle, l) in self.muscles.iter().zip(&self.layout) {
+            names.push(format!("/forceset/{}", muscle.name));
+            if l.tendon_rate.is_some() {
+                names.push(format!(
+                    "/forceset/{}/implicitderiv_normalized_tendon_force",
+                    muscle.name
+                ));
+            }
+        }
+        names
+    }
+
+    fn path_count(&self) -> usize {
+        self.layout.iter().filter(|l| l.path.is_some()).count()
+    }
+
+    fn state_info(&self) -> Vec<VariableInfo> {
+        let (q, v) = self.coordinate_bounds();
+        let mut info = vec![q.info(), v.info()];
+        for (muscle, l) in self.muscles.iter().zip(&self.layout) {
+            for a in 0..l.activation_states {
+                let mut i = VariableInfo::bounded(0.0, 1.0);
+                if a + 1 == l.activation_states {
+                    i.initial = muscle.initial_activation;
+                }
+                info.push(i);
+            }
+            if l.tendon_state.is_some() {
+                let mut i = VariableInfo::bounded(0.0, 5.0);
+                i.initial = muscle.initial_tendon_force;
+                info.push(i);
+            }
+        }
+        info
+    }
+
+    fn control_info(&self) -> Vec<VariableInfo> {
+        let mut info = Vec::new();
+        for l in &self.layout {
+            info.push(VariableInfo::bounded(0.0, 1.0));
+            if l.tendon_rate.is_some() {
+                info.push(VariableInfo::bounded(
+                    -self.tendon_force_rate_bound,
+                    self.tendon_force_rate_bound,
+                ));
+            }
+        }
+        info
+    }
+
+    fn control_weights(&self) -> Vec<f64> {
+        let mut weights = Vec::new();
+        for (muscle, l) in self.muscles.iter().zip(&self.layout) {
+            weights.push(muscle.weight);
+            if l.tendon_rate.is_some() {
+                weights.push(0.0);
+            }
+        }
+        weights
+    }
+
+    fn control_scales(&self) -> Vec<f64> {
+        // Tendon-force rates are bounded by ±1000/s but live near O(1–10)/s.
+        let mut scales = Vec::new();
+        for l in &self.layout {
+            scales.push(1.0);
+            if l.tendon_rate.is_some() {
+                scales.push(10.0);
+            }
+        }
+        scales
+    }
+
+    fn jacobian_pattern(&self) -> Vec<JacobianEntry> {
+        self.pattern.clone()
+    }
+
+    fn evaluate(&self, _t: f64, x: &[f64], u: &[f64], out: &mut PointEvaluation) -> Result<()> {
+        let (q, v) = (x[0], x[1]);
+        // Generalised force Q = Σ_i (dl_i/dq)·(−F_i) and its partials, built up per muscle.
+        let (inertia, mut generalized, mut d_q, mut d_v) = match self.skeleton {
+            Skeleton::Slider { mass, gravity, .. } => (mass, mass * gravity, 0.0, 0.0),
+            Skeleton::Hinge {
+                inertia,
+                gravity_moment,
+                damping,
+                ..
+            } => (
+                inertia,
+                -gravity_moment * q.cos() - damping * v,
+                gravity_moment * q.sin(),
+                -damping,
+            ),
+        };
+        let mut jacobian = Vec::with_capacity(self.pattern.len());
+        jacobian.extend([1.0, 0.0, 0.0]); // placeholders for (0,1), (1,0), (1,1)
+        out.dynamics[0] = v;
+        for (muscle, l) in self.muscles.iter().zip(&self.layout) {
+            let (length, slope) = muscle.attachment.length(q);
+            let velocity = slope * v;
+            let states =
+                &x[l.first_activation_state..l.first_activation_state + l.activation_states];
+            // q = h(ψ) for Winters–Stark (eq. 3.6), the state itself otherwise.
+            let activation = muscle.activation.activation(states);
+            let activation_slope = match muscle.activation {
+                ActivationDynamics::WintersStark(ws) => ws.active_state.derivative(states[1]),
+                _ => 1.0,
+            };
+            // The muscle pulls against its own lengthening: Q_i = −(dl/dq)·F_i.
+            match l.tendon_state {
+                None => {
+                    let f = muscle
+                        .model
+                        .rigid_tendon_force(activation, length, velocity)?;
+                    generalized -= slope * f.force;
+                    d_q -= slope * slope * f.d_muscle_tendon_length;
+                    d_v -= slope * slope * f.d_muscle_tendon_velocity;
+                    jacobian.push(-slope * f.d_activation * activation_slope / inertia);
+                }
+                Some(s) => {
+                    let f_max = muscle.model.max_isometric_force;
+                    generalized -= slope * f_max * x[s];
+                    jacobian.push(-slope * f_max / inertia);
+                }
+            }
+            // Activation dynamics and their Jacobian.
+            let excitation = u[l.excitation];
+            let (derivatives, partials) =
+                activation_partials(&muscle.activation, excitation, states);
+            out.dynamics[l.first_activation_state..l.first_activation_state + l.activation_states]
+                .copy_from_slice(&derivatives);
+            for a in 0..l.activation_states {
+                for b in 0..l.activation_states {
+                    jacobian.push(partials[a][b]);
+                }
+                if a == 0 {
+                    jacobian.push(partials[a][l.activation_states]);
+                }
+            }
+            if let (Some(s), Some(rate), Some(p)) = (l.tendon_state, l.tendon_rate, l.path) {
+                out.dynamics[s] = u[rate];
+                jacobian.push(1.0);
+                let e = muscle
+                    .model
+                    .tendon_equilibrium(activation, x[s], u[rate], length, velocity)?;
+                out.path[p] = e.residual;
+                jacobian.extend([
+                    e.d_muscle_tendon_length * slope,
+                    e.d_muscle_tendon_velocity * slope,
+                    e.d_activation * activation_slope,
+                    e.d_tendon_force,
+                    e.d_tendon_force_rate,
+                ]);
+            }
+        }
+        out.dynamics[1] = generalized / inertia;
+        jacobian[1] = d_q / inertia;
+        jacobian[2] = d_v / inertia;
+        out.jacobian.copy_from_slice(&jacobian);
+        Ok(())
+    }
+}
+
+/// Time derivatives of the activation states and their partials: `partials[a][b]` is
+/// ∂ẋ_a/∂x_b, `partials[a][n]` is ∂ẋ_a/∂u. For Winters–Stark the branch (τ_a or τ_d) is the one
+/// the states are on: the exact, piecewise-linear dynamics.
+fn activation_partials(
+    dynamics: &ActivationDynamics,
+    u: f64,
+    states: &[f64],
+) -> (Vec<f64>, Vec<Vec<f64>>) {
+    let n = states.len();
+    let mut derivatives = vec![0.0; n];
+    dynamics.derivatives_into(u, states, &mut derivatives);
+    let mut partials = vec![vec![0.0; n + 1]; n];
+    match dynamics {
+        ActivationDynamics::WintersStark(ws) => {
+            let tau1 = ws.excitation_time_constant;
+            let tau = ws.calcium_time_constant(states[0], states[1]);
+            partials[0][0] = -1.0 / tau1;
+            partials[0][2] = 1.0 / tau1;
+            partials[1][0] = 1.0 / tau;
+            partials[1][1] = -1.0 / tau;
+        }
+        ActivationDynamics::DeGroote2016(dg) => {
+            let (d_e, d_a) = dg.partials(u, states[0]);
+            partials[0][0] = d_a;
+            partials[0][1] = d_e;
+        }
+        ActivationDynamics::FirstOrder(fo) => {
+            partials[0][0] = -1.0 / fo.time_constant;
+            partials[0][1] = 1.0 / fo.time_constant;
+        }
+    }
+    (derivatives, partials)
+}

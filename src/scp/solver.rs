@@ -1,0 +1,636 @@
+//! Sequential convex programming for the transcribed nonlinear problem: an exact-penalty
+//! trust-region method in the manner of SCvx (Mao, Szmuk & Açıkmeşe 2018).
+//!
+//! At the iterate z̄ the equality constraints c(z) = 0 are linearised with their exact
+//! Jacobian, `c(z̄) + J(z̄)(z − z̄) = v`, and the virtual control v is penalised by λ‖v‖₁, which
+//! keeps every subproblem feasible. The subproblem — the exact quadratic effort objective, the
+//! linearised constraints, the variable bounds, and a box trust region |z − z̄| ≤ r (in scaled
+//! variables) — is a QP solved by Clarabel. The step is accepted when the true merit
+//! `φ(z) = J(z) + λ‖c(z)‖₁` falls by at least a tenth of the predicted fall; the trust region
+//! shrinks on poor agreement and grows on good agreement at its boundary.
+//!
+//! It stops on a first-order (KKT) test of the nonlinear problem, evaluated independently of
+//! the subproblem: the constraint violation ‖c(z)‖∞ (scaled) and the stationarity residual
+//! ‖∇J(z) + J(z)ᵀy + bound multipliers‖∞, with the subproblem's multipliers y but the
+//! Jacobian re-evaluated at the new point. A problem with linear constraints passes the test
+//! after its first subproblem.
+
+use clarabel::algebra::CscMatrix;
+use faer::sparse::{Pair, SparseColMat, SymbolicSparseColMat};
+use serde::{Deserialize, Serialize};
+
+use crate::error::{require_positive, Error, Result};
+use crate::scp::conic::{QpData, QpStatus, ReusableQp};
+use crate::scp::model::PointEvaluation;
+use crate::scp::transcription::{ConstraintValues, RowKind, Transcription};
+
+/// Settings of the SCP solver.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct ScpSettings {
+    /// Largest number of subproblems (default 200).
+    pub max_iterations: usize,
+    /// Largest scaled constraint violation at a solution (default 1e-8).
+    pub feasibility_tolerance: f64,
+    /// Largest scaled stationarity residual at a solution (default 1e-8).
+    pub optimality_tolerance: f64,
+    /// Initial trust radius, in units of each variable's range (default 0.5).
+    pub initial_trust_radius: f64,
+    /// Initial penalty weight λ on the virtual controls (default 1e4; raised when needed).
+    pub penalty: f64,
+    /// Print one line per iteration to stderr.
+    pub verbose: bool,
+}
+
+impl Default for ScpSettings {
+    fn default() -> Self {
+        Self {
+            max_iterations: 200,
+            feasibility_tolerance: 1e-8,
+            optimality_tolerance: 1e-8,
+            initial_trust_radius: 0.5,
+            penalty: 1e4,
+            verbose: false,
+        }
+    }
+}
+
+impl ScpSettings {
+    /// Checks every setting, naming fields under `prefix`.
+    pub fn validate(&self, prefix: &str) -> Result<()> {
+        require_positive(
+            &format!("{prefix}.feasibility_tolerance"),
+            self.feasibility_tolerance,
+        )?;
+        require_positive(
+            &format!("{prefix}.optimality_tolerance"),
+            self.optimality_tolerance,
+        )?;
+        require_positive(
+            &format!("{prefix}.initial_trust_radius"),
+            self.initial_trust_radius,
+        )?;
+        require_positive(&format!("{prefix}.penalty"), self.penalty)?;
+        if self.max_iterations == 0 {
+            return Err(Error::invalid(
+                format!("{prefix}.max_iterations"),
+                "must be at least 1",
+            ));
+        }
+        Ok(())
+    }
+}
+
+/// Why the SCP solver stopped.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize)]
+#[serde(rename_all = "kebab-case")]
+pub enum ScpStatus {
+    /// The KKT test passed.
+    Solved,
+    /// A stationary point of the merit function with the constraints violated, at the largest
+    /// penalty: the problem is (locally) infeasible.
+    Infeasible,
+    /// The iteration limit was reached.
+    MaxIterations,
+    /// The trust region collapsed without passing the KKT test.
+    Stalled,
+    /// A subproblem could not be solved.
+    NumericalError,
+}
+
+impl ScpStatus {
+    /// The name used in summaries.
+    pub fn name(self) -> &'static str {
+        match self {
+            Self::Solved => "solved",
+            Self::Infeasible => "infeasible",
+            Self::MaxIterations => "max-iterations",
+            Self::Stalled => "stalled",
+            Self::NumericalError => "numerical-error",
+        }
+    }
+}
+
+/// One SCP iteration, for progress reports and tests.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize)]
+pub struct ScpIteration {
+    /// Merit φ at the iterate after this iteration.
+    pub merit: f64,
+    /// Objective at that iterate.
+    pub objective: f64,
+    /// Scaled constraint violation there.
+    pub infeasibility: f64,
+    /// Scaled stationarity residual there.
+    pub stationarity: f64,
+    /// Trust radius used.
+    pub trust_radius: f64,
+    /// Whether the step was accepted.
+    pub accepted: bool,
+    /// Clarabel iterations of the subproblem.
+    pub qp_iterations: u32,
+}
+
+/// The result of an SCP solve.
+#[derive(Debug, Clone, PartialEq)]
+pub struct ScpResult {
+    /// Why it stopped.
+    pub status: ScpStatus,
+    /// The final iterate (physical units).
+    pub z: Vec<f64>,
+    /// ∫ Σ w u² dt at z.
+    pub objective: f64,
+    /// Scaled constraint violation at z.
+    pub infeasibility: f64,
+    /// Scaled stationarity residual at z.
+    pub kkt_residual: f64,
+    /// Every iteration.
+    pub history: Vec<ScpIteration>,
+}
+
+/// The fixed-pattern subproblem: scaling, pattern and the Clarabel solver.
+struct Subproblem {
+    variable_scale: Vec<f64>,
+    row_scale: Vec<f64>,
+    lower: Vec<f64>,
+    upper: Vec<f64>,
+    free: Vec<usize>,
+    fixed: Vec<usize>,
+    objective_diagonal: Vec<f64>,
+    symbolic: SymbolicSparseColMat<usize>,
+    argsort: faer::sparse::Argsort<usize>,
+    constant_values: Vec<f64>,
+    jacobian_len: usize,
+    zero_rows: usize,
+    rows: usize,
+}
+
+impl Subproblem {
+    fn new(t: &Transcription, objective_scale: f64) -> Result<Self> {
+        let n = t.variable_count();
+        let m = t.constraint_count();
+        let width = t.point_width();
+        let point_scales: Vec<f64> = t
+            .model
+            .state_scales()
+            .into_iter()
+            .chain(t.model.control_scales())
+            .collect();
+        let variable_scale: Vec<f64> = (0..n).map(|i| point_scales[i % width]).collect();
+        let states = t.model.state_names().len();
+        let row_scale: Vec<f64> = (0..m)
+            .map(|r| match t.row_kind(r) {
+                RowKind::Defect(s) => 1.0 / point_scales[s],
+                RowKind::ControlInterpolation(c) => 1.0 / point_scales[states + c],
+                RowKind::Path(_) => 1.0,
+            })
+            .collect();
+        let (lower, upper) = t.variable_bounds();
+        let (fixed, free): (Vec<usize>, Vec<usize>) = (0..n).partition(|&i| lower[i] == upper[i]);
+        let weights = t.quadrature_weights();
+        let control_weights = t.model.control_weights();
+        let mut objective_diagonal = vec![0.0; n];
+        for j in 0..t.point_count() {
+            for (c, w) in control_weights.iter().enumerate() {
+                let i = t.control_index(j, c);
+                objective_diagonal[i] = 2.0 * objective_scale * weights[j] * w;
+            }
+        }
+        // Rows: [linearised constraints (m), fixed values] zero cone; [lower bounds, upper
+        // bounds of free variables, v⁺ ≥ 0, v⁻ ≥ 0] nonnegative cone. Columns: [ζ (n), v⁺, v⁻].
+        let mut pairs: Vec<Pair<usize, usize>> = t
+            .jacobian_pattern()
+            .iter()
+            .map(|&(row, col)| Pair { row, col })
+            .collect();
+        let jacobian_len = pairs.len();
+        let mut constant_values = Vec::new();
+        let mut push = |row: usize, col: usize, value: f64, pairs: &mut Vec<Pair<usize, usize>>| {
+            pairs.push(Pair { row, col });
+            constant_values.push(value);
+        };
+        for r in 0..m {
+            push(r, n + r, -1.0, &mut pairs);
+            push(r, n + m + r, 1.0, &mut pairs);
+        }
+        let mut row = m;
+        for &i in &fixed {
+            push(row, i, 1.0, &mut pairs);
+            row += 1;
+        }
+        let zero_rows = row;
+        for &i in &free {
+            push(row, i, -1.0, &mut pairs);
+            push(row + free.len(), i, 1.0, &mut pairs);
+            row += 1;
+        }
+        row += free.len();
+        for r in 0..2 * m {
+            push(row + r, n + r, -1.0, &mut pairs);
+        }
+        let rows = row + 2 * m;
+        let (symbolic, argsort) =
+            SymbolicSparseColMat::try_new_from_indices(rows, n + 2 * m, &pairs)
+                .map_err(|e| Error::NoSolution(format!("subproblem pattern: {e:?}")))?;
+        Ok(Self {
+            variable_scale,
+            row_scale,
+            lower,
+            upper,
+            free,
+            fixed,
+            objective_diagonal,
+            symbolic,
+            argsort,
+            constant_values,
+            jacobian_len,
+            zero_rows,
+            rows,
+        })
+    }
+
+    /// Nonzeros of A (CSC order) with the Jacobian values of `c`.
+    fn a_values(&self, t: &Transcription, c: &ConstraintValues) -> Result<Vec<f64>> {
+        let mut values = Vec::with_capacity(self.jacobian_len + self.constant_values.len());
+        for (&(row, col), &v) in t.jacobian_pattern().iter().zip(&c.jacobian) {
+            values.push(self.row_scale[row] * v * self.variable_scale[col]);
+        }
+        values.extend_from_slice(&self.constant_values);
+        let matrix = SparseColMat::<usize, f64>::new_from_argsort(
+            self.symbolic.clone(),
+            &self.argsort,
+            &values,
+        )
+        .map_err(|e| Error::NoSolution(format!("subproblem assembly: {e:?}")))?;
+        Ok(matrix.val().to_vec())
+    }
+
+    /// Right-hand side at the scaled iterate ζ̄ with trust radius r.
+    fn b(&self, t: &Transcription, zeta: &[f64], c: &ConstraintValues, radius: f64) -> Vec<f64> {
+        let m = t.constraint_count();
+        let mut b = vec![0.0; self.rows];
+        // J z̄ − c(z̄), scaled.
+        for (&(row, col), &v) in t.jacobian_pattern().iter().zip(&c.jacobian) {
+            b[row] += v * zeta[col] * self.variable_scale[col];
+        }
+        for r in 0..m {
+            b[r] = self.row_scale[r] * (b[r] - c.values[r]);
+        }
+        for (k, &i) in self.fixed.iter().enumerate() {
+            b[m + k] = self.lower[i] / self.variable_scale[i];
+        }
+        let base = self.zero_rows;
+        for (k, &i) in self.free.iter().enumerate() {
+            let s = self.variable_scale[i];
+            b[base + k] = -(self.lower[i] / s).max(zeta[i] - radius);
+            b[base + self.free.len() + k] = (self.upper[i] / s).min(zeta[i] + radius);
+        }
+        b
+    }
+
+    fn csc(&self, values: Vec<f64>) -> CscMatrix<f64> {
+        CscMatrix::new(
+            self.rows,
+            self.symbolic.ncols(),
+            self.symbolic.col_ptr().to_vec(),
+            self.symbolic.row_idx().to_vec(),
+            values,
+        )
+    }
+}
+
+/// Objective ∫ Σ w u² dt (unscaled).
+fn objective(t: &Transcription, z: &[f64]) -> f64 {
+    let weights = t.quadrature_weights();
+    let control_weights = t.model.control_weights();
+    (0..t.point_count())
+        .map(|j| {
+            weights[j]
+                * control_weights
+                    .iter()
+                    .enumerate()
+                    .map(|(c, w)| w * z[t.control_index(j, c)].powi(2))
+                    .sum::<f64>()
+        })
+        .sum()
+}
+
+/// Everything evaluated at one iterate.
+struct Evaluated {
+    z: Vec<f64>,
+    constraints: ConstraintValues,
+    objective: f64,
+    violation_l1: f64,
+    violation_max: f64,
+}
+
+fn evaluate(
+    t: &Transcription,
+    sub: &Subproblem,
+    z: Vec<f64>,
+    points: &mut [PointEvaluation],
+) -> Result<Evaluated> {
+    t.evaluate_points(&z, points)?;
+    let mut constraints = ConstraintValues {
+        values: vec![0.0; t.constraint_count()],
+        jacobian: vec![0.0; t.jacobian_pattern().len()],
+    };
+    t.constraints(&z, points, &mut constraints);
+    let scaled = constraints
+        .values
+        .iter()
+        .zip(&sub.row_scale)
+        .map(|(c, s)| (c * s).abs());
+    let (violation_l1, violation_max) = scaled.fold((0.0, 0.0), |(sum, max): (f64, f64), v| {
+        (sum + v, max.max(v))
+    });
+    if !(violation_l1.is_finite()) {
+        return Err(Error::NonFinite {
+            what: "the collocation constraints".into(),
+            time: f64::NAN,
+        });
+    }
+    Ok(Evaluated {
+        objective: objective(t, &z),
+        z,
+        constraints,
+        violation_l1,
+        violation_max,
+    })
+}
+
+/// Solves the transcribed problem from the initial guess `z0` (physical units).
+pub fn solve(t: &Transcription, z0: Vec<f64>, settings: &ScpSettings) -> Result<ScpResult> {
+    settings.validate("solver")?;
+    let n = t.variable_count();
+    let m = t.constraint_count();
+    let objective_scale = 1.0 / t.duration;
+    let sub = Subproblem::new(t, objective_scale)?;
+    let mut points: Vec<PointEvaluation> = (0..t.point_count())
+        .map(|_| PointEvaluation::for_model(t.model))
+        .collect();
+    // Start inside the bounds.
+    let z0: Vec<f64> = z0
+        .iter()
+        .enumerate()
+        .map(|(i, &v)| v.clamp(sub.lower[i], sub.upper[i]))
+        .collect();
+    let mut current = evaluate(t, &sub, z0, &mut points)?;
+    let mut penalty = settings.penalty;
+    let mut radius = settings.initial_trust_radius;
+
+    let mut p_diagonal: Vec<f64> = sub
+        .objective_diagonal
+        .iter()
+        .zip(&sub.variable_scale)
+        .map(|(d, s)| d * s * s)
+        .collect();
+    p_diagonal.extend(std::iter::repeat_n(0.0, 2 * m));
+    let p = CscMatrix::new(
+        n + 2 * m,
+        n + 2 * m,
+        (0..=n + 2 * m).collect(),
+        (0..n + 2 * m).collect(),
+        p_diagonal.clone(),
+    );
+    let q_for = |penalty: f64| {
+        let mut q = vec![0.0; n];
+        q.extend(std::iter::repeat_n(penalty, 2 * m));
+        q
+    };
+    let scaled = |z: &[f64]| -> Vec<f64> {
+        z.iter()
+            .zip(&sub.variable_scale)
+            .map(|(v, s)| v / s)
+            .collect()
+    };
+    let data = QpData {
+        p,
+        q: q_for(penalty),
+        a: sub.csc(sub.a_values(t, &current.constraints)?),
+        b: sub.b(t, &scaled(&current.z), &current.constraints, radius),
+        zero_rows: sub.zero_rows,
+    };
+    let mut qp = ReusableQp::new(&data, false)?;
+    let mut qp_penalty = penalty;
+    let mut history = Vec::new();
+    let merit =
+        |e: &Evaluated, penalty: f64| objective_scale * e.objective + penalty * e.violation_l1;
+
+    for iteration in 0..settings.max_iterations {
+        if iteration > 0 {
+            qp.update(
+                &sub.a_values(t, &current.constraints)?,
+                &sub.b(t, &scaled(&current.z), &current.constraints, radius),
+            )?;
+        }
+        if qp_penalty != penalty {
+            // The penalty enters q: rebuild the solver (rare).
+            let data = QpData {
+                p: CscMatrix::new(
+                    n + 2 * m,
+                    n + 2 * m,
+                    (0..=n + 2 * m).collect(),
+                    (0..n + 2 * m).collect(),
+                    p_diagonal.clone(),
+                ),
+                q: q_for(penalty),
+                a: sub.csc(sub.a_values(t, &current.constraints)?),
+                b: sub.b(t, &scaled(&current.z), &current.constraints, radius),
+                zero_rows: sub.zero_rows,
+            };
+            qp = ReusableQp::new(&data, false)?;
+            qp_penalty = penalty;
+        }
+        let solution = qp.solve();
+        if !matches!(solution.status, QpStatus::Solved | QpStatus::AlmostSolved) {
+            return Ok(finish(
+                t,
+                &sub,
+                ScpStatus::NumericalError,
+                current,
+                f64::NAN,
+                history,
+            ));
+        }
+        let zeta_new = &solution.x[..n];
+        let virtual_l1: f64 = solution.x[n..].iter().sum();
+        let z_new: Vec<f64> = zeta_new
+            .iter()
+            .zip(&sub.variable_scale)
+            .map(|(v, s)| v * s)
+            .collect();
+        let candidate = match evaluate(t, &sub, z_new, &mut points) {
+            Ok(c) => c,
+            Err(_) => {
+                radius *= 0.25;
+                continue;
+            }
+        };
+        let old_merit = merit(&current, penalty);
+        let predicted =
+            old_merit - (objective_scale * objective(t, &candidate.z) + penalty * virtual_l1);
+        let actual = old_merit - merit(&candidate, penalty);
+        // Below this the predicted and actual reductions are rounding noise: the model is exact
+        // to working precision and the step is taken.
+        let noise = 1e-11 * old_merit.abs().max(f64::MIN_POSITIVE);
+        let ratio = if predicted.abs() <= noise {
+            1.0
+        } else {
+            actual / predicted
+        };
+        let accepted = ratio >= 0.1 || (predicted <= 0.0 && actual >= 0.0);
+        let stationarity = stationarity(
+            t,
+            &sub,
+            &candidate,
+            &solution.z,
+            &p_diagonal,
+            zeta_new,
+            radius,
+        );
+        if settings.verbose {
+            eprintln!(
+                "scp {iteration:3}: J = {:.10e}  |c| = {:.2e}  kkt = {:.2e}  r = {radius:.2e}  ratio = {ratio:.3}  qp it {}",
+                candidate.objective, candidate.violation_max, stationarity, solution.iterations
+            );
+        }
+        // Multipliers larger than the penalty mean the exact penalty is too weak.
+        let largest_multiplier = solution.z[..m].iter().fold(0.0f64, |a, &y| a.max(y.abs()));
+        if largest_multiplier > 0.5 * penalty {
+            penalty = 4.0 * largest_multiplier;
+        }
+        if accepted {
+            let merit_value = merit(&candidate, penalty);
+            history.push(ScpIteration {
+                merit: merit_value,
+                objective: candidate.objective,
+                infeasibility: candidate.violation_max,
+                stationarity,
+                trust_radius: radius,
+                accepted: true,
+                qp_iterations: solution.iterations,
+            });
+            let step = zeta_new
+                .iter()
+                .zip(&scaled(&current.z))
+                .fold(0.0f64, |a, (x, y)| a.max((x - y).abs()));
+            current = candidate;
+            if current.violation_max <= settings.feasibility_tolerance
+                && stationarity <= settings.optimality_tolerance
+            {
+                return Ok(finish(
+                    t,
+                    &sub,
+                    ScpStatus::Solved,
+                    current,
+                    stationarity,
+                    history,
+                ));
+            }
+            if ratio > 0.75 && step > 0.9 * radius {
+                radius = (2.0 * radius).min(10.0);
+            } else if ratio < 0.25 {
+                radius *= 0.5;
+            }
+        } else {
+            history.push(ScpIteration {
+                merit: merit(&current, penalty),
+                objective: current.objective,
+                infeasibility: current.violation_max,
+                stationarity,
+                trust_radius: radius,
+                accepted: false,
+                qp_iterations: solution.iterations,
+            });
+            radius *= 0.25;
+        }
+        if radius < 1e-12 {
+            let status = if current.violation_max > settings.feasibility_tolerance {
+                ScpStatus::Infeasible
+            } else {
+                ScpStatus::Stalled
+            };
+            return Ok(finish(t, &sub, status, current, stationarity, history));
+        }
+    }
+    let last = history.last().map_or(f64::NAN, |h| h.stationarity);
+    Ok(finish(
+        t,
+        &sub,
+        ScpStatus::MaxIterations,
+        current,
+        last,
+        history,
+    ))
+}
+
+/// The scaled stationarity residual of the nonlinear problem at the candidate, with the
+/// subproblem's multipliers: for every free variable not held by the trust region,
+/// `(Pζ)_i + Σ_r J̃_ri(z)·y_r − y_lower,i + y_upper,i`, with J̃ the scaled Jacobian at the
+/// candidate itself.
+fn stationarity(
+    t: &Transcription,
+    sub: &Subproblem,
+    candidate: &Evaluated,
+    duals: &[f64],
+    p_diagonal: &[f64],
+    zeta: &[f64],
+    radius: f64,
+) -> f64 {
+    let n = t.variable_count();
+    let mut gradient: Vec<f64> = (0..n).map(|i| p_diagonal[i] * zeta[i]).collect();
+    for (&(row, col), &v) in t
+        .jacobian_pattern()
+        .iter()
+        .zip(&candidate.constraints.jacobian)
+    {
+        gradient[col] += sub.row_scale[row] * v * sub.variable_scale[col] * duals[row];
+    }
+    let base = sub.zero_rows;
+    let count = sub.free.len();
+    let mut worst = 0.0f64;
+    for (k, &i) in sub.free.iter().enumerate() {
+        let s = sub.variable_scale[i];
+        let (lower_dual, upper_dual) = (duals[base + k], duals[base + count + k]);
+        // A bound row only counts as the variable's own bound where the trust region is not
+        // the tighter limit; a trust-region multiplier is not an NLP multiplier.
+        let lower_is_bound = sub.lower[i] / s >= zeta[i] - radius - 1e-12;
+        let upper_is_bound = sub.upper[i] / s <= zeta[i] + radius + 1e-12;
+        let mut residual = gradient[i];
+        if lower_is_bound {
+            residual -= lower_dual;
+        } else if lower_dual.abs() > 0.0 {
+            residual += lower_dual.abs();
+        }
+        if upper_is_bound {
+            residual += upper_dual;
+        } else if upper_dual.abs() > 0.0 {
+            residual += upper_dual.abs();
+        }
+        worst = worst.max(residual.abs());
+    }
+    worst
+        / (1.0
+            + p_diagonal
+                .iter()
+                .zip(zeta)
+                .fold(0.0f64, |a, (p, z)| a.max((p * z).abs())))
+}
+
+fn finish(
+    _t: &Transcription,
+    _sub: &Subproblem,
+    status: ScpStatus,
+    current: Evaluated,
+    kkt_residual: f64,
+    history: Vec<ScpIteration>,
+) -> ScpResult {
+    ScpResult {
+        status,
+        objective: current.objective,
+        infeasibility: current.violation_max,
+        kkt_residual,
+        z: current.z,
+        history,
+    }
+}

@@ -1,0 +1,409 @@
+//! Direct collocation of a [`ContinuousModel`] as OpenSim Moco transcribes it
+//! (`CasOCTrapezoidal`, `CasOCHermiteSimpson`):
+//!
+//! * trapezoidal: N + 1 mesh points, defects `x_{k+1} − x_k − h/2·(f_k + f_{k+1}) = 0`;
+//! * Hermite–Simpson (separated form): mesh points and interval midpoints (2N + 1 points),
+//!   `x_m − (x_k + x_{k+1})/2 − h/8·(f_k − f_{k+1}) = 0`,
+//!   `x_{k+1} − x_k − h/6·(f_k + 4f_m + f_{k+1}) = 0`, and midpoint controls tied to the mean of
+//!   their neighbours, `u_m = (u_k + u_{k+1})/2` (Moco's default);
+//!
+//! path equalities at every point, midpoints included; the effort integral by the scheme's
+//! quadrature (trapezoid; Simpson with weights h/6, 2h/3, h/6).
+//!
+//! The variables are ordered point by point, `[x_0, u_0, x_1, u_1, …]`. The constraint Jacobian
+//! has a fixed pattern ([`Transcription::jacobian_pattern`]); each evaluation fills the values
+//! in that order.
+
+use serde::{Deserialize, Serialize};
+
+use crate::error::{Error, Result};
+use crate::scp::model::{ContinuousModel, JacobianEntry, PointEvaluation, VariableInfo};
+
+/// The collocation scheme, named as in Moco.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize)]
+#[serde(rename_all = "kebab-case")]
+pub enum CollocationScheme {
+    /// Trapezoidal rule on the mesh points.
+    Trapezoidal,
+    /// Separated Hermite–Simpson with midpoint controls at the mean of their neighbours.
+    #[default]
+    HermiteSimpson,
+}
+
+/// The transcription of a model on a uniform mesh.
+pub struct Transcription<'a> {
+    /// The model.
+    pub model: &'a dyn ContinuousModel,
+    /// The scheme.
+    pub scheme: CollocationScheme,
+    /// Number of mesh intervals N.
+    pub intervals: usize,
+    /// Final time T [s] (the initial time is 0).
+    pub duration: f64,
+    states: usize,
+    controls: usize,
+    paths: usize,
+    model_pattern: Vec<JacobianEntry>,
+    pattern: Vec<(usize, usize)>,
+}
+
+/// Values of the constraints and their Jacobian at one iterate.
+#[derive(Debug, Clone, PartialEq)]
+pub struct ConstraintValues {
+    /// c(z), the equality constraints (defects, control interpolation, path).
+    pub values: Vec<f64>,
+    /// Jacobian values in the order of [`Transcription::jacobian_pattern`].
+    pub jacobian: Vec<f64>,
+}
+
+impl<'a> Transcription<'a> {
+    /// Transcribes `model` with `intervals` mesh intervals over [0, duration].
+    pub fn new(
+        model: &'a dyn ContinuousModel,
+        scheme: CollocationScheme,
+        intervals: usize,
+        duration: f64,
+    ) -> Result<Self> {
+        if intervals == 0 {
+            return Err(Error::invalid("mesh_intervals", "must be at least 1"));
+        }
+        if !(duration.is_finite() && duration > 0.0) {
+            return Err(Error::invalid(
+                "final_time",
+                format!("must be > 0, got {duration}"),
+            ));
+        }
+        let mut transcription = Self {
+            model,
+            scheme,
+            intervals,
+            duration,
+            states: model.state_names().len(),
+            controls: model.control_names().len(),
+            paths: model.path_count(),
+            model_pattern: model.jacobian_pattern(),
+            pattern: Vec::new(),
+        };
+        transcription.pattern = transcription.build_pattern();
+        Ok(transcription)
+    }
+
+    /// Number of collocation points (N + 1 or 2N + 1).
+    pub fn point_count(&self) -> usize {
+        match self.scheme {
+            CollocationScheme::Trapezoidal => self.intervals + 1,
+            CollocationScheme::HermiteSimpson => 2 * self.intervals + 1,
+        }
+    }
+
+    /// Mesh interval h [s].
+    pub fn interval(&self) -> f64 {
+        self.duration / self.intervals as f64
+    }
+
+    /// Times of the collocation points [s].
+    pub fn times(&self) -> Vec<f64> {
+        let count = self.point_count();
+        (0..count)
+            .map(|j| self.duration * j as f64 / (count - 1) as f64)
+            .collect()
+    }
+
+    /// Variables per point (states then controls).
+    pub fn point_width(&self) -> usize {
+        self.states + self.controls
+    }
+
+    /// Total number of variables.
+    pub fn variable_count(&self) -> usize {
+        self.point_count() * self.point_width()
+    }
+
+    /// Index of state `s` at point `j`.
+    pub fn state_index(&self, j: usize, s: usize) -> usize {
+        j * self.point_width() + s
+    }
+
+    /// Index of control `c` at point `j`.
+    pub fn control_index(&self, j: usize, c: usize) -> usize {
+        j * self.point_width() + self.states + c
+    }
+
+    /// Rows per interval: defects (and control interpolation for Hermite–Simpson).
+    fn interval_rows(&self) -> usize {
+        match self.scheme {
+            CollocationScheme::Trapezoidal => self.states,
+            CollocationScheme::HermiteSimpson => 2 * self.states + self.controls,
+        }
+    }
+
+    /// Number of equality constraints.
+    pub fn constraint_count(&self) -> usize {
+        self.intervals * self.interval_rows() + self.point_count() * self.paths
+    }
+
+    /// Row of the first path constraint at point `j`.
+    fn path_row(&self, j: usize) -> usize {
+        self.intervals * self.interval_rows() + j * self.paths
+    }
+
+    /// Whether a constraint row is a dynamics defect of state `s` (for scaling), a control
+    /// interpolation of control `c`, or a path constraint.
+    pub fn row_kind(&self, row: usize) -> RowKind {
+        let defect_rows = self.intervals * self.interval_rows();
+        if row >= defect_rows {
+            return RowKind::Path((row - defect_rows) % self.paths.max(1));
+        }
+        let within = row % self.interval_rows();
+        match self.scheme {
+            CollocationScheme::Trapezoidal => RowKind::Defect(within),
+            CollocationScheme::HermiteSimpson => {
+                if within < 2 * self.states {
+                    RowKind::Defect(within % self.states)
+                } else {
+                    RowKind::ControlInterpolation(within - 2 * self.states)
+                }
+            }
+        }
+    }
+
+    /// The (row, column) of every Jacobian value, in evaluation order (duplicates are summed).
+    pub fn jacobian_pattern(&self) -> &[(usize, usize)] {
+        &self.pattern
+    }
+
+    /// Emits (row, column, value) for every pattern entry in a fixed order; `values` is `None`
+    /// when only the pattern is wanted.
+    fn visit(
+        &self,
+        evaluations: Option<&[PointEvaluation]>,
+        mut emit: impl FnMut(usize, usize, f64),
+    ) {
+        let h = self.interval();
+        let (nx, nu) = (self.states, self.controls);
+        let model_jacobian =
+            |j: usize, index: usize| evaluations.map_or(0.0, |e| e[j].jacobian[index]);
+        // Terms factor·∂f_s/∂(x, u) at point j into `row`.
+        let dynamics_terms =
+            |row: usize,
+             s: usize,
+             j: usize,
+             factor: f64,
+             emit: &mut dyn FnMut(usize, usize, f64)| {
+                for (index, entry) in self.model_pattern.iter().enumerate() {
+                    if entry.row == s {
+                        emit(
+                            row,
+                            j * self.point_width() + entry.column,
+                            factor * model_jacobian(j, index),
+                        );
+                    }
+                }
+            };
+        for k in 0..self.intervals {
+            let base = k * self.interval_rows();
+            match self.scheme {
+                CollocationScheme::Trapezoidal => {
+                    let (a, b) = (k, k + 1);
+                    for s in 0..nx {
+                        let row = base + s;
+                        emit(row, self.state_index(b, s), 1.0);
+                        emit(row, self.state_index(a, s), -1.0);
+                        dynamics_terms(row, s, a, -0.5 * h, &mut emit);
+                        dynamics_terms(row, s, b, -0.5 * h, &mut emit);
+                    }
+                }
+                CollocationScheme::HermiteSimpson => {
+                    let (a, m, b) = (2 * k, 2 * k + 1, 2 * k + 2);
+                    for s in 0..nx {
+                        let row = base + s;
+                        emit(row, self.state_index(m, s), 1.0);
+                        emit(row, self.state_index(a, s), -0.5);
+                        emit(row, self.state_index(b, s), -0.5);
+                        dynamics_terms(row, s, a, -h / 8.0, &mut emit);
+                        dynamics_terms(row, s, b, h / 8.0, &mut emit);
+                        let row = base + nx + s;
+                        emit(row, self.state_index(b, s), 1.0);
+                        emit(row, self.state_index(a, s), -1.0);
+                        dynamics_terms(row, s, a, -h / 6.0, &mut emit);
+                        dynamics_terms(row, s, m, -4.0 * h / 6.0, &mut emit);
+                        dynamics_terms(row, s, b, -h / 6.0, &mut emit);
+                    }
+                    for c in 0..nu {
+                        let row = base + 2 * nx + c;
+                        emit(row, self.control_index(m, c), 1.0);
+                        emit(row, self.control_index(a, c), -0.5);
+                        emit(row, self.control_index(b, c), -0.5);
+                    }
+                }
+            }
+        }
+        for j in 0..self.point_count() {
+            for (index, entry) in self.model_pattern.iter().enumerate() {
+                if entry.row >= nx {
+                    emit(
+                        self.path_row(j) + entry.row - nx,
+                        j * self.point_width() + entry.column,
+                        model_jacobian(j, index),
+                    );
+                }
+            }
+        }
+    }
+
+    fn build_pattern(&self) -> Vec<(usize, usize)> {
+        let mut pattern = Vec::new();
+        self.visit(None, |row, column, _| pattern.push((row, column)));
+        pattern
+    }
+
+    /// Evaluates the model at every point of the iterate `z`.
+    pub fn evaluate_points(&self, z: &[f64], out: &mut [PointEvaluation]) -> Result<()> {
+        let times = self.times();
+        for (j, evaluation) in out.iter_mut().enumerate() {
+            let x = &z[self.state_index(j, 0)..self.state_index(j, 0) + self.states];
+            let u = &z[self.control_index(j, 0)..self.control_index(j, 0) + self.controls];
+            self.model
+                .evaluate(times[j], x, u, evaluation)
+                .map_err(|e| match e {
+                    Error::NoSolution(message) => {
+                        Error::NoSolution(format!("at t = {} s: {message}", times[j]))
+                    }
+                    other => other,
+                })?;
+        }
+        Ok(())
+    }
+
+    /// c(z) and its Jacobian values, from point evaluations at z.
+    pub fn constraints(&self, z: &[f64], points: &[PointEvaluation], out: &mut ConstraintValues) {
+        let h = self.interval();
+        let (nx, nu) = (self.states, self.controls);
+        let x = |j: usize, s: usize| z[self.state_index(j, s)];
+        let u = |j: usize, c: usize| z[self.control_index(j, c)];
+        let f = |j: usize, s: usize| points[j].dynamics[s];
+        for k in 0..self.intervals {
+            let base = k * self.interval_rows();
+            match self.scheme {
+                CollocationScheme::Trapezoidal => {
+                    for s in 0..nx {
+                        out.values[base + s] =
+                            x(k + 1, s) - x(k, s) - 0.5 * h * (f(k, s) + f(k + 1, s));
+                    }
+                }
+                CollocationScheme::HermiteSimpson => {
+                    let (a, m, b) = (2 * k, 2 * k + 1, 2 * k + 2);
+                    for s in 0..nx {
+                        out.values[base + s] =
+                            x(m, s) - 0.5 * (x(a, s) + x(b, s)) - h / 8.0 * (f(a, s) - f(b, s));
+                        out.values[base + nx + s] =
+                            x(b, s) - x(a, s) - h / 6.0 * (f(a, s) + 4.0 * f(m, s) + f(b, s));
+                    }
+                    for c in 0..nu {
+                        out.values[base + 2 * nx + c] = u(m, c) - 0.5 * (u(a, c) + u(b, c));
+                    }
+                }
+            }
+        }
+        for (j, point) in points.iter().enumerate() {
+            let row = self.path_row(j);
+            out.values[row..row + self.paths].copy_from_slice(&point.path);
+        }
+        let mut index = 0;
+        self.visit(Some(points), |_, _, value| {
+            out.jacobian[index] = value;
+            index += 1;
+        });
+    }
+
+    /// Quadrature weight of each point (trapezoid, or Simpson's h/6, 2h/3, h/6 per interval).
+    pub fn quadrature_weights(&self) -> Vec<f64> {
+        let h = self.interval();
+        let mut weights = vec![0.0; self.point_count()];
+        for k in 0..self.intervals {
+            match self.scheme {
+                CollocationScheme::Trapezoidal => {
+                    weights[k] += 0.5 * h;
+                    weights[k + 1] += 0.5 * h;
+                }
+                CollocationScheme::HermiteSimpson => {
+                    weights[2 * k] += h / 6.0;
+                    weights[2 * k + 1] += 4.0 * h / 6.0;
+                    weights[2 * k + 2] += h / 6.0;
+                }
+            }
+        }
+        weights
+    }
+
+    /// Bounds of every variable; boundary values pin the first and last points.
+    pub fn variable_bounds(&self) -> (Vec<f64>, Vec<f64>) {
+        let states = self.model.state_info();
+        let controls = self.model.control_info();
+        let last = self.point_count() - 1;
+        let mut lower = Vec::with_capacity(self.variable_count());
+        let mut upper = Vec::with_capacity(self.variable_count());
+        for j in 0..self.point_count() {
+            for info in states.iter().chain(&controls) {
+                let fixed = match j {
+                    0 => info.initial,
+                    _ if j == last => info.final_value,
+                    _ => None,
+                };
+                let (lo, hi) = fixed.map_or((info.lower, info.upper), |v| (v, v));
+                lower.push(lo);
+                upper.push(hi);
+            }
+        }
+        (lower, upper)
+    }
+
+    /// Moco's default initial guess: the midpoint of each variable's bounds (0 where a bound is
+    /// infinite), with the boundary values at the ends; or, with `interpolate`, a straight line
+    /// between initial and final values where both are given.
+    pub fn initial_guess(&self, interpolate: bool) -> Vec<f64> {
+        let (lower, upper) = self.variable_bounds();
+        let mut z: Vec<f64> = lower
+            .iter()
+            .zip(&upper)
+            .map(|(&lo, &hi)| midpoint(lo, hi))
+            .collect();
+        if interpolate {
+            let infos: Vec<VariableInfo> = self
+                .model
+                .state_info()
+                .into_iter()
+                .chain(self.model.control_info())
+                .collect();
+            let last = (self.point_count() - 1) as f64;
+            for (i, info) in infos.iter().enumerate() {
+                if let (Some(a), Some(b)) = (info.initial, info.final_value) {
+                    for j in 0..self.point_count() {
+                        z[j * self.point_width() + i] = a + (b - a) * j as f64 / last;
+                    }
+                }
+            }
+        }
+        z
+    }
+}
+
+/// What a constraint row is.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum RowKind {
+    /// A dynamics defect of state s.
+    Defect(usize),
+    /// A midpoint-control interpolation of control c.
+    ControlInterpolation(usize),
+    /// Path constraint p.
+    Path(usize),
+}
+
+fn midpoint(lower: f64, upper: f64) -> f64 {
+    match (lower.is_finite(), upper.is_finite()) {
+        (true, true) => 0.5 * (lower + upper),
+        (true, false) => lower,
+        (false, true) => upper,
+        (false, false) => 0.0,
+    }
+}
