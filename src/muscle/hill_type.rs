@@ -476,7 +476,8 @@ impl HillTypeMuscle {
             self.isometric_equilibrium_residual(activation, f, muscle_tendon_length)
                 .unwrap_or(f64::INFINITY)
         };
-        let r_low = residual(min_force);
+        let r_low =
+            self.isometric_equilibrium_residual(activation, min_force, muscle_tendon_length)?;
         if r_low >= 0.0 {
             return Ok(min_force);
         }
