@@ -337,6 +337,12 @@ fn elastic_tendon_settles_where_tendon_force_equals_projected_isometric_fibre_fo
                 "{activation} @ {length} m from {initial}: f̃_T = {settled}, fibre·cos α = {projected} ({steps} steps)"
             );
             let equilibrium = muscle.equilibrium_tendon_force(activation, length).unwrap();
+            eprintln!(
+                "q = {activation}, l_MT = {length:.4} m, start {initial:.2}: f̃_T = {settled:.12} after \
+                 {steps} steps; |Δ|/f vs fibre·cos α {:.1e}, vs equilibrium {:.1e}",
+                (settled - projected).abs() / projected,
+                (settled - equilibrium).abs() / equilibrium
+            );
             assert!(
                 close(settled, equilibrium, 1e-9, 0.0),
                 "settled {settled} vs equilibrium {equilibrium}"
