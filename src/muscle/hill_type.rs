@@ -472,9 +472,11 @@ impl HillTypeMuscle {
         // projection still is positive, then bracket.
         let min_force = self.tendon_curve.min_force().max(0.0);
         let mut high = 1.0;
+        // A tendon force that leaves the fibre no room counts as "too high": a finite positive
+        // stand-in, so that the bisection can move away from it.
         let residual = |f: f64| {
             self.isometric_equilibrium_residual(activation, f, muscle_tendon_length)
-                .unwrap_or(f64::INFINITY)
+                .unwrap_or(f64::MAX)
         };
         let r_low =
             self.isometric_equilibrium_residual(activation, min_force, muscle_tendon_length)?;
