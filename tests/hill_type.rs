@@ -483,3 +483,26 @@ fn validate_rejects_bad_parameters_and_names_them() {
     almost_right_angle.pennation_angle_at_optimal = 1.5;
     assert!(almost_right_angle.validate("muscle").is_ok());
 }
+
+#[test]
+fn equilibrium_is_found_when_a_unit_tendon_force_would_leave_no_room_for_the_fibre() {
+    // A long tendon (l_ts = 0.4 m, stretched by 19.6 mm at F_max) and a short fibre: at
+    // l_MT = l_ts + 15 mm a tendon force of F_max is geometrically impossible, but the (small)
+    // equilibrium force is not.
+    let mut muscle = de_groote_muscle(0.0);
+    muscle.optimal_fiber_length = 0.05;
+    muscle.tendon_slack_length = 0.4;
+    muscle.tendon = TendonCompliance::Elastic;
+    let length = 0.415;
+    assert!(muscle
+        .isometric_equilibrium_residual(1.0, 1.0, length)
+        .is_err());
+    let equilibrium = muscle.equilibrium_tendon_force(1.0, length).unwrap();
+    let residual = muscle
+        .isometric_equilibrium_residual(1.0, equilibrium, length)
+        .unwrap();
+    assert!(
+        equilibrium > 0.0 && residual.abs() < 1e-12,
+        "f̃_T = {equilibrium}, residual {residual}"
+    );
+}
