@@ -409,6 +409,20 @@ proptest! {
     }
 
     #[test]
+    fn active_state_relation_derivative_matches_finite_differences(
+        shape_factor in -3.0f64..-0.05, psi in 0.0f64..1.0,
+    ) {
+        let h = ActiveStateRelation::Exponential { shape_factor };
+        let step = 1e-4;
+        let numeric = (-h.value(psi + 2.0 * step) + 8.0 * h.value(psi + step)
+            - 8.0 * h.value(psi - step)
+            + h.value(psi - 2.0 * step))
+            / (12.0 * step);
+        prop_assert!((h.derivative(psi) - numeric).abs() <= 1e-6 * numeric.abs() + 1e-9);
+        prop_assert!((0.0..=1.0).contains(&h.value(psi)));
+    }
+
+    #[test]
     fn de_groote_partials_match_finite_differences(
         e in 0.0f64..1.0, a in 0.0f64..1.0, tau_a in 0.005f64..0.1, tau_d in 0.005f64..0.2, b in 0.1f64..20.0,
     ) {
