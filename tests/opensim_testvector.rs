@@ -195,7 +195,7 @@ fn every_row_of_the_opensim_test_vector_is_reproduced() {
         let map = parse_parameters(&row.parameters, &previous);
         let (value, tolerance) = evaluate(&row, &map, line);
         let error = (value - row.opensim_output).abs();
-        if !(error <= tolerance) {
+        if error.is_nan() || error > tolerance {
             failures.push(format!(
                 "line {line} {} ({}) x1={} x2={:?}: musco {value:e}, OpenSim {:e}, |Δ| = {error:e} > {tolerance:e}",
                 row.curve, row.parameters, row.x1, row.x2, row.opensim_output
