@@ -7,6 +7,16 @@ use musco::muscle::{
     ActivationDynamics, ActiveStateRelation, DeGrooteActivation, FirstOrderActivation, WintersStark,
 };
 use proptest::prelude::*;
+use proptest::test_runner::RngSeed;
+
+/// Property-test settings with a fixed seed, so every run draws the same cases.
+fn fixed_seed(cases: u32) -> ProptestConfig {
+    ProptestConfig {
+        cases,
+        rng_seed: RngSeed::Fixed(20_261_213),
+        ..ProptestConfig::default()
+    }
+}
 
 /// Time step of the test integrations [s]: 100 steps per 10 ms time constant.
 const DT: f64 = 1e-4;
@@ -367,7 +377,7 @@ fn any_model() -> impl Strategy<Value = ActivationDynamics> {
 }
 
 proptest! {
-    #![proptest_config(ProptestConfig { cases: 64, ..ProptestConfig::default() })]
+    #![proptest_config(fixed_seed(64))]
 
     #[test]
     fn states_stay_in_the_unit_interval(
@@ -389,7 +399,7 @@ proptest! {
 }
 
 proptest! {
-    #![proptest_config(ProptestConfig { cases: 512, ..ProptestConfig::default() })]
+    #![proptest_config(fixed_seed(512))]
 
     #[test]
     fn derivatives_point_into_the_unit_interval_on_its_boundary(

@@ -10,6 +10,16 @@ use musco::muscle::{
 };
 use musco::Error;
 use proptest::prelude::*;
+use proptest::test_runner::RngSeed;
+
+/// Property-test settings with a fixed seed, so every run draws the same cases.
+fn fixed_seed(cases: u32) -> ProptestConfig {
+    ProptestConfig {
+        cases,
+        rng_seed: RngSeed::Fixed(20_261_213),
+        ..ProptestConfig::default()
+    }
+}
 
 fn close(actual: f64, expected: f64, relative: f64, absolute: f64) -> bool {
     (actual - expected).abs() <= relative * expected.abs() + absolute
@@ -60,7 +70,7 @@ fn muscles() -> Vec<HillTypeMuscle> {
 // ---------------------------------------------------------------- rigid tendon
 
 proptest! {
-    #![proptest_config(ProptestConfig { cases: 256, ..ProptestConfig::default() })]
+    #![proptest_config(fixed_seed(256))]
 
     #[test]
     fn rigid_tendon_kinematics_and_forces(
@@ -181,7 +191,7 @@ fn passive_arrangements_agree_without_pennation_and_differ_with_it() {
 // ---------------------------------------------------------------- fibre velocity solve
 
 proptest! {
-    #![proptest_config(ProptestConfig { cases: 512, ..ProptestConfig::default() })]
+    #![proptest_config(fixed_seed(512))]
 
     #[test]
     fn solve_shortening_velocity_round_trips(
