@@ -516,3 +516,185 @@ fn equilibrium_is_found_when_a_unit_tendon_force_would_leave_no_room_for_the_fib
         "f̃_T = {equilibrium}, residual {residual}"
     );
 }
+
+// ---------------------------------------------------------------- exact partials for collocation
+
+/// Fourth-order central difference of `f` at `x` with step `h`.
+fn central_difference(f: impl Fn(f64) -> f64, x: f64, h: f64) -> f64 {
+    (-f(x + 2.0 * h) + 8.0 * f(x + h) - 8.0 * f(x - h) + f(x - 2.0 * h)) / (12.0 * h)
+}
+
+fn assert_partial(label: &str, exact: f64, numeric: f64, scale: f64) {
+    assert!(
+        (exact - numeric).abs() <= 1e-6 * numeric.abs() + 1e-9 * scale,
+        "{label}: exact {exact:e}, finite difference {numeric:e}"
+    );
+}
+
+/// The pennated De Groote muscle and the chapter muscle (Hill's curve has a kink at ν = 0, so
+/// the velocities drawn below keep away from it).
+fn collocation_muscles() -> Vec<HillTypeMuscle> {
+    vec![
+        de_groote_muscle(0.2),
+        chapter_muscle(0.35, PassiveArrangement::ParallelToFiber),
+        chapter_muscle(0.35, PassiveArrangement::AcrossUnit),
+    ]
+}
+
+proptest! {
+    #![proptest_config(fixed_seed(256))]
+
+    #[test]
+    fn rigid_tendon_force_and_its_partials(
+        which in 0usize..3, activation in 0.05f64..1.0, stretch in 0.7f64..1.4,
+        speed in 0.02f64..0.8, lengthening in any::<bool>(),
+    ) {
+        let mut muscle = collocation_muscles()[which].clone();
+        muscle.fiber_damping = 0.01;
+        let scale = muscle.max_contraction_velocity * muscle.optimal_fiber_length;
+        let velocity = if lengthening { speed } else { -speed } * scale;
+        let length = muscle.tendon_slack_length + stretch * muscle.optimal_fiber_length;
+        let exact = muscle.rigid_tendon_force(activation, length, velocity).unwrap();
+        let state = muscle.rigid_tendon_state(activation, length, velocity).unwrap();
+        prop_assume!((state.fiber_length / muscle.optimal_fiber_length - 1.0).abs() > 1e-3);
+        prop_assert!(close(exact.force, state.forces.muscle_tendon_force, 1e-12, 1e-9));
+        let force = |q: f64, l: f64, v: f64| muscle.rigid_tendon_force(q, l, v).unwrap().force;
+        let f_max = muscle.max_isometric_force;
+        assert_partial("∂F/∂q", exact.d_activation,
+            central_difference(|x| force(x, length, velocity), activation, 1e-4), f_max);
+        assert_partial("∂F/∂l_MT", exact.d_muscle_tendon_length,
+            central_difference(|x| force(activation, x, velocity), length, 1e-6), f_max / muscle.optimal_fiber_length);
+        assert_partial("∂F/∂v_MT", exact.d_muscle_tendon_velocity,
+            central_difference(|x| force(activation, length, x), velocity, 1e-4 * speed * scale), f_max / scale);
+    }
+
+    #[test]
+    fn implicit_tendon_residual_vanishes_on_the_explicit_dynamics_and_has_exact_partials(
+        which in 0usize..3, activation in 0.2f64..1.0, fraction in 0.3f64..1.2,
+        extra in 0.0f64..0.02, velocity in -0.3f64..0.3,
+    ) {
+        // Tendon forces near what the fibre can carry, so that the fibre moves at physiological
+        // speeds (far beyond, only damping holds the force, the fibre moves at tens of m/s and
+        // the residual's terms cancel too much for a finite difference).
+        let tendon_force = fraction * activation;
+        let mut muscle = collocation_muscles()[which].clone();
+        muscle.fiber_damping = 0.01;
+        muscle.tendon = TendonCompliance::Elastic;
+        let length = muscle.slack_muscle_tendon_length() + extra;
+        let (rate, state) = muscle.elastic_tendon_derivative(activation, tendon_force, length, velocity).unwrap();
+        // Away from Hill's kink at ν = 0 (the residual's slope jumps there).
+        let nu = -state.fiber_velocity / (muscle.max_contraction_velocity * muscle.optimal_fiber_length);
+        prop_assume!(nu.abs() > 1e-3 && nu.abs() < 2.0);
+        // and away from the exponential PE's slack point
+        prop_assume!((state.fiber_length / muscle.optimal_fiber_length - 1.0).abs() > 1e-2);
+        let exact = muscle.tendon_equilibrium(activation, tendon_force, rate, length, velocity).unwrap();
+        prop_assert!(exact.residual.abs() < 1e-11, "residual {} on the explicit solution", exact.residual);
+        let r = |q: f64, f: f64, rate: f64, l: f64, v: f64| {
+            muscle.tendon_equilibrium(q, f, rate, l, v).unwrap().residual
+        };
+        let rate_step = 1e-4 * rate.abs().max(1.0);
+        assert_partial("∂r/∂q", exact.d_activation,
+            central_difference(|x| r(x, tendon_force, rate, length, velocity), activation, 1e-4), 1.0);
+        assert_partial("∂r/∂f̃_T", exact.d_tendon_force,
+            central_difference(|x| r(activation, x, rate, length, velocity), tendon_force, 1e-4), 1.0);
+        assert_partial("∂r/∂ḟ_T", exact.d_tendon_force_rate,
+            central_difference(|x| r(activation, tendon_force, x, length, velocity), rate, rate_step), 1.0 / rate.abs().max(1.0));
+        assert_partial("∂r/∂l_MT", exact.d_muscle_tendon_length,
+            central_difference(|x| r(activation, tendon_force, rate, x, velocity), length, 1e-4), 1.0 / muscle.optimal_fiber_length);
+        assert_partial("∂r/∂v_MT", exact.d_muscle_tendon_velocity,
+            central_difference(|x| r(activation, tendon_force, rate, length, x), velocity, 1e-4), 1.0);
+    }
+}
+
+// ---------------------------------------------------------------- problem-file keys
+
+#[test]
+fn the_documented_muscle_keys_deserialize() {
+    // Every key of the [muscle] table in docs/model.md, with non-default values.
+    let text = r#"
+        max_isometric_force = 800.0
+        optimal_fiber_length = 0.09
+        tendon_slack_length = 0.3
+        pennation_angle_at_optimal = 0.1
+        max_contraction_velocity = 12.0
+        fiber_damping = 0.02
+        tendon = "elastic"
+        passive_arrangement = "across-unit"
+        [force_length]
+        kind = "gordon-1966"
+        optimal_sarcomere_length_um = 2.1
+        [force_velocity]
+        kind = "hill"
+        shape_factor = 5.0
+        [force_velocity.eccentric]
+        plateau = 1.6
+        slope_factor = 1.5
+        [passive]
+        kind = "exponential"
+        strain_at_one_norm_force = 0.5
+        shape_factor = 5.0
+        [tendon_curve]
+        kind = "exponential"
+        strain_at_one_norm_force = 0.04
+        shape_factor = 2.5
+    "#;
+    let muscle: HillTypeMuscle = toml::from_str(text).unwrap();
+    assert_eq!(muscle.tendon, TendonCompliance::Elastic);
+    assert_eq!(muscle.passive_arrangement, PassiveArrangement::AcrossUnit);
+    assert_eq!(muscle.fiber_damping, 0.02);
+    assert_eq!(
+        muscle.force_velocity,
+        ForceVelocityCurve::Hill(HillForceVelocity {
+            shape_factor: 5.0,
+            eccentric: EccentricBranch {
+                plateau: 1.6,
+                slope_factor: 1.5
+            },
+        })
+    );
+    assert_eq!(
+        muscle.tendon_curve,
+        TendonForceLengthCurve::Exponential(ExponentialTendon {
+            strain_at_one_norm_force: 0.04,
+            shape_factor: 2.5,
+        })
+    );
+    assert!(muscle.validate("muscle").is_ok());
+    // the documented defaults
+    let minimal: HillTypeMuscle = toml::from_str(
+        "max_isometric_force = 800.0\noptimal_fiber_length = 0.09\ntendon_slack_length = 0.3",
+    )
+    .unwrap();
+    assert_eq!(minimal, HillTypeMuscle::new(800.0, 0.09, 0.3));
+    assert_eq!(minimal.max_contraction_velocity, 10.0);
+    assert_eq!(
+        minimal.force_length,
+        ActiveForceLengthCurve::Gaussian(GaussianForceLength { width: 0.45 })
+    );
+    assert_eq!(
+        minimal.tendon_curve,
+        TendonForceLengthCurve::DeGroote2016(DeGrooteTendon {
+            strain_at_one_norm_force: 0.049
+        })
+    );
+    for (kind, curve) in [
+        (
+            "de-groote-2016",
+            ActiveForceLengthCurve::DeGroote2016(DeGrooteForceLength { width_scale: 1.0 }),
+        ),
+        (
+            "gaussian",
+            ActiveForceLengthCurve::Gaussian(GaussianForceLength { width: 0.45 }),
+        ),
+    ] {
+        let text = format!("max_isometric_force = 1.0\noptimal_fiber_length = 1.0\ntendon_slack_length = 1.0\n[force_length]\nkind = \"{kind}\"");
+        let muscle: HillTypeMuscle = toml::from_str(&text).unwrap();
+        assert_eq!(muscle.force_length, curve);
+    }
+    // a misspelt key is an error, not silently ignored
+    let typo = "max_isometric_force = 1.0\noptimal_fiber_length = 1.0\ntendon_slack_length = 1.0\nfibre_damping = 0.1";
+    let message = toml::from_str::<HillTypeMuscle>(typo)
+        .unwrap_err()
+        .to_string();
+    assert!(message.contains("fibre_damping"), "{message}");
+}
