@@ -382,7 +382,10 @@ proptest! {
     #[test]
     fn states_stay_in_the_unit_interval(
         model in any_model(),
-        pieces in prop::collection::vec((prop_oneof![Just(0.0), Just(1.0), 0.0f64..1.0], 1usize..400), 1..12),
+        pieces in prop::collection::vec(
+            (prop_oneof![Just(0.0), Just(1.0), 0.0f64..1.0], 1usize..400),
+            1..12,
+        ),
     ) {
         let mut state = model.steady_state(0.0);
         for (u, steps) in pieces {
@@ -403,7 +406,8 @@ proptest! {
 
     #[test]
     fn derivatives_point_into_the_unit_interval_on_its_boundary(
-        model in any_model(), u in 0.0f64..=1.0, other in 0.0f64..=1.0, which in 0usize..2, at_one in any::<bool>(),
+        model in any_model(), u in 0.0f64..=1.0, other in 0.0f64..=1.0, which in 0usize..2,
+        at_one in any::<bool>(),
     ) {
         let n = model.state_count();
         let mut state = vec![other; n];
@@ -434,9 +438,14 @@ proptest! {
 
     #[test]
     fn de_groote_partials_match_finite_differences(
-        e in 0.0f64..1.0, a in 0.0f64..1.0, tau_a in 0.005f64..0.1, tau_d in 0.005f64..0.2, b in 0.1f64..20.0,
+        e in 0.0f64..1.0, a in 0.0f64..1.0,
+        tau_a in 0.005f64..0.1, tau_d in 0.005f64..0.2, b in 0.1f64..20.0,
     ) {
-        let model = DeGrooteActivation { activation_time_constant: tau_a, deactivation_time_constant: tau_d, smoothing: b };
+        let model = DeGrooteActivation {
+            activation_time_constant: tau_a,
+            deactivation_time_constant: tau_d,
+            smoothing: b,
+        };
         let (d_de, d_da) = model.partials(e, a);
         let h = 1e-4;
         let fd = |f: &dyn Fn(f64) -> f64, x: f64| {
@@ -444,7 +453,10 @@ proptest! {
         };
         let numeric_e = fd(&|x| model.derivative(x, a), e);
         let numeric_a = fd(&|x| model.derivative(e, x), a);
-        prop_assert!((d_de - numeric_e).abs() <= 1e-6 * numeric_e.abs() + 1e-6, "∂/∂e {d_de} vs {numeric_e}");
-        prop_assert!((d_da - numeric_a).abs() <= 1e-6 * numeric_a.abs() + 1e-6, "∂/∂a {d_da} vs {numeric_a}");
+        // rates are O(1/τ) ~ 10–200 1/s: the absolute floor is far below them
+        let tolerance = |numeric: f64| 1e-6 * numeric.abs() + 1e-6;
+        let (error_e, error_a) = ((d_de - numeric_e).abs(), (d_da - numeric_a).abs());
+        prop_assert!(error_e <= tolerance(numeric_e), "∂/∂e {d_de} vs {numeric_e}");
+        prop_assert!(error_a <= tolerance(numeric_a), "∂/∂a {d_da} vs {numeric_a}");
     }
 }

@@ -301,9 +301,10 @@ fn gordon_curve_passes_through_the_published_points() {
         );
     }
     assert_eq!(curve.value(1.0), 1.0);
-    assert_eq!(curve.value(1.0 / s_opt), 0.0); // 1 µm < O
-    assert_eq!(curve.value(4.0 / s_opt), 0.0); // 4 µm > D
-                                               // descending limb: 1/(3.65 − 2.25) per µm, so the force at 3.0 µm is 0.65/1.4
+    // zero below O (1 µm) and beyond D (4 µm)
+    assert_eq!(curve.value(1.0 / s_opt), 0.0);
+    assert_eq!(curve.value(4.0 / s_opt), 0.0);
+    // descending limb: 1/(3.65 − 2.25) per µm, so the force at 3.0 µm is 0.65/1.4
     assert!((curve.value(3.0 / s_opt) - 0.65 / 1.4).abs() < 1e-12);
 }
 
@@ -420,7 +421,8 @@ proptest! {
             eccentric: EccentricBranch { plateau, slope_factor: slope },
         });
         let back = curve.inverse(curve.value(nu));
-        prop_assert!(close(back, nu, 1e-12, 1e-12), "ν = {nu} → g = {} → {back}", curve.value(nu));
+        let g = curve.value(nu);
+        prop_assert!(close(back, nu, 1e-12, 1e-12), "ν = {nu} → g = {g} → {back}");
     }
 
     #[test]
@@ -428,7 +430,8 @@ proptest! {
         let inner = DeGrooteForceVelocity::default();
         let curve = ForceVelocityCurve::DeGroote2016(inner);
         check_derivative("De Groote f_V(ν)", nu, curve.derivative(nu), |x| curve.value(x));
-        check_derivative("De Groote f_V(ṽ)", -nu, inner.derivative_lengthening(-nu), |x| inner.value_lengthening(x));
+        let slope = inner.derivative_lengthening(-nu);
+        check_derivative("De Groote f_V(ṽ)", -nu, slope, |x| inner.value_lengthening(x));
         prop_assert!((curve.inverse(curve.value(nu)) - nu).abs() < 1e-12);
     }
 
@@ -441,12 +444,16 @@ proptest! {
     #[test]
     fn gordon_force_length_matches_finite_differences(s_opt in 2.0f64..2.25, l in 0.4f64..2.0) {
         prop_assume!(away_from_gordon_corners(l, s_opt));
-        let curve = ActiveForceLengthCurve::Gordon1966(GordonForceLength { optimal_sarcomere_length_um: s_opt });
+        let curve = ActiveForceLengthCurve::Gordon1966(GordonForceLength {
+            optimal_sarcomere_length_um: s_opt,
+        });
         check_derivative("Gordon f(l)", l, curve.derivative(l), |x| curve.value(x));
     }
 
     #[test]
-    fn de_groote_force_length_matches_finite_differences(width_scale in 0.8f64..1.6, l in 0.4f64..1.8) {
+    fn de_groote_force_length_matches_finite_differences(
+        width_scale in 0.8f64..1.6, l in 0.4f64..1.8,
+    ) {
         let curve = ActiveForceLengthCurve::DeGroote2016(DeGrooteForceLength { width_scale });
         check_derivative("De Groote f_L(l)", l, curve.derivative(l), |x| curve.value(x));
     }
@@ -455,11 +462,18 @@ proptest! {
     fn passive_curves_match_finite_differences(
         e0 in 0.3f64..1.0, k in 1.0f64..6.0, l in 0.3f64..1.9,
     ) {
-        let exponential = PassiveForceLengthCurve::Exponential(ExponentialPassive { strain_at_one_norm_force: e0, shape_factor: k });
-        if (l - 1.0).abs() > 10.0 * STEP { // slack point: the slope jumps
-            check_derivative("exponential f_P", l, exponential.derivative(l), |x| exponential.value(x));
+        let exponential = PassiveForceLengthCurve::Exponential(ExponentialPassive {
+            strain_at_one_norm_force: e0,
+            shape_factor: k,
+        });
+        // away from the slack point, where the slope jumps
+        if (l - 1.0).abs() > 10.0 * STEP {
+            let slope = exponential.derivative(l);
+            check_derivative("exponential f_P", l, slope, |x| exponential.value(x));
         }
-        let de_groote = PassiveForceLengthCurve::DeGroote2016(DeGrootePassive { strain_at_one_norm_force: e0 });
+        let de_groote = PassiveForceLengthCurve::DeGroote2016(DeGrootePassive {
+            strain_at_one_norm_force: e0,
+        });
         check_derivative("De Groote f_P", l, de_groote.derivative(l), |x| de_groote.value(x));
     }
 
@@ -468,13 +482,19 @@ proptest! {
         e0 in 0.02f64..0.15, k in 1.0f64..5.0, strain_fraction in -0.5f64..1.5,
     ) {
         let l = 1.0 + strain_fraction * e0;
-        let exponential = TendonForceLengthCurve::Exponential(ExponentialTendon { strain_at_one_norm_force: e0, shape_factor: k });
-        let de_groote = TendonForceLengthCurve::DeGroote2016(DeGrooteTendon { strain_at_one_norm_force: e0 });
+        let exponential = TendonForceLengthCurve::Exponential(ExponentialTendon {
+            strain_at_one_norm_force: e0,
+            shape_factor: k,
+        });
+        let de_groote = TendonForceLengthCurve::DeGroote2016(DeGrooteTendon {
+            strain_at_one_norm_force: e0,
+        });
         check_derivative("De Groote f_T", l, de_groote.derivative(l), |x| de_groote.value(x));
         prop_assert!((de_groote.inverse(de_groote.value(l)) - l).abs() < 1e-12);
         if strain_fraction > 0.0 {
             if strain_fraction * e0 > 10.0 * STEP {
-                check_derivative("exponential f_T", l, exponential.derivative(l), |x| exponential.value(x));
+                let slope = exponential.derivative(l);
+                check_derivative("exponential f_T", l, slope, |x| exponential.value(x));
             }
             prop_assert!((exponential.inverse(exponential.value(l)) - l).abs() < 1e-12);
         }

@@ -10,7 +10,7 @@ use musco::muscle::{
 };
 use musco::Error;
 use proptest::prelude::*;
-use proptest::test_runner::RngSeed;
+use proptest::test_runner::{RngSeed, TestCaseError};
 
 /// Property-test settings with a fixed seed, so every run draws the same cases.
 fn fixed_seed(cases: u32) -> ProptestConfig {
@@ -69,57 +69,126 @@ fn muscles() -> Vec<HillTypeMuscle> {
 
 // ---------------------------------------------------------------- rigid tendon
 
+fn check_rigid_tendon_kinematics_and_forces(
+    which: usize,
+    stretch: f64,
+    velocity: f64,
+    activation: f64,
+) -> Result<(), TestCaseError> {
+    let muscle = &muscles()[which];
+    let (l_opt, l_ts) = (muscle.optimal_fiber_length, muscle.tendon_slack_length);
+    let alpha_opt = muscle.pennation_angle_at_optimal;
+    let length = l_ts + stretch * l_opt;
+    let velocity = velocity * muscle.max_contraction_velocity * l_opt;
+    let state = muscle
+        .rigid_tendon_state(activation, length, velocity)
+        .unwrap();
+    let (l_m, alpha) = (state.fiber_length, state.pennation_angle);
+    prop_assert_eq!(state.tendon_length, l_ts);
+    // constant fibre width (planimetric model) and the projection on the line of pull
+    prop_assert!(close(
+        l_m * alpha.sin(),
+        l_opt * alpha_opt.sin(),
+        1e-12,
+        1e-15
+    ));
+    prop_assert!(close(l_m * alpha.cos(), length - l_ts, 1e-12, 0.0));
+    // v_M = v_MT cos α, and it is the rate of the fibre length along the path
+    prop_assert!(close(
+        state.fiber_velocity,
+        velocity * alpha.cos(),
+        1e-12,
+        1e-15
+    ));
+    let h = 1e-6;
+    let ahead = muscle
+        .rigid_tendon_state(activation, length + h * velocity, velocity)
+        .unwrap();
+    let behind = muscle
+        .rigid_tendon_state(activation, length - h * velocity, velocity)
+        .unwrap();
+    let rate = (ahead.fiber_length - behind.fiber_length) / (2.0 * h);
+    prop_assert!(
+        close(state.fiber_velocity, rate, 1e-6, 1e-12),
+        "{} vs {rate}",
+        state.fiber_velocity
+    );
+
+    // forces, recomputed from the curves (eq. 3.5; damping as in De Groote et al. 2016)
+    let f_max = muscle.max_isometric_force;
+    let normalized = l_m / l_opt;
+    let nu = -state.fiber_velocity / (muscle.max_contraction_velocity * l_opt);
+    let forces = state.forces;
+    let active = f_max
+        * activation
+        * muscle.force_length.value(normalized)
+        * muscle.force_velocity.value(nu);
+    prop_assert!(close(forces.active_fiber_force, active, 1e-12, 1e-12));
+    prop_assert!(close(
+        forces.damping_force,
+        -f_max * muscle.fiber_damping * nu,
+        1e-12,
+        1e-12
+    ));
+    let cos = alpha.cos();
+    match muscle.passive_arrangement {
+        PassiveArrangement::ParallelToFiber => {
+            prop_assert!(close(
+                forces.passive_force,
+                f_max * muscle.passive.value(normalized),
+                1e-12,
+                1e-12
+            ));
+            prop_assert!(close(
+                forces.fiber_force,
+                active + forces.damping_force + forces.passive_force,
+                1e-12,
+                1e-12
+            ));
+            prop_assert_eq!(forces.muscle_tendon_force, forces.tendon_force);
+        }
+        PassiveArrangement::AcrossUnit => {
+            let unit = 1.0 + (length - muscle.slack_muscle_tendon_length()) / l_opt;
+            prop_assert!(close(
+                forces.passive_force,
+                f_max * muscle.passive.value(unit),
+                1e-12,
+                1e-12
+            ));
+            prop_assert!(close(
+                forces.fiber_force,
+                active + forces.damping_force,
+                1e-12,
+                1e-12
+            ));
+            // F_mus = F_SE + F_PE (eq. 3.5)
+            prop_assert!(close(
+                forces.muscle_tendon_force,
+                forces.tendon_force + forces.passive_force,
+                1e-12,
+                1e-12
+            ));
+        }
+    }
+    // F_SE = F_fibre·cos α (Zajac 1989), not the chapter's F_CE/cos α
+    prop_assert!(close(
+        forces.tendon_force,
+        forces.fiber_force * cos,
+        1e-12,
+        1e-12
+    ));
+    Ok(())
+}
+
 proptest! {
     #![proptest_config(fixed_seed(256))]
 
     #[test]
     fn rigid_tendon_kinematics_and_forces(
-        which in 0usize..5, stretch in 0.6f64..1.5, velocity in -1.0f64..1.0, activation in 0.0f64..1.0,
+        which in 0usize..5, stretch in 0.6f64..1.5, velocity in -1.0f64..1.0,
+        activation in 0.0f64..1.0,
     ) {
-        let muscle = &muscles()[which];
-        let (l_opt, l_ts) = (muscle.optimal_fiber_length, muscle.tendon_slack_length);
-        let alpha_opt = muscle.pennation_angle_at_optimal;
-        let length = l_ts + stretch * l_opt;
-        let velocity = velocity * muscle.max_contraction_velocity * l_opt;
-        let state = muscle.rigid_tendon_state(activation, length, velocity).unwrap();
-        let (l_m, alpha) = (state.fiber_length, state.pennation_angle);
-        prop_assert_eq!(state.tendon_length, l_ts);
-        // constant fibre width (planimetric model) and the projection on the line of pull
-        prop_assert!(close(l_m * alpha.sin(), l_opt * alpha_opt.sin(), 1e-12, 1e-15));
-        prop_assert!(close(l_m * alpha.cos(), length - l_ts, 1e-12, 0.0));
-        // v_M = v_MT cos α, and it is the rate of the fibre length along the path
-        prop_assert!(close(state.fiber_velocity, velocity * alpha.cos(), 1e-12, 1e-15));
-        let h = 1e-6;
-        let ahead = muscle.rigid_tendon_state(activation, length + h * velocity, velocity).unwrap();
-        let behind = muscle.rigid_tendon_state(activation, length - h * velocity, velocity).unwrap();
-        let rate = (ahead.fiber_length - behind.fiber_length) / (2.0 * h);
-        prop_assert!(close(state.fiber_velocity, rate, 1e-6, 1e-12), "{} vs {rate}", state.fiber_velocity);
-
-        // forces, recomputed from the curves (eq. 3.5; damping as in De Groote et al. 2016)
-        let f_max = muscle.max_isometric_force;
-        let normalized = l_m / l_opt;
-        let nu = -state.fiber_velocity / (muscle.max_contraction_velocity * l_opt);
-        let forces = state.forces;
-        let active = f_max * activation * muscle.force_length.value(normalized) * muscle.force_velocity.value(nu);
-        prop_assert!(close(forces.active_fiber_force, active, 1e-12, 1e-12));
-        prop_assert!(close(forces.damping_force, -f_max * muscle.fiber_damping * nu, 1e-12, 1e-12));
-        let cos = alpha.cos();
-        match muscle.passive_arrangement {
-            PassiveArrangement::ParallelToFiber => {
-                prop_assert!(close(forces.passive_force, f_max * muscle.passive.value(normalized), 1e-12, 1e-12));
-                prop_assert!(close(forces.fiber_force, active + forces.damping_force + forces.passive_force, 1e-12, 1e-12));
-                prop_assert_eq!(forces.muscle_tendon_force, forces.tendon_force);
-            }
-            PassiveArrangement::AcrossUnit => {
-                let unit = 1.0 + (length - muscle.slack_muscle_tendon_length()) / l_opt;
-                prop_assert!(close(forces.passive_force, f_max * muscle.passive.value(unit), 1e-12, 1e-12));
-                prop_assert!(close(forces.fiber_force, active + forces.damping_force, 1e-12, 1e-12));
-                // F_mus = F_SE + F_PE (eq. 3.5)
-                prop_assert!(close(forces.muscle_tendon_force, forces.tendon_force + forces.passive_force, 1e-12, 1e-12));
-            }
-        }
-        // F_SE = F_fibre·cos α (Zajac 1989), not the chapter's F_CE/cos α
-        prop_assert!(close(forces.tendon_force, forces.fiber_force * cos, 1e-12, 1e-12));
+        check_rigid_tendon_kinematics_and_forces(which, stretch, velocity, activation)?;
     }
 }
 
@@ -207,7 +276,9 @@ proptest! {
     }
 
     #[test]
-    fn damping_alone_balances_any_force_at_zero_activation(target in -2.0f64..2.0, damping in 0.001f64..0.5) {
+    fn damping_alone_balances_any_force_at_zero_activation(
+        target in -2.0f64..2.0, damping in 0.001f64..0.5,
+    ) {
         let mut muscle = de_groote_muscle(0.0);
         muscle.fiber_damping = damping;
         let nu = muscle.solve_shortening_velocity(0.0, 1.0, target).unwrap();
@@ -344,12 +415,12 @@ fn elastic_tendon_settles_where_tendon_force_equals_projected_isometric_fibre_fo
                 isometric.fiber_force * geometry.cos_pennation / muscle.max_isometric_force;
             assert!(
                 close(settled, projected, 1e-9, 0.0),
-                "{activation} @ {length} m from {initial}: f̃_T = {settled}, fibre·cos α = {projected} ({steps} steps)"
+                "q = {activation}, l_MT = {length} m, start {initial}: f̃_T = {settled} vs {projected}"
             );
             let equilibrium = muscle.equilibrium_tendon_force(activation, length).unwrap();
             eprintln!(
-                "q = {activation}, l_MT = {length:.4} m, start {initial:.2}: f̃_T = {settled:.12} after \
-                 {steps} steps; |Δ|/f vs fibre·cos α {:.1e}, vs equilibrium {:.1e}",
+                "q = {activation}, l_MT = {length:.4} m, start {initial:.2}: f̃_T = {settled:.12} \
+                 after {steps} steps; |Δ|/f vs fibre·cos α {:.1e}, vs equilibrium {:.1e}",
                 (settled - projected).abs() / projected,
                 (settled - equilibrium).abs() / equilibrium
             );
@@ -541,6 +612,150 @@ fn collocation_muscles() -> Vec<HillTypeMuscle> {
     ]
 }
 
+fn check_rigid_tendon_force_partials(
+    which: usize,
+    activation: f64,
+    stretch: f64,
+    speed: f64,
+    lengthening: bool,
+) -> Result<(), TestCaseError> {
+    let mut muscle = collocation_muscles()[which].clone();
+    muscle.fiber_damping = 0.01;
+    let scale = muscle.max_contraction_velocity * muscle.optimal_fiber_length;
+    let velocity = if lengthening { speed } else { -speed } * scale;
+    let length = muscle.tendon_slack_length + stretch * muscle.optimal_fiber_length;
+    let exact = muscle
+        .rigid_tendon_force(activation, length, velocity)
+        .unwrap();
+    let state = muscle
+        .rigid_tendon_state(activation, length, velocity)
+        .unwrap();
+    prop_assume!((state.fiber_length / muscle.optimal_fiber_length - 1.0).abs() > 1e-3);
+    prop_assert!(close(
+        exact.force,
+        state.forces.muscle_tendon_force,
+        1e-12,
+        1e-9
+    ));
+    let force = |q: f64, l: f64, v: f64| muscle.rigid_tendon_force(q, l, v).unwrap().force;
+    let f_max = muscle.max_isometric_force;
+    assert_partial(
+        "∂F/∂q",
+        exact.d_activation,
+        central_difference(|x| force(x, length, velocity), activation, 1e-4),
+        f_max,
+    );
+    assert_partial(
+        "∂F/∂l_MT",
+        exact.d_muscle_tendon_length,
+        central_difference(|x| force(activation, x, velocity), length, 1e-6),
+        f_max / muscle.optimal_fiber_length,
+    );
+    assert_partial(
+        "∂F/∂v_MT",
+        exact.d_muscle_tendon_velocity,
+        central_difference(
+            |x| force(activation, length, x),
+            velocity,
+            1e-4 * speed * scale,
+        ),
+        f_max / scale,
+    );
+    Ok(())
+}
+
+fn check_implicit_tendon_residual(
+    which: usize,
+    activation: f64,
+    fraction: f64,
+    extra: f64,
+    velocity: f64,
+) -> Result<(), TestCaseError> {
+    // Tendon forces near what the fibre can carry, so that the fibre moves at physiological
+    // speeds (far beyond, only damping holds the force, the fibre moves at tens of m/s and
+    // the residual's terms cancel too much for a finite difference).
+    let tendon_force = fraction * activation;
+    let mut muscle = collocation_muscles()[which].clone();
+    muscle.fiber_damping = 0.01;
+    muscle.tendon = TendonCompliance::Elastic;
+    let length = muscle.slack_muscle_tendon_length() + extra;
+    let (rate, state) = muscle
+        .elastic_tendon_derivative(activation, tendon_force, length, velocity)
+        .unwrap();
+    // Away from Hill's kink at ν = 0 (the residual's slope jumps there).
+    let nu =
+        -state.fiber_velocity / (muscle.max_contraction_velocity * muscle.optimal_fiber_length);
+    prop_assume!(nu.abs() > 1e-3 && nu.abs() < 2.0);
+    // and away from the exponential PE's slack point
+    prop_assume!((state.fiber_length / muscle.optimal_fiber_length - 1.0).abs() > 1e-2);
+    let exact = muscle
+        .tendon_equilibrium(activation, tendon_force, rate, length, velocity)
+        .unwrap();
+    prop_assert!(
+        exact.residual.abs() < 1e-11,
+        "residual {} on the explicit solution",
+        exact.residual
+    );
+    let r = |q: f64, f: f64, rate: f64, l: f64, v: f64| {
+        muscle
+            .tendon_equilibrium(q, f, rate, l, v)
+            .unwrap()
+            .residual
+    };
+    let rate_step = 1e-4 * rate.abs().max(1.0);
+    assert_partial(
+        "∂r/∂q",
+        exact.d_activation,
+        central_difference(
+            |x| r(x, tendon_force, rate, length, velocity),
+            activation,
+            1e-4,
+        ),
+        1.0,
+    );
+    assert_partial(
+        "∂r/∂f̃_T",
+        exact.d_tendon_force,
+        central_difference(
+            |x| r(activation, x, rate, length, velocity),
+            tendon_force,
+            1e-4,
+        ),
+        1.0,
+    );
+    assert_partial(
+        "∂r/∂ḟ_T",
+        exact.d_tendon_force_rate,
+        central_difference(
+            |x| r(activation, tendon_force, x, length, velocity),
+            rate,
+            rate_step,
+        ),
+        1.0 / rate.abs().max(1.0),
+    );
+    assert_partial(
+        "∂r/∂l_MT",
+        exact.d_muscle_tendon_length,
+        central_difference(
+            |x| r(activation, tendon_force, rate, x, velocity),
+            length,
+            1e-4,
+        ),
+        1.0 / muscle.optimal_fiber_length,
+    );
+    assert_partial(
+        "∂r/∂v_MT",
+        exact.d_muscle_tendon_velocity,
+        central_difference(
+            |x| r(activation, tendon_force, rate, length, x),
+            velocity,
+            1e-4,
+        ),
+        1.0,
+    );
+    Ok(())
+}
+
 proptest! {
     #![proptest_config(fixed_seed(256))]
 
@@ -549,23 +764,7 @@ proptest! {
         which in 0usize..3, activation in 0.05f64..1.0, stretch in 0.7f64..1.4,
         speed in 0.02f64..0.8, lengthening in any::<bool>(),
     ) {
-        let mut muscle = collocation_muscles()[which].clone();
-        muscle.fiber_damping = 0.01;
-        let scale = muscle.max_contraction_velocity * muscle.optimal_fiber_length;
-        let velocity = if lengthening { speed } else { -speed } * scale;
-        let length = muscle.tendon_slack_length + stretch * muscle.optimal_fiber_length;
-        let exact = muscle.rigid_tendon_force(activation, length, velocity).unwrap();
-        let state = muscle.rigid_tendon_state(activation, length, velocity).unwrap();
-        prop_assume!((state.fiber_length / muscle.optimal_fiber_length - 1.0).abs() > 1e-3);
-        prop_assert!(close(exact.force, state.forces.muscle_tendon_force, 1e-12, 1e-9));
-        let force = |q: f64, l: f64, v: f64| muscle.rigid_tendon_force(q, l, v).unwrap().force;
-        let f_max = muscle.max_isometric_force;
-        assert_partial("∂F/∂q", exact.d_activation,
-            central_difference(|x| force(x, length, velocity), activation, 1e-4), f_max);
-        assert_partial("∂F/∂l_MT", exact.d_muscle_tendon_length,
-            central_difference(|x| force(activation, x, velocity), length, 1e-6), f_max / muscle.optimal_fiber_length);
-        assert_partial("∂F/∂v_MT", exact.d_muscle_tendon_velocity,
-            central_difference(|x| force(activation, length, x), velocity, 1e-4 * speed * scale), f_max / scale);
+        check_rigid_tendon_force_partials(which, activation, stretch, speed, lengthening)?;
     }
 
     #[test]
@@ -573,40 +772,15 @@ proptest! {
         which in 0usize..3, activation in 0.2f64..1.0, fraction in 0.3f64..1.2,
         extra in 0.0f64..0.02, velocity in -0.3f64..0.3,
     ) {
-        // Tendon forces near what the fibre can carry, so that the fibre moves at physiological
-        // speeds (far beyond, only damping holds the force, the fibre moves at tens of m/s and
-        // the residual's terms cancel too much for a finite difference).
-        let tendon_force = fraction * activation;
-        let mut muscle = collocation_muscles()[which].clone();
-        muscle.fiber_damping = 0.01;
-        muscle.tendon = TendonCompliance::Elastic;
-        let length = muscle.slack_muscle_tendon_length() + extra;
-        let (rate, state) = muscle.elastic_tendon_derivative(activation, tendon_force, length, velocity).unwrap();
-        // Away from Hill's kink at ν = 0 (the residual's slope jumps there).
-        let nu = -state.fiber_velocity / (muscle.max_contraction_velocity * muscle.optimal_fiber_length);
-        prop_assume!(nu.abs() > 1e-3 && nu.abs() < 2.0);
-        // and away from the exponential PE's slack point
-        prop_assume!((state.fiber_length / muscle.optimal_fiber_length - 1.0).abs() > 1e-2);
-        let exact = muscle.tendon_equilibrium(activation, tendon_force, rate, length, velocity).unwrap();
-        prop_assert!(exact.residual.abs() < 1e-11, "residual {} on the explicit solution", exact.residual);
-        let r = |q: f64, f: f64, rate: f64, l: f64, v: f64| {
-            muscle.tendon_equilibrium(q, f, rate, l, v).unwrap().residual
-        };
-        let rate_step = 1e-4 * rate.abs().max(1.0);
-        assert_partial("∂r/∂q", exact.d_activation,
-            central_difference(|x| r(x, tendon_force, rate, length, velocity), activation, 1e-4), 1.0);
-        assert_partial("∂r/∂f̃_T", exact.d_tendon_force,
-            central_difference(|x| r(activation, x, rate, length, velocity), tendon_force, 1e-4), 1.0);
-        assert_partial("∂r/∂ḟ_T", exact.d_tendon_force_rate,
-            central_difference(|x| r(activation, tendon_force, x, length, velocity), rate, rate_step), 1.0 / rate.abs().max(1.0));
-        assert_partial("∂r/∂l_MT", exact.d_muscle_tendon_length,
-            central_difference(|x| r(activation, tendon_force, rate, x, velocity), length, 1e-4), 1.0 / muscle.optimal_fiber_length);
-        assert_partial("∂r/∂v_MT", exact.d_muscle_tendon_velocity,
-            central_difference(|x| r(activation, tendon_force, rate, length, x), velocity, 1e-4), 1.0);
+        check_implicit_tendon_residual(which, activation, fraction, extra, velocity)?;
     }
 }
 
 // ---------------------------------------------------------------- problem-file keys
+
+/// The three keys without defaults.
+const REQUIRED: &str =
+    "max_isometric_force = 1.0\noptimal_fiber_length = 1.0\ntendon_slack_length = 1.0";
 
 #[test]
 fn the_documented_muscle_keys_deserialize() {
@@ -687,13 +861,13 @@ fn the_documented_muscle_keys_deserialize() {
             ActiveForceLengthCurve::Gaussian(GaussianForceLength { width: 0.45 }),
         ),
     ] {
-        let text = format!("max_isometric_force = 1.0\noptimal_fiber_length = 1.0\ntendon_slack_length = 1.0\n[force_length]\nkind = \"{kind}\"");
+        let text = format!("{REQUIRED}\n[force_length]\nkind = \"{kind}\"");
         let muscle: HillTypeMuscle = toml::from_str(&text).unwrap();
         assert_eq!(muscle.force_length, curve);
     }
     // a misspelt key is an error, not silently ignored
-    let typo = "max_isometric_force = 1.0\noptimal_fiber_length = 1.0\ntendon_slack_length = 1.0\nfibre_damping = 0.1";
-    let message = toml::from_str::<HillTypeMuscle>(typo)
+    let typo = format!("{REQUIRED}\nfibre_damping = 0.1");
+    let message = toml::from_str::<HillTypeMuscle>(&typo)
         .unwrap_err()
         .to_string();
     assert!(message.contains("fibre_damping"), "{message}");
