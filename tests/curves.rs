@@ -170,7 +170,23 @@ fn chapter_fibre_presets_are_as_written_and_nearly_linear() {
             (on_grid - closed_form).abs() < 1e-9,
             "{shape:?}: grid {on_grid} vs {closed_form}"
         );
+        // Peak power F·v/(F0·v0) = x*², reached at the same x* = (√(1 + c) − 1)/c: 0.238 for
+        // the fast preset, 0.095 for c = 4 (docs/model.md).
+        let x_star = ((1.0 + shape.c).sqrt() - 1.0) / shape.c;
+        let peak_power = (0..=100_000)
+            .map(|i| {
+                let x = i as f64 / 100_000.0;
+                x * shape.g(x * shape.v0)
+            })
+            .fold(0.0, f64::max);
+        assert!(
+            (peak_power - x_star * x_star).abs() < 1e-9,
+            "{shape:?}: {peak_power}"
+        );
     }
+    let power = |c: f64| (((1.0 + c).sqrt() - 1.0) / c).powi(2);
+    assert!((power(0.1) - 0.2382).abs() < 1e-4 && (power(4.0) - 0.0955).abs() < 1e-4);
+    assert!((power(0.1) / power(4.0) - 2.5).abs() < 0.05);
 }
 
 #[test]
