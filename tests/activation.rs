@@ -460,3 +460,33 @@ proptest! {
         prop_assert!(error_a <= tolerance(numeric_a), "∂/∂a {d_da} vs {numeric_a}");
     }
 }
+
+#[test]
+fn the_calcium_branch_follows_the_sign_of_n_a_minus_psi() {
+    let ws = WintersStark::default();
+    let model = ActivationDynamics::WintersStark(ws);
+    let (tau_a, tau_d) = (ws.activation_time_constant, ws.deactivation_time_constant);
+    // releasing calcium while N_a > ψ, pumping it back otherwise (eq. 3.6)
+    assert_eq!(ws.calcium_time_constant(0.6, 0.2), tau_a);
+    assert_eq!(ws.calcium_time_constant(0.2, 0.6), tau_d);
+    assert_eq!(model.branch(&[0.6, 0.2]), Some(true));
+    assert_eq!(model.branch(&[0.2, 0.6]), Some(false));
+    assert_eq!(model.switching_function(&[0.6, 0.2]), 0.6 - 0.2);
+    // with the branch held, the other time constant is used even across the switch
+    let mut out = [0.0; 2];
+    model.derivatives_on_branch(0.5, &[0.6, 0.2], Some(false), &mut out);
+    assert_eq!(
+        out,
+        [
+            (0.5 - 0.6) / ws.excitation_time_constant,
+            (0.6 - 0.2) / tau_d
+        ]
+    );
+    model.derivatives_into(0.5, &[0.6, 0.2], &mut out);
+    assert_eq!(out[1], (0.6 - 0.2) / tau_a);
+    // no switch when the two time constants are equal, nor for the one-stage models
+    let equal = winters_stark(0.03, 0.02, 0.02);
+    assert_eq!(equal.branch(&[0.6, 0.2]), None);
+    let first_order = ActivationDynamics::FirstOrder(FirstOrderActivation::default());
+    assert_eq!(first_order.branch(&[0.3]), None);
+}
