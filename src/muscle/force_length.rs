@@ -5,8 +5,9 @@ use serde::{Deserialize, Serialize};
 
 use crate::error::{require_positive, Result};
 
-/// A Gaussian-like curve `f(l̃) = exp(−((l̃ − 1)/w)²)` of configurable width w
-/// (the form of Thelen 2003, whose shape parameter γ = 0.45 is `w²`).
+/// A Gaussian-like curve `f(l̃) = exp(−((l̃ − 1)/w)²)` of configurable width w: the form of
+/// Thelen (2003), whose shape parameter γ is `w²` (Thelen's γ = 0.45 is w ≈ 0.671; musco's
+/// default w = 0.45 is the narrower curve of the team's elbow peer problem).
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct GaussianForceLength {

@@ -90,10 +90,19 @@ impl ReusableQp {
         Ok(Self { solver })
     }
 
-    /// Replaces the values of A (same pattern, same order of nonzeros) and b.
-    pub fn update(&mut self, a_values: &[f64], b: &[f64]) -> Result<()> {
+    /// Replaces the values of P (upper triangle, same pattern and order of nonzeros), q, A
+    /// (same pattern) and b.
+    pub fn update(
+        &mut self,
+        p_values: &[f64],
+        q: &[f64],
+        a_values: &[f64],
+        b: &[f64],
+    ) -> Result<()> {
         self.solver
-            .update_A(&a_values.to_vec())
+            .update_P(&p_values.to_vec())
+            .and_then(|_| self.solver.update_q(&q.to_vec()))
+            .and_then(|_| self.solver.update_A(&a_values.to_vec()))
             .and_then(|_| self.solver.update_b(&b.to_vec()))
             .map_err(|e| Error::NoSolution(format!("Clarabel data update: {e}")))
     }

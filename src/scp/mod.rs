@@ -4,6 +4,7 @@
 //! optimum.
 
 pub mod conic;
+pub mod hessian;
 pub mod model;
 pub mod predictive;
 pub mod solver;

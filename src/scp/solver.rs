@@ -21,6 +21,7 @@ use serde::{Deserialize, Serialize};
 
 use crate::error::{require_positive, Error, Result};
 use crate::scp::conic::{QpData, QpStatus, ReusableQp};
+use crate::scp::hessian::{lagrangian_hessian, HessianBlocks};
 use crate::scp::model::PointEvaluation;
 use crate::scp::transcription::{ConstraintValues, RowKind, Transcription};
 
@@ -38,6 +39,9 @@ pub struct ScpSettings {
     pub initial_trust_radius: f64,
     /// Initial penalty weight λ on the virtual controls (default 1e4; raised when needed).
     pub penalty: f64,
+    /// Add the (convexified) curvature of the constraints to the subproblems: an SQP step
+    /// instead of a first-order one (default true).
+    pub second_order: bool,
     /// Print one line per iteration to stderr.
     pub verbose: bool,
 }
@@ -50,6 +54,7 @@ impl Default for ScpSettings {
             optimality_tolerance: 1e-8,
             initial_trust_radius: 0.5,
             penalty: 1e4,
+            second_order: true,
             verbose: false,
         }
     }
@@ -298,6 +303,19 @@ impl Subproblem {
     }
 }
 
+/// ‖ρ∘(c(z̄) + J(z̄)(z − z̄))‖₁: the scaled violation the linearisation at z̄ predicts at z.
+fn linearized_violation(t: &Transcription, sub: &Subproblem, at: &Evaluated, z: &[f64]) -> f64 {
+    let mut linear = at.constraints.values.clone();
+    for (&(row, col), &v) in t.jacobian_pattern().iter().zip(&at.constraints.jacobian) {
+        linear[row] += v * (z[col] - at.z[col]);
+    }
+    linear
+        .iter()
+        .zip(&sub.row_scale)
+        .map(|(c, s)| (c * s).abs())
+        .sum()
+}
+
 /// Objective ∫ Σ w u² dt (unscaled).
 fn objective(t: &Transcription, z: &[f64]) -> f64 {
     let weights = t.quadrature_weights();
@@ -358,6 +376,61 @@ fn evaluate(
     })
 }
 
+/// The upper triangle of P: per point, a dense block (Lagrangian curvature) whose diagonal also
+/// carries the effort objective; no entries for the virtual controls.
+struct ObjectiveMatrix {
+    colptr: Vec<usize>,
+    rowval: Vec<usize>,
+    width: usize,
+}
+
+impl ObjectiveMatrix {
+    fn new(n: usize, width: usize, total_columns: usize) -> Self {
+        let mut colptr = vec![0];
+        let mut rowval = Vec::new();
+        for column in 0..total_columns {
+            if column < n {
+                let start = column - column % width;
+                rowval.extend(start..=column);
+            }
+            colptr.push(rowval.len());
+        }
+        Self {
+            colptr,
+            rowval,
+            width,
+        }
+    }
+
+    /// Values in CSC order: objective diagonal plus the Hessian blocks.
+    fn values(&self, objective_diagonal: &[f64], hessian: &HessianBlocks) -> Vec<f64> {
+        let w = self.width;
+        let mut values = Vec::with_capacity(self.rowval.len());
+        for (column, diagonal) in objective_diagonal.iter().enumerate() {
+            let (j, b) = (column / w, column % w);
+            for a in 0..=b {
+                let mut v = hessian.blocks[j][a * w + b];
+                if a == b {
+                    v += diagonal;
+                }
+                values.push(v);
+            }
+        }
+        values
+    }
+
+    fn csc(&self, values: Vec<f64>) -> CscMatrix<f64> {
+        let columns = self.colptr.len() - 1;
+        CscMatrix::new(
+            columns,
+            columns,
+            self.colptr.clone(),
+            self.rowval.clone(),
+            values,
+        )
+    }
+}
+
 /// Solves the transcribed problem from the initial guess `z0` (physical units).
 pub fn solve(t: &Transcription, z0: Vec<f64>, settings: &ScpSettings) -> Result<ScpResult> {
     settings.validate("solver")?;
@@ -368,7 +441,6 @@ pub fn solve(t: &Transcription, z0: Vec<f64>, settings: &ScpSettings) -> Result<
     let mut points: Vec<PointEvaluation> = (0..t.point_count())
         .map(|_| PointEvaluation::for_model(t.model))
         .collect();
-    // Start inside the bounds.
     let z0: Vec<f64> = z0
         .iter()
         .enumerate()
@@ -377,75 +449,65 @@ pub fn solve(t: &Transcription, z0: Vec<f64>, settings: &ScpSettings) -> Result<
     let mut current = evaluate(t, &sub, z0, &mut points)?;
     let mut penalty = settings.penalty;
     let mut radius = settings.initial_trust_radius;
-
-    let mut p_diagonal: Vec<f64> = sub
-        .objective_diagonal
-        .iter()
-        .zip(&sub.variable_scale)
-        .map(|(d, s)| d * s * s)
-        .collect();
-    p_diagonal.extend(std::iter::repeat_n(0.0, 2 * m));
-    let p = CscMatrix::new(
-        n + 2 * m,
-        n + 2 * m,
-        (0..=n + 2 * m).collect(),
-        (0..n + 2 * m).collect(),
-        p_diagonal.clone(),
-    );
-    let q_for = |penalty: f64| {
-        let mut q = vec![0.0; n];
-        q.extend(std::iter::repeat_n(penalty, 2 * m));
-        q
-    };
     let scaled = |z: &[f64]| -> Vec<f64> {
         z.iter()
             .zip(&sub.variable_scale)
             .map(|(v, s)| v / s)
             .collect()
     };
-    let data = QpData {
-        p,
-        q: q_for(penalty),
-        a: sub.csc(sub.a_values(t, &current.constraints)?),
-        b: sub.b(t, &scaled(&current.z), &current.constraints, radius),
-        zero_rows: sub.zero_rows,
+
+    let objective_diagonal: Vec<f64> = sub
+        .objective_diagonal
+        .iter()
+        .zip(&sub.variable_scale)
+        .map(|(d, s)| d * s * s)
+        .collect();
+    let objective_matrix = ObjectiveMatrix::new(n, t.point_width(), n + 2 * m);
+    let mut hessian = HessianBlocks::zeros(t.point_width(), t.point_count());
+    let q_for = |penalty: f64, hessian: &HessianBlocks, zeta: &[f64]| {
+        let mut q: Vec<f64> = hessian.multiply(zeta).iter().map(|v| -v).collect();
+        q.extend(std::iter::repeat_n(penalty, 2 * m));
+        q
     };
-    let mut qp = ReusableQp::new(&data, false)?;
+    let build = |penalty: f64,
+                 hessian: &HessianBlocks,
+                 current: &Evaluated,
+                 radius: f64|
+     -> Result<ReusableQp> {
+        let zeta = scaled(&current.z);
+        let data = QpData {
+            p: objective_matrix.csc(objective_matrix.values(&objective_diagonal, hessian)),
+            q: q_for(penalty, hessian, &zeta),
+            a: sub.csc(sub.a_values(t, &current.constraints)?),
+            b: sub.b(t, &zeta, &current.constraints, radius),
+            zero_rows: sub.zero_rows,
+        };
+        ReusableQp::new(&data, false)
+    };
+    let mut qp = build(penalty, &hessian, &current, radius)?;
     let mut qp_penalty = penalty;
     let mut history = Vec::new();
     let merit =
         |e: &Evaluated, penalty: f64| objective_scale * e.objective + penalty * e.violation_l1;
 
     for iteration in 0..settings.max_iterations {
-        if iteration > 0 {
-            qp.update(
-                &sub.a_values(t, &current.constraints)?,
-                &sub.b(t, &scaled(&current.z), &current.constraints, radius),
-            )?;
-        }
+        let zeta_bar = scaled(&current.z);
         if qp_penalty != penalty {
-            // The penalty enters q: rebuild the solver (rare).
-            let data = QpData {
-                p: CscMatrix::new(
-                    n + 2 * m,
-                    n + 2 * m,
-                    (0..=n + 2 * m).collect(),
-                    (0..n + 2 * m).collect(),
-                    p_diagonal.clone(),
-                ),
-                q: q_for(penalty),
-                a: sub.csc(sub.a_values(t, &current.constraints)?),
-                b: sub.b(t, &scaled(&current.z), &current.constraints, radius),
-                zero_rows: sub.zero_rows,
-            };
-            qp = ReusableQp::new(&data, false)?;
+            // The penalty changes the subproblem's cost on the virtual controls only; rebuilding
+            // is rare (a penalty raise).
+            qp = build(penalty, &hessian, &current, radius)?;
             qp_penalty = penalty;
+        } else if iteration > 0 {
+            qp.update(
+                &objective_matrix.values(&objective_diagonal, &hessian),
+                &q_for(penalty, &hessian, &zeta_bar),
+                &sub.a_values(t, &current.constraints)?,
+                &sub.b(t, &zeta_bar, &current.constraints, radius),
+            )?;
         }
         let solution = qp.solve();
         if !matches!(solution.status, QpStatus::Solved | QpStatus::AlmostSolved) {
             return Ok(finish(
-                t,
-                &sub,
                 ScpStatus::NumericalError,
                 current,
                 f64::NAN,
@@ -453,12 +515,14 @@ pub fn solve(t: &Transcription, z0: Vec<f64>, settings: &ScpSettings) -> Result<
             ));
         }
         let zeta_new = &solution.x[..n];
-        let virtual_l1: f64 = solution.x[n..].iter().sum();
         let z_new: Vec<f64> = zeta_new
             .iter()
             .zip(&sub.variable_scale)
             .map(|(v, s)| v * s)
             .collect();
+        let linearized_l1 = linearized_violation(t, &sub, &current, &z_new);
+        let step: Vec<f64> = zeta_new.iter().zip(&zeta_bar).map(|(a, b)| a - b).collect();
+        let curvature = hessian.quadratic_form(&step);
         let candidate = match evaluate(t, &sub, z_new, &mut points) {
             Ok(c) => c,
             Err(_) => {
@@ -467,12 +531,12 @@ pub fn solve(t: &Transcription, z0: Vec<f64>, settings: &ScpSettings) -> Result<
             }
         };
         let old_merit = merit(&current, penalty);
-        let predicted =
-            old_merit - (objective_scale * objective(t, &candidate.z) + penalty * virtual_l1);
+        let predicted = old_merit
+            - (objective_scale * candidate.objective + curvature + penalty * linearized_l1);
         let actual = old_merit - merit(&candidate, penalty);
-        // Below this the predicted and actual reductions are rounding noise: the model is exact
-        // to working precision and the step is taken.
-        let noise = 1e-11 * old_merit.abs().max(f64::MIN_POSITIVE);
+        // Below this the predicted and actual reductions are at the level of the subproblem's
+        // tolerances: the model is exact to working precision and the step is taken.
+        let noise = 1e-9 * old_merit.abs().max(f64::MIN_POSITIVE);
         let ratio = if predicted.abs() <= noise {
             1.0
         } else {
@@ -484,7 +548,7 @@ pub fn solve(t: &Transcription, z0: Vec<f64>, settings: &ScpSettings) -> Result<
             &sub,
             &candidate,
             &solution.z,
-            &p_diagonal,
+            &objective_diagonal,
             zeta_new,
             radius,
         );
@@ -499,35 +563,38 @@ pub fn solve(t: &Transcription, z0: Vec<f64>, settings: &ScpSettings) -> Result<
         if largest_multiplier > 0.5 * penalty {
             penalty = 4.0 * largest_multiplier;
         }
+        let step_length = step.iter().fold(0.0f64, |a, d| a.max(d.abs()));
         if accepted {
-            let merit_value = merit(&candidate, penalty);
+            current = candidate;
             history.push(ScpIteration {
-                merit: merit_value,
-                objective: candidate.objective,
-                infeasibility: candidate.violation_max,
+                merit: merit(&current, penalty),
+                objective: current.objective,
+                infeasibility: current.violation_max,
                 stationarity,
                 trust_radius: radius,
                 accepted: true,
                 qp_iterations: solution.iterations,
             });
-            let step = zeta_new
-                .iter()
-                .zip(&scaled(&current.z))
-                .fold(0.0f64, |a, (x, y)| a.max((x - y).abs()));
-            current = candidate;
             if current.violation_max <= settings.feasibility_tolerance
                 && stationarity <= settings.optimality_tolerance
             {
-                return Ok(finish(
-                    t,
-                    &sub,
-                    ScpStatus::Solved,
-                    current,
-                    stationarity,
-                    history,
-                ));
+                return Ok(finish(ScpStatus::Solved, current, stationarity, history));
             }
-            if ratio > 0.75 && step > 0.9 * radius {
+            if settings.second_order {
+                let multipliers: Vec<f64> = solution.z[..m]
+                    .iter()
+                    .zip(&sub.row_scale)
+                    .map(|(y, r)| y * r)
+                    .collect();
+                lagrangian_hessian(
+                    t,
+                    &current.z,
+                    &sub.variable_scale,
+                    &multipliers,
+                    &mut hessian,
+                )?;
+            }
+            if ratio > 0.75 && step_length > 0.9 * radius {
                 radius = (2.0 * radius).min(10.0);
             } else if ratio < 0.25 {
                 radius *= 0.5;
@@ -542,7 +609,7 @@ pub fn solve(t: &Transcription, z0: Vec<f64>, settings: &ScpSettings) -> Result<
                 accepted: false,
                 qp_iterations: solution.iterations,
             });
-            radius *= 0.25;
+            radius = 0.25 * radius.min(step_length);
         }
         if radius < 1e-12 {
             let status = if current.violation_max > settings.feasibility_tolerance {
@@ -550,18 +617,11 @@ pub fn solve(t: &Transcription, z0: Vec<f64>, settings: &ScpSettings) -> Result<
             } else {
                 ScpStatus::Stalled
             };
-            return Ok(finish(t, &sub, status, current, stationarity, history));
+            return Ok(finish(status, current, stationarity, history));
         }
     }
     let last = history.last().map_or(f64::NAN, |h| h.stationarity);
-    Ok(finish(
-        t,
-        &sub,
-        ScpStatus::MaxIterations,
-        current,
-        last,
-        history,
-    ))
+    Ok(finish(ScpStatus::MaxIterations, current, last, history))
 }
 
 /// The scaled stationarity residual of the nonlinear problem at the candidate, with the
@@ -618,8 +678,6 @@ fn stationarity(
 }
 
 fn finish(
-    _t: &Transcription,
-    _sub: &Subproblem,
     status: ScpStatus,
     current: Evaluated,
     kkt_residual: f64,

@@ -44,7 +44,26 @@ pub struct Transcription<'a> {
     controls: usize,
     paths: usize,
     model_pattern: Vec<JacobianEntry>,
+    entries_of_state: Vec<Vec<usize>>,
     pattern: Vec<(usize, usize)>,
+}
+
+/// One term of a defect row.
+#[derive(Debug, Clone, Copy)]
+enum DefectTerm {
+    /// coefficient · z[column].
+    Linear {
+        row: usize,
+        column: usize,
+        coefficient: f64,
+    },
+    /// coefficient · f_state at `point`.
+    Dynamics {
+        row: usize,
+        point: usize,
+        state: usize,
+        coefficient: f64,
+    },
 }
 
 /// Values of the constraints and their Jacobian at one iterate.
@@ -73,15 +92,24 @@ impl<'a> Transcription<'a> {
                 format!("must be > 0, got {duration}"),
             ));
         }
+        let model_pattern = model.jacobian_pattern();
+        let states = model.state_names().len();
+        let mut entries_of_state = vec![Vec::new(); states];
+        for (index, entry) in model_pattern.iter().enumerate() {
+            if entry.row < states {
+                entries_of_state[entry.row].push(index);
+            }
+        }
         let mut transcription = Self {
             model,
             scheme,
             intervals,
             duration,
-            states: model.state_names().len(),
+            states,
             controls: model.control_names().len(),
             paths: model.path_count(),
-            model_pattern: model.jacobian_pattern(),
+            model_pattern,
+            entries_of_state,
             pattern: Vec::new(),
         };
         transcription.pattern = transcription.build_pattern();
@@ -172,34 +200,22 @@ impl<'a> Transcription<'a> {
         &self.pattern
     }
 
-    /// Emits (row, column, value) for every pattern entry in a fixed order; `values` is `None`
-    /// when only the pattern is wanted.
-    fn visit(
-        &self,
-        evaluations: Option<&[PointEvaluation]>,
-        mut emit: impl FnMut(usize, usize, f64),
-    ) {
+    /// Enumerates the terms of the defect and control-interpolation rows: each row is
+    /// `Σ coefficient·z[column] + Σ coefficient·f_state(point)`.
+    fn defect_terms(&self, mut term: impl FnMut(DefectTerm)) {
         let h = self.interval();
         let (nx, nu) = (self.states, self.controls);
-        let model_jacobian =
-            |j: usize, index: usize| evaluations.map_or(0.0, |e| e[j].jacobian[index]);
-        // Terms factor·∂f_s/∂(x, u) at point j into `row`.
-        let dynamics_terms =
-            |row: usize,
-             s: usize,
-             j: usize,
-             factor: f64,
-             emit: &mut dyn FnMut(usize, usize, f64)| {
-                for (index, entry) in self.model_pattern.iter().enumerate() {
-                    if entry.row == s {
-                        emit(
-                            row,
-                            j * self.point_width() + entry.column,
-                            factor * model_jacobian(j, index),
-                        );
-                    }
-                }
-            };
+        let linear = |row, column, coefficient| DefectTerm::Linear {
+            row,
+            column,
+            coefficient,
+        };
+        let dynamics = |row, point, state, coefficient| DefectTerm::Dynamics {
+            row,
+            point,
+            state,
+            coefficient,
+        };
         for k in 0..self.intervals {
             let base = k * self.interval_rows();
             match self.scheme {
@@ -207,37 +223,67 @@ impl<'a> Transcription<'a> {
                     let (a, b) = (k, k + 1);
                     for s in 0..nx {
                         let row = base + s;
-                        emit(row, self.state_index(b, s), 1.0);
-                        emit(row, self.state_index(a, s), -1.0);
-                        dynamics_terms(row, s, a, -0.5 * h, &mut emit);
-                        dynamics_terms(row, s, b, -0.5 * h, &mut emit);
+                        term(linear(row, self.state_index(b, s), 1.0));
+                        term(linear(row, self.state_index(a, s), -1.0));
+                        term(dynamics(row, a, s, -0.5 * h));
+                        term(dynamics(row, b, s, -0.5 * h));
                     }
                 }
                 CollocationScheme::HermiteSimpson => {
                     let (a, m, b) = (2 * k, 2 * k + 1, 2 * k + 2);
                     for s in 0..nx {
                         let row = base + s;
-                        emit(row, self.state_index(m, s), 1.0);
-                        emit(row, self.state_index(a, s), -0.5);
-                        emit(row, self.state_index(b, s), -0.5);
-                        dynamics_terms(row, s, a, -h / 8.0, &mut emit);
-                        dynamics_terms(row, s, b, h / 8.0, &mut emit);
+                        term(linear(row, self.state_index(m, s), 1.0));
+                        term(linear(row, self.state_index(a, s), -0.5));
+                        term(linear(row, self.state_index(b, s), -0.5));
+                        term(dynamics(row, a, s, -h / 8.0));
+                        term(dynamics(row, b, s, h / 8.0));
                         let row = base + nx + s;
-                        emit(row, self.state_index(b, s), 1.0);
-                        emit(row, self.state_index(a, s), -1.0);
-                        dynamics_terms(row, s, a, -h / 6.0, &mut emit);
-                        dynamics_terms(row, s, m, -4.0 * h / 6.0, &mut emit);
-                        dynamics_terms(row, s, b, -h / 6.0, &mut emit);
+                        term(linear(row, self.state_index(b, s), 1.0));
+                        term(linear(row, self.state_index(a, s), -1.0));
+                        term(dynamics(row, a, s, -h / 6.0));
+                        term(dynamics(row, m, s, -4.0 * h / 6.0));
+                        term(dynamics(row, b, s, -h / 6.0));
                     }
                     for c in 0..nu {
                         let row = base + 2 * nx + c;
-                        emit(row, self.control_index(m, c), 1.0);
-                        emit(row, self.control_index(a, c), -0.5);
-                        emit(row, self.control_index(b, c), -0.5);
+                        term(linear(row, self.control_index(m, c), 1.0));
+                        term(linear(row, self.control_index(a, c), -0.5));
+                        term(linear(row, self.control_index(b, c), -0.5));
                     }
                 }
             }
         }
+    }
+
+    /// Emits (row, column, value) for every pattern entry in a fixed order; the values are
+    /// zero when `evaluations` is `None` (only the pattern is wanted).
+    fn visit(
+        &self,
+        evaluations: Option<&[PointEvaluation]>,
+        mut emit: impl FnMut(usize, usize, f64),
+    ) {
+        let nx = self.states;
+        let model_jacobian =
+            |j: usize, index: usize| evaluations.map_or(0.0, |e| e[j].jacobian[index]);
+        self.defect_terms(|term| match term {
+            DefectTerm::Linear {
+                row,
+                column,
+                coefficient,
+            } => emit(row, column, coefficient),
+            DefectTerm::Dynamics {
+                row,
+                point,
+                state,
+                coefficient,
+            } => {
+                for &index in &self.entries_of_state[state] {
+                    let column = point * self.point_width() + self.model_pattern[index].column;
+                    emit(row, column, coefficient * model_jacobian(point, index));
+                }
+            }
+        });
         for j in 0..self.point_count() {
             for (index, entry) in self.model_pattern.iter().enumerate() {
                 if entry.row >= nx {
@@ -255,6 +301,29 @@ impl<'a> Transcription<'a> {
         let mut pattern = Vec::new();
         self.visit(None, |row, column, _| pattern.push((row, column)));
         pattern
+    }
+
+    /// Every occurrence of a dynamics value f_s(point) in the constraints, as
+    /// (row, point, state, coefficient): what the Lagrangian's curvature is made of.
+    pub fn dynamics_occurrences(&self) -> Vec<(usize, usize, usize, f64)> {
+        let mut occurrences = Vec::new();
+        self.defect_terms(|term| {
+            if let DefectTerm::Dynamics {
+                row,
+                point,
+                state,
+                coefficient,
+            } = term
+            {
+                occurrences.push((row, point, state, coefficient));
+            }
+        });
+        occurrences
+    }
+
+    /// Row of path constraint p at point j.
+    pub fn path_constraint_row(&self, j: usize, p: usize) -> usize {
+        self.path_row(j) + p
     }
 
     /// Evaluates the model at every point of the iterate `z`.
@@ -277,34 +346,21 @@ impl<'a> Transcription<'a> {
 
     /// c(z) and its Jacobian values, from point evaluations at z.
     pub fn constraints(&self, z: &[f64], points: &[PointEvaluation], out: &mut ConstraintValues) {
-        let h = self.interval();
-        let (nx, nu) = (self.states, self.controls);
-        let x = |j: usize, s: usize| z[self.state_index(j, s)];
-        let u = |j: usize, c: usize| z[self.control_index(j, c)];
-        let f = |j: usize, s: usize| points[j].dynamics[s];
-        for k in 0..self.intervals {
-            let base = k * self.interval_rows();
-            match self.scheme {
-                CollocationScheme::Trapezoidal => {
-                    for s in 0..nx {
-                        out.values[base + s] =
-                            x(k + 1, s) - x(k, s) - 0.5 * h * (f(k, s) + f(k + 1, s));
-                    }
-                }
-                CollocationScheme::HermiteSimpson => {
-                    let (a, m, b) = (2 * k, 2 * k + 1, 2 * k + 2);
-                    for s in 0..nx {
-                        out.values[base + s] =
-                            x(m, s) - 0.5 * (x(a, s) + x(b, s)) - h / 8.0 * (f(a, s) - f(b, s));
-                        out.values[base + nx + s] =
-                            x(b, s) - x(a, s) - h / 6.0 * (f(a, s) + 4.0 * f(m, s) + f(b, s));
-                    }
-                    for c in 0..nu {
-                        out.values[base + 2 * nx + c] = u(m, c) - 0.5 * (u(a, c) + u(b, c));
-                    }
-                }
-            }
-        }
+        out.values.fill(0.0);
+        let values = &mut out.values;
+        self.defect_terms(|term| match term {
+            DefectTerm::Linear {
+                row,
+                column,
+                coefficient,
+            } => values[row] += coefficient * z[column],
+            DefectTerm::Dynamics {
+                row,
+                point,
+                state,
+                coefficient,
+            } => values[row] += coefficient * points[point].dynamics[state],
+        });
         for (j, point) in points.iter().enumerate() {
             let row = self.path_row(j);
             out.values[row..row + self.paths].copy_from_slice(&point.path);
