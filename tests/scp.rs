@@ -154,3 +154,162 @@ fn hanging_mass_matches_moco() {
         result.objective
     );
 }
+
+fn compliant_hanging_mass() -> PredictiveModel {
+    let mut model = hanging_mass();
+    let muscle = &mut model.muscles[0];
+    muscle.model.tendon = musco::muscle::TendonCompliance::Elastic;
+    muscle.model.tendon_curve =
+        musco::muscle::TendonForceLengthCurve::DeGroote2016(musco::muscle::DeGrooteTendon {
+            strain_at_one_norm_force: 0.10,
+        });
+    muscle.initial_tendon_force = Some(0.5 * 9.81 / 30.0);
+    PredictiveModel::new(model.skeleton, model.muscles).unwrap()
+}
+
+#[test]
+fn compliant_hanging_mass_converges() {
+    let model = compliant_hanging_mass();
+    let t = Transcription::new(&model, CollocationScheme::HermiteSimpson, 50, 0.5).unwrap();
+    let settings = ScpSettings {
+        verbose: true,
+        ..ScpSettings::default()
+    };
+    let result = solve(&t, t.initial_guess(false), &settings).unwrap();
+    eprintln!(
+        "status {:?} J {} iterations {}",
+        result.status,
+        result.objective,
+        result.history.len()
+    );
+    assert_eq!(result.status, ScpStatus::Solved);
+}
+
+/// Central-difference check of a model's Jacobian at (x, u).
+fn check_jacobian(model: &dyn ContinuousModel, x: &[f64], u: &[f64]) {
+    let pattern = model.jacobian_pattern();
+    let mut at = PointEvaluation::for_model(model);
+    model.evaluate(0.1, x, u, &mut at).unwrap();
+    let nx = x.len();
+    let mut dense = vec![vec![0.0; nx + u.len()]; nx + model.path_count()];
+    for (entry, value) in pattern.iter().zip(&at.jacobian) {
+        dense[entry.row][entry.column] += value;
+    }
+    let values = |w: &[f64]| {
+        let mut e = PointEvaluation::for_model(model);
+        model.evaluate(0.1, &w[..nx], &w[nx..], &mut e).unwrap();
+        e.dynamics.into_iter().chain(e.path).collect::<Vec<f64>>()
+    };
+    let w: Vec<f64> = x.iter().chain(u).copied().collect();
+    for column in 0..w.len() {
+        let h = 1e-6 * w[column].abs().max(1e-2);
+        let (mut plus, mut minus) = (w.clone(), w.clone());
+        plus[column] += h;
+        minus[column] -= h;
+        let (fp, fm) = (values(&plus), values(&minus));
+        for row in 0..fp.len() {
+            let fd = (fp[row] - fm[row]) / (2.0 * h);
+            let exact = dense[row][column];
+            let scale = exact.abs().max(fd.abs()).max(1e-3);
+            assert!(
+                (fd - exact).abs() <= 1e-6 * scale,
+                "∂f{row}/∂w{column}: exact {exact}, FD {fd}"
+            );
+        }
+    }
+}
+
+#[test]
+fn predictive_model_jacobians_match_finite_differences() {
+    check_jacobian(&hanging_mass(), &[0.152, -0.3, 0.4], &[0.7]);
+    check_jacobian(
+        &compliant_hanging_mass(),
+        &[0.152, -0.3, 0.4, 0.3],
+        &[0.7, 2.0],
+    );
+    // A hinge with two muscles on constant moment arms, Winters–Stark activation off its
+    // switch, one elastic tendon.
+    let mut flexor = hanging_mass().muscles.remove(0);
+    flexor.name = "flexor".into();
+    flexor.attachment = MuscleAttachment::MomentArm {
+        moment_arm: 0.03,
+        reference_length: 0.16,
+        reference_angle: 0.5,
+    };
+    flexor.activation = ActivationDynamics::WintersStark(musco::muscle::WintersStark::default());
+    let mut extensor = compliant_hanging_mass().muscles.remove(0);
+    extensor.name = "extensor".into();
+    extensor.attachment = MuscleAttachment::MomentArm {
+        moment_arm: -0.025,
+        reference_length: 0.155,
+        reference_angle: 0.5,
+    };
+    let hinge = Skeleton::Hinge {
+        inertia: 0.1,
+        gravity_moment: 2.0,
+        damping: 0.05,
+        angle: Bounds {
+            lower: -1.0,
+            upper: 2.5,
+            initial: None,
+            final_value: None,
+        },
+        angular_velocity: Bounds {
+            lower: -10.0,
+            upper: 10.0,
+            initial: None,
+            final_value: None,
+        },
+    };
+    let model = PredictiveModel::new(hinge, vec![flexor, extensor]).unwrap();
+    // States: θ, θ̇, N_a, ψ (flexor), a, f̃_T (extensor); controls: e_flexor, e_extensor, ḟ_T.
+    check_jacobian(&model, &[0.7, 1.5, 0.6, 0.3, 0.35, 0.25], &[0.8, 0.2, -1.5]);
+    check_jacobian(&model, &[0.7, 1.5, 0.2, 0.3, 0.35, 0.25], &[0.8, 0.2, -1.5]);
+}
+
+#[test]
+fn accepted_steps_decrease_the_merit_and_iterations_stay_bounded() {
+    for model in [hanging_mass(), compliant_hanging_mass()] {
+        let t = Transcription::new(&model, CollocationScheme::HermiteSimpson, 50, 0.5).unwrap();
+        let result = solve(&t, t.initial_guess(false), &ScpSettings::default()).unwrap();
+        assert_eq!(result.status, ScpStatus::Solved);
+        assert!(
+            result.history.len() <= 20,
+            "{} iterations",
+            result.history.len()
+        );
+        let accepted: Vec<f64> = result
+            .history
+            .iter()
+            .filter(|h| h.accepted)
+            .map(|h| h.merit)
+            .collect();
+        for pair in accepted.windows(2) {
+            // Equal to rounding once converged.
+            assert!(pair[1] <= pair[0] * (1.0 + 1e-9), "merit rose: {pair:?}");
+        }
+        assert!(result.infeasibility <= 1e-8 && result.kkt_residual <= 1e-8);
+    }
+}
+
+#[test]
+fn mesh_refinement_shows_the_schemes_orders() {
+    // Richardson estimate of the observed order of the optimal objective:
+    // p = log2((J_N − J_2N)/(J_2N − J_4N)).
+    let model = hanging_mass();
+    for (scheme, band) in [
+        (CollocationScheme::Trapezoidal, 1.6..2.4),
+        (CollocationScheme::HermiteSimpson, 3.3..4.7),
+    ] {
+        let objective = |n: usize| {
+            let t = Transcription::new(&model, scheme, n, 0.5).unwrap();
+            let result = solve(&t, t.initial_guess(false), &ScpSettings::default()).unwrap();
+            assert_eq!(result.status, ScpStatus::Solved, "{scheme:?} N = {n}");
+            result.objective
+        };
+        let (j1, j2, j3) = (objective(40), objective(80), objective(160));
+        let order = ((j1 - j2) / (j2 - j3)).log2();
+        eprintln!("{scheme:?}: J = {j1}, {j2}, {j3}; order {order}");
+        assert!(band.contains(&order), "{scheme:?}: observed order {order}");
+    }
+}

@@ -68,6 +68,12 @@ pub trait ContinuousModel {
     fn control_info(&self) -> Vec<VariableInfo>;
     /// Effort weight w_j of each control in ∫ Σ w_j u_j² dt.
     fn control_weights(&self) -> Vec<f64>;
+    /// Whether each control is a control proper, whose Hermite–Simpson midpoint value is tied to
+    /// the mean of its neighbours (Moco's default), or an auxiliary variable such as a
+    /// tendon-force derivative, which is free at midpoints (as Moco's derivative variables are).
+    fn interpolated_controls(&self) -> Vec<bool> {
+        vec![true; self.control_names().len()]
+    }
     /// The structurally nonzero entries of ∂[f; g]/∂[x; u].
     fn jacobian_pattern(&self) -> Vec<JacobianEntry>;
     /// Evaluates f, g and the Jacobian values at (t, x, u) into `out`.

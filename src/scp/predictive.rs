@@ -408,6 +408,17 @@ impl ContinuousModel for PredictiveModel {
         weights
     }
 
+    fn interpolated_controls(&self) -> Vec<bool> {
+        let mut tied = Vec::new();
+        for l in &self.layout {
+            tied.push(true);
+            if l.tendon_rate.is_some() {
+                tied.push(false);
+            }
+        }
+        tied
+    }
+
     fn control_scales(&self) -> Vec<f64> {
         // Tendon-force rates are bounded by ±1000/s but live near O(1–10)/s.
         let mut scales = Vec::new();

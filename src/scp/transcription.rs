@@ -45,6 +45,7 @@ pub struct Transcription<'a> {
     paths: usize,
     model_pattern: Vec<JacobianEntry>,
     entries_of_state: Vec<Vec<usize>>,
+    interpolated: Vec<usize>,
     pattern: Vec<(usize, usize)>,
 }
 
@@ -110,6 +111,12 @@ impl<'a> Transcription<'a> {
             paths: model.path_count(),
             model_pattern,
             entries_of_state,
+            interpolated: model
+                .interpolated_controls()
+                .iter()
+                .enumerate()
+                .filter_map(|(c, &tied)| tied.then_some(c))
+                .collect(),
             pattern: Vec::new(),
         };
         transcription.pattern = transcription.build_pattern();
@@ -161,7 +168,7 @@ impl<'a> Transcription<'a> {
     fn interval_rows(&self) -> usize {
         match self.scheme {
             CollocationScheme::Trapezoidal => self.states,
-            CollocationScheme::HermiteSimpson => 2 * self.states + self.controls,
+            CollocationScheme::HermiteSimpson => 2 * self.states + self.interpolated.len(),
         }
     }
 
@@ -189,7 +196,7 @@ impl<'a> Transcription<'a> {
                 if within < 2 * self.states {
                     RowKind::Defect(within % self.states)
                 } else {
-                    RowKind::ControlInterpolation(within - 2 * self.states)
+                    RowKind::ControlInterpolation(self.interpolated[within - 2 * self.states])
                 }
             }
         }
@@ -204,7 +211,7 @@ impl<'a> Transcription<'a> {
     /// `Σ coefficient·z[column] + Σ coefficient·f_state(point)`.
     fn defect_terms(&self, mut term: impl FnMut(DefectTerm)) {
         let h = self.interval();
-        let (nx, nu) = (self.states, self.controls);
+        let nx = self.states;
         let linear = |row, column, coefficient| DefectTerm::Linear {
             row,
             column,
@@ -245,8 +252,8 @@ impl<'a> Transcription<'a> {
                         term(dynamics(row, m, s, -4.0 * h / 6.0));
                         term(dynamics(row, b, s, -h / 6.0));
                     }
-                    for c in 0..nu {
-                        let row = base + 2 * nx + c;
+                    for (i, &c) in self.interpolated.iter().enumerate() {
+                        let row = base + 2 * nx + i;
                         term(linear(row, self.control_index(m, c), 1.0));
                         term(linear(row, self.control_index(a, c), -0.5));
                         term(linear(row, self.control_index(b, c), -0.5));
