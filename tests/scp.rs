@@ -313,3 +313,29 @@ fn mesh_refinement_shows_the_schemes_orders() {
         assert!(band.contains(&order), "{scheme:?}: observed order {order}");
     }
 }
+
+#[test]
+fn bundled_problem_files_solve() {
+    let dir = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("problems");
+    let rigid =
+        musco::scp::problem::PredictiveProblem::load(&dir.join("hanging-mass.toml")).unwrap();
+    let solution = rigid.solve().unwrap();
+    assert_eq!(solution.status, ScpStatus::Solved);
+    assert!((solution.objective - 0.0161243963).abs() < 1e-6 * 0.0161243963);
+    // The file and the hand-built model are the same problem.
+    let model = hanging_mass();
+    let t = Transcription::new(&model, CollocationScheme::HermiteSimpson, 50, 0.5).unwrap();
+    let direct = solve(&t, t.initial_guess(false), &ScpSettings::default()).unwrap();
+    assert_eq!(direct.objective, solution.objective);
+    let compliant =
+        musco::scp::problem::PredictiveProblem::load(&dir.join("hanging-mass-compliant.toml"))
+            .unwrap();
+    let solution = compliant.solve().unwrap();
+    assert_eq!(solution.status, ScpStatus::Solved);
+    let tendon_force = solution
+        .state_names
+        .iter()
+        .position(|n| n.ends_with("normalized_tendon_force"))
+        .unwrap();
+    assert!((solution.states[0][tendon_force] - 0.1635).abs() < 1e-12);
+}

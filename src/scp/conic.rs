@@ -107,6 +107,20 @@ impl ReusableQp {
             .map_err(|e| Error::NoSolution(format!("Clarabel data update: {e}")))
     }
 
+    /// Sets Clarabel's feasibility and gap tolerances for the next solves.
+    pub fn set_tolerance(&mut self, tolerance: f64) -> Result<()> {
+        let mut settings = self.solver.settings().clone();
+        if settings.tol_feas == tolerance {
+            return Ok(());
+        }
+        settings.tol_feas = tolerance;
+        settings.tol_gap_abs = tolerance;
+        settings.tol_gap_rel = tolerance;
+        self.solver
+            .update_settings(settings)
+            .map_err(|e| Error::NoSolution(format!("Clarabel settings: {e}")))
+    }
+
     /// Solves the current subproblem.
     pub fn solve(&mut self) -> QpSolution {
         self.solver.solve();

@@ -7,6 +7,7 @@ pub mod conic;
 pub mod hessian;
 pub mod model;
 pub mod predictive;
+pub mod problem;
 pub mod solver;
 pub mod transcription;
 

@@ -20,7 +20,7 @@ use faer::sparse::{Pair, SparseColMat, SymbolicSparseColMat};
 use serde::{Deserialize, Serialize};
 
 use crate::error::{require_positive, Error, Result};
-use crate::scp::conic::{QpData, QpStatus, ReusableQp};
+use crate::scp::conic::{QpData, QpSolution, QpStatus, ReusableQp};
 use crate::scp::hessian::{lagrangian_hessian, HessianBlocks};
 use crate::scp::model::PointEvaluation;
 use crate::scp::transcription::{ConstraintValues, RowKind, Transcription};
@@ -37,7 +37,8 @@ pub struct ScpSettings {
     pub optimality_tolerance: f64,
     /// Initial trust radius, in units of each variable's range (default 0.5).
     pub initial_trust_radius: f64,
-    /// Initial penalty weight λ on the virtual controls (default 1e4; raised when needed).
+    /// Initial penalty weight λ of the merit function and the virtual controls (default 1; raised
+    /// to four times the largest multiplier whenever a multiplier exceeds λ/2).
     pub penalty: f64,
     /// Add the (convexified) curvature of the constraints to the subproblems: an SQP step
     /// instead of a first-order one (default true).
@@ -53,7 +54,7 @@ impl Default for ScpSettings {
             feasibility_tolerance: 1e-8,
             optimality_tolerance: 1e-8,
             initial_trust_radius: 0.5,
-            penalty: 1e4,
+            penalty: 1.0,
             second_order: true,
             verbose: false,
         }
@@ -167,10 +168,12 @@ struct Subproblem {
     jacobian_len: usize,
     zero_rows: usize,
     rows: usize,
+    /// Number of virtual-control columns (2m for the elastic subproblem, 0 for the hard one).
+    virtual_count: usize,
 }
 
 impl Subproblem {
-    fn new(t: &Transcription, objective_scale: f64) -> Result<Self> {
+    fn new(t: &Transcription, objective_scale: f64, elastic: bool) -> Result<Self> {
         let n = t.variable_count();
         let m = t.constraint_count();
         let width = t.point_width();
@@ -201,7 +204,9 @@ impl Subproblem {
             }
         }
         // Rows: [linearised constraints (m), fixed values] zero cone; [lower bounds, upper
-        // bounds of free variables, v⁺ ≥ 0, v⁻ ≥ 0] nonnegative cone. Columns: [ζ (n), v⁺, v⁻].
+        // bounds of free variables, (v⁺ ≥ 0, v⁻ ≥ 0)] nonnegative cone. Columns: [ζ (n),
+        // (v⁺, v⁻)]; the virtual controls v exist only in the elastic subproblem.
+        let virtual_count = if elastic { 2 * m } else { 0 };
         let mut pairs: Vec<Pair<usize, usize>> = t
             .jacobian_pattern()
             .iter()
@@ -213,9 +218,11 @@ impl Subproblem {
             pairs.push(Pair { row, col });
             constant_values.push(value);
         };
-        for r in 0..m {
-            push(r, n + r, -1.0, &mut pairs);
-            push(r, n + m + r, 1.0, &mut pairs);
+        if elastic {
+            for r in 0..m {
+                push(r, n + r, -1.0, &mut pairs);
+                push(r, n + m + r, 1.0, &mut pairs);
+            }
         }
         let mut row = m;
         for &i in &fixed {
@@ -229,12 +236,12 @@ impl Subproblem {
             row += 1;
         }
         row += free.len();
-        for r in 0..2 * m {
+        for r in 0..virtual_count {
             push(row + r, n + r, -1.0, &mut pairs);
         }
-        let rows = row + 2 * m;
+        let rows = row + virtual_count;
         let (symbolic, argsort) =
-            SymbolicSparseColMat::try_new_from_indices(rows, n + 2 * m, &pairs)
+            SymbolicSparseColMat::try_new_from_indices(rows, n + virtual_count, &pairs)
                 .map_err(|e| Error::NoSolution(format!("subproblem pattern: {e:?}")))?;
         Ok(Self {
             variable_scale,
@@ -250,6 +257,7 @@ impl Subproblem {
             jacobian_len,
             zero_rows,
             rows,
+            virtual_count,
         })
     }
 
@@ -431,13 +439,99 @@ impl ObjectiveMatrix {
     }
 }
 
+/// One form of the subproblem with its solver, built on first use and updated afterwards.
+struct SubproblemSolver {
+    form: Subproblem,
+    objective_matrix: ObjectiveMatrix,
+    solver: Option<ReusableQp>,
+    penalty: f64,
+}
+
+/// What the subproblem is built from at one iteration.
+struct SubproblemInputs<'a> {
+    objective_diagonal: &'a [f64],
+    hessian: &'a HessianBlocks,
+    current: &'a Evaluated,
+    zeta_bar: &'a [f64],
+    radius: f64,
+    penalty: f64,
+    /// Clarabel's tolerance: loose far from the solution, tight near it.
+    tolerance: f64,
+}
+
+impl SubproblemSolver {
+    fn new(t: &Transcription, objective_scale: f64, elastic: bool) -> Result<Self> {
+        let form = Subproblem::new(t, objective_scale, elastic)?;
+        let columns = t.variable_count() + form.virtual_count;
+        Ok(Self {
+            objective_matrix: ObjectiveMatrix::new(t.variable_count(), t.point_width(), columns),
+            form,
+            solver: None,
+            penalty: f64::NAN,
+        })
+    }
+
+    fn q(&self, inputs: &SubproblemInputs) -> Vec<f64> {
+        let mut q: Vec<f64> = inputs
+            .hessian
+            .multiply(inputs.zeta_bar)
+            .iter()
+            .map(|v| -v)
+            .collect();
+        q.extend(std::iter::repeat_n(inputs.penalty, self.form.virtual_count));
+        q
+    }
+
+    /// Solves the subproblem at the inputs, reusing the solver's pattern when it exists.
+    fn solve(&mut self, t: &Transcription, inputs: &SubproblemInputs) -> Result<QpSolution> {
+        let p_values = self
+            .objective_matrix
+            .values(inputs.objective_diagonal, inputs.hessian);
+        let a_values = self.form.a_values(t, &inputs.current.constraints)?;
+        let b = self.form.b(
+            t,
+            inputs.zeta_bar,
+            &inputs.current.constraints,
+            inputs.radius,
+        );
+        let q = self.q(inputs);
+        match &mut self.solver {
+            Some(solver) if self.penalty == inputs.penalty || self.form.virtual_count == 0 => {
+                solver.update(&p_values, &q, &a_values, &b)?
+            }
+            _ => {
+                // First use, or a raised penalty (which only the elastic form's q carries).
+                let data = QpData {
+                    p: self.objective_matrix.csc(p_values),
+                    q,
+                    a: self.form.csc(a_values),
+                    b,
+                    zero_rows: self.form.zero_rows,
+                };
+                self.solver = Some(ReusableQp::new(&data, false)?);
+                self.penalty = inputs.penalty;
+            }
+        }
+        let solver = self.solver.as_mut().unwrap_or_else(|| unreachable!());
+        solver.set_tolerance(inputs.tolerance)?;
+        Ok(solver.solve())
+    }
+}
+
 /// Solves the transcribed problem from the initial guess `z0` (physical units).
+///
+/// Each iteration first solves the subproblem with the linearised constraints imposed exactly
+/// (smaller and faster); only when that is infeasible (far from a solution, or with a small
+/// trust region) is the elastic form with penalised virtual controls solved instead.
 pub fn solve(t: &Transcription, z0: Vec<f64>, settings: &ScpSettings) -> Result<ScpResult> {
     settings.validate("solver")?;
     let n = t.variable_count();
     let m = t.constraint_count();
     let objective_scale = 1.0 / t.duration;
-    let sub = Subproblem::new(t, objective_scale)?;
+    let mut hard = SubproblemSolver::new(t, objective_scale, false)?;
+    let mut elastic = SubproblemSolver::new(t, objective_scale, true)?;
+    let sub = &hard.form;
+    let variable_scale = sub.variable_scale.clone();
     let mut points: Vec<PointEvaluation> = (0..t.point_count())
         .map(|_| PointEvaluation::for_model(t.model))
         .collect();
@@ -446,66 +540,44 @@ pub fn solve(t: &Transcription, z0: Vec<f64>, settings: &ScpSettings) -> Result<
         .enumerate()
         .map(|(i, &v)| v.clamp(sub.lower[i], sub.upper[i]))
         .collect();
-    let mut current = evaluate(t, &sub, z0, &mut points)?;
+    let mut current = evaluate(t, sub, z0, &mut points)?;
     let mut penalty = settings.penalty;
     let mut radius = settings.initial_trust_radius;
-    let scaled = |z: &[f64]| -> Vec<f64> {
-        z.iter()
-            .zip(&sub.variable_scale)
-            .map(|(v, s)| v / s)
-            .collect()
-    };
-
+    let scaled =
+        |z: &[f64]| -> Vec<f64> { z.iter().zip(&variable_scale).map(|(v, s)| v / s).collect() };
     let objective_diagonal: Vec<f64> = sub
         .objective_diagonal
         .iter()
-        .zip(&sub.variable_scale)
+        .zip(&variable_scale)
         .map(|(d, s)| d * s * s)
         .collect();
-    let objective_matrix = ObjectiveMatrix::new(n, t.point_width(), n + 2 * m);
     let mut hessian = HessianBlocks::zeros(t.point_width(), t.point_count());
-    let q_for = |penalty: f64, hessian: &HessianBlocks, zeta: &[f64]| {
-        let mut q: Vec<f64> = hessian.multiply(zeta).iter().map(|v| -v).collect();
-        q.extend(std::iter::repeat_n(penalty, 2 * m));
-        q
-    };
-    let build = |penalty: f64,
-                 hessian: &HessianBlocks,
-                 current: &Evaluated,
-                 radius: f64|
-     -> Result<ReusableQp> {
-        let zeta = scaled(&current.z);
-        let data = QpData {
-            p: objective_matrix.csc(objective_matrix.values(&objective_diagonal, hessian)),
-            q: q_for(penalty, hessian, &zeta),
-            a: sub.csc(sub.a_values(t, &current.constraints)?),
-            b: sub.b(t, &zeta, &current.constraints, radius),
-            zero_rows: sub.zero_rows,
-        };
-        ReusableQp::new(&data, false)
-    };
-    let mut qp = build(penalty, &hessian, &current, radius)?;
-    let mut qp_penalty = penalty;
-    let mut history = Vec::new();
+    let mut history: Vec<ScpIteration> = Vec::new();
     let merit =
         |e: &Evaluated, penalty: f64| objective_scale * e.objective + penalty * e.violation_l1;
 
     for iteration in 0..settings.max_iterations {
         let zeta_bar = scaled(&current.z);
-        if qp_penalty != penalty {
-            // The penalty changes the subproblem's cost on the virtual controls only; rebuilding
-            // is rare (a penalty raise).
-            qp = build(penalty, &hessian, &current, radius)?;
-            qp_penalty = penalty;
-        } else if iteration > 0 {
-            qp.update(
-                &objective_matrix.values(&objective_diagonal, &hessian),
-                &q_for(penalty, &hessian, &zeta_bar),
-                &sub.a_values(t, &current.constraints)?,
-                &sub.b(t, &zeta_bar, &current.constraints, radius),
-            )?;
+        // Solve subproblems only as accurately as the iterate deserves.
+        let progress = history
+            .last()
+            .map_or(1.0, |h| h.stationarity.max(current.violation_max));
+        let tolerance = (1e-2 * progress).clamp(1e-10, 1e-6);
+        let inputs = SubproblemInputs {
+            objective_diagonal: &objective_diagonal,
+            hessian: &hessian,
+            current: &current,
+            zeta_bar: &zeta_bar,
+            radius,
+            penalty,
+            tolerance,
+        };
+        let mut solution = hard.solve(t, &inputs)?;
+        let mut used = &hard;
+        if !matches!(solution.status, QpStatus::Solved | QpStatus::AlmostSolved) {
+            solution = elastic.solve(t, &inputs)?;
+            used = &elastic;
         }
-        let solution = qp.solve();
         if !matches!(solution.status, QpStatus::Solved | QpStatus::AlmostSolved) {
             return Ok(finish(
                 ScpStatus::NumericalError,
@@ -514,16 +586,17 @@ pub fn solve(t: &Transcription, z0: Vec<f64>, settings: &ScpSettings) -> Result<
                 history,
             ));
         }
+        let sub = &used.form;
         let zeta_new = &solution.x[..n];
         let z_new: Vec<f64> = zeta_new
             .iter()
-            .zip(&sub.variable_scale)
+            .zip(&variable_scale)
             .map(|(v, s)| v * s)
             .collect();
-        let linearized_l1 = linearized_violation(t, &sub, &current, &z_new);
+        let linearized_l1 = linearized_violation(t, sub, &current, &z_new);
         let step: Vec<f64> = zeta_new.iter().zip(&zeta_bar).map(|(a, b)| a - b).collect();
         let curvature = hessian.quadratic_form(&step);
-        let candidate = match evaluate(t, &sub, z_new, &mut points) {
+        let candidate = match evaluate(t, sub, z_new, &mut points) {
             Ok(c) => c,
             Err(_) => {
                 radius *= 0.25;
@@ -545,7 +618,7 @@ pub fn solve(t: &Transcription, z0: Vec<f64>, settings: &ScpSettings) -> Result<
         let accepted = ratio >= 0.1 || (predicted <= 0.0 && actual >= 0.0);
         let stationarity = stationarity(
             t,
-            &sub,
+            sub,
             &candidate,
             &solution.z,
             &objective_diagonal,
@@ -554,8 +627,12 @@ pub fn solve(t: &Transcription, z0: Vec<f64>, settings: &ScpSettings) -> Result<
         );
         if settings.verbose {
             eprintln!(
-                "scp {iteration:3}: J = {:.10e}  |c| = {:.2e}  kkt = {:.2e}  r = {radius:.2e}  ratio = {ratio:.3}  qp it {}",
-                candidate.objective, candidate.violation_max, stationarity, solution.iterations
+                "scp {iteration:3}: J = {:.10e}  |c| = {:.2e}  kkt = {:.2e}  r = {radius:.2e}  ratio = {ratio:.3}  qp it {}{}",
+                candidate.objective,
+                candidate.violation_max,
+                stationarity,
+                solution.iterations,
+                if sub.virtual_count > 0 { " (elastic)" } else { "" }
             );
         }
         // Multipliers larger than the penalty mean the exact penalty is too weak.
@@ -564,6 +641,7 @@ pub fn solve(t: &Transcription, z0: Vec<f64>, settings: &ScpSettings) -> Result<
             penalty = 4.0 * largest_multiplier;
         }
         let step_length = step.iter().fold(0.0f64, |a, d| a.max(d.abs()));
+        let row_scale = &sub.row_scale;
         if accepted {
             current = candidate;
             history.push(ScpIteration {
@@ -583,16 +661,10 @@ pub fn solve(t: &Transcription, z0: Vec<f64>, settings: &ScpSettings) -> Result<
             if settings.second_order {
                 let multipliers: Vec<f64> = solution.z[..m]
                     .iter()
-                    .zip(&sub.row_scale)
+                    .zip(row_scale)
                     .map(|(y, r)| y * r)
                     .collect();
-                lagrangian_hessian(
-                    t,
-                    &current.z,
-                    &sub.variable_scale,
-                    &multipliers,
-                    &mut hessian,
-                )?;
+                lagrangian_hessian(t, &current.z, &variable_scale, &multipliers, &mut hessian)?;
             }
             if ratio > 0.75 && step_length > 0.9 * radius {
                 radius = (2.0 * radius).min(10.0);
@@ -609,7 +681,7 @@ pub fn solve(t: &Transcription, z0: Vec<f64>, settings: &ScpSettings) -> Result<
                 accepted: false,
                 qp_iterations: solution.iterations,
             });
-            radius = 0.25 * radius.min(step_length);
+            radius = 0.25 * radius.min(step_length.max(1e-2 * radius));
         }
         if radius < 1e-12 {
             let status = if current.violation_max > settings.feasibility_tolerance {
@@ -656,16 +728,14 @@ fn stationarity(
         // the tighter limit; a trust-region multiplier is not an NLP multiplier.
         let lower_is_bound = sub.lower[i] / s >= zeta[i] - radius - 1e-12;
         let upper_is_bound = sub.upper[i] / s <= zeta[i] + radius + 1e-12;
+        // Trust-region rows are left out: a binding trust region leaves the residual unbalanced,
+        // as it should, and the interior-point duals of inactive rows (≈ μ/slack) are noise.
         let mut residual = gradient[i];
         if lower_is_bound {
             residual -= lower_dual;
-        } else if lower_dual.abs() > 0.0 {
-            residual += lower_dual.abs();
         }
         if upper_is_bound {
             residual += upper_dual;
-        } else if upper_dual.abs() > 0.0 {
-            residual += upper_dual.abs();
         }
         worst = worst.max(residual.abs());
     }
