@@ -339,3 +339,111 @@ fn bundled_problem_files_solve() {
         .unwrap();
     assert!((solution.states[0][tendon_force] - 0.1635).abs() < 1e-12);
 }
+
+#[test]
+fn hanging_mass_trajectory_matches_an_independent_ipopt_solution() {
+    let dir = std::path::Path::new(env!("CARGO_MANIFEST_DIR"));
+    let text =
+        std::fs::read_to_string(dir.join("tests/data/hanging_mass_casadi_hs50.csv")).unwrap();
+    let reference: Vec<f64> = text
+        .lines()
+        .filter(|l| !l.starts_with('#') && !l.starts_with("time"))
+        .map(|l| l.split(',').nth(1).unwrap().parse().unwrap())
+        .collect();
+    let problem =
+        musco::scp::problem::PredictiveProblem::load(&dir.join("problems/hanging-mass.toml"))
+            .unwrap();
+    let solution = problem.solve().unwrap();
+    assert_eq!(solution.controls.len(), reference.len());
+    // Integrated RMS difference with the Simpson weights of the mesh.
+    let model = problem.model().unwrap();
+    let t = Transcription::new(&model, CollocationScheme::HermiteSimpson, 50, 0.5).unwrap();
+    let weights = t.quadrature_weights();
+    let squared: f64 = solution
+        .controls
+        .iter()
+        .zip(&reference)
+        .zip(&weights)
+        .map(|((u, r), w)| w * (u[0] - r).powi(2))
+        .sum();
+    let rms = (squared / 0.5).sqrt();
+    assert!(rms < 1e-4, "integrated RMS difference {rms:e}");
+    // IPOPT's optimum of the same transcription.
+    assert!((solution.objective - 0.016124396254765243).abs() < 1e-7 * 0.016124396254765243);
+}
+
+#[test]
+fn elbow_point_to_point_converges() {
+    let dir = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("problems");
+    let problem =
+        musco::scp::problem::PredictiveProblem::load(&dir.join("elbow-point-to-point.toml"))
+            .unwrap();
+    let solution = problem.solve().unwrap();
+    assert_eq!(solution.status, ScpStatus::Solved);
+    assert!(
+        solution.history.len() <= 15,
+        "{} iterations",
+        solution.history.len()
+    );
+    // The motion reaches its end points at rest.
+    let (first, last) = (&solution.states[0], solution.states.last().unwrap());
+    assert!(
+        (first[0] - 0.3).abs() < 1e-12 && (last[0] - 1.5).abs() < 1e-12 && last[1].abs() < 1e-12
+    );
+    // Flexion against gravity: the flexors work harder than the triceps on average.
+    let mean = |c: usize| {
+        solution.controls.iter().map(|u| u[c]).sum::<f64>() / solution.controls.len() as f64
+    };
+    assert!(mean(0) > mean(2) && mean(1) > mean(2));
+}
+
+#[test]
+fn asymmetric_winters_stark_solution_satisfies_the_exact_switching_dynamics() {
+    // The hanging mass driven through Winters–Stark activation with τa = 10 ms ≠ τd = 50 ms
+    // (eq. 3.6): the switch is treated exactly (each point held on its branch by a sign
+    // constraint, branches flipped by their multipliers), so the solution must satisfy the
+    // non-smoothed dynamics at every collocation point.
+    let mut model = hanging_mass();
+    let ws = musco::muscle::WintersStark::default();
+    model.muscles[0].activation = ActivationDynamics::WintersStark(ws);
+    let model = PredictiveModel::new(model.skeleton, model.muscles).unwrap();
+    let t = Transcription::new(&model, CollocationScheme::HermiteSimpson, 50, 0.5).unwrap();
+    let result = solve(&t, t.initial_guess(false), &ScpSettings::default()).unwrap();
+    assert_eq!(result.status, ScpStatus::Solved);
+    assert!(
+        result.history.len() <= 120,
+        "{} iterations",
+        result.history.len()
+    );
+    // Recompute the calcium defects of eq. 3.6 independently, with the branch chosen from the
+    // states at each point (τa while N_a > ψ, τd otherwise).
+    let width = t.point_width();
+    let (n_a, psi) = (2, 3);
+    let calcium_rate = |j: usize| {
+        let (na, p) = (result.z[j * width + n_a], result.z[j * width + psi]);
+        (na - p) / ws.calcium_time_constant(na, p)
+    };
+    let h = 0.5 / 50.0;
+    let mut worst: f64 = 0.0;
+    let (mut activating, mut deactivating) = (0, 0);
+    for k in 0..50 {
+        let (a, m, b) = (2 * k, 2 * k + 1, 2 * k + 2);
+        let x = |j: usize| result.z[j * width + psi];
+        let simpson =
+            x(b) - x(a) - h / 6.0 * (calcium_rate(a) + 4.0 * calcium_rate(m) + calcium_rate(b));
+        let midpoint = x(m) - 0.5 * (x(a) + x(b)) - h / 8.0 * (calcium_rate(a) - calcium_rate(b));
+        worst = worst.max(simpson.abs()).max(midpoint.abs());
+        for j in [a, m] {
+            if result.z[j * width + n_a] > result.z[j * width + psi] {
+                activating += 1
+            } else {
+                deactivating += 1
+            }
+        }
+    }
+    assert!(worst < 1e-6, "largest calcium defect {worst:e}");
+    assert!(
+        activating > 5 && deactivating > 5,
+        "both branches: {activating} / {deactivating}"
+    );
+}

@@ -88,11 +88,12 @@ pub fn lagrangian_hessian(
     let mut gradient_minus = vec![0.0; width];
     let gradient_at = |w: &[f64],
                        j: usize,
+                       modes: &[bool],
                        gradient: &mut [f64],
                        evaluation: &mut PointEvaluation|
      -> Result<()> {
         t.model
-            .evaluate(times[j], &w[..states], &w[states..], evaluation)?;
+            .evaluate_in_modes(times[j], &w[..states], &w[states..], modes, evaluation)?;
         gradient.fill(0.0);
         for (index, entry) in pattern.iter().enumerate() {
             let weight = if entry.row < states {
@@ -113,15 +114,17 @@ pub fn lagrangian_hessian(
             continue;
         }
         w.copy_from_slice(&z[j * width..(j + 1) * width]);
+        // Differences are taken on the smooth piece the point is on.
+        let modes = t.model.modes(&w[..states]);
         let mut raw = vec![0.0; width * width];
         for k in 0..width {
             let sigma = variable_scale[j * width + k];
             let delta = 1e-6 * sigma;
             let original = w[k];
             w[k] = original + delta;
-            gradient_at(&w, j, &mut gradient_plus, &mut evaluation)?;
+            gradient_at(&w, j, &modes, &mut gradient_plus, &mut evaluation)?;
             w[k] = original - delta;
-            gradient_at(&w, j, &mut gradient_minus, &mut evaluation)?;
+            gradient_at(&w, j, &modes, &mut gradient_minus, &mut evaluation)?;
             w[k] = original;
             // Column k of H in ζ: σ_a·∂g_a/∂w_k·σ_k.
             for a in 0..width {

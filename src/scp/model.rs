@@ -78,6 +78,29 @@ pub trait ContinuousModel {
     fn jacobian_pattern(&self) -> Vec<JacobianEntry>;
     /// Evaluates f, g and the Jacobian values at (t, x, u) into `out`.
     fn evaluate(&self, t: f64, x: &[f64], u: &[f64], out: &mut PointEvaluation) -> Result<()>;
+    /// The switching functions of a piecewise-smooth model, one per entry of
+    /// [`ContinuousModel::modes`]: each is linear in the point's variables, given as
+    /// (column in [x; u], coefficient); the mode is `true` where the function is positive.
+    fn switching_functions(&self) -> Vec<Vec<(usize, f64)>> {
+        Vec::new()
+    }
+    /// The branches a piecewise-smooth model is on at x (e.g. the Winters–Stark activation
+    /// switch); empty for smooth models.
+    fn modes(&self, _x: &[f64]) -> Vec<bool> {
+        Vec::new()
+    }
+    /// Like [`ContinuousModel::evaluate`] with the branches held at `modes`, so that finite
+    /// differences of the Jacobian stay on one smooth piece.
+    fn evaluate_in_modes(
+        &self,
+        t: f64,
+        x: &[f64],
+        u: &[f64],
+        _modes: &[bool],
+        out: &mut PointEvaluation,
+    ) -> Result<()> {
+        self.evaluate(t, x, u, out)
+    }
     /// Typical magnitude of each state (scales trust regions and residuals).
     fn state_scales(&self) -> Vec<f64> {
         self.state_info()

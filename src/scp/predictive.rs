@@ -160,7 +160,8 @@ pub struct PredictiveMuscle {
     pub activation: ActivationDynamics,
     /// How its length follows the coordinate.
     pub attachment: MuscleAttachment,
-    /// Activation at t = 0, if fixed.
+    /// Activation at t = 0, if fixed (every activation state starts there: at rest with the
+    /// excitation that would hold it).
     #[serde(default)]
     pub initial_activation: Option<f64>,
     /// Normalised tendon force at t = 0, if fixed (elastic tendon).
@@ -367,11 +368,9 @@ impl ContinuousModel for PredictiveModel {
         let (q, v) = self.coordinate_bounds();
         let mut info = vec![q.info(), v.info()];
         for (muscle, l) in self.muscles.iter().zip(&self.layout) {
-            for a in 0..l.activation_states {
+            for _ in 0..l.activation_states {
                 let mut i = VariableInfo::bounded(0.0, 1.0);
-                if a + 1 == l.activation_states {
-                    i.initial = muscle.initial_activation;
-                }
+                i.initial = muscle.initial_activation;
                 info.push(i);
             }
             if l.tendon_state.is_some() {
@@ -435,7 +434,61 @@ impl ContinuousModel for PredictiveModel {
         self.pattern.clone()
     }
 
-    fn evaluate(&self, _t: f64, x: &[f64], u: &[f64], out: &mut PointEvaluation) -> Result<()> {
+    fn evaluate(&self, t: f64, x: &[f64], u: &[f64], out: &mut PointEvaluation) -> Result<()> {
+        self.evaluate_on_branches(t, x, u, None, out)
+    }
+
+    fn switching_functions(&self) -> Vec<Vec<(usize, f64)>> {
+        // N_a − ψ for every Winters–Stark activation with τ_a ≠ τ_d (eq. 3.6).
+        self.muscles
+            .iter()
+            .zip(&self.layout)
+            .filter(|(muscle, _)| muscle.activation.branch(&[0.0, 0.0]).is_some())
+            .map(|(_, l)| {
+                vec![
+                    (l.first_activation_state, 1.0),
+                    (l.first_activation_state + 1, -1.0),
+                ]
+            })
+            .collect()
+    }
+
+    fn modes(&self, x: &[f64]) -> Vec<bool> {
+        self.muscles
+            .iter()
+            .zip(&self.layout)
+            .filter_map(|(muscle, l)| {
+                let states =
+                    &x[l.first_activation_state..l.first_activation_state + l.activation_states];
+                muscle.activation.branch(states)
+            })
+            .collect()
+    }
+
+    fn evaluate_in_modes(
+        &self,
+        t: f64,
+        x: &[f64],
+        u: &[f64],
+        modes: &[bool],
+        out: &mut PointEvaluation,
+    ) -> Result<()> {
+        self.evaluate_on_branches(t, x, u, Some(modes), out)
+    }
+}
+
+impl PredictiveModel {
+    /// Evaluates the model; `modes` (one per muscle with a switching activation, in order)
+    /// holds the Winters–Stark branches fixed, `None` takes them from the states.
+    fn evaluate_on_branches(
+        &self,
+        _t: f64,
+        x: &[f64],
+        u: &[f64],
+        modes: Option<&[bool]>,
+        out: &mut PointEvaluation,
+    ) -> Result<()> {
+        let mut mode_index = 0;
         let (q, v) = (x[0], x[1]);
         // Generalised force Q = Σ_i (dl_i/dq)·(−F_i) and its partials, built up per muscle.
         let (inertia, mut generalized, mut d_q, mut d_v) = match self.skeleton {
@@ -485,8 +538,15 @@ impl ContinuousModel for PredictiveModel {
             }
             // Activation dynamics and their Jacobian.
             let excitation = u[l.excitation];
+            let branch = match (modes, muscle.activation.branch(states)) {
+                (Some(modes), Some(_)) => {
+                    mode_index += 1;
+                    Some(modes[mode_index - 1])
+                }
+                (_, own) => own,
+            };
             let (derivatives, partials) =
-                activation_partials(&muscle.activation, excitation, states);
+                activation_partials(&muscle.activation, excitation, states, branch);
             out.dynamics[l.first_activation_state..l.first_activation_state + l.activation_states]
                 .copy_from_slice(&derivatives);
             for a in 0..l.activation_states {
@@ -523,20 +583,25 @@ impl ContinuousModel for PredictiveModel {
 
 /// Time derivatives of the activation states and their partials: `partials[a][b]` is
 /// ∂ẋ_a/∂x_b, `partials[a][n]` is ∂ẋ_a/∂u. For Winters–Stark the branch (τ_a or τ_d) is the one
-/// the states are on: the exact, piecewise-linear dynamics.
+/// given, or else the one the states are on: the exact, piecewise-linear dynamics.
 fn activation_partials(
     dynamics: &ActivationDynamics,
     u: f64,
     states: &[f64],
+    branch: Option<bool>,
 ) -> (Vec<f64>, Vec<Vec<f64>>) {
     let n = states.len();
     let mut derivatives = vec![0.0; n];
-    dynamics.derivatives_into(u, states, &mut derivatives);
+    dynamics.derivatives_on_branch(u, states, branch, &mut derivatives);
     let mut partials = vec![vec![0.0; n + 1]; n];
     match dynamics {
         ActivationDynamics::WintersStark(ws) => {
             let tau1 = ws.excitation_time_constant;
-            let tau = ws.calcium_time_constant(states[0], states[1]);
+            let tau = match branch {
+                Some(true) => ws.activation_time_constant,
+                Some(false) => ws.deactivation_time_constant,
+                None => ws.calcium_time_constant(states[0], states[1]),
+            };
             partials[0][0] = -1.0 / tau1;
             partials[0][2] = 1.0 / tau1;
             partials[1][0] = 1.0 / tau;

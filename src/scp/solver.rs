@@ -170,6 +170,9 @@ struct Subproblem {
     rows: usize,
     /// Number of virtual-control columns (2m for the elastic subproblem, 0 for the hard one).
     virtual_count: usize,
+    /// The switching functions of the model, and the first row of their sign constraints.
+    switching: Vec<Vec<(usize, f64)>>,
+    switch_row_start: usize,
 }
 
 impl Subproblem {
@@ -213,6 +216,18 @@ impl Subproblem {
             .map(|&(row, col)| Pair { row, col })
             .collect();
         let jacobian_len = pairs.len();
+        let switching = t.model.switching_functions();
+        let switch_row_start = m + fixed.len() + 2 * free.len();
+        for j in 0..t.point_count() {
+            for (k, function) in switching.iter().enumerate() {
+                for &(column, _) in function {
+                    pairs.push(Pair {
+                        row: switch_row_start + j * switching.len() + k,
+                        col: j * width + column,
+                    });
+                }
+            }
+        }
         let mut constant_values = Vec::new();
         let mut push = |row: usize, col: usize, value: f64, pairs: &mut Vec<Pair<usize, usize>>| {
             pairs.push(Pair { row, col });
@@ -235,7 +250,7 @@ impl Subproblem {
             push(row + free.len(), i, 1.0, &mut pairs);
             row += 1;
         }
-        row += free.len();
+        row += free.len() + t.point_count() * switching.len();
         for r in 0..virtual_count {
             push(row + r, n + r, -1.0, &mut pairs);
         }
@@ -258,14 +273,31 @@ impl Subproblem {
             zero_rows,
             rows,
             virtual_count,
+            switching,
+            switch_row_start,
         })
     }
 
-    /// Nonzeros of A (CSC order) with the Jacobian values of `c`.
-    fn a_values(&self, t: &Transcription, c: &ConstraintValues) -> Result<Vec<f64>> {
+    /// Nonzeros of A (CSC order) with the Jacobian values of `c` and the sign constraints that
+    /// keep every point on its branch, `−σ·s(w) ≤ 0` with σ = ±1 from `modes[j][k]`.
+    fn a_values(
+        &self,
+        t: &Transcription,
+        c: &ConstraintValues,
+        modes: &[Vec<bool>],
+    ) -> Result<Vec<f64>> {
         let mut values = Vec::with_capacity(self.jacobian_len + self.constant_values.len());
         for (&(row, col), &v) in t.jacobian_pattern().iter().zip(&c.jacobian) {
             values.push(self.row_scale[row] * v * self.variable_scale[col]);
+        }
+        let width = t.point_width();
+        for (j, point_modes) in modes.iter().enumerate() {
+            for (function, &mode) in self.switching.iter().zip(point_modes) {
+                let sign = if mode { 1.0 } else { -1.0 };
+                for &(column, coefficient) in function {
+                    values.push(-sign * coefficient * self.variable_scale[j * width + column]);
+                }
+            }
         }
         values.extend_from_slice(&self.constant_values);
         let matrix = SparseColMat::<usize, f64>::new_from_argsort(
@@ -277,8 +309,16 @@ impl Subproblem {
         Ok(matrix.val().to_vec())
     }
 
-    /// Right-hand side at the scaled iterate ζ̄ with trust radius r.
-    fn b(&self, t: &Transcription, zeta: &[f64], c: &ConstraintValues, radius: f64) -> Vec<f64> {
+    /// Right-hand side at the scaled iterate ζ̄ with trust radius r. The sign constraints of
+    /// the branches allow at most the violation ζ̄ already has, so ζ̄ itself satisfies them.
+    fn b(
+        &self,
+        t: &Transcription,
+        zeta: &[f64],
+        c: &ConstraintValues,
+        radius: f64,
+        modes: &[Vec<bool>],
+    ) -> Vec<f64> {
         let m = t.constraint_count();
         let mut b = vec![0.0; self.rows];
         // J z̄ − c(z̄), scaled.
@@ -297,6 +337,21 @@ impl Subproblem {
             b[base + k] = -(self.lower[i] / s).max(zeta[i] - radius);
             b[base + self.free.len() + k] = (self.upper[i] / s).min(zeta[i] + radius);
         }
+        let width = t.point_width();
+        for (j, point_modes) in modes.iter().enumerate() {
+            for (k, (function, &mode)) in self.switching.iter().zip(point_modes).enumerate() {
+                let sign = if mode { 1.0 } else { -1.0 };
+                let value: f64 = function
+                    .iter()
+                    .map(|&(column, coefficient)| {
+                        coefficient
+                            * zeta[j * width + column]
+                            * self.variable_scale[j * width + column]
+                    })
+                    .sum();
+                b[self.switch_row_start + j * self.switching.len() + k] = (-sign * value).max(0.0);
+            }
+        }
         b
     }
 
@@ -309,6 +364,44 @@ impl Subproblem {
             values,
         )
     }
+}
+
+/// Flips the branch of every point whose sign constraint is active (switching function within
+/// 1e-6 of zero) with a multiplier above `threshold`; returns how many were flipped.
+///
+/// A point that has already crossed once and is pressed back against the switch from the other
+/// side is at a minimum on the kink (both one-sided problems want to cross): it stays, and its
+/// sign constraint's multiplier counts in the stationarity test.
+fn flip_modes(
+    sub: &Subproblem,
+    duals: &[f64],
+    at: &Evaluated,
+    t: &Transcription,
+    modes: &mut [Vec<bool>],
+    crossed: &mut [Vec<bool>],
+    threshold: f64,
+) -> usize {
+    let width = t.point_width();
+    let count = sub.switching.len();
+    let mut flips = 0;
+    for (j, (point_modes, point_crossed)) in modes.iter_mut().zip(crossed.iter_mut()).enumerate() {
+        for (k, function) in sub.switching.iter().enumerate() {
+            let value: f64 = function
+                .iter()
+                .map(|&(column, c)| c * at.z[j * width + column])
+                .sum();
+            let dual = duals[sub.switch_row_start + j * count + k];
+            if value.abs() > 1e-6 {
+                // Away from the switch: no longer held at a kink.
+                point_crossed[k] = false;
+            } else if dual > threshold && !point_crossed[k] {
+                point_modes[k] = !point_modes[k];
+                point_crossed[k] = true;
+                flips += 1;
+            }
+        }
+    }
+    flips
 }
 
 /// ‖ρ∘(c(z̄) + J(z̄)(z − z̄))‖₁: the scaled violation the linearisation at z̄ predicts at z.
@@ -457,6 +550,8 @@ struct SubproblemInputs<'a> {
     penalty: f64,
     /// Clarabel's tolerance: loose far from the solution, tight near it.
     tolerance: f64,
+    /// The branch each point's switching functions are held on.
+    modes: &'a [Vec<bool>],
 }
 
 impl SubproblemSolver {
@@ -487,12 +582,15 @@ impl SubproblemSolver {
         let p_values = self
             .objective_matrix
             .values(inputs.objective_diagonal, inputs.hessian);
-        let a_values = self.form.a_values(t, &inputs.current.constraints)?;
+        let a_values = self
+            .form
+            .a_values(t, &inputs.current.constraints, inputs.modes)?;
         let b = self.form.b(
             t,
             inputs.zeta_bar,
             &inputs.current.constraints,
             inputs.radius,
+            inputs.modes,
         );
         let q = self.q(inputs);
         match &mut self.solver {
@@ -552,6 +650,14 @@ pub fn solve(t: &Transcription, z0: Vec<f64>, settings: &ScpSettings) -> Result<
         .map(|(d, s)| d * s * s)
         .collect();
     let mut hessian = HessianBlocks::zeros(t.point_width(), t.point_count());
+    let states = t.model.state_names().len();
+    let mut modes: Vec<Vec<bool>> = (0..t.point_count())
+        .map(|j| {
+            t.model
+                .modes(&current.z[t.state_index(j, 0)..t.state_index(j, 0) + states])
+        })
+        .collect();
+    let mut crossed: Vec<Vec<bool>> = modes.iter().map(|m| vec![false; m.len()]).collect();
     let mut history: Vec<ScpIteration> = Vec::new();
     let merit =
         |e: &Evaluated, penalty: f64| objective_scale * e.objective + penalty * e.violation_l1;
@@ -571,6 +677,7 @@ pub fn solve(t: &Transcription, z0: Vec<f64>, settings: &ScpSettings) -> Result<
             radius,
             penalty,
             tolerance,
+            modes: &modes,
         };
         let mut solution = hard.solve(t, &inputs)?;
         let mut used = &hard;
@@ -624,6 +731,7 @@ pub fn solve(t: &Transcription, z0: Vec<f64>, settings: &ScpSettings) -> Result<
             &objective_diagonal,
             zeta_new,
             radius,
+            &modes,
         );
         if settings.verbose {
             eprintln!(
@@ -653,7 +761,23 @@ pub fn solve(t: &Transcription, z0: Vec<f64>, settings: &ScpSettings) -> Result<
                 accepted: true,
                 qp_iterations: solution.iterations,
             });
-            if current.violation_max <= settings.feasibility_tolerance
+            // A point held on its branch by an active sign constraint whose multiplier would
+            // lower the objective crosses the switch in the next subproblem: an exact
+            // active-set treatment of the piecewise-smooth dynamics.
+            let flips = flip_modes(
+                sub,
+                &solution.z,
+                &current,
+                t,
+                &mut modes,
+                &mut crossed,
+                settings.optimality_tolerance,
+            );
+            if settings.verbose && flips > 0 {
+                eprintln!("scp {iteration:3}: {flips} points cross the activation switch");
+            }
+            if flips == 0
+                && current.violation_max <= settings.feasibility_tolerance
                 && stationarity <= settings.optimality_tolerance
             {
                 return Ok(finish(ScpStatus::Solved, current, stationarity, history));
@@ -666,7 +790,7 @@ pub fn solve(t: &Transcription, z0: Vec<f64>, settings: &ScpSettings) -> Result<
                     .collect();
                 lagrangian_hessian(t, &current.z, &variable_scale, &multipliers, &mut hessian)?;
             }
-            if ratio > 0.75 && step_length > 0.9 * radius {
+            if ratio > 0.75 && step_length > 0.5 * radius {
                 radius = (2.0 * radius).min(10.0);
             } else if ratio < 0.25 {
                 radius *= 0.5;
@@ -708,6 +832,7 @@ fn stationarity(
     p_diagonal: &[f64],
     zeta: &[f64],
     radius: f64,
+    modes: &[Vec<bool>],
 ) -> f64 {
     let n = t.variable_count();
     let mut gradient: Vec<f64> = (0..n).map(|i| p_diagonal[i] * zeta[i]).collect();
@@ -717,6 +842,20 @@ fn stationarity(
         .zip(&candidate.constraints.jacobian)
     {
         gradient[col] += sub.row_scale[row] * v * sub.variable_scale[col] * duals[row];
+    }
+    // Sign constraints of the branches: their multipliers vanish except at points that sit on
+    // the switch, where both one-sided problems hold them (a minimum at the kink).
+    let width = t.point_width();
+    let count = sub.switching.len();
+    for (j, point_modes) in modes.iter().enumerate() {
+        for (k, (function, &mode)) in sub.switching.iter().zip(point_modes).enumerate() {
+            let sign = if mode { 1.0 } else { -1.0 };
+            let dual = duals[sub.switch_row_start + j * count + k];
+            for &(column, coefficient) in function {
+                let i = j * width + column;
+                gradient[i] += dual * (-sign * coefficient * sub.variable_scale[i]);
+            }
+        }
     }
     let base = sub.zero_rows;
     let count = sub.free.len();
