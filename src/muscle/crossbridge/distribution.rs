@@ -1,0 +1,580 @@
+//! The distribution n(x, t) of attached cross-bridges on a grid that moves with the filaments,
+//! and its update along the characteristics of eq. 3.7.
+//!
+//! Eq. 3.7 says that along a characteristic, a bridge whose stretch changes as dx/dt = −v_s
+//! (v_s the shortening velocity), n obeys the ODE `dn/dt = f(x)(q·N − n) − g(x)·n`, with N
+//! scaled by the activation q(t). The grid is made of those characteristics: every cell centre
+//! moves with the filaments, so transport is exact, for any step, without numerical
+//! diffusion. The ODE is integrated over each step by the exponential midpoint rule, with the
+//! path split where f or g has a jump or a kink, so each piece sees linear rates:
+//! `n ← n_eq + (n − n_eq)·exp(−(f + g)τ)`, `n_eq = f·q·N/(f + g)`, rates at the piece's
+//! midpoint. Each update is a convex combination of n and n_eq ∈ [0, q·N], so 0 ≤ n ≤ N holds
+//! unconditionally. Cells that slide out of the grid at one end re-enter at the other end
+//! empty; the bridges they carried are checked against a tolerance (the grid must be long
+//! enough for the motion), which makes the truncation of the x-axis a checked error.
+//!
+//! n is stored per unit N (so 0 ≤ n ≤ 1), as a density over x.
+
+use serde::{Deserialize, Serialize};
+
+use crate::error::{require_in_range, Error, Result};
+
+use super::rates::RateFunctions;
+
+/// Breakpoints closer than this fraction of Δx to a cell edge count as on the edge.
+const EDGE_TOLERANCE: f64 = 1e-9;
+
+/// Fewest cells the grid must put between two consecutive breakpoints of the rates.
+pub const MIN_CELLS_PER_RATE_SEGMENT: f64 = 4.0;
+
+/// The grid as written in a problem file: cells of width Δx whose edges are the multiples of
+/// Δx, covering [x_min, x_max] (rounded outward to edges). Every breakpoint of the rates must
+/// be a cell edge: a jump of f (at h) then never splits a cell, which keeps the midpoint
+/// quadrature of eq. 3.8 second order.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct GridSpec {
+    /// Lower end (compressed bridges), length unit of x.
+    pub x_min: f64,
+    /// Upper end (stretched bridges).
+    pub x_max: f64,
+    /// Δx.
+    pub cell_width: f64,
+    /// Largest attached fraction n/N allowed to leave the grid at an end (default 1e-6).
+    #[serde(default = "GridSpec::default_outflow_tolerance")]
+    pub outflow_tolerance: f64,
+}
+
+impl GridSpec {
+    fn default_outflow_tolerance() -> f64 {
+        1e-6
+    }
+
+    /// A grid specification with the default outflow tolerance.
+    pub fn new(x_min: f64, x_max: f64, cell_width: f64) -> Self {
+        Self {
+            x_min,
+            x_max,
+            cell_width,
+            outflow_tolerance: Self::default_outflow_tolerance(),
+        }
+    }
+
+    /// Checks the grid against the rates and builds it: finite ends, every breakpoint of f
+    /// and g strictly inside and on a cell edge, and at least [`MIN_CELLS_PER_RATE_SEGMENT`]
+    /// cells between consecutive breakpoints. Fields are named under `prefix`.
+    pub fn resolve(&self, prefix: &str, rates: &RateFunctions) -> Result<Grid> {
+        let dx = self.cell_width;
+        crate::error::require_positive(&format!("{prefix}.cell_width"), dx)?;
+        if !(self.x_min.is_finite() && self.x_max.is_finite() && self.x_max > self.x_min) {
+            return Err(Error::invalid(
+                format!("{prefix}.x_max"),
+                format!(
+                    "the grid needs finite x_min < x_max, got x_min = {}, x_max = {}",
+                    self.x_min, self.x_max
+                ),
+            ));
+        }
+        require_in_range(
+            &format!("{prefix}.outflow_tolerance"),
+            self.outflow_tolerance,
+            0.0,
+            1.0,
+        )?;
+        let lower_index = snapped(self.x_min / dx).floor();
+        let upper_index = snapped(self.x_max / dx).ceil();
+        let cells = upper_index - lower_index;
+        if !(2.0..=1e8).contains(&cells) {
+            return Err(Error::invalid(
+                format!("{prefix}.cell_width"),
+                format!("gives {cells} cells on [x_min, x_max]; need 2 to 1e8"),
+            ));
+        }
+        let breakpoints = rates.breakpoints();
+        let grid = Grid {
+            lower: lower_index * dx,
+            cell_width: dx,
+            cells: cells as usize,
+            outflow_tolerance: self.outflow_tolerance,
+            breakpoints: breakpoints.clone().into(),
+        };
+        let (first, last) = (breakpoints[0], breakpoints[breakpoints.len() - 1]);
+        // Two cells of margin: the grid drifts by up to Δx/2, and cells entering the grid
+        // empty must do so where nothing attaches.
+        if first <= grid.lower + 2.0 * dx {
+            return Err(Error::invalid(
+                format!("{prefix}.x_min"),
+                format!(
+                    "must lie at least 2 cells below every breakpoint of the rates (the lowest \
+                     is x = {first}), got {}",
+                    self.x_min
+                ),
+            ));
+        }
+        if last >= grid.upper() - 2.0 * dx {
+            return Err(Error::invalid(
+                format!("{prefix}.x_max"),
+                format!(
+                    "must lie at least 2 cells above every breakpoint of the rates (the \
+                     highest is x = {last}), got {}",
+                    self.x_max
+                ),
+            ));
+        }
+        for &b in &breakpoints {
+            let edges = b / dx;
+            if (edges - edges.round()).abs() > 1e-6 {
+                let span = last - first;
+                return Err(Error::invalid(
+                    format!("{prefix}.cell_width"),
+                    format!(
+                        "the rates change at x = {b}, which is not a cell edge (x/Δx = {edges:.4}); \
+                         choose a cell width that divides every breakpoint, e.g. {}",
+                        span / (span / dx).ceil()
+                    ),
+                ));
+            }
+        }
+        for pair in breakpoints.windows(2) {
+            let cells_between = (pair[1] - pair[0]) / dx;
+            if cells_between < MIN_CELLS_PER_RATE_SEGMENT - 1e-9 {
+                return Err(Error::invalid(
+                    format!("{prefix}.cell_width"),
+                    format!(
+                        "grid too coarse: the rates change at x = {} and x = {}, which are \
+                         {cells_between:.2} cells apart (Δx = {dx}); need at least \
+                         {MIN_CELLS_PER_RATE_SEGMENT}, i.e. cell_width ≤ {}",
+                        pair[0],
+                        pair[1],
+                        (pair[1] - pair[0]) / MIN_CELLS_PER_RATE_SEGMENT
+                    ),
+                ));
+            }
+        }
+        Ok(grid)
+    }
+}
+
+/// `value` rounded to the nearest integer when within 1e-9 of it (so that exact multiples
+/// survive floating-point division).
+fn snapped(value: f64) -> f64 {
+    if (value - value.round()).abs() <= 1e-9 * value.abs().max(1.0) {
+        value.round()
+    } else {
+        value
+    }
+}
+
+/// A checked uniform grid (built by [`GridSpec::resolve`]), with the rates' breakpoints.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Grid {
+    lower: f64,
+    cell_width: f64,
+    cells: usize,
+    outflow_tolerance: f64,
+    breakpoints: std::sync::Arc<[f64]>,
+}
+
+impl Grid {
+    /// Δx.
+    pub fn cell_width(&self) -> f64 {
+        self.cell_width
+    }
+
+    /// Number of cells.
+    pub fn cells(&self) -> usize {
+        self.cells
+    }
+
+    /// The lowest cell edge.
+    pub fn lower(&self) -> f64 {
+        self.lower
+    }
+
+    /// The highest cell edge.
+    pub fn upper(&self) -> f64 {
+        self.lower + self.cells as f64 * self.cell_width
+    }
+
+    /// The largest n/N allowed to leave the grid.
+    pub fn outflow_tolerance(&self) -> f64 {
+        self.outflow_tolerance
+    }
+
+    /// Centre of cell j of the unshifted grid.
+    pub fn centre(&self, j: usize) -> f64 {
+        self.lower + (j as f64 + 0.5) * self.cell_width
+    }
+}
+
+/// Huxley's model: rates, their breakpoints, and the bridge stiffness of eq. 3.8.
+#[derive(Debug, Clone, PartialEq)]
+pub struct CrossBridgeModel {
+    rates: RateFunctions,
+    breakpoints: Vec<f64>,
+    stiffness: f64,
+}
+
+impl CrossBridgeModel {
+    /// A validated model; `stiffness` is k of eq. 3.8 with the bridge count N and density
+    /// absorbed (force = k·∫x·n dx with n per unit N).
+    pub fn new(rates: RateFunctions, stiffness: f64) -> Result<Self> {
+        rates.validate("rates")?;
+        crate::error::require_positive("stiffness", stiffness)?;
+        let breakpoints = rates.breakpoints();
+        Ok(Self {
+            rates,
+            breakpoints,
+            stiffness,
+        })
+    }
+
+    /// Builds the grid `spec` for these rates (see [`GridSpec::resolve`]).
+    pub fn grid(&self, spec: &GridSpec) -> Result<Grid> {
+        spec.resolve("grid", &self.rates)
+    }
+
+    /// The rate functions.
+    pub fn rates(&self) -> &RateFunctions {
+        &self.rates
+    }
+
+    /// k of eq. 3.8.
+    pub fn stiffness(&self) -> f64 {
+        self.stiffness
+    }
+
+    /// The averages of f and g over the stretches [lower, lower + width] (exact: the rates are
+    /// linear between breakpoints, so each piece contributes its length times its midpoint
+    /// value).
+    pub(crate) fn cell_rates(&self, lower: f64, width: f64) -> (f64, f64) {
+        let upper = lower + width;
+        // A breakpoint within rounding of an edge is that edge (the grid puts them there).
+        let eps = EDGE_TOLERANCE * width;
+        let mut from = lower;
+        let (mut f_sum, mut g_sum) = (0.0, 0.0);
+        let mut piece = |a: f64, b: f64| {
+            let mid = 0.5 * (a + b);
+            f_sum += (b - a) * self.rates.attachment(mid);
+            g_sum += (b - a) * self.rates.detachment(mid);
+        };
+        for &b in self
+            .breakpoints
+            .iter()
+            .filter(|&&b| b > lower + eps && b < upper - eps)
+        {
+            piece(from, b);
+            from = b;
+        }
+        piece(from, upper);
+        (f_sum / width, g_sum / width)
+    }
+
+    /// The averages of f and g over a cell of `width` whose lower edge slides from `lower` to
+    /// `lower + displacement` at constant speed, i.e. over the cell and over time. The cell
+    /// average is quadratic in the position between the positions where an edge meets a
+    /// breakpoint, so Simpson's rule on each such piece is exact.
+    fn swept_rates(&self, lower: f64, width: f64, displacement: f64) -> (f64, f64) {
+        let (s0, s1) = if displacement > 0.0 {
+            (0.0, displacement)
+        } else {
+            (displacement, 0.0)
+        };
+        let mut cuts: Vec<f64> = vec![s0];
+        for &b in self.breakpoints.iter() {
+            for s in [b - lower, b - lower - width] {
+                if s > s0 && s < s1 {
+                    cuts.push(s);
+                }
+            }
+        }
+        cuts.push(s1);
+        cuts.sort_by(f64::total_cmp);
+        let (mut f_sum, mut g_sum) = (0.0, 0.0);
+        for pair in cuts.windows(2) {
+            let (a, b) = (pair[0], pair[1]);
+            let (fa, ga) = self.cell_rates(lower + a, width);
+            let (fm, gm) = self.cell_rates(lower + 0.5 * (a + b), width);
+            let (fb, gb) = self.cell_rates(lower + b, width);
+            f_sum += (b - a) / 6.0 * (fa + 4.0 * fm + fb);
+            g_sum += (b - a) / 6.0 * (ga + 4.0 * gm + gb);
+        }
+        (f_sum / (s1 - s0), g_sum / (s1 - s0))
+    }
+
+    /// Integrates the cell average of eq. 3.7 along the characteristics for one step: the cell
+    /// centred at `centre` (width Δx) slides by `displacement` in `duration`. Exponential
+    /// integrator with the rates averaged over the cell and the step:
+    /// `n ← n_eq + (n − n_eq)·exp(−(f̄ + ḡ)τ)`, `n_eq = f̄·q/(f̄ + ḡ)`.
+    #[allow(clippy::too_many_arguments)]
+    pub(crate) fn transfer(
+        &self,
+        n: f64,
+        centre: f64,
+        width: f64,
+        displacement: f64,
+        duration: f64,
+        activation: f64,
+        cache: &mut DecayCache,
+    ) -> f64 {
+        if duration <= 0.0 {
+            return n;
+        }
+        let lower = centre - 0.5 * width + displacement.min(0.0);
+        let upper = centre + 0.5 * width + displacement.max(0.0);
+        let eps = EDGE_TOLERANCE * width;
+        let near_breakpoint = self
+            .breakpoints
+            .iter()
+            .any(|&b| b > lower + eps && b < upper - eps);
+        let (f, g) = if !near_breakpoint {
+            // Linear rates over the whole swept region: the average is the value at its middle.
+            let middle = centre + 0.5 * displacement;
+            (self.rates.attachment(middle), self.rates.detachment(middle))
+        } else if displacement == 0.0 {
+            self.cell_rates(centre - 0.5 * width, width)
+        } else {
+            self.swept_rates(centre - 0.5 * width, width, displacement)
+        };
+        if f == 0.0 {
+            if n == 0.0 || g == 0.0 {
+                return n;
+            }
+            return n * cache.decay(g * duration);
+        }
+        let total = f + g;
+        let equilibrium = f * activation / total;
+        equilibrium + (n - equilibrium) * (-total * duration).exp()
+    }
+}
+
+/// Remembers the last exp(−r·τ): runs of cells with the same constant rate (g2 for x < 0)
+/// then cost one exponential per step. Exact reuse only, so results do not depend on it.
+#[derive(Debug, Default)]
+pub(crate) struct DecayCache {
+    argument: f64,
+    value: f64,
+}
+
+impl DecayCache {
+    fn decay(&mut self, argument: f64) -> f64 {
+        if argument != self.argument || self.value == 0.0 {
+            self.argument = argument;
+            self.value = (-argument).exp();
+        }
+        self.value
+    }
+}
+
+/// n(x, t) on a grid moving with the filaments: cell j's centre is
+/// `x_min + (j + ½)Δx + offset`, |offset| ≤ Δx/2.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Distribution {
+    grid: Grid,
+    attached: Vec<f64>,
+    offset: f64,
+}
+
+impl Distribution {
+    /// No bridge attached.
+    pub fn relaxed(grid: &Grid) -> Self {
+        Self {
+            grid: grid.clone(),
+            attached: vec![0.0; grid.cells()],
+            offset: 0.0,
+        }
+    }
+
+    /// The isometric steady state at activation q: n = q·f/(f + g) at every cell centre.
+    pub fn isometric(model: &CrossBridgeModel, grid: &Grid, activation: f64) -> Self {
+        let mut distribution = Self::relaxed(grid);
+        let dx = grid.cell_width();
+        for j in 0..grid.cells() {
+            let (f, g) = model.cell_rates(distribution.centre(j) - 0.5 * dx, dx);
+            if f + g > 0.0 {
+                distribution.attached[j] = activation * f / (f + g);
+            }
+        }
+        distribution
+    }
+
+    /// Builds a distribution from values at the unshifted cell centres (offset 0).
+    pub(crate) fn from_values(grid: &Grid, attached: Vec<f64>) -> Self {
+        Self {
+            grid: grid.clone(),
+            attached,
+            offset: 0.0,
+        }
+    }
+
+    /// A distribution with n/N = `attached[j]` at the centre of cell j of `grid`; each value
+    /// must lie in [0, 1].
+    pub fn from_attached(grid: &Grid, attached: Vec<f64>) -> Result<Self> {
+        if attached.len() != grid.cells() {
+            return Err(Error::invalid(
+                "attached",
+                format!(
+                    "needs {} values (one per cell), got {}",
+                    grid.cells(),
+                    attached.len()
+                ),
+            ));
+        }
+        for (j, &n) in attached.iter().enumerate() {
+            require_in_range(&format!("attached[{j}]"), n, 0.0, 1.0)?;
+        }
+        Ok(Self::from_values(grid, attached))
+    }
+
+    /// The grid.
+    pub fn grid(&self) -> &Grid {
+        &self.grid
+    }
+
+    /// n/N at the cell centres, lowest x first.
+    pub fn attached(&self) -> &[f64] {
+        &self.attached
+    }
+
+    /// Centre of cell j.
+    pub fn centre(&self, j: usize) -> f64 {
+        self.grid.centre(j) + self.offset
+    }
+
+    /// Σ_j φ(cell j)·Δx over the cells, φ given the cell's lower edge and its n.
+    fn cell_sum(&self, integrand: impl Fn(f64, f64) -> f64) -> f64 {
+        let dx = self.grid.cell_width;
+        let mut sum = 0.0;
+        for (j, &n) in self.attached.iter().enumerate() {
+            sum += integrand(self.centre(j) - 0.5 * dx, n);
+        }
+        sum * dx
+    }
+
+    /// ∫ x·n dx / N (eq. 3.8 without k): Σ x_j·n_j·Δx over cell centres x_j and cell averages
+    /// n_j, second order.
+    pub fn stretch_moment(&self) -> f64 {
+        let half = 0.5 * self.grid.cell_width;
+        self.cell_sum(|lower, n| (lower + half) * n)
+    }
+
+    /// ∫ n dx / N, the amount of attached bridges (proportional to the bridges' stiffness).
+    pub fn attached_amount(&self) -> f64 {
+        self.cell_sum(|_, n| n)
+    }
+
+    /// ∫ g·n dx / N, the detachment flux (cycles per unit time per unit bridge density), with
+    /// g averaged over each cell.
+    pub fn detachment_flux(&self, model: &CrossBridgeModel) -> f64 {
+        let dx = self.grid.cell_width;
+        self.cell_sum(|lower, n| {
+            if n == 0.0 {
+                0.0
+            } else {
+                model.cell_rates(lower, dx).1 * n
+            }
+        })
+    }
+
+    /// ∫ f·(q − n) dx / N, the attachment flux at activation q, with f averaged over each cell.
+    pub fn attachment_flux(&self, model: &CrossBridgeModel, activation: f64) -> f64 {
+        let dx = self.grid.cell_width;
+        self.cell_sum(|lower, n| model.cell_rates(lower, dx).0 * (activation - n))
+    }
+
+    /// Advances by `duration` while the filaments slide so that every bridge's stretch changes
+    /// by `displacement` (= −∫v_s dt, negative when shortening), at activation `activation`
+    /// (the midpoint value over the step). `time` is used in error messages only.
+    pub fn advance(
+        &mut self,
+        model: &CrossBridgeModel,
+        displacement: f64,
+        duration: f64,
+        activation: f64,
+        time: f64,
+    ) -> Result<()> {
+        self.react_along_paths(model, displacement, duration, activation);
+        self.shift(displacement, time, true)
+    }
+
+    /// [`Distribution::advance`] without the outflow check (for trial steps of a search).
+    pub(crate) fn advance_unchecked(
+        &mut self,
+        model: &CrossBridgeModel,
+        displacement: f64,
+        duration: f64,
+        activation: f64,
+    ) {
+        self.react_along_paths(model, displacement, duration, activation);
+        // Cannot fail without the check.
+        let _ = self.shift(displacement, 0.0, false);
+    }
+
+    fn react_along_paths(
+        &mut self,
+        model: &CrossBridgeModel,
+        displacement: f64,
+        duration: f64,
+        activation: f64,
+    ) {
+        let mut cache = DecayCache::default();
+        let dx = self.grid.cell_width;
+        for j in 0..self.attached.len() {
+            let centre = self.centre(j);
+            let n = self.attached[j];
+            self.attached[j] = model.transfer(
+                n,
+                centre,
+                dx,
+                displacement,
+                duration,
+                activation,
+                &mut cache,
+            );
+        }
+    }
+
+    /// Moves the cell centres by `displacement` and re-indexes the cells that left the grid,
+    /// checking (if `check`) that they carried no more than the outflow tolerance.
+    fn shift(&mut self, displacement: f64, time: f64, check: bool) -> Result<()> {
+        let dx = self.grid.cell_width();
+        let moved = self.offset + displacement;
+        let whole_cells = (moved / dx).round();
+        self.offset = moved - whole_cells * dx;
+        let cells = self.attached.len();
+        let count = (whole_cells.abs() as usize).min(cells);
+        if count == 0 {
+            return Ok(());
+        }
+        let leaving = if whole_cells > 0.0 {
+            &self.attached[cells - count..]
+        } else {
+            &self.attached[..count]
+        };
+        let largest = leaving.iter().fold(0.0f64, |m, &n| m.max(n));
+        if check && largest > self.grid.outflow_tolerance() {
+            let (field, end) = if whole_cells > 0.0 {
+                ("grid.x_max", self.grid.upper())
+            } else {
+                ("grid.x_min", self.grid.lower())
+            };
+            return Err(Error::invalid(
+                field,
+                format!(
+                    "grid too short for the motion: attached bridges (n = {largest:.3e} N, more \
+                     than outflow_tolerance = {:e}) leave the grid at x = {end} at t = {time} s; \
+                     extend the grid beyond {end}",
+                    self.grid.outflow_tolerance()
+                ),
+            ));
+        }
+        if whole_cells > 0.0 {
+            self.attached.rotate_right(count);
+            self.attached[..count].fill(0.0);
+        } else {
+            self.attached.rotate_left(count);
+            self.attached[cells - count..].fill(0.0);
+        }
+        Ok(())
+    }
+}
