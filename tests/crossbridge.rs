@@ -508,3 +508,18 @@ fn huxley_rates_imply_hill_curvature_near_0_2() {
     );
     assert!(fit.max_residual < 0.03);
 }
+
+#[test]
+fn isometric_equilibrium_is_exact_when_a_cell_straddles_h() {
+    // After a shift of 0.37 Δx no cell edge is at h; a long isometric step must still relax to
+    // the cell averages of f/(f + g), so F0 is recovered to the quadrature's O(Δx²).
+    let (rates, model) = (huxley(), model());
+    let grid = model.grid(&GridSpec::new(-200.0, 40.0, H / 40.0)).unwrap();
+    let mut state = Distribution::isometric(&model, &grid, 1.0);
+    state
+        .advance(&model, -0.37 * grid.cell_width(), 0.0, 1.0, 0.0)
+        .unwrap();
+    state.advance(&model, 0.0, 1e4, 1.0, 0.0).unwrap();
+    let error = state.stretch_moment() / rates.isometric_stretch_moment() - 1.0;
+    assert!(error.abs() < 1e-4, "F/F0 − 1 = {error:e}");
+}

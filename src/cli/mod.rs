@@ -6,6 +6,7 @@ use std::process::ExitCode;
 
 use clap::{Parser, Subcommand};
 
+pub mod huxley;
 pub mod simulate;
 
 /// musco: Hill-type muscle models, optimal control by direct collocation, parameter fitting.
@@ -22,6 +23,8 @@ pub struct Cli {
 pub enum Command {
     /// Forward-simulate a muscle under a given excitation (twitch, pulse train, tetanus).
     Simulate(simulate::Args),
+    /// Huxley's cross-bridge model: steady force-velocity curve, transients, energy, Hill fit.
+    Huxley(huxley::Args),
 }
 
 /// Exit status for bad input.
@@ -34,6 +37,7 @@ pub fn main() -> ExitCode {
     let cli = Cli::parse();
     match cli.command {
         Command::Simulate(args) => simulate::run(args),
+        Command::Huxley(args) => huxley::run(args),
     }
 }
 

@@ -244,19 +244,27 @@ impl CrossBridgeModel {
         self.stiffness
     }
 
-    /// The averages of f and g over the stretches [lower, lower + width] (exact: the rates are
-    /// linear between breakpoints, so each piece contributes its length times its midpoint
-    /// value).
-    pub(crate) fn cell_rates(&self, lower: f64, width: f64) -> (f64, f64) {
+    /// The averages of f, g and of the equilibrium fraction f/(f + g) over the stretches
+    /// [lower, lower + width]. f and g are linear between breakpoints, so each piece
+    /// contributes its length times its midpoint value; f/(f + g) by 3-point Gauss–Legendre.
+    pub(crate) fn cell_rates(&self, lower: f64, width: f64) -> CellRates {
         let upper = lower + width;
         // A breakpoint within rounding of an edge is that edge (the grid puts them there).
         let eps = EDGE_TOLERANCE * width;
         let mut from = lower;
-        let (mut f_sum, mut g_sum) = (0.0, 0.0);
+        let mut sum = CellRates::default();
         let mut piece = |a: f64, b: f64| {
-            let mid = 0.5 * (a + b);
-            f_sum += (b - a) * self.rates.attachment(mid);
-            g_sum += (b - a) * self.rates.detachment(mid);
+            let (mid, half) = (0.5 * (a + b), 0.5 * (b - a));
+            sum.attachment += (b - a) * self.rates.attachment(mid);
+            sum.detachment += (b - a) * self.rates.detachment(mid);
+            for (node, weight) in GAUSS_LEGENDRE_3 {
+                let x = mid + half * node;
+                let f = self.rates.attachment(x);
+                let total = f + self.rates.detachment(x);
+                if total > 0.0 {
+                    sum.equilibrium += half * weight * f / total;
+                }
+            }
         };
         for &b in self
             .breakpoints
@@ -267,14 +275,14 @@ impl CrossBridgeModel {
             from = b;
         }
         piece(from, upper);
-        (f_sum / width, g_sum / width)
+        sum.scaled(1.0 / width)
     }
 
-    /// The averages of f and g over a cell of `width` whose lower edge slides from `lower` to
-    /// `lower + displacement` at constant speed, i.e. over the cell and over time. The cell
-    /// average is quadratic in the position between the positions where an edge meets a
-    /// breakpoint, so Simpson's rule on each such piece is exact.
-    fn swept_rates(&self, lower: f64, width: f64, displacement: f64) -> (f64, f64) {
+    /// [`CrossBridgeModel::cell_rates`] averaged also over time while the cell's lower edge
+    /// slides from `lower` to `lower + displacement` at constant speed. Between the positions
+    /// where an edge meets a breakpoint the cell averages of f and g are quadratic in the
+    /// position, so Simpson's rule on each such piece is exact for them.
+    fn swept_rates(&self, lower: f64, width: f64, displacement: f64) -> CellRates {
         let (s0, s1) = if displacement > 0.0 {
             (0.0, displacement)
         } else {
@@ -290,22 +298,26 @@ impl CrossBridgeModel {
         }
         cuts.push(s1);
         cuts.sort_by(f64::total_cmp);
-        let (mut f_sum, mut g_sum) = (0.0, 0.0);
+        let mut sum = CellRates::default();
         for pair in cuts.windows(2) {
             let (a, b) = (pair[0], pair[1]);
-            let (fa, ga) = self.cell_rates(lower + a, width);
-            let (fm, gm) = self.cell_rates(lower + 0.5 * (a + b), width);
-            let (fb, gb) = self.cell_rates(lower + b, width);
-            f_sum += (b - a) / 6.0 * (fa + 4.0 * fm + fb);
-            g_sum += (b - a) / 6.0 * (ga + 4.0 * gm + gb);
+            let ends = self
+                .cell_rates(lower + a, width)
+                .plus(&self.cell_rates(lower + b, width));
+            let middle = self.cell_rates(lower + 0.5 * (a + b), width).scaled(4.0);
+            sum = sum.plus(&ends.plus(&middle).scaled((b - a) / 6.0));
         }
-        (f_sum / (s1 - s0), g_sum / (s1 - s0))
+        sum.scaled(1.0 / (s1 - s0))
     }
 
     /// Integrates the cell average of eq. 3.7 along the characteristics for one step: the cell
     /// centred at `centre` (width Δx) slides by `displacement` in `duration`. Exponential
-    /// integrator with the rates averaged over the cell and the step:
-    /// `n ← n_eq + (n − n_eq)·exp(−(f̄ + ḡ)τ)`, `n_eq = f̄·q/(f̄ + ḡ)`.
+    /// integrator `n ← q·e + (n − q·e)·exp(−r·τ)` with the relaxation rate r = f + g and the
+    /// equilibrium fraction e = f/(f + g) taken at the middle of the swept region where the
+    /// rates are linear there. Where the swept region meets a breakpoint: moving, r = f̄ + ḡ and
+    /// e = f̄/r with f̄, ḡ averaged exactly over the cell and the step (so the attachment
+    /// source is exact); at rest, r = f̄ + ḡ and e = mean of f/(f + g) over the cell (so a cell
+    /// straddling h relaxes to the exact cell average of q·f/(f + g)).
     #[allow(clippy::too_many_arguments)]
     pub(crate) fn transfer(
         &self,
@@ -327,24 +339,76 @@ impl CrossBridgeModel {
             .breakpoints
             .iter()
             .any(|&b| b > lower + eps && b < upper - eps);
-        let (f, g) = if !near_breakpoint {
+        let (rate, fraction) = if !near_breakpoint {
             // Linear rates over the whole swept region: the average is the value at its middle.
             let middle = centre + 0.5 * displacement;
-            (self.rates.attachment(middle), self.rates.detachment(middle))
+            let f = self.rates.attachment(middle);
+            let total = f + self.rates.detachment(middle);
+            (total, if total > 0.0 { f / total } else { 0.0 })
         } else if displacement == 0.0 {
-            self.cell_rates(centre - 0.5 * width, width)
+            // At rest the cell relaxes to the exact cell average of q·f/(f + g).
+            let averages = self.cell_rates(centre - 0.5 * width, width);
+            (
+                averages.attachment + averages.detachment,
+                averages.equilibrium,
+            )
         } else {
-            self.swept_rates(centre - 0.5 * width, width, displacement)
+            // Moving, the attachment source must be the exact mean of f.
+            let averages = self.swept_rates(centre - 0.5 * width, width, displacement);
+            let total = averages.attachment + averages.detachment;
+            (
+                total,
+                if total > 0.0 {
+                    averages.attachment / total
+                } else {
+                    0.0
+                },
+            )
         };
-        if f == 0.0 {
-            if n == 0.0 || g == 0.0 {
+        if fraction == 0.0 {
+            if n == 0.0 || rate == 0.0 {
                 return n;
             }
-            return n * cache.decay(g * duration);
+            return n * cache.decay(rate * duration);
         }
-        let total = f + g;
-        let equilibrium = f * activation / total;
-        equilibrium + (n - equilibrium) * (-total * duration).exp()
+        let equilibrium = fraction * activation;
+        equilibrium + (n - equilibrium) * (-rate * duration).exp()
+    }
+}
+
+/// Nodes and weights of 3-point Gauss–Legendre quadrature on [−1, 1].
+const GAUSS_LEGENDRE_3: [(f64, f64); 3] = [
+    (-0.774_596_669_241_483_4, 5.0 / 9.0),
+    (0.0, 8.0 / 9.0),
+    (0.774_596_669_241_483_4, 5.0 / 9.0),
+];
+
+/// Averages of the rates over a cell (and a step).
+#[derive(Debug, Clone, Copy, Default, PartialEq)]
+pub(crate) struct CellRates {
+    /// Mean f.
+    pub attachment: f64,
+    /// Mean g.
+    pub detachment: f64,
+    /// Mean f/(f + g) (0 where f + g = 0).
+    pub equilibrium: f64,
+}
+
+impl CellRates {
+    fn plus(&self, other: &Self) -> Self {
+        Self {
+            attachment: self.attachment + other.attachment,
+            detachment: self.detachment + other.detachment,
+            equilibrium: self.equilibrium + other.equilibrium,
+        }
+    }
+
+    fn scaled(&self, factor: f64) -> Self {
+        Self {
+            attachment: self.attachment * factor,
+            detachment: self.detachment * factor,
+            equilibrium: self.equilibrium * factor,
+        }
     }
 }
 
@@ -390,10 +454,8 @@ impl Distribution {
         let mut distribution = Self::relaxed(grid);
         let dx = grid.cell_width();
         for j in 0..grid.cells() {
-            let (f, g) = model.cell_rates(distribution.centre(j) - 0.5 * dx, dx);
-            if f + g > 0.0 {
-                distribution.attached[j] = activation * f / (f + g);
-            }
+            let rates = model.cell_rates(distribution.centre(j) - 0.5 * dx, dx);
+            distribution.attached[j] = activation * rates.equilibrium;
         }
         distribution
     }
@@ -471,7 +533,7 @@ impl Distribution {
             if n == 0.0 {
                 0.0
             } else {
-                model.cell_rates(lower, dx).1 * n
+                model.cell_rates(lower, dx).detachment * n
             }
         })
     }
@@ -479,7 +541,7 @@ impl Distribution {
     /// ∫ f·(q − n) dx / N, the attachment flux at activation q, with f averaged over each cell.
     pub fn attachment_flux(&self, model: &CrossBridgeModel, activation: f64) -> f64 {
         let dx = self.grid.cell_width;
-        self.cell_sum(|lower, n| model.cell_rates(lower, dx).0 * (activation - n))
+        self.cell_sum(|lower, n| model.cell_rates(lower, dx).attachment * (activation - n))
     }
 
     /// Advances by `duration` while the filaments slide so that every bridge's stretch changes

@@ -9,12 +9,14 @@
 //! * [`steady`]: Huxley's closed-form steady state, the numerical steady state, F-V curves.
 //! * [`energy`]: ATP turnover, mechanical power, work per cycle.
 //! * [`hill_fit`]: the Hill hyperbola fitted to a steady curve (a/F0, b, v0 with CIs).
+//! * [`problem`]: the `musco huxley` problem file and its report.
 //!
 //! See `docs/crossbridge.md` for the discretisation and its convergence.
 
 pub mod distribution;
 pub mod energy;
 pub mod hill_fit;
+pub mod problem;
 pub mod rates;
 pub mod steady;
 pub mod transient;
@@ -22,6 +24,7 @@ pub mod transient;
 pub use distribution::{CrossBridgeModel, Distribution, Grid, GridSpec};
 pub use energy::EnergyRates;
 pub use hill_fit::{fit_hill, HillFit};
+pub use problem::{HuxleyProblem, HuxleyReport, SteadySnapshot};
 pub use rates::{HuxleyRates, PiecewiseLinearRate, PiecewiseLinearRates, RateFunctions};
 pub use steady::{
     force_velocity_curve, max_shortening_velocity, steady_distribution, SteadyCurve,

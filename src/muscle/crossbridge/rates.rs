@@ -155,6 +155,7 @@ pub struct PiecewiseLinearRates {
 #[serde(tag = "kind", rename_all = "kebab-case", deny_unknown_fields)]
 pub enum RateFunctions {
     /// Huxley (1957).
+    #[serde(rename = "huxley-1957")]
     Huxley1957(HuxleyRates),
     /// Piecewise-linear, user-defined.
     PiecewiseLinear(PiecewiseLinearRates),

@@ -1,0 +1,143 @@
+//! A cross-bridge problem file (`musco huxley PROBLEM.toml`): the model, its grid, the steady
+//! force-velocity curve to sample and an optional transient run, and the report they give.
+
+use serde::{Deserialize, Serialize};
+
+use crate::error::Result;
+
+use super::distribution::{CrossBridgeModel, GridSpec};
+use super::hill_fit::{fit_hill, HillFit};
+use super::rates::RateFunctions;
+use super::steady::{force_velocity_curve, steady_distribution, SteadyCurve, SteadyCurveSpec};
+use super::transient::{simulate, Transient, TransientSpec};
+
+/// The problem file.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct HuxleyProblem {
+    /// f(x) and g(x).
+    pub rates: RateFunctions,
+    /// k of eq. 3.8 (with N and the bridge density absorbed; default 1).
+    #[serde(default = "HuxleyProblem::default_stiffness")]
+    pub stiffness: f64,
+    /// The x-grid.
+    pub grid: GridSpec,
+    /// The steady force-velocity curve (default: 100 shortening points).
+    #[serde(default)]
+    pub steady: SteadyCurveSpec,
+    /// Normalised velocities v_s/v_max at which the steady n(x) is reported (default 0, 0.25,
+    /// 0.5, 1).
+    #[serde(default = "HuxleyProblem::default_snapshot_velocities")]
+    pub snapshot_velocities: Vec<f64>,
+    /// An optional transient run.
+    #[serde(default)]
+    pub transient: Option<TransientSpec>,
+}
+
+impl HuxleyProblem {
+    fn default_stiffness() -> f64 {
+        1.0
+    }
+    fn default_snapshot_velocities() -> Vec<f64> {
+        vec![0.0, 0.25, 0.5, 1.0]
+    }
+}
+
+/// The steady n(x) at one velocity.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct SteadySnapshot {
+    /// v_s / v_max.
+    pub normalized_velocity: f64,
+    /// Cell centres.
+    pub stretch: Vec<f64>,
+    /// n/N (cell averages).
+    pub attached: Vec<f64>,
+    /// Huxley's closed-form n/N at the centres, where it exists.
+    pub closed_form: Option<Vec<f64>>,
+}
+
+/// What a problem gives.
+#[derive(Debug, Clone, PartialEq)]
+pub struct HuxleyReport {
+    /// The numerical steady force-velocity curve.
+    pub curve: SteadyCurve,
+    /// Huxley's closed-form v_max (Huxley rates only).
+    pub closed_form_max_velocity: Option<f64>,
+    /// Closed-form F/F0 at each curve point, where it exists.
+    pub closed_form_force: Vec<Option<f64>>,
+    /// The Hill hyperbola fitted to the shortening points (normalised units).
+    pub hill_fit: HillFit,
+    /// Steady n(x) at the requested velocities.
+    pub steady_snapshots: Vec<SteadySnapshot>,
+    /// The transient run, if one was asked for.
+    pub transient: Option<Transient>,
+}
+
+/// Solves a problem.
+pub fn run(problem: &HuxleyProblem) -> Result<HuxleyReport> {
+    let model = CrossBridgeModel::new(problem.rates.clone(), problem.stiffness)?;
+    let grid = model.grid(&problem.grid)?;
+    if let Some(transient) = &problem.transient {
+        transient.validate("transient")?;
+    }
+    for (i, &nu) in problem.snapshot_velocities.iter().enumerate() {
+        if !nu.is_finite() {
+            return Err(crate::Error::invalid(
+                format!("snapshot_velocities[{i}]"),
+                format!("must be finite, got {nu}"),
+            ));
+        }
+    }
+    let curve = force_velocity_curve(&model, &grid, &problem.steady)?;
+    let huxley = match &problem.rates {
+        RateFunctions::Huxley1957(rates) => Some(*rates),
+        RateFunctions::PiecewiseLinear(_) => None,
+    };
+    let closed_form_max_velocity = huxley.map(|r| r.max_shortening_velocity()).transpose()?;
+    let closed_form_force = curve
+        .points
+        .iter()
+        .map(|p| huxley.and_then(|r| r.steady_normalized_force(p.shortening_velocity)))
+        .collect();
+    let (velocity, force): (Vec<f64>, Vec<f64>) = curve
+        .points
+        .iter()
+        .filter(|p| p.normalized_velocity >= 0.0)
+        .map(|p| (p.normalized_velocity, p.normalized_force))
+        .unzip();
+    let hill_fit = fit_hill(&velocity, &force)?;
+    let steady_snapshots = problem
+        .snapshot_velocities
+        .iter()
+        .map(|&nu| {
+            let u = nu * curve.max_shortening_velocity;
+            let state = steady_distribution(&model, &grid, u, 1.0)?;
+            let stretch: Vec<f64> = (0..grid.cells()).map(|j| state.centre(j)).collect();
+            let closed_form = huxley.and_then(|r| {
+                stretch
+                    .iter()
+                    .map(|&x| r.steady_attached(x, u))
+                    .collect::<Option<Vec<f64>>>()
+            });
+            Ok(SteadySnapshot {
+                normalized_velocity: nu,
+                stretch,
+                attached: state.attached().to_vec(),
+                closed_form,
+            })
+        })
+        .collect::<Result<Vec<_>>>()?;
+    let transient = problem
+        .transient
+        .as_ref()
+        .map(|spec| simulate(&model, &grid, spec))
+        .transpose()?;
+    Ok(HuxleyReport {
+        curve,
+        closed_form_max_velocity,
+        closed_form_force,
+        hill_fit,
+        steady_snapshots,
+        transient,
+    })
+}
