@@ -212,7 +212,38 @@ impl Grid {
 pub struct CrossBridgeModel {
     rates: RateFunctions,
     breakpoints: Vec<f64>,
+    /// f and g as linear functions on each interval between breakpoints (the hot loops use
+    /// these instead of dispatching on the rate kind for every cell).
+    pieces: Vec<LinearPiece>,
     stiffness: f64,
+}
+
+/// f(x) = f0 + f1·x and g(x) = g0 + g1·x on one interval between breakpoints.
+#[derive(Debug, Clone, Copy, PartialEq)]
+struct LinearPiece {
+    attachment: [f64; 2],
+    detachment: [f64; 2],
+}
+
+impl LinearPiece {
+    /// The line through the rates at two points of an interval where they are linear.
+    fn through(rates: &RateFunctions, p: f64, q: f64) -> Self {
+        let line = |fp: f64, fq: f64| {
+            let slope = (fq - fp) / (q - p);
+            [fp - slope * p, slope]
+        };
+        Self {
+            attachment: line(rates.attachment(p), rates.attachment(q)),
+            detachment: line(rates.detachment(p), rates.detachment(q)),
+        }
+    }
+
+    fn at(&self, x: f64) -> (f64, f64) {
+        (
+            self.attachment[0] + self.attachment[1] * x,
+            self.detachment[0] + self.detachment[1] * x,
+        )
+    }
 }
 
 impl CrossBridgeModel {
@@ -222,9 +253,30 @@ impl CrossBridgeModel {
         rates.validate("rates")?;
         crate::error::require_positive("stiffness", stiffness)?;
         let breakpoints = rates.breakpoints();
+        let (first, last) = (breakpoints[0], breakpoints[breakpoints.len() - 1]);
+        let scale = (last - first).max(1.0);
+        let mut pieces = vec![LinearPiece::through(
+            &rates,
+            first - 2.0 * scale,
+            first - scale,
+        )];
+        for pair in breakpoints.windows(2) {
+            let width = pair[1] - pair[0];
+            pieces.push(LinearPiece::through(
+                &rates,
+                pair[0] + 0.25 * width,
+                pair[0] + 0.75 * width,
+            ));
+        }
+        pieces.push(LinearPiece::through(
+            &rates,
+            last + scale,
+            last + 2.0 * scale,
+        ));
         Ok(Self {
             rates,
             breakpoints,
+            pieces,
             stiffness,
         })
     }
@@ -242,6 +294,23 @@ impl CrossBridgeModel {
     /// k of eq. 3.8.
     pub fn stiffness(&self) -> f64 {
         self.stiffness
+    }
+
+    /// The averages (f̄, ḡ) of f and g over [lower, lower + width], exact.
+    pub(crate) fn mean_rates(&self, lower: f64, width: f64) -> (f64, f64) {
+        let eps = EDGE_TOLERANCE * width;
+        let upper = lower + width;
+        if self
+            .breakpoints
+            .iter()
+            .any(|&b| b > lower + eps && b < upper - eps)
+        {
+            let averages = self.cell_rates(lower, width);
+            (averages.attachment, averages.detachment)
+        } else {
+            let middle = lower + 0.5 * width;
+            (self.rates.attachment(middle), self.rates.detachment(middle))
+        }
     }
 
     /// The averages of f, g and of the equilibrium fraction f/(f + g) over the stretches
@@ -365,14 +434,60 @@ impl CrossBridgeModel {
                 },
             )
         };
-        if fraction == 0.0 {
-            if n == 0.0 || rate == 0.0 {
-                return n;
-            }
-            return n * cache.decay(rate * duration);
+        relax(n, rate, fraction, duration, activation, cache)
+    }
+}
+
+/// `n ← q·e + (n − q·e)·exp(−r·τ)`, the exact solution of dn/dt = r·(q·e − n) over τ.
+#[inline]
+fn relax(
+    n: f64,
+    rate: f64,
+    fraction: f64,
+    duration: f64,
+    activation: f64,
+    cache: &mut DecayCache,
+) -> f64 {
+    if fraction == 0.0 {
+        if n == 0.0 || rate == 0.0 {
+            return n;
         }
-        let equilibrium = fraction * activation;
-        equilibrium + (n - equilibrium) * (-rate * duration).exp()
+        return n * cache.decay(rate * duration);
+    }
+    let equilibrium = fraction * activation;
+    equilibrium + (n - equilibrium) * (-rate * duration).exp()
+}
+
+/// Walks cells in increasing x and tells, for each, whether the stretches it covers meet a
+/// breakpoint, or else which linear piece of the rates holds there.
+struct PieceWalker<'a> {
+    breakpoints: &'a [f64],
+    next: usize,
+    eps: f64,
+}
+
+impl<'a> PieceWalker<'a> {
+    fn new(model: &'a CrossBridgeModel, width: f64) -> Self {
+        Self {
+            breakpoints: &model.breakpoints,
+            next: 0,
+            eps: EDGE_TOLERANCE * width,
+        }
+    }
+
+    /// For the region [lower, upper] (regions must come with non-decreasing `lower`): the
+    /// index of the linear piece containing it, or `None` if a breakpoint lies inside.
+    #[inline]
+    fn piece(&mut self, lower: f64, upper: f64) -> Option<usize> {
+        while self.next < self.breakpoints.len() && self.breakpoints[self.next] <= lower + self.eps
+        {
+            self.next += 1;
+        }
+        if self.next < self.breakpoints.len() && self.breakpoints[self.next] < upper - self.eps {
+            None
+        } else {
+            Some(self.next)
+        }
     }
 }
 
@@ -428,6 +543,19 @@ impl DecayCache {
         }
         self.value
     }
+}
+
+/// The integrals of a distribution over x, per unit N (see the methods of the same names).
+#[derive(Debug, Clone, Copy, Default, PartialEq)]
+pub struct Integrals {
+    /// ∫ x·n dx.
+    pub stretch_moment: f64,
+    /// ∫ n dx.
+    pub attached_amount: f64,
+    /// ∫ g·n dx.
+    pub detachment_flux: f64,
+    /// ∫ f·(q − n) dx.
+    pub attachment_flux: f64,
 }
 
 /// n(x, t) on a grid moving with the filaments: cell j's centre is
@@ -533,7 +661,7 @@ impl Distribution {
             if n == 0.0 {
                 0.0
             } else {
-                model.cell_rates(lower, dx).detachment * n
+                model.mean_rates(lower, dx).1 * n
             }
         })
     }
@@ -541,7 +669,32 @@ impl Distribution {
     /// ∫ f·(q − n) dx / N, the attachment flux at activation q, with f averaged over each cell.
     pub fn attachment_flux(&self, model: &CrossBridgeModel, activation: f64) -> f64 {
         let dx = self.grid.cell_width;
-        self.cell_sum(|lower, n| model.cell_rates(lower, dx).attachment * (activation - n))
+        self.cell_sum(|lower, n| model.mean_rates(lower, dx).0 * (activation - n))
+    }
+
+    /// All four integrals of [`Integrals`] in one pass over the cells.
+    pub fn integrals(&self, model: &CrossBridgeModel, activation: f64) -> Integrals {
+        let dx = self.grid.cell_width;
+        let mut sums = Integrals::default();
+        let mut walker = PieceWalker::new(model, dx);
+        for (j, &n) in self.attached.iter().enumerate() {
+            let centre = self.centre(j);
+            let (lower, upper) = (centre - 0.5 * dx, centre + 0.5 * dx);
+            let (f, g) = match walker.piece(lower, upper) {
+                Some(piece) => model.pieces[piece].at(centre),
+                None => model.mean_rates(lower, dx),
+            };
+            sums.stretch_moment += centre * n;
+            sums.attached_amount += n;
+            sums.detachment_flux += g * n;
+            sums.attachment_flux += f * (activation - n);
+        }
+        Integrals {
+            stretch_moment: sums.stretch_moment * dx,
+            attached_amount: sums.attached_amount * dx,
+            detachment_flux: sums.detachment_flux * dx,
+            attachment_flux: sums.attachment_flux * dx,
+        }
     }
 
     /// Advances by `duration` while the filaments slide so that every bridge's stretch changes
@@ -579,20 +732,36 @@ impl Distribution {
         duration: f64,
         activation: f64,
     ) {
+        if duration <= 0.0 {
+            return;
+        }
         let mut cache = DecayCache::default();
         let dx = self.grid.cell_width;
+        let (below, above) = (displacement.min(0.0), displacement.max(0.0));
+        let mut walker = PieceWalker::new(model, dx);
         for j in 0..self.attached.len() {
             let centre = self.centre(j);
             let n = self.attached[j];
-            self.attached[j] = model.transfer(
-                n,
-                centre,
-                dx,
-                displacement,
-                duration,
-                activation,
-                &mut cache,
-            );
+            let swept = (centre - 0.5 * dx + below, centre + 0.5 * dx + above);
+            self.attached[j] = match walker.piece(swept.0, swept.1) {
+                // Linear rates over the swept region: the same update as `transfer`'s first
+                // branch, without dispatching on the rate kind.
+                Some(piece) => {
+                    let (f, g) = model.pieces[piece].at(centre + 0.5 * displacement);
+                    let total = f + g;
+                    let fraction = if total > 0.0 { f / total } else { 0.0 };
+                    relax(n, total, fraction, duration, activation, &mut cache)
+                }
+                None => model.transfer(
+                    n,
+                    centre,
+                    dx,
+                    displacement,
+                    duration,
+                    activation,
+                    &mut cache,
+                ),
+            };
         }
     }
 

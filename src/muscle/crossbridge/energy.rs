@@ -3,7 +3,7 @@
 
 use serde::Serialize;
 
-use super::distribution::{CrossBridgeModel, Distribution};
+use super::distribution::{CrossBridgeModel, Distribution, Integrals};
 
 /// Energy rates of a distribution, all per unit bridge count N.
 #[derive(Debug, Clone, Copy, PartialEq, Serialize)]
@@ -31,13 +31,26 @@ impl EnergyRates {
         shortening_velocity: f64,
         activation: f64,
     ) -> Self {
-        let force = model.stiffness() * distribution.stretch_moment();
-        let atp_rate = distribution.detachment_flux(model);
+        Self::from_integrals(
+            model,
+            &distribution.integrals(model, activation),
+            shortening_velocity,
+        )
+    }
+
+    /// The rates from already computed integrals of a distribution.
+    pub fn from_integrals(
+        model: &CrossBridgeModel,
+        integrals: &Integrals,
+        shortening_velocity: f64,
+    ) -> Self {
+        let force = model.stiffness() * integrals.stretch_moment;
+        let atp_rate = integrals.detachment_flux;
         let mechanical_power = force * shortening_velocity;
         Self {
             force,
             atp_rate,
-            attachment_rate: distribution.attachment_flux(model, activation),
+            attachment_rate: integrals.attachment_flux,
             mechanical_power,
             work_per_cycle: if atp_rate > 0.0 {
                 mechanical_power / atp_rate

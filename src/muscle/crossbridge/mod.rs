@@ -21,7 +21,7 @@ pub mod rates;
 pub mod steady;
 pub mod transient;
 
-pub use distribution::{CrossBridgeModel, Distribution, Grid, GridSpec};
+pub use distribution::{CrossBridgeModel, Distribution, Grid, GridSpec, Integrals};
 pub use energy::EnergyRates;
 pub use hill_fit::{fit_hill, HillFit};
 pub use problem::{HuxleyProblem, HuxleyReport, SteadySnapshot};

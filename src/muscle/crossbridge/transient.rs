@@ -308,14 +308,17 @@ pub fn simulate(model: &CrossBridgeModel, grid: &Grid, spec: &TransientSpec) -> 
     events.sort_by(f64::total_cmp);
     events.dedup();
 
-    let sample = |state: &Distribution, time, velocity, shortening, q| TransientSample {
-        time,
-        shortening_velocity: velocity,
-        shortening,
-        activation: q,
-        normalized_force: state.stretch_moment() / isometric_moment,
-        attached_amount: state.attached_amount(),
-        energy: EnergyRates::of(model, state, velocity, q),
+    let sample = |state: &Distribution, time, velocity, shortening, q| {
+        let integrals = state.integrals(model, q);
+        TransientSample {
+            time,
+            shortening_velocity: velocity,
+            shortening,
+            activation: q,
+            normalized_force: integrals.stretch_moment / isometric_moment,
+            attached_amount: integrals.attached_amount,
+            energy: EnergyRates::from_integrals(model, &integrals, velocity),
+        }
     };
     let snapshot = |state: &Distribution, time| Snapshot {
         time,
