@@ -3,12 +3,14 @@
 //!
 //! Eq. 3.7 says that along a characteristic, a bridge whose stretch changes as dx/dt = −v_s
 //! (v_s the shortening velocity), n obeys the ODE `dn/dt = f(x)(q·N − n) − g(x)·n`, with N
-//! scaled by the activation q(t). The grid is made of those characteristics: every cell centre
-//! moves with the filaments, so transport is exact, for any step, without numerical
-//! diffusion. The ODE is integrated over each step by the exponential midpoint rule, with the
-//! path split where f or g has a jump or a kink, so each piece sees linear rates:
-//! `n ← n_eq + (n − n_eq)·exp(−(f + g)τ)`, `n_eq = f·q·N/(f + g)`, rates at the piece's
-//! midpoint. Each update is a convex combination of n and n_eq ∈ [0, q·N], so 0 ≤ n ≤ N holds
+//! scaled by the activation q(t). The grid is made of those characteristics: every cell moves
+//! with the filaments, so transport is exact for any step, without numerical diffusion and
+//! without a CFL condition. Each cell carries its average of n. Over a step, a cell's average
+//! relaxes exponentially with the rates averaged over the cell and the step:
+//! `n ← n_eq + (n − n_eq)·exp(−(f̄ + ḡ)τ)`, `n_eq = f̄·q/(f̄ + ḡ)`. f and g are linear between
+//! breakpoints, so these averages are exact (midpoint values away from breakpoints; split
+//! integrals near them), and a cell sliding across the jump of f at h sees a rate that changes
+//! continuously. Each update is a convex combination of n and n_eq ∈ [0, q], so 0 ≤ n ≤ N holds
 //! unconditionally. Cells that slide out of the grid at one end re-enter at the other end
 //! empty; the bridges they carried are checked against a tolerance (the grid must be long
 //! enough for the motion), which makes the truncation of the x-axis a checked error.
