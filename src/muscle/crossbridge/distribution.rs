@@ -222,9 +222,11 @@ pub struct CrossBridgeModel {
 
 /// f(x) = f0 + f1·x and g(x) = g0 + g1·x on one interval between breakpoints.
 #[derive(Debug, Clone, Copy, PartialEq)]
-struct LinearPiece {
-    attachment: [f64; 2],
-    detachment: [f64; 2],
+pub(crate) struct LinearPiece {
+    /// (intercept, slope) of f.
+    pub attachment: [f64; 2],
+    /// (intercept, slope) of g.
+    pub detachment: [f64; 2],
 }
 
 impl LinearPiece {
@@ -280,6 +282,16 @@ impl CrossBridgeModel {
             breakpoints,
             pieces,
             stiffness,
+        })
+    }
+
+    /// The linear pieces of f and g with their intervals (−∞ and +∞ at the ends).
+    pub(crate) fn linear_pieces(&self) -> impl Iterator<Item = (f64, f64, LinearPiece)> + '_ {
+        let count = self.pieces.len();
+        self.pieces.iter().enumerate().map(move |(i, piece)| {
+            let lower = if i == 0 { f64::NEG_INFINITY } else { self.breakpoints[i - 1] };
+            let upper = if i + 1 == count { f64::INFINITY } else { self.breakpoints[i] };
+            (lower, upper, *piece)
         })
     }
 

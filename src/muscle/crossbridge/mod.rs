@@ -10,6 +10,7 @@
 //! * [`energy`]: ATP turnover, mechanical power, work per cycle.
 //! * [`hill_fit`]: the Hill hyperbola fitted to a steady curve (a/F0, b, v0 with CIs).
 //! * [`problem`]: the `musco huxley` problem file and its report.
+//! * [`zahalak`]: Zahalak's (1981) distribution-moment approximation (three moments).
 //!
 //! See `docs/crossbridge.md` for the discretisation and its convergence.
 
@@ -20,6 +21,7 @@ pub mod problem;
 pub mod rates;
 pub mod steady;
 pub mod transient;
+pub mod zahalak;
 
 pub use distribution::{CrossBridgeModel, Distribution, Grid, GridSpec, Integrals};
 pub use energy::EnergyRates;
