@@ -180,13 +180,15 @@ fn steady_state_csv(report: &HuxleyReport) -> Result<Vec<u8>> {
             "attachment_rate",
             "mechanical_power",
             "work_per_cycle",
+            "zahalak_normalized_force",
         ],
         report
             .curve
             .points
             .iter()
             .zip(&report.closed_form_force)
-            .map(|(p, closed)| {
+            .zip(&report.zahalak_force)
+            .map(|((p, closed), zahalak)| {
                 vec![
                     p.shortening_velocity.to_string(),
                     p.normalized_velocity.to_string(),
@@ -198,6 +200,7 @@ fn steady_state_csv(report: &HuxleyReport) -> Result<Vec<u8>> {
                     p.energy.attachment_rate.to_string(),
                     p.energy.mechanical_power.to_string(),
                     p.energy.work_per_cycle.to_string(),
+                    zahalak.to_string(),
                 ]
             }),
     )
@@ -278,6 +281,16 @@ fn snapshots_csv(report: &HuxleyReport) -> Result<Vec<u8>> {
 
 fn summary(report: &HuxleyReport, files: &[&str]) -> serde_json::Value {
     let fit = &report.hill_fit;
+    let zahalak_error = |lengthening: bool| {
+        report
+            .curve
+            .points
+            .iter()
+            .zip(&report.zahalak_force)
+            .filter(|(p, _)| (p.normalized_velocity < 0.0) == lengthening)
+            .map(|(p, z)| (z - p.normalized_force).abs())
+            .fold(None, |m: Option<f64>, e| Some(m.map_or(e, |m| m.max(e))))
+    };
     json!({
         "max_shortening_velocity": report.curve.max_shortening_velocity,
         "closed_form_max_shortening_velocity": report.closed_form_max_velocity,
@@ -295,6 +308,8 @@ fn summary(report: &HuxleyReport, files: &[&str]) -> serde_json::Value {
             "rms_residual": fit.rms_residual,
             "max_residual": fit.max_residual,
         },
+        "zahalak_max_error_shortening": zahalak_error(false),
+        "zahalak_max_error_lengthening": zahalak_error(true),
         "transient_final_normalized_force": report
             .transient
             .as_ref()

@@ -289,8 +289,16 @@ impl CrossBridgeModel {
     pub(crate) fn linear_pieces(&self) -> impl Iterator<Item = (f64, f64, LinearPiece)> + '_ {
         let count = self.pieces.len();
         self.pieces.iter().enumerate().map(move |(i, piece)| {
-            let lower = if i == 0 { f64::NEG_INFINITY } else { self.breakpoints[i - 1] };
-            let upper = if i + 1 == count { f64::INFINITY } else { self.breakpoints[i] };
+            let lower = if i == 0 {
+                f64::NEG_INFINITY
+            } else {
+                self.breakpoints[i - 1]
+            };
+            let upper = if i + 1 == count {
+                f64::INFINITY
+            } else {
+                self.breakpoints[i]
+            };
             (lower, upper, *piece)
         })
     }
@@ -660,6 +668,13 @@ impl Distribution {
     pub fn stretch_moment(&self) -> f64 {
         let half = 0.5 * self.grid.cell_width;
         self.cell_sum(|lower, n| (lower + half) * n)
+    }
+
+    /// ∫ x²·n dx / N (cell averages; the second moment of Zahalak's model).
+    pub fn integral_of_square_stretch(&self) -> f64 {
+        let (half, dx) = (0.5 * self.grid.cell_width, self.grid.cell_width);
+        // ∫ over a cell of x² = Δx·(x_c² + Δx²/12).
+        self.cell_sum(|lower, n| ((lower + half).powi(2) + dx * dx / 12.0) * n)
     }
 
     /// ∫ n dx / N, the amount of attached bridges (proportional to the bridges' stiffness).

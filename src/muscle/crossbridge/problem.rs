@@ -10,6 +10,7 @@ use super::hill_fit::{fit_hill, HillFit};
 use super::rates::RateFunctions;
 use super::steady::{force_velocity_curve, steady_distribution, SteadyCurve, SteadyCurveSpec};
 use super::transient::{simulate, Transient, TransientSpec};
+use super::zahalak::{steady_moments, DistributionMoments};
 
 /// The problem file.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
@@ -69,6 +70,8 @@ pub struct HuxleyReport {
     pub hill_fit: HillFit,
     /// Steady n(x) at the requested velocities.
     pub steady_snapshots: Vec<SteadySnapshot>,
+    /// Zahalak's distribution-moment steady F/F0 at each curve point (F0 of the full model).
+    pub zahalak_force: Vec<f64>,
     /// The transient run, if one was asked for.
     pub transient: Option<Transient>,
 }
@@ -106,6 +109,19 @@ pub fn run(problem: &HuxleyProblem) -> Result<HuxleyReport> {
         .map(|p| (p.normalized_velocity, p.normalized_force))
         .unzip();
     let hill_fit = fit_hill(&velocity, &force)?;
+    // The distribution-moment model, started from the full model's isometric moments.
+    let isometric = super::distribution::Distribution::isometric(&model, &grid, 1.0);
+    let start = DistributionMoments {
+        amount: isometric.attached_amount(),
+        first: isometric.stretch_moment(),
+        second: isometric.integral_of_square_stretch(),
+    };
+    let velocities: Vec<f64> = curve.points.iter().map(|p| p.shortening_velocity).collect();
+    let isometric_moment = isometric.stretch_moment();
+    let zahalak_force = steady_moments(&model, &velocities, start)?
+        .iter()
+        .map(|m| m.first / isometric_moment)
+        .collect();
     let steady_snapshots = problem
         .snapshot_velocities
         .iter()
@@ -138,6 +154,7 @@ pub fn run(problem: &HuxleyProblem) -> Result<HuxleyReport> {
         closed_form_force,
         hill_fit,
         steady_snapshots,
+        zahalak_force,
         transient,
     })
 }
