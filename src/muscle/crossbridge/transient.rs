@@ -292,21 +292,7 @@ pub fn simulate(model: &CrossBridgeModel, grid: &Grid, spec: &TransientSpec) -> 
         InitialState::Isometric => Distribution::isometric(model, grid, activation.activation()),
     };
 
-    // Times that a step must land on.
-    let mut events: Vec<f64> = spec.snapshot_times.clone();
-    match &spec.loading {
-        Loading::PrescribedVelocity { segments } => {
-            events.extend(segments.iter().map(|s| s.start_time))
-        }
-        Loading::Isotonic { release_time, .. } => events.push(*release_time),
-    }
-    if let Some(c) = &spec.activation {
-        events.extend(c.excitation.iter().map(|step| step[0]));
-    }
-    events.push(spec.duration);
-    events.retain(|&t| t > 0.0 && t <= spec.duration);
-    events.sort_by(f64::total_cmp);
-    events.dedup();
+    let times = step_times(spec);
 
     let sample = |state: &Distribution, time, velocity, shortening, q| {
         let integrals = state.integrals(model, q);
@@ -326,7 +312,6 @@ pub fn simulate(model: &CrossBridgeModel, grid: &Grid, spec: &TransientSpec) -> 
         attached: state.attached().to_vec(),
     };
 
-    let mut time = 0.0;
     let mut shortening = 0.0;
     let mut samples = vec![sample(&state, 0.0, 0.0, 0.0, activation.activation())];
     let mut snapshots: Vec<Option<Snapshot>> = vec![None; spec.snapshot_times.len()];
@@ -341,85 +326,72 @@ pub fn simulate(model: &CrossBridgeModel, grid: &Grid, spec: &TransientSpec) -> 
     let mut previous_displacement = 0.0;
     let mut released = false;
     let mut applied_steps = 0usize;
-    for &event in &events {
-        // Equal steps no longer than time_step that land exactly on the event.
-        let interval_start = time;
-        let steps = ((event - interval_start) / spec.time_step * (1.0 - 1e-12))
-            .ceil()
-            .max(1.0);
-        let dt = (event - interval_start) / steps;
-        for step in 1..=steps as usize {
-            let q_start = activation.activation();
-            activation.advance(time, dt);
-            let q = 0.5 * (q_start + activation.activation());
-            let displacement = match &spec.loading {
-                Loading::PrescribedVelocity { segments } => {
-                    // Length steps of segments that start at the current time come first.
-                    while applied_steps < segments.len()
-                        && segments[applied_steps].start_time <= time
-                    {
-                        let step = segments[applied_steps].shortening_step;
-                        if step != 0.0 {
-                            state.advance(model, -step, 0.0, q_start, time)?;
-                            shortening += step;
-                        }
-                        applied_steps += 1;
+    for pair in times.windows(2) {
+        let (time, end) = (pair[0], pair[1]);
+        let dt = end - time;
+        let q_start = activation.activation();
+        activation.advance(time, dt);
+        let q = 0.5 * (q_start + activation.activation());
+        let displacement = match &spec.loading {
+            Loading::PrescribedVelocity { segments } => {
+                // Length steps of segments that start at the current time come first.
+                while applied_steps < segments.len() && segments[applied_steps].start_time <= time {
+                    let step = segments[applied_steps].shortening_step;
+                    if step != 0.0 {
+                        state.advance(model, -step, 0.0, q_start, time)?;
+                        shortening += step;
                     }
-                    let velocity = segments
-                        .iter()
-                        .rev()
-                        .find(|s| s.start_time <= time)
-                        .map(|s| s.shortening_velocity)
-                        .unwrap_or(0.0);
-                    -velocity * dt
+                    applied_steps += 1;
                 }
-                Loading::Isotonic {
-                    release_time,
-                    normalized_load,
-                } => {
-                    if time < *release_time {
-                        0.0
-                    } else {
-                        let target = normalized_load * isometric_moment;
-                        if !released {
-                            // Quick release: a pure shift d changes ∫x n dx by d·∫n dx.
-                            let amount = state.attached_amount();
-                            if amount > 0.0 {
-                                let jump = (target - state.stretch_moment()) / amount;
-                                state.advance(model, jump, 0.0, q_start, time)?;
-                                shortening -= jump;
-                            }
-                            released = true;
+                let velocity = segments
+                    .iter()
+                    .rev()
+                    .find(|s| s.start_time <= time)
+                    .map(|s| s.shortening_velocity)
+                    .unwrap_or(0.0);
+                -velocity * dt
+            }
+            Loading::Isotonic {
+                release_time,
+                normalized_load,
+            } => {
+                if time < *release_time {
+                    0.0
+                } else {
+                    let target = normalized_load * isometric_moment;
+                    if !released {
+                        // Quick release: a pure shift d changes ∫x n dx by d·∫n dx.
+                        let amount = state.attached_amount();
+                        if amount > 0.0 {
+                            let jump = (target - state.stretch_moment()) / amount;
+                            state.advance(model, jump, 0.0, q_start, time)?;
+                            shortening -= jump;
                         }
-                        isotonic_displacement(
-                            model,
-                            &state,
-                            target,
-                            dt,
-                            q,
-                            time,
-                            previous_displacement,
-                        )?
+                        released = true;
                     }
+                    isotonic_displacement(
+                        model,
+                        &state,
+                        target,
+                        dt,
+                        q,
+                        time,
+                        previous_displacement,
+                    )?
                 }
-            };
-            state.advance(model, displacement, dt, q, time)?;
-            previous_displacement = displacement;
-            time = if step == steps as usize {
-                event
-            } else {
-                interval_start + step as f64 * dt
-            };
-            shortening -= displacement;
-            samples.push(sample(
-                &state,
-                time,
-                -displacement / dt,
-                shortening,
-                activation.activation(),
-            ));
-            record_snapshots(&mut snapshots, &state, time);
-        }
+            }
+        };
+        state.advance(model, displacement, dt, q, time)?;
+        previous_displacement = displacement;
+        shortening -= displacement;
+        samples.push(sample(
+            &state,
+            end,
+            -displacement / dt,
+            shortening,
+            activation.activation(),
+        ));
+        record_snapshots(&mut snapshots, &state, end);
     }
     let snapshots = snapshots.into_iter().flatten().collect();
     Ok(Transient {
@@ -428,6 +400,37 @@ pub fn simulate(model: &CrossBridgeModel, grid: &Grid, spec: &TransientSpec) -> 
         snapshots,
         final_state: state,
     })
+}
+
+/// The times a run steps through, from 0 to the duration: between consecutive events (segment
+/// starts, the release, excitation changes, snapshot times, the end) equal steps no longer
+/// than `time_step`, landing exactly on each event.
+pub(crate) fn step_times(spec: &TransientSpec) -> Vec<f64> {
+    let mut events: Vec<f64> = spec.snapshot_times.clone();
+    match &spec.loading {
+        Loading::PrescribedVelocity { segments } => {
+            events.extend(segments.iter().map(|s| s.start_time))
+        }
+        Loading::Isotonic { release_time, .. } => events.push(*release_time),
+    }
+    if let Some(c) = &spec.activation {
+        events.extend(c.excitation.iter().map(|step| step[0]));
+    }
+    events.push(spec.duration);
+    events.retain(|&t| t > 0.0 && t <= spec.duration);
+    events.sort_by(f64::total_cmp);
+    events.dedup();
+    let mut times = vec![0.0];
+    for event in events {
+        let start = times[times.len() - 1];
+        let steps = ((event - start) / spec.time_step * (1.0 - 1e-12))
+            .ceil()
+            .max(1.0) as usize;
+        let dt = (event - start) / steps as f64;
+        times.extend((1..steps).map(|i| start + i as f64 * dt));
+        times.push(event);
+    }
+    times
 }
 
 /// The displacement over one step that leaves ∫x·n dx at `target` (the isotonic force
