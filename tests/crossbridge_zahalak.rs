@@ -1,7 +1,9 @@
 //! Zahalak's (1981) distribution-moment approximation: its moment equations against direct
 //! integration of eq. 3.7 for a Gaussian n, and its steady force against Huxley's closed form.
 
-use musco::muscle::crossbridge::zahalak::*;
+use musco::muscle::crossbridge::zahalak::{
+    self, isometric_guess, moment_derivatives, steady_moments, DistributionMoments,
+};
 use musco::muscle::crossbridge::*;
 
 const H: f64 = 15.6;
@@ -15,7 +17,11 @@ fn rates() -> HuxleyRates {
 /// Composite 3-point Gauss–Legendre on [a, b] with `m` panels (never evaluates the ends, so
 /// the one-sided values at a jump of the rates are the right ones).
 fn gauss_legendre(a: f64, b: f64, m: usize, f: impl Fn(f64) -> f64) -> f64 {
-    let nodes = [(-(0.6f64).sqrt(), 5.0 / 9.0), (0.0, 8.0 / 9.0), ((0.6f64).sqrt(), 5.0 / 9.0)];
+    let nodes = [
+        (-(0.6f64).sqrt(), 5.0 / 9.0),
+        (0.0, 8.0 / 9.0),
+        ((0.6f64).sqrt(), 5.0 / 9.0),
+    ];
     let width = (b - a) / m as f64;
     let mut sum = 0.0;
     for i in 0..m {
@@ -117,4 +123,99 @@ fn steady_error_against_the_full_model() {
         (lengthening - 0.531).abs() < 2e-3,
         "lengthening max error {lengthening}"
     );
+}
+
+fn huxley_model() -> (HuxleyRates, CrossBridgeModel) {
+    let rates = HuxleyRates::huxley_1957(H, 53.33);
+    (
+        rates,
+        CrossBridgeModel::new(RateFunctions::Huxley1957(rates), 1.0).unwrap(),
+    )
+}
+
+#[test]
+fn isotonic_moment_model_settles_on_its_own_steady_curve() {
+    let (rates, model) = huxley_model();
+    let spec = TransientSpec {
+        duration: 0.4,
+        time_step: 2e-4,
+        initial: InitialState::Isometric,
+        loading: Loading::Isotonic {
+            release_time: 0.01,
+            normalized_load: 0.3,
+        },
+        activation: None,
+        snapshot_times: vec![],
+    };
+    let samples = zahalak::simulate(&model, &spec).unwrap();
+    let last = samples.last().unwrap();
+    assert!((last.normalized_force - 0.3).abs() < 1e-12);
+    // Identity: the settled velocity is where the model's own steady force is 0.3 of its F0.
+    let isometric = steady_moments(&model, &[0.0], isometric_guess(&model)).unwrap()[0];
+    let steady = steady_moments(&model, &[last.shortening_velocity], isometric).unwrap()[0];
+    assert!(
+        (steady.first / isometric.first - 0.3).abs() < 1e-6,
+        "{}",
+        steady.first / isometric.first
+    );
+    // Against the full model (closed form: 490.37 nm/s at 0.3 F0): measured 465.6 nm/s, 5.1 %
+    // slow.
+    let (mut low, mut high) = (0.0, rates.max_shortening_velocity().unwrap());
+    for _ in 0..100 {
+        let mid = 0.5 * (low + high);
+        if rates.steady_normalized_force(mid).unwrap() > 0.3 {
+            low = mid
+        } else {
+            high = mid
+        }
+    }
+    let relative = last.shortening_velocity / low - 1.0;
+    assert!(
+        (relative + 0.0505).abs() < 0.001,
+        "DM velocity {} vs {low}: {relative}",
+        last.shortening_velocity
+    );
+}
+
+#[test]
+fn moment_model_transient_against_the_full_model() {
+    // Tetanus from rest, a 4 nm release at 0.3 s and 400 nm/s shortening to 0.6 s, recovery.
+    let (_, model) = huxley_model();
+    let spec = TransientSpec {
+        duration: 1.0,
+        time_step: 1e-4,
+        initial: InitialState::Relaxed,
+        loading: Loading::PrescribedVelocity {
+            segments: vec![
+                VelocitySegment {
+                    start_time: 0.3,
+                    shortening_velocity: 0.0,
+                    shortening_step: 4.0,
+                },
+                VelocitySegment {
+                    start_time: 0.31,
+                    shortening_velocity: 400.0,
+                    shortening_step: 0.0,
+                },
+                VelocitySegment {
+                    start_time: 0.6,
+                    shortening_velocity: 0.0,
+                    shortening_step: 0.0,
+                },
+            ],
+        },
+        activation: None,
+        snapshot_times: vec![],
+    };
+    let reduced = zahalak::simulate(&model, &spec).unwrap();
+    let grid = model.grid(&GridSpec::new(-200.0, 40.0, H / 80.0)).unwrap();
+    let full = simulate(&model, &grid, &spec).unwrap();
+    assert_eq!(reduced.len(), full.samples.len());
+    let error = reduced
+        .iter()
+        .zip(&full.samples)
+        .map(|(r, f)| (r.normalized_force - f.normalized_force).abs())
+        .fold(0.0, f64::max);
+    // Measured: the forces (each over its own F0) differ by at most 0.087 F0.
+    assert!((error - 0.0868).abs() < 0.002, "max |ΔF|/F0 = {error}");
 }

@@ -235,20 +235,20 @@ pub struct Transient {
 }
 
 /// Activation states integrated with the classical Runge–Kutta method over each step.
-struct ActivationState<'a> {
+pub(crate) struct ActivationState<'a> {
     coupling: Option<&'a ActivationCoupling>,
     states: Vec<f64>,
 }
 
 impl<'a> ActivationState<'a> {
-    fn new(coupling: Option<&'a ActivationCoupling>) -> Self {
+    pub(crate) fn new(coupling: Option<&'a ActivationCoupling>) -> Self {
         let states = coupling
             .map(|c| c.dynamics.steady_state(c.excitation_at(0.0)))
             .unwrap_or_default();
         Self { coupling, states }
     }
 
-    fn activation(&self) -> f64 {
+    pub(crate) fn activation(&self) -> f64 {
         match self.coupling {
             Some(c) => c.dynamics.activation(&self.states),
             None => 1.0,
@@ -257,7 +257,7 @@ impl<'a> ActivationState<'a> {
 
     /// Advances over [time, time + dt] with the excitation held at its value at the step's
     /// midpoint (steps never straddle an excitation change).
-    fn advance(&mut self, time: f64, dt: f64) {
+    pub(crate) fn advance(&mut self, time: f64, dt: f64) {
         let Some(c) = self.coupling else { return };
         let u = c.excitation_at(time + 0.5 * dt);
         let count = self.states.len();

@@ -15,6 +15,7 @@ use crate::error::{Error, Result};
 
 use super::distribution::CrossBridgeModel;
 use super::hill_fit::solve3;
+use super::transient::{step_times, ActivationState, InitialState, Loading, TransientSpec};
 
 /// The moments (∫n dx, ∫x·n dx, ∫x²·n dx) / N.
 #[derive(Debug, Clone, Copy, PartialEq, Serialize)]
@@ -245,4 +246,162 @@ fn newton(
         )));
     }
     Ok(DistributionMoments::from_array(q))
+}
+
+/// The moments of the exact isometric distribution n = f/(f + g) (q = 1), by 3-point
+/// Gauss–Legendre on 64 panels per piece (f vanishes on the infinite end pieces): the
+/// starting point for the moment model's own isometric steady state.
+pub fn isometric_guess(model: &CrossBridgeModel) -> DistributionMoments {
+    let nodes = [
+        (-(0.6f64).sqrt(), 5.0 / 9.0),
+        (0.0, 8.0 / 9.0),
+        ((0.6f64).sqrt(), 5.0 / 9.0),
+    ];
+    let mut q = [0.0; 3];
+    for (a, b, piece) in model.linear_pieces() {
+        if !(a.is_finite() && b.is_finite()) {
+            continue;
+        }
+        let panels = 64;
+        let width = (b - a) / panels as f64;
+        for i in 0..panels {
+            let mid = a + (i as f64 + 0.5) * width;
+            for (node, weight) in nodes {
+                let x = mid + 0.5 * width * node;
+                let f = piece.attachment[0] + piece.attachment[1] * x;
+                let total = f + piece.detachment[0] + piece.detachment[1] * x;
+                if total > 0.0 {
+                    let n = 0.5 * width * weight * f / total;
+                    q[0] += n;
+                    q[1] += x * n;
+                    q[2] += x * x * n;
+                }
+            }
+        }
+    }
+    DistributionMoments::from_array(q)
+}
+
+/// One recorded time of [`simulate`].
+#[derive(Debug, Clone, Copy, PartialEq, Serialize)]
+pub struct MomentSample {
+    /// Time [s].
+    pub time: f64,
+    /// Mean shortening velocity over the step that ended here.
+    pub shortening_velocity: f64,
+    /// Activation q.
+    pub activation: f64,
+    /// The moments.
+    pub moments: DistributionMoments,
+    /// Force k·Q1 over the model's own isometric force at q = 1.
+    pub normalized_force: f64,
+}
+
+/// The moments after the filaments jump by `shortening` (x → x − δ).
+fn shifted(q: [f64; 3], shortening: f64) -> [f64; 3] {
+    [
+        q[0],
+        q[1] - shortening * q[0],
+        q[2] - 2.0 * shortening * q[1] + shortening * shortening * q[0],
+    ]
+}
+
+/// Simulates the distribution-moment model through `spec` (same loading, activation and time
+/// steps as the full model's [`super::transient::simulate`]; classical Runge–Kutta per step).
+/// Under an isotonic load Q1 is held, so v_s = (q·β1 − ∫x(f + g)n dx)/Q0 explicitly, after a
+/// quick release δ = (Q1 − Q1_load)/Q0 that is exact for the moments.
+pub fn simulate(model: &CrossBridgeModel, spec: &TransientSpec) -> Result<Vec<MomentSample>> {
+    spec.validate("transient")?;
+    let isometric = steady_moments(model, &[0.0], isometric_guess(model))?[0];
+    let mut activation = ActivationState::new(spec.activation.as_ref());
+    let scale = |m: DistributionMoments, q: f64| m.as_array().map(|v| v * q);
+    let mut q = match spec.initial {
+        InitialState::Relaxed => [0.0; 3],
+        InitialState::Isometric => scale(isometric, activation.activation()),
+    };
+    let sample = |time, velocity, a, q: [f64; 3]| MomentSample {
+        time,
+        shortening_velocity: velocity,
+        activation: a,
+        moments: DistributionMoments::from_array(q),
+        normalized_force: q[1] / isometric.first,
+    };
+    let mut samples = vec![sample(0.0, 0.0, activation.activation(), q)];
+    let mut applied_steps = 0usize;
+    let mut released = false;
+    for pair in step_times(spec).windows(2) {
+        let (time, end) = (pair[0], pair[1]);
+        let dt = end - time;
+        let q_start = activation.activation();
+        activation.advance(time, dt);
+        let q_end = activation.activation();
+        let q_mid = 0.5 * (q_start + q_end);
+        // The velocity law for this step: prescribed, or from holding Q1 (isotonic).
+        let held = match &spec.loading {
+            Loading::PrescribedVelocity { segments } => {
+                while applied_steps < segments.len() && segments[applied_steps].start_time <= time {
+                    q = shifted(q, segments[applied_steps].shortening_step);
+                    applied_steps += 1;
+                }
+                None
+            }
+            Loading::Isotonic {
+                release_time,
+                normalized_load,
+            } => {
+                if time < *release_time {
+                    None
+                } else {
+                    let target = normalized_load * isometric.first;
+                    if !released && q[0] > 0.0 {
+                        q = shifted(q, (q[1] - target) / q[0]);
+                    }
+                    released = true;
+                    Some(target)
+                }
+            }
+        };
+        let prescribed = match &spec.loading {
+            Loading::PrescribedVelocity { segments } => segments
+                .iter()
+                .rev()
+                .find(|s| s.start_time <= time)
+                .map(|s| s.shortening_velocity)
+                .unwrap_or(0.0),
+            Loading::Isotonic { .. } => 0.0,
+        };
+        let rate = |state: [f64; 3], a: f64| -> ([f64; 3], f64) {
+            let moments = DistributionMoments::from_array(state);
+            let velocity = match held {
+                Some(_) if state[0] > 0.0 => {
+                    let r = moment_derivatives(model, &moments, 0.0, a);
+                    r[1] / state[0]
+                }
+                Some(_) => 0.0,
+                None => prescribed,
+            };
+            (moment_derivatives(model, &moments, velocity, a), velocity)
+        };
+        let add =
+            |y: [f64; 3], k: [f64; 3], h: f64| [y[0] + h * k[0], y[1] + h * k[1], y[2] + h * k[2]];
+        let (k1, v1) = rate(q, q_start);
+        let (k2, v2) = rate(add(q, k1, 0.5 * dt), q_mid);
+        let (k3, v3) = rate(add(q, k2, 0.5 * dt), q_mid);
+        let (k4, v4) = rate(add(q, k3, dt), q_end);
+        for i in 0..3 {
+            q[i] += dt / 6.0 * (k1[i] + 2.0 * k2[i] + 2.0 * k3[i] + k4[i]);
+        }
+        if let Some(target) = held {
+            q[1] = target;
+        }
+        if q.iter().any(|v| !v.is_finite()) {
+            return Err(Error::NonFinite {
+                what: "distribution moments".into(),
+                time: end,
+            });
+        }
+        let velocity = (v1 + 2.0 * v2 + 2.0 * v3 + v4) / 6.0;
+        samples.push(sample(end, velocity, q_end, q));
+    }
+    Ok(samples)
 }
