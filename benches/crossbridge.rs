@@ -1,5 +1,6 @@
 //! Huxley cross-bridge model: a 100-point steady force-velocity curve (target ≤ 50 ms) and a
-//! 1 s transient on a 1,000-cell x-grid (target ≤ 100 ms).
+//! 1 s transient on a 1,000-cell x-grid (target ≤ 100 ms), and Zahalak's moment model doing
+//! the same.
 use criterion::{criterion_group, criterion_main, Criterion};
 use std::hint::black_box;
 
@@ -77,7 +78,20 @@ fn transient(c: &mut Criterion) {
     c.bench_function("transient_1s_1000_cells_dt_1e-4", |b| {
         b.iter(|| simulate(&model, black_box(&grid), &spec).unwrap())
     });
+    c.bench_function("zahalak_transient_1s_dt_1e-4", |b| {
+        b.iter(|| zahalak::simulate(&model, black_box(&spec)).unwrap())
+    });
 }
 
-criterion_group!(benches, steady_curve, transient);
+fn zahalak_steady(c: &mut Criterion) {
+    let model = model();
+    let start = zahalak::isometric_guess(&model);
+    let v_max = 1663.78;
+    let velocities: Vec<f64> = (0..100).map(|i| v_max * i as f64 / 99.0).collect();
+    c.bench_function("zahalak_steady_fv_curve_100_points", |b| {
+        b.iter(|| zahalak::steady_moments(&model, black_box(&velocities), start).unwrap())
+    });
+}
+
+criterion_group!(benches, steady_curve, transient, zahalak_steady);
 criterion_main!(benches);

@@ -243,21 +243,27 @@ fn transient_csv(report: &HuxleyReport) -> Result<Vec<u8>> {
             "atp_rate",
             "attachment_rate",
             "mechanical_power",
+            "zahalak_normalized_force",
         ],
-        transient.samples.iter().map(|s| {
-            vec![
-                s.time.to_string(),
-                s.shortening_velocity.to_string(),
-                s.shortening.to_string(),
-                s.activation.to_string(),
-                s.energy.force.to_string(),
-                s.normalized_force.to_string(),
-                s.attached_amount.to_string(),
-                s.energy.atp_rate.to_string(),
-                s.energy.attachment_rate.to_string(),
-                s.energy.mechanical_power.to_string(),
-            ]
-        }),
+        transient
+            .samples
+            .iter()
+            .zip(&report.zahalak_transient_force)
+            .map(|(s, zahalak)| {
+                vec![
+                    s.time.to_string(),
+                    s.shortening_velocity.to_string(),
+                    s.shortening.to_string(),
+                    s.activation.to_string(),
+                    s.energy.force.to_string(),
+                    s.normalized_force.to_string(),
+                    s.attached_amount.to_string(),
+                    s.energy.atp_rate.to_string(),
+                    s.energy.attachment_rate.to_string(),
+                    s.energy.mechanical_power.to_string(),
+                    zahalak.to_string(),
+                ]
+            }),
     )
 }
 

@@ -74,6 +74,8 @@ pub struct HuxleyReport {
     pub zahalak_force: Vec<f64>,
     /// The transient run, if one was asked for.
     pub transient: Option<Transient>,
+    /// The same run with Zahalak's moment model: F/F0 (its own F0) at each sample time.
+    pub zahalak_transient_force: Vec<f64>,
 }
 
 /// Solves a problem.
@@ -148,6 +150,13 @@ pub fn run(problem: &HuxleyProblem) -> Result<HuxleyReport> {
         .as_ref()
         .map(|spec| simulate(&model, &grid, spec))
         .transpose()?;
+    let zahalak_transient_force = match &problem.transient {
+        Some(spec) => super::zahalak::simulate(&model, spec)?
+            .iter()
+            .map(|s| s.normalized_force)
+            .collect(),
+        None => Vec::new(),
+    };
     Ok(HuxleyReport {
         curve,
         closed_form_max_velocity,
@@ -156,5 +165,6 @@ pub fn run(problem: &HuxleyProblem) -> Result<HuxleyReport> {
         steady_snapshots,
         zahalak_force,
         transient,
+        zahalak_transient_force,
     })
 }
