@@ -86,10 +86,10 @@ impl GridSpec {
         let lower_index = snapped(self.x_min / dx).floor();
         let upper_index = snapped(self.x_max / dx).ceil();
         let cells = upper_index - lower_index;
-        if !(2.0..=1e8).contains(&cells) {
+        if !(2.0..=1e7).contains(&cells) {
             return Err(Error::invalid(
                 format!("{prefix}.cell_width"),
-                format!("gives {cells} cells on [x_min, x_max]; need 2 to 1e8"),
+                format!("gives {cells} cells on [x_min, x_max]; need 2 to 1e7"),
             ));
         }
         let breakpoints = rates.breakpoints();

@@ -43,7 +43,7 @@ impl DistributionMoments {
 
     /// Mean and standard deviation of the Gaussian with these moments, if it exists.
     pub fn gaussian(&self) -> Option<(f64, f64)> {
-        if !(self.amount > 0.0) {
+        if self.amount.is_nan() || self.amount <= 0.0 {
             return None;
         }
         let mean = self.first / self.amount;
