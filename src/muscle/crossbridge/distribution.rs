@@ -31,8 +31,8 @@ pub const MIN_CELLS_PER_RATE_SEGMENT: f64 = 4.0;
 
 /// The grid as written in a problem file: cells of width Δx whose edges are the multiples of
 /// Δx, covering [x_min, x_max] (rounded outward to edges). Every breakpoint of the rates must
-/// be a cell edge: a jump of f (at h) then never splits a cell, which keeps the midpoint
-/// quadrature of eq. 3.8 second order.
+/// be a cell edge: a jump of f (at h) then never splits a cell of the isometric state, which
+/// keeps that state exact and the quadrature of eq. 3.8 second order.
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct GridSpec {

@@ -196,7 +196,8 @@ impl TransientSpec {
 pub struct TransientSample {
     /// Time [s].
     pub time: f64,
-    /// Mean shortening velocity over the step that ended here.
+    /// Mean sliding (shortening) velocity over the step that ended here; length steps are
+    /// not included (they appear in `shortening`).
     pub shortening_velocity: f64,
     /// Total shortening since t = 0 (length unit of x).
     pub shortening: f64,
