@@ -523,3 +523,89 @@ fn isometric_equilibrium_is_exact_when_a_cell_straddles_h() {
     let error = state.stretch_moment() / rates.isometric_stretch_moment() - 1.0;
     assert!(error.abs() < 1e-4, "F/F0 − 1 = {error:e}");
 }
+
+#[test]
+fn isotonic_stretch_settles_at_the_closed_form_lengthening_velocity() {
+    // A load of 1.5 F0 lengthens the muscle; the closed form (g3 = 0) gives the velocity.
+    let (rates, model) = (huxley(), model());
+    let grid = grid(80);
+    let load = 1.5;
+    let spec = TransientSpec {
+        duration: 0.4,
+        time_step: 2e-4,
+        initial: InitialState::Isometric,
+        loading: Loading::Isotonic {
+            release_time: 0.01,
+            normalized_load: load,
+        },
+        activation: None,
+        snapshot_times: vec![],
+    };
+    let result = simulate(&model, &grid, &spec).unwrap();
+    let (mut low, mut high) = (-rates.max_shortening_velocity().unwrap(), 0.0);
+    for _ in 0..100 {
+        let mid = 0.5 * (low + high);
+        if rates.steady_normalized_force(mid).unwrap() > load {
+            low = mid
+        } else {
+            high = mid
+        }
+    }
+    let last = result.samples.last().unwrap();
+    assert!((last.normalized_force - load).abs() < 1e-9);
+    assert!(
+        (last.shortening_velocity / low - 1.0).abs() < 1e-3,
+        "{} vs {low}",
+        last.shortening_velocity
+    );
+}
+
+mod bounds {
+    use super::*;
+    use proptest::prelude::*;
+
+    proptest! {
+        // A fixed seed keeps the test deterministic.
+        #![proptest_config(ProptestConfig {
+            cases: 24,
+            rng_seed: proptest::test_runner::RngSeed::Fixed(20261213),
+            failure_persistence: None,
+            ..ProptestConfig::default()
+        })]
+        /// Any velocity history with length steps and any excitation steps keep 0 ≤ n ≤ N.
+        #[test]
+        fn attached_fraction_stays_in_bounds(
+            velocities in proptest::collection::vec(-1500.0f64..1500.0, 1..5),
+            steps in proptest::collection::vec(-6.0f64..6.0, 1..5),
+            excitations in proptest::collection::vec(0.0f64..=1.0, 1..4),
+        ) {
+            let model = model();
+            let grid = model.grid(&GridSpec::new(-300.0, 500.0, H / 10.0)).unwrap();
+            let segments = velocities
+                .iter()
+                .zip(steps.iter().chain(std::iter::repeat(&0.0)))
+                .enumerate()
+                .map(|(i, (&v, &s))| VelocitySegment {
+                    start_time: 0.02 * i as f64,
+                    shortening_velocity: v,
+                    shortening_step: s,
+                })
+                .collect();
+            let excitation = excitations.iter().enumerate().map(|(i, &u)| [0.03 * i as f64, u]).collect();
+            let spec = TransientSpec {
+                duration: 0.1,
+                time_step: 1e-3,
+                initial: InitialState::Isometric,
+                loading: Loading::PrescribedVelocity { segments },
+                activation: Some(ActivationCoupling { dynamics: ActivationDynamics::default(), excitation }),
+                snapshot_times: vec![0.025, 0.05, 0.075, 0.1],
+            };
+            let result = simulate(&model, &grid, &spec).unwrap();
+            for snapshot in &result.snapshots {
+                for &n in &snapshot.attached {
+                    prop_assert!((0.0..=1.0).contains(&n), "n = {} at t = {}", n, snapshot.time);
+                }
+            }
+        }
+    }
+}
