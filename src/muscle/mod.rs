@@ -3,6 +3,7 @@
 //! dynamics (eq. 3.6).
 
 pub mod activation;
+pub mod crossbridge;
 pub mod force_length;
 pub mod force_velocity;
 pub mod hill_type;
