@@ -12,8 +12,10 @@
 
 pub mod cli;
 pub mod error;
+pub mod fit;
 pub mod io;
 pub mod muscle;
+pub mod plot;
 pub mod roots;
 
 pub use error::{Error, Result};

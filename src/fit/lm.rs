@@ -1,0 +1,212 @@
+//! Levenberg–Marquardt (Marquardt 1963, with Nielsen's 1999 damping update, as in
+//! Madsen, Nielsen & Tingleff 2004, "Methods for non-linear least squares problems", alg. 3.16)
+//! written as an argmin [`Solver`], on three parameters with fixed-size algebra. This is the
+//! only module of musco that uses argmin.
+//!
+//! One argmin iteration is one trial step: `(JᵀJ + λ·diag JᵀJ) δ = −Jᵀr`; the step is taken
+//! when it lowers `½‖r‖²`, and λ follows the gain ratio ρ of actual to predicted decrease.
+
+use argmin::core::{Error as ArgminError, Executor, IterState, Problem, Solver, State, KV};
+use serde::Serialize;
+
+use super::linalg::{solve_spd, Mat3, Vec3};
+
+/// `½‖r‖²`, `Jᵀr` and `JᵀJ` of a least-squares problem at one parameter vector.
+#[derive(Debug, Clone, Copy)]
+pub(crate) struct NormalEquations {
+    /// ½ Σ rᵢ².
+    pub half_ssr: f64,
+    /// Jᵀr.
+    pub gradient: Vec3,
+    /// JᵀJ.
+    pub hessian: Mat3,
+}
+
+/// A least-squares problem in three parameters (some may be held fixed).
+pub(crate) trait LeastSquaresProblem {
+    /// The normal equations at `theta`, `None` outside the model's domain.
+    fn normal_equations(&self, theta: &Vec3) -> Option<NormalEquations>;
+}
+
+/// Why the iteration stopped.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize)]
+#[serde(rename_all = "kebab-case")]
+pub enum Termination {
+    /// Every free component of Jᵀr is below the tolerance relative to ‖Jⱼ‖·‖r‖.
+    GradientVanished,
+    /// The last step changed every parameter by less than the step tolerance.
+    StepNegligible,
+    /// No step lowers the objective any more, even with heavy damping (machine precision).
+    NoFurtherDecrease,
+    /// The iteration limit was reached first.
+    IterationLimit,
+}
+
+impl Termination {
+    /// Plain-words description for reports.
+    pub fn describe(self) -> &'static str {
+        match self {
+            Self::GradientVanished => "converged: gradient vanished",
+            Self::StepNegligible => "converged: step negligible",
+            Self::NoFurtherDecrease => "converged: no further decrease at machine precision",
+            Self::IterationLimit => "iteration limit reached",
+        }
+    }
+
+    /// Whether the result is an optimum.
+    pub fn converged(self) -> bool {
+        self != Self::IterationLimit
+    }
+}
+
+/// Tolerances of the iteration.
+#[derive(Debug, Clone, Copy)]
+pub(crate) struct Settings {
+    pub max_iterations: u64,
+    /// Relative gradient tolerance: |Jⱼᵀr| ≤ tol·‖Jⱼ‖‖r‖ for every free j.
+    pub gradient_tolerance: f64,
+    /// Absolute tolerance on the step of each parameter.
+    pub step_tolerance: f64,
+}
+
+/// The outcome of [`minimise`].
+#[derive(Debug, Clone, Copy)]
+pub(crate) struct Outcome {
+    pub theta: Vec3,
+    pub iterations: u64,
+    pub termination: Termination,
+}
+
+struct LevenbergMarquardt {
+    free: [bool; 3],
+    settings: Settings,
+    lambda: f64,
+    growth: f64,
+    current: Option<NormalEquations>,
+    termination: Termination,
+}
+
+type LmState = IterState<Vec3, (), (), (), (), f64>;
+
+fn gradient_vanished(eq: &NormalEquations, free: [bool; 3], tolerance: f64) -> bool {
+    let residual_norm = (2.0 * eq.half_ssr).sqrt();
+    (0..3).all(|j| {
+        !free[j] || eq.gradient[j].abs() <= tolerance * eq.hessian[j][j].sqrt() * residual_norm
+    })
+}
+
+fn domain_error() -> ArgminError {
+    ArgminError::msg("the starting point lies outside the model's domain")
+}
+
+impl<O: LeastSquaresProblem> Solver<O, LmState> for LevenbergMarquardt {
+    fn name(&self) -> &str {
+        "Levenberg-Marquardt"
+    }
+
+    fn init(
+        &mut self,
+        problem: &mut Problem<O>,
+        state: LmState,
+    ) -> Result<(LmState, Option<KV>), ArgminError> {
+        let theta = *state.get_param().ok_or_else(domain_error)?;
+        let eq = problem
+            .problem("normal_equations", |p| Ok(p.normal_equations(&theta)))?
+            .ok_or_else(domain_error)?;
+        let max_diagonal = (0..3)
+            .filter(|&j| self.free[j])
+            .map(|j| eq.hessian[j][j])
+            .fold(0.0, f64::max);
+        self.lambda = 1e-3 * max_diagonal.max(f64::MIN_POSITIVE);
+        self.current = Some(eq);
+        let state = state.cost(eq.half_ssr);
+        if gradient_vanished(&eq, self.free, self.settings.gradient_tolerance) {
+            self.termination = Termination::GradientVanished;
+            return Ok((state.terminate_with(argmin::core::TerminationReason::SolverConverged), None));
+        }
+        Ok((state, None))
+    }
+
+    fn next_iter(
+        &mut self,
+        problem: &mut Problem<O>,
+        state: LmState,
+    ) -> Result<(LmState, Option<KV>), ArgminError> {
+        let converged = argmin::core::TerminationReason::SolverConverged;
+        let current = self.current.ok_or_else(domain_error)?;
+        let theta = *state.get_param().ok_or_else(domain_error)?;
+        // Marquardt's scaling: damp each parameter in proportion to its own curvature.
+        let mut damped = current.hessian;
+        for j in 0..3 {
+            damped[j][j] += self.lambda * current.hessian[j][j].max(1e-300);
+        }
+        let minus_gradient = current.gradient.map(|g| -g);
+        let Some(step) = solve_spd(&damped, &minus_gradient, self.free) else {
+            self.lambda *= self.growth;
+            self.growth *= 2.0;
+            return Ok((state, None));
+        };
+        if step.iter().all(|s| s.abs() <= self.settings.step_tolerance) {
+            self.termination = Termination::StepNegligible;
+            return Ok((state.terminate_with(converged), None));
+        }
+        let trial = [theta[0] + step[0], theta[1] + step[1], theta[2] + step[2]];
+        let evaluated = problem.problem("normal_equations", |p| Ok(p.normal_equations(&trial)))?;
+        // Predicted decrease of the quadratic model: −δᵀg − ½δᵀHδ = ½δᵀ(λD δ − g).
+        let mut predicted = 0.0;
+        for i in 0..3 {
+            predicted += 0.5 * step[i] * (self.lambda * current.hessian[i][i].max(1e-300) * step[i] - current.gradient[i]);
+        }
+        match evaluated {
+            Some(eq) if eq.half_ssr.is_finite() && eq.half_ssr < current.half_ssr => {
+                let rho = (current.half_ssr - eq.half_ssr) / predicted;
+                self.lambda *= (1.0 / 3.0f64).max(1.0 - (2.0 * rho - 1.0).powi(3));
+                self.growth = 2.0;
+                self.current = Some(eq);
+                let state = state.param(trial).cost(eq.half_ssr);
+                if gradient_vanished(&eq, self.free, self.settings.gradient_tolerance) {
+                    self.termination = Termination::GradientVanished;
+                    return Ok((state.terminate_with(converged), None));
+                }
+                Ok((state, None))
+            }
+            _ => {
+                self.lambda *= self.growth;
+                self.growth *= 2.0;
+                if self.lambda > 1e16 {
+                    self.termination = Termination::NoFurtherDecrease;
+                    return Ok((state.terminate_with(converged), None));
+                }
+                Ok((state, None))
+            }
+        }
+    }
+}
+
+/// Minimises `½‖r(θ)‖²` from `start`, varying only the `free` parameters.
+pub(crate) fn minimise<O: LeastSquaresProblem>(
+    problem: O,
+    start: Vec3,
+    free: [bool; 3],
+    settings: Settings,
+) -> Result<Outcome, String> {
+    let solver = LevenbergMarquardt {
+        free,
+        settings,
+        lambda: 0.0,
+        growth: 2.0,
+        current: None,
+        termination: Termination::IterationLimit,
+    };
+    let result = Executor::new(problem, solver)
+        .configure(|state| state.param(start).max_iters(settings.max_iterations).counting(false))
+        .run()
+        .map_err(|e| e.to_string())?;
+    let state = result.state();
+    let theta = *state.get_param().ok_or("no parameters after the iteration")?;
+    Ok(Outcome {
+        theta,
+        iterations: state.get_iter(),
+        termination: result.solver().termination,
+    })
+}
