@@ -6,6 +6,7 @@ use std::process::ExitCode;
 
 use clap::{Parser, Subcommand};
 
+pub mod fit;
 pub mod simulate;
 
 /// musco: Hill-type muscle models, optimal control by direct collocation, parameter fitting.
@@ -22,6 +23,8 @@ pub struct Cli {
 pub enum Command {
     /// Forward-simulate a muscle under a given excitation (twitch, pulse train, tetanus).
     Simulate(simulate::Args),
+    /// Identify Hill's constants a, b, F0 from force-velocity CSV files.
+    Fit(fit::Args),
 }
 
 /// Exit status for bad input.
@@ -34,6 +37,7 @@ pub fn main() -> ExitCode {
     let cli = Cli::parse();
     match cli.command {
         Command::Simulate(args) => simulate::run(args),
+        Command::Fit(args) => fit::run(args),
     }
 }
 

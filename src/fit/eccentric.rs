@@ -57,6 +57,7 @@ impl LeastSquaresProblem for EccentricProblem<'_> {
         let (excess, k) = (theta[0].exp(), theta[1].exp());
         let mut eq = NormalEquations {
             half_ssr: 0.0,
+            half_ssr_rounding: 0.0,
             gradient: [0.0; 3],
             hessian: [[0.0; 3]; 3],
         };
@@ -64,6 +65,7 @@ impl LeastSquaresProblem for EccentricProblem<'_> {
             let (r, g) = residual(self.f0, excess, k, v, f);
             let j = [g[0] * excess, g[1] * k];
             eq.half_ssr += 0.5 * r * r;
+            eq.half_ssr_rounding += r.abs() * f64::EPSILON * (f.abs() + r.abs());
             for a in 0..2 {
                 eq.gradient[a] += j[a] * r;
                 for b in 0..2 {

@@ -16,6 +16,9 @@ use super::linalg::{solve_spd, Mat3, Vec3};
 pub(crate) struct NormalEquations {
     /// ½ Σ rᵢ².
     pub half_ssr: f64,
+    /// Rounding error of `half_ssr`: Σ |rᵢ|·ε·(|yᵢ| + |rᵢ|), since each residual is a difference
+    /// of the model and a measured value `yᵢ` that may be much larger than rᵢ.
+    pub half_ssr_rounding: f64,
     /// Jᵀr.
     pub gradient: Vec3,
     /// JᵀJ.
@@ -95,6 +98,14 @@ fn gradient_vanished(eq: &NormalEquations, free: [bool; 3], tolerance: f64) -> b
     })
 }
 
+/// max over free j of |Jⱼᵀr| / ‖Jⱼ‖.
+fn scaled_gradient(eq: &NormalEquations, free: [bool; 3]) -> f64 {
+    (0..3)
+        .filter(|&j| free[j] && eq.hessian[j][j] > 0.0)
+        .map(|j| eq.gradient[j].abs() / eq.hessian[j][j].sqrt())
+        .fold(0.0, f64::max)
+}
+
 fn domain_error() -> ArgminError {
     ArgminError::msg("the starting point lies outside the model's domain")
 }
@@ -157,9 +168,24 @@ impl<O: LeastSquaresProblem> Solver<O, LmState> for LevenbergMarquardt {
         for i in 0..3 {
             predicted += 0.5 * step[i] * (self.lambda * current.hessian[i][i].max(1e-300) * step[i] - current.gradient[i]);
         }
-        match evaluated {
-            Some(eq) if eq.half_ssr.is_finite() && eq.half_ssr < current.half_ssr => {
-                let rho = (current.half_ssr - eq.half_ssr) / predicted;
+        // Near the optimum the decrease of ½‖r‖² falls below its rounding error long before
+        // Jᵀr vanishes; there a step is also taken when the cost is unchanged to rounding and
+        // the scaled gradient shrinks (the Gauss–Newton end game).
+        let noise = 4.0 * current.half_ssr_rounding + 8.0 * f64::EPSILON * current.half_ssr;
+        let accept = evaluated.filter(|eq| eq.half_ssr.is_finite()).filter(|eq| {
+            eq.half_ssr < current.half_ssr
+                || (eq.half_ssr <= current.half_ssr + noise
+                    && scaled_gradient(eq, self.free) < scaled_gradient(&current, self.free))
+        });
+        match accept {
+            Some(eq) => {
+                let decrease = current.half_ssr - eq.half_ssr;
+                // A decrease below rounding says nothing about the model's quality: keep GN.
+                let rho = if decrease > noise {
+                    decrease / predicted
+                } else {
+                    1.0
+                };
                 self.lambda *= (1.0 / 3.0f64).max(1.0 - (2.0 * rho - 1.0).powi(3));
                 self.growth = 2.0;
                 self.current = Some(eq);
@@ -170,7 +196,7 @@ impl<O: LeastSquaresProblem> Solver<O, LmState> for LevenbergMarquardt {
                 }
                 Ok((state, None))
             }
-            _ => {
+            None => {
                 self.lambda *= self.growth;
                 self.growth *= 2.0;
                 if self.lambda > 1e16 {

@@ -104,6 +104,9 @@ pub struct Identifiability {
     pub condition_number: f64,
     /// Upper over lower 95 % bound of a and of b (infinite when the interval reaches 0).
     pub ci_ratio: [f64; 2],
+    /// Constants driven to a bound (0 or ∞) of the log-parametrisation: there the gradient
+    /// does not vanish and the best positive fit is not an interior optimum.
+    pub at_bound: [bool; 3],
 }
 
 impl Identifiability {
@@ -113,10 +116,13 @@ impl Identifiability {
     pub const MAX_CONDITION: f64 = 1e4;
     /// 95 % intervals whose ends differ by more than this factor: a or b is undetermined.
     pub const MAX_CI_RATIO: f64 = 10.0;
+    /// A relative gradient above this at convergence marks a constant at its bound.
+    pub const BOUND_GRADIENT: f64 = 1e-6;
 
     /// Whether the data determine a, b and F0.
     pub fn identifiable(&self) -> bool {
         self.degrees_of_freedom > 0
+            && !self.at_bound.iter().any(|&b| b)
             && self.correlation_ab.abs() <= Self::MAX_CORRELATION
             && self.condition_number <= Self::MAX_CONDITION
             && self.ci_ratio.iter().all(|&r| r <= Self::MAX_CI_RATIO)
@@ -131,6 +137,14 @@ impl Identifiability {
                     .to_string(),
             );
             return reasons;
+        }
+        for (name, at_bound) in PARAMETER_NAMES.iter().zip(self.at_bound) {
+            if at_bound {
+                reasons.push(format!(
+                    "the best fit with positive constants drives {name} to its bound (0 or ∞): \
+                     the data are not a Hill hyperbola with positive a and b"
+                ));
+            }
         }
         if self.correlation_ab.abs() > Self::MAX_CORRELATION {
             reasons.push(format!(
@@ -246,18 +260,21 @@ impl LeastSquaresProblem for HillProblem<'_> {
         let hill = HillConstants { a: p[0], b: p[1], f0: p[2] };
         let mut eq = NormalEquations {
             half_ssr: 0.0,
+            half_ssr_rounding: 0.0,
             gradient: [0.0; 3],
             hessian: [[0.0; 3]; 3],
         };
         for i in 0..self.points.velocity.len() {
-            let (r, g) = model::point_residual(
-                self.kind,
-                &hill,
-                &self.scales,
-                self.points.velocity[i],
-                self.points.force[i],
-            )?;
-            let sw = self.weight(i).sqrt();
+            let (v, f) = (self.points.velocity[i], self.points.force[i]);
+            let (r, g) = model::point_residual(self.kind, &hill, &self.scales, v, f)?;
+            let measured = match self.kind {
+                ResidualKind::Force => f.abs(),
+                ResidualKind::Velocity => v.abs(),
+                ResidualKind::Orthogonal => v.abs() / self.scales.velocity + f.abs() / self.scales.force,
+            };
+            let w = self.weight(i);
+            eq.half_ssr_rounding += w * r.abs() * f64::EPSILON * (measured + r.abs());
+            let sw = w.sqrt();
             let r = sw * r;
             // ∂r/∂ln p = p ∂r/∂p.
             let j = [sw * g[0] * p[0], sw * g[1] * p[1], sw * g[2] * p[2]];
@@ -508,11 +525,13 @@ pub fn fit_hill(points: &Points, options: &FitOptions) -> Result<HillFit> {
         s_measured += w * if measure_velocity { v } else { f };
     }
     let mean_measured = s_measured / sw;
+    let mut measured_sq = 0.0;
     let mut sst = 0.0;
     for i in 0..n {
         let w = problem.weight(i);
         let y = if measure_velocity { points.velocity[i] } else { points.force[i] };
         sst += w * (y - mean_measured) * (y - mean_measured);
+        measured_sq += w * y * y;
     }
     let free_count = free.iter().filter(|&&f| f).count();
     let dof = n - free_count;
@@ -579,6 +598,9 @@ pub fn fit_hill(points: &Points, options: &FitOptions) -> Result<HillFit> {
             correlation_ab: correlation[0][1],
             condition_number,
             ci_ratio: [ratio(0), ratio(1)],
+            // At an exact fit (‖r‖ at rounding level) the relative gradient is meaningless.
+            at_bound: relative_gradient
+                .map(|g| g > Identifiability::BOUND_GRADIENT && ssr > 1e-24 * measured_sq),
         },
         linear_trend: linear_trend(points, stats::student_t_quantile(0.975, n as f64 - 2.0)),
         start,

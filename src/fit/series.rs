@@ -174,11 +174,17 @@ pub fn fit_series(table: &ForceVelocityTable, data: &SeriesData, options: &Serie
             let mut text = String::from("a and b are not identifiable from these data: ");
             text.push_str(&identifiability.reasons().join("; "));
             if identifiability.degrees_of_freedom > 0 {
+                let v0 = if fit.v0.value.is_finite() && fit.v0.standard_error.is_finite() {
+                    format!(
+                        "v0 = {:.4} ± {:.2} (F = 0 at that velocity), ",
+                        fit.v0.value, fit.v0.standard_error
+                    )
+                } else {
+                    String::new()
+                };
                 text.push_str(&format!(
-                    ". What the data do determine: v0 = {:.4} ± {:.2} (F = 0 at that velocity), \
-                     F0 = {:.4} ± {:.2}, and the straight-line slope dF/dv = {:.4} ± {:.2}",
-                    fit.v0.value,
-                    fit.v0.standard_error,
+                    ". What the data do determine: {v0}F0 = {:.4} ± {:.2}, and the straight-line \
+                     slope dF/dv = {:.4} ± {:.2}",
                     fit.constants.f0,
                     fit.standard_errors[2],
                     fit.linear_trend.slope.value,

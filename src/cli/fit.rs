@@ -1,0 +1,564 @@
+//! `musco fit`: Hill's constants from force-velocity CSV files (see `docs/fitting.md`).
+use std::io::{IsTerminal, Write};
+use std::path::{Path, PathBuf};
+use std::process::ExitCode;
+
+use rayon::prelude::*;
+use serde_json::{json, Value};
+
+use crate::fit::series::{fit_table, SeriesOptions, SeriesReport};
+use crate::fit::{FitOptions, HillFit, OrthogonalScales, ResidualKind};
+use crate::io::dataset::{read_force_velocity, ColumnSelection};
+use crate::io::output::OutputSet;
+use crate::plot::{self, LinePlot, Series, Style};
+
+/// Arguments of `musco fit`.
+#[derive(Debug, clap::Args)]
+pub struct Args {
+    /// CSV files or directories of them (header row; `#` comment lines kept as provenance).
+    #[arg(required = true)]
+    pub files: Vec<PathBuf>,
+    /// Velocity column (default: the one named velocity…).
+    #[arg(long)]
+    pub velocity_column: Option<String>,
+    /// Force column (default: the one named force…).
+    #[arg(long)]
+    pub force_column: Option<String>,
+    /// Fit each value of this column as its own series.
+    #[arg(long)]
+    pub series_column: Option<String>,
+    /// Weights column (inverse variances).
+    #[arg(long)]
+    pub weights_column: Option<String>,
+    /// Keep only rows with COLUMN=VALUE (repeatable).
+    #[arg(long = "where", value_name = "COLUMN=VALUE", value_parser = parse_filter)]
+    pub filters: Vec<(String, String)>,
+    /// The file has shortening < 0.
+    #[arg(long)]
+    pub shortening_negative: bool,
+    /// Hold F0 at this measured isometric force (data units).
+    #[arg(long)]
+    pub f0: Option<f64>,
+    /// Which variable carries the error.
+    #[arg(long, value_enum, default_value_t = ResidualKind::Force)]
+    pub residuals: ResidualKind,
+    /// Velocity scale for orthogonal residuals (default: the data's range).
+    #[arg(long)]
+    pub velocity_scale: Option<f64>,
+    /// Force scale for orthogonal residuals (default: the data's range).
+    #[arg(long)]
+    pub force_scale: Option<f64>,
+    /// Also fit the eccentric branch (plateau, slope) to the lengthening points.
+    #[arg(long)]
+    pub eccentric: bool,
+    /// Bootstrap replicates for percentile intervals.
+    #[arg(long, value_name = "N")]
+    pub bootstrap: Option<usize>,
+    /// Seed of the bootstrap.
+    #[arg(long, default_value_t = 1)]
+    pub seed: u64,
+    /// One JSON object per series on stdout instead of the report.
+    #[arg(long)]
+    pub json: bool,
+    /// Write an SVG per series (data, fit, 95 % band, residuals) into DIR.
+    #[arg(long, value_name = "DIR")]
+    pub plot: Option<PathBuf>,
+    /// Write one CSV row per series to FILE.
+    #[arg(long, value_name = "FILE")]
+    pub summary: Option<PathBuf>,
+    /// Overwrite existing plot and summary files.
+    #[arg(long)]
+    pub force: bool,
+    /// Levenberg–Marquardt iteration limit.
+    #[arg(long, default_value_t = 500)]
+    pub max_iterations: u64,
+}
+
+fn parse_filter(text: &str) -> Result<(String, String), String> {
+    text.split_once('=')
+        .map(|(c, v)| (c.to_string(), v.to_string()))
+        .ok_or_else(|| format!("expected COLUMN=VALUE, got `{text}`"))
+}
+
+fn expand_inputs(files: &[PathBuf]) -> Vec<Result<PathBuf, crate::Error>> {
+    let mut out = Vec::new();
+    for path in files {
+        if path.is_dir() {
+            match std::fs::read_dir(path) {
+                Ok(entries) => {
+                    let mut csvs: Vec<PathBuf> = entries
+                        .filter_map(|e| e.ok().map(|e| e.path()))
+                        .filter(|p| p.extension().is_some_and(|e| e == "csv"))
+                        .collect();
+                    csvs.sort();
+                    out.extend(csvs.into_iter().map(Ok));
+                }
+                Err(source) => out.push(Err(crate::Error::Io {
+                    path: path.clone(),
+                    source,
+                })),
+            }
+        } else {
+            out.push(Ok(path.clone()));
+        }
+    }
+    out
+}
+
+fn options(args: &Args) -> Result<SeriesOptions, crate::Error> {
+    let orthogonal_scales = match (args.velocity_scale, args.force_scale) {
+        (None, None) => None,
+        (Some(velocity), Some(force)) => {
+            crate::error::require_positive("--velocity-scale", velocity)?;
+            crate::error::require_positive("--force-scale", force)?;
+            Some(OrthogonalScales { velocity, force })
+        }
+        _ => {
+            return Err(crate::Error::invalid(
+                "--velocity-scale/--force-scale",
+                "give both scales or neither",
+            ))
+        }
+    };
+    if let Some(f0) = args.f0 {
+        crate::error::require_positive("--f0", f0)?;
+    }
+    Ok(SeriesOptions {
+        fit: FitOptions {
+            residuals: args.residuals,
+            fixed_f0: args.f0,
+            start: None,
+            orthogonal_scales,
+            max_iterations: args.max_iterations,
+        },
+        shortening_negative: args.shortening_negative,
+        eccentric: args.eccentric,
+        bootstrap: args.bootstrap.map(|n| (n, args.seed)),
+    })
+}
+
+/// Runs `musco fit`.
+pub fn run(args: Args) -> ExitCode {
+    let series_options = match options(&args) {
+        Ok(o) => o,
+        Err(e) => {
+            super::report_error(&e);
+            return ExitCode::from(super::EXIT_BAD_INPUT);
+        }
+    };
+    let selection = ColumnSelection {
+        velocity: args.velocity_column.clone(),
+        force: args.force_column.clone(),
+        weights: args.weights_column.clone(),
+        series: args.series_column.clone(),
+        filters: args.filters.clone(),
+    };
+    let inputs = expand_inputs(&args.files);
+    let progress = (std::io::stderr().is_terminal() && inputs.len() > 1)
+        .then(|| indicatif::ProgressBar::new(inputs.len() as u64));
+    let results: Vec<Result<Vec<SeriesReport>, crate::Error>> = inputs
+        .into_par_iter()
+        .map(|input| {
+            let result = input
+                .and_then(|path| read_force_velocity(&path, &selection))
+                .map(|table| fit_table(&table, &series_options));
+            if let Some(bar) = &progress {
+                bar.inc(1);
+            }
+            result
+        })
+        .collect();
+    if let Some(bar) = progress {
+        bar.finish_and_clear();
+    }
+
+    let mut bad_input = false;
+    let mut not_converged = false;
+    let stdout = std::io::stdout();
+    let mut out = stdout.lock();
+    let mut reports = Vec::new();
+    for result in results {
+        match result {
+            Err(e) => {
+                super::report_error(&e);
+                bad_input = true;
+            }
+            Ok(series) => reports.extend(series),
+        }
+    }
+    for report in &reports {
+        if report.failed() {
+            bad_input = true;
+            if let Err(reason) = &report.fit {
+                eprintln!("error: {reason}");
+            }
+            if let Some(Err(reason)) = &report.eccentric {
+                eprintln!("error: {reason}");
+            }
+        }
+        if let Ok(fit) = &report.fit {
+            not_converged |= !fit.termination.converged();
+        }
+        let text = if args.json {
+            format!("{}\n", to_json(report))
+        } else if report.failed() {
+            continue;
+        } else {
+            text_report(report, args.residuals)
+        };
+        let _ = out.write_all(text.as_bytes());
+    }
+    let _ = out.flush();
+
+    if let Err(e) = write_outputs(&args, &reports) {
+        super::report_error(&e);
+        return ExitCode::from(super::EXIT_BAD_INPUT);
+    }
+    if bad_input {
+        ExitCode::from(super::EXIT_BAD_INPUT)
+    } else if not_converged {
+        ExitCode::from(super::EXIT_NOT_SOLVED)
+    } else {
+        ExitCode::SUCCESS
+    }
+}
+
+fn write_outputs(args: &Args, reports: &[SeriesReport]) -> Result<(), crate::Error> {
+    if let Some(dir) = &args.plot {
+        let mut set = OutputSet::new(dir, args.force)?;
+        for report in reports.iter().filter(|r| r.fit.is_ok()) {
+            set.stage(&plot_file_name(report), fit_plot(report).as_bytes())?;
+        }
+        set.commit()?;
+    }
+    if let Some(file) = &args.summary {
+        let dir = file.parent().filter(|p| !p.as_os_str().is_empty()).unwrap_or(Path::new("."));
+        let name = file
+            .file_name()
+            .and_then(|n| n.to_str())
+            .ok_or_else(|| crate::Error::invalid("--summary", "needs a file name"))?;
+        let mut set = OutputSet::new(dir, args.force)?;
+        set.stage(name, summary_csv(reports).as_bytes())?;
+        set.commit()?;
+    }
+    Ok(())
+}
+
+fn plot_file_name(report: &SeriesReport) -> String {
+    let stem = report
+        .file
+        .file_stem()
+        .map(|s| s.to_string_lossy().into_owned())
+        .unwrap_or_else(|| "data".into());
+    let clean = |s: &str| -> String {
+        s.chars()
+            .map(|c| if c.is_ascii_alphanumeric() || c == '-' || c == '.' { c } else { '_' })
+            .collect()
+    };
+    match &report.series {
+        Some(s) => format!("{}_{}.svg", clean(&stem), clean(s)),
+        None => format!("{}.svg", clean(&stem)),
+    }
+}
+
+fn unit_suffix(unit: &Option<String>) -> String {
+    unit.as_ref().map(|u| format!(" ({u})")).unwrap_or_default()
+}
+
+/// Data, fitted curve with 95 % band, and residuals of one series.
+fn fit_plot(report: &SeriesReport) -> String {
+    let Ok(fit) = &report.fit else {
+        return String::new();
+    };
+    let hill = fit.constants;
+    let v_max = report.velocity.iter().copied().fold(0.0, f64::max);
+    let v_min = report.eccentric_velocity.iter().copied().fold(0.0, f64::min);
+    let curve_v: Vec<f64> = (0..=200).map(|i| v_max * 1.05 * i as f64 / 200.0).collect();
+    let t95 = crate::fit::stats::student_t_quantile(0.975, fit.identifiability.degrees_of_freedom as f64);
+    let curve_f: Vec<f64> = curve_v.iter().map(|&v| hill.force(v)).collect();
+    let half: Vec<f64> = curve_v.iter().map(|&v| t95 * fit.force_standard_error(v)).collect();
+    let lower: Vec<f64> = curve_f.iter().zip(&half).map(|(f, h)| f - h).collect();
+    let upper: Vec<f64> = curve_f.iter().zip(&half).map(|(f, h)| f + h).collect();
+    let mut series = vec![
+        Series {
+            name: "95 % band".into(),
+            x: curve_v.clone(),
+            y: lower,
+            style: Style::Band {
+                upper,
+                color: "#1f77b4".into(),
+                opacity: 0.2,
+            },
+        },
+        Series {
+            name: "Hill fit".into(),
+            x: curve_v,
+            y: curve_f,
+            style: Style::line("#1f77b4"),
+        },
+        Series {
+            name: "shortening data".into(),
+            x: report.velocity.clone(),
+            y: report.force.clone(),
+            style: Style::points("black"),
+        },
+    ];
+    if !report.eccentric_velocity.is_empty() {
+        series.push(Series {
+            name: "lengthening data (not in the fit)".into(),
+            x: report.eccentric_velocity.clone(),
+            y: report.eccentric_force.clone(),
+            style: Style::points("#d62728"),
+        });
+        if let Some(Ok(ecc)) = &report.eccentric {
+            let ev: Vec<f64> = (0..=100).map(|i| v_min * 1.05 * i as f64 / 100.0).collect();
+            let (p1, k) = (ecc.plateau.value - 1.0, ecc.slope.value);
+            let ef = ev.iter().map(|&v| ecc.f0 * (1.0 + p1 - p1 / (1.0 - k * v / p1))).collect();
+            series.push(Series {
+                name: "eccentric branch".into(),
+                x: ev,
+                y: ef,
+                style: Style::line("#d62728"),
+            });
+        }
+    }
+    let (vu, fu) = (unit_suffix(&report.velocity_unit), unit_suffix(&report.force_unit));
+    let residuals: Vec<f64> = report
+        .velocity
+        .iter()
+        .zip(&report.force)
+        .map(|(&v, &f)| f - hill.force(v))
+        .collect();
+    let panels = [
+        LinePlot {
+            title: format!(
+                "{}: a = {:.5}, b = {:.5}, F0 = {:.5} ({} residuals)",
+                report.label(),
+                hill.a,
+                hill.b,
+                hill.f0,
+                fit.residuals.name()
+            ),
+            x_label: format!("shortening velocity{vu}"),
+            y_label: format!("force{fu}"),
+            series,
+        },
+        LinePlot {
+            title: "force residuals (data − fit)".into(),
+            x_label: format!("shortening velocity{vu}"),
+            y_label: format!("residual{fu}"),
+            series: vec![
+                Series {
+                    name: String::new(),
+                    x: vec![0.0, v_max * 1.05],
+                    y: vec![0.0, 0.0],
+                    style: Style::Line {
+                        color: "#888".into(),
+                        width: 1.0,
+                        dashed: true,
+                    },
+                },
+                Series {
+                    name: String::new(),
+                    x: report.velocity.clone(),
+                    y: residuals,
+                    style: Style::points("black"),
+                },
+            ],
+        },
+    ];
+    plot::stack(&panels, 760.0, 380.0)
+}
+
+fn pair(x: [f64; 2]) -> Value {
+    json!([x[0], x[1]])
+}
+
+/// The JSON object of one series.
+pub fn to_json(report: &SeriesReport) -> Value {
+    let mut object = json!({
+        "file": report.file.display().to_string(),
+        "series": report.series,
+        "units": {"velocity": report.velocity_unit, "force": report.force_unit},
+        "n_lengthening": report.eccentric_velocity.len(),
+        "warnings": report.warnings,
+    });
+    let map = object.as_object_mut().expect("json! of an object literal");
+    match &report.fit {
+        Ok(fit) => {
+            let HillFit { constants: c, standard_errors: se, ci95, .. } = *fit;
+            let extra = json!({
+                "residuals": fit.residuals.name(),
+                "fixed_f0": fit.fixed_f0,
+                "n": fit.n,
+                "a": c.a, "b": c.b, "f0": c.f0,
+                "c": fit.c.value, "v0": fit.v0.value, "a_over_f0": fit.curvature.value,
+                "stderr": {"a": se[0], "b": se[1], "f0": se[2], "c": fit.c.standard_error,
+                           "v0": fit.v0.standard_error, "a_over_f0": fit.curvature.standard_error},
+                "ci95": {"a": pair(ci95[0]), "b": pair(ci95[1]), "f0": pair(ci95[2]),
+                         "c": pair(fit.c.ci95), "v0": pair(fit.v0.ci95),
+                         "a_over_f0": pair(fit.curvature.ci95)},
+                "correlation": fit.correlation,
+                "rmse": fit.rmse, "r2": fit.r2, "ssr": fit.ssr,
+                "iterations": fit.iterations,
+                "termination": fit.termination.describe(),
+                "identifiable": fit.identifiability.identifiable(),
+                "identifiability": fit.identifiability,
+                "linear_trend": fit.linear_trend,
+                "relative_gradient": fit.relative_gradient,
+            });
+            if let Value::Object(extra) = extra {
+                map.extend(extra);
+            }
+        }
+        Err(reason) => {
+            map.insert("error".into(), json!(reason));
+            map.insert("identifiable".into(), json!(false));
+        }
+    }
+    if let Some(b) = &report.bootstrap {
+        map.insert("bootstrap".into(), json!(b));
+    }
+    if let Some(e) = &report.eccentric {
+        map.insert(
+            "eccentric".into(),
+            match e {
+                Ok(fit) => json!(fit),
+                Err(reason) => json!({"error": reason}),
+            },
+        );
+    }
+    object
+}
+
+fn text_report(report: &SeriesReport, residuals: ResidualKind) -> String {
+    use std::fmt::Write as _;
+    let mut s = String::new();
+    let (vu, fu) = (
+        report.velocity_unit.clone().unwrap_or_default(),
+        report.force_unit.clone().unwrap_or_default(),
+    );
+    let _ = writeln!(s, "{}", report.label());
+    if let Ok(fit) = &report.fit {
+        let _ = writeln!(
+            s,
+            "  {} residuals, n = {} shortening points{}",
+            residuals.name(),
+            fit.n,
+            if fit.fixed_f0 { ", F0 fixed" } else { "" }
+        );
+        let row = |s: &mut String, name: &str, value: f64, se: f64, ci: [f64; 2], unit: &str| {
+            let _ = writeln!(
+                s,
+                "  {name:<12} = {value:>12.6} ± {se:<10.4}  95 % CI [{:.6}, {:.6}] {unit}",
+                ci[0], ci[1]
+            );
+        };
+        let c = fit.constants;
+        row(&mut s, "a", c.a, fit.standard_errors[0], fit.ci95[0], &fu);
+        row(&mut s, "b", c.b, fit.standard_errors[1], fit.ci95[1], &vu);
+        row(&mut s, "F0", c.f0, fit.standard_errors[2], fit.ci95[2], &fu);
+        row(&mut s, "c = F0/a", fit.c.value, fit.c.standard_error, fit.c.ci95, "");
+        row(&mut s, "v0 = b·F0/a", fit.v0.value, fit.v0.standard_error, fit.v0.ci95, &vu);
+        row(&mut s, "a/F0", fit.curvature.value, fit.curvature.standard_error, fit.curvature.ci95, "");
+        let _ = writeln!(s, "  correlation      a        b        F0");
+        for (i, name) in ["a", "b", "F0"].iter().enumerate() {
+            let r = fit.correlation[i];
+            let _ = writeln!(s, "    {name:<10} {:>8.4} {:>8.4} {:>8.4}", r[0], r[1], r[2]);
+        }
+        let _ = writeln!(
+            s,
+            "  RMSE {:.6} {}, R² {:.5}, {} iterations ({})",
+            fit.rmse,
+            if residuals == ResidualKind::Velocity { &vu } else { &fu },
+            fit.r2,
+            fit.iterations,
+            fit.termination.describe()
+        );
+        let _ = writeln!(
+            s,
+            "  identifiable: {}",
+            if fit.identifiability.identifiable() { "yes" } else { "no" }
+        );
+    }
+    if let Some(b) = &report.bootstrap {
+        let _ = writeln!(
+            s,
+            "  bootstrap ({} of {} resamples, seed {}): a [{:.6}, {:.6}], b [{:.6}, {:.6}], F0 [{:.6}, {:.6}], v0 [{:.6}, {:.6}]",
+            b.successful, b.replicates, b.seed, b.ci95[0][0], b.ci95[0][1], b.ci95[1][0], b.ci95[1][1],
+            b.ci95[2][0], b.ci95[2][1], b.v0_ci95[0], b.v0_ci95[1]
+        );
+    }
+    match &report.eccentric {
+        Some(Ok(e)) => {
+            let _ = writeln!(
+                s,
+                "  eccentric branch ({} points): plateau {:.4} ± {:.4} F0, slope k {:.5} ± {:.5} per {vu}{}",
+                e.n,
+                e.plateau.value,
+                e.plateau.standard_error,
+                e.slope.value,
+                e.slope.standard_error,
+                e.branch
+                    .map(|b| format!(", slope_factor {:.4}", b.slope_factor))
+                    .unwrap_or_default()
+            );
+        }
+        Some(Err(reason)) => {
+            let _ = writeln!(s, "  eccentric fit failed: {reason}");
+        }
+        None => {}
+    }
+    for w in &report.warnings {
+        let _ = writeln!(s, "  warning: {w}");
+    }
+    s
+}
+
+fn summary_csv(reports: &[SeriesReport]) -> String {
+    use std::fmt::Write as _;
+    let mut s = String::from(
+        "file,series,residuals,n,a,b,f0,se_a,se_b,se_f0,c,v0,rmse,r2,iterations,identifiable,error\n",
+    );
+    let quote = |t: &str| {
+        if t.contains([',', '"', '\n']) {
+            format!("\"{}\"", t.replace('"', "\"\""))
+        } else {
+            t.to_string()
+        }
+    };
+    for r in reports {
+        let head = format!(
+            "{},{}",
+            quote(&r.file.display().to_string()),
+            quote(r.series.as_deref().unwrap_or(""))
+        );
+        match &r.fit {
+            Ok(f) => {
+                let c = f.constants;
+                let _ = writeln!(
+                    s,
+                    "{head},{},{},{:e},{:e},{:e},{:e},{:e},{:e},{:e},{:e},{:e},{:e},{},{},",
+                    f.residuals.name(),
+                    f.n,
+                    c.a,
+                    c.b,
+                    c.f0,
+                    f.standard_errors[0],
+                    f.standard_errors[1],
+                    f.standard_errors[2],
+                    f.c.value,
+                    f.v0.value,
+                    f.rmse,
+                    f.r2,
+                    f.iterations,
+                    f.identifiability.identifiable()
+                );
+            }
+            Err(reason) => {
+                let _ = writeln!(s, "{head},,,,,,,,,,,,,,,false,{}", quote(reason));
+            }
+        }
+    }
+    s
+}
