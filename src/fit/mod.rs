@@ -450,20 +450,59 @@ fn estimate(value: f64, gradient: Vec3, covariance: &Mat3, t95: f64) -> Estimate
 /// velocity or one force, no positive force, bad weights, or an iteration that failed.
 pub fn fit_hill(points: &Points, options: &FitOptions) -> Result<HillFit> {
     validate(points, options)?;
-    let n = points.velocity.len();
     let scales = options
         .orthogonal_scales
         .unwrap_or_else(|| OrthogonalScales::from_ranges(points.velocity, points.force));
+    let linear = linear_start(points, options.fixed_f0);
+    let fallback = fallback_start(points, options.fixed_f0);
+    let first = options.start.or(linear).unwrap_or(fallback);
+    let fit = fit_from(points, options, scales, first)?;
+    if !suspicious(&fit, points) {
+        return Ok(fit);
+    }
+    // A poor start can end in a degenerate corner (a constant at 0 or ∞): try the other
+    // starts and keep the lowest objective.
+    let mut best = fit;
+    for start in [linear, Some(fallback)].into_iter().flatten() {
+        if start == first {
+            continue;
+        }
+        if let Ok(other) = fit_from(points, options, scales, start) {
+            if other.ssr < best.ssr {
+                best = other;
+            }
+        }
+    }
+    Ok(best)
+}
+
+/// A result worth checking from other starts: not converged, at a bound, or with constants
+/// many orders of magnitude away from the data's scales.
+fn suspicious(fit: &HillFit, points: &Points) -> bool {
+    let f_max = points.force.iter().copied().fold(f64::MIN, f64::max);
+    let v_max = points.velocity.iter().copied().fold(f64::MIN, f64::max);
+    let outside = |x: f64, scale: f64, span: f64| !(x / scale > 1.0 / span && x / scale < span);
+    !fit.termination.converged()
+        || fit.identifiability.at_bound.iter().any(|&b| b)
+        || outside(fit.constants.a, f_max, 1e6)
+        || outside(fit.constants.b, v_max, 1e6)
+        || outside(fit.constants.f0, f_max, 1e3)
+}
+
+fn fit_from(
+    points: &Points,
+    options: &FitOptions,
+    scales: OrthogonalScales,
+    start: HillConstants,
+) -> Result<HillFit> {
+    let n = points.velocity.len();
     let problem = HillProblem {
         points: *points,
         kind: options.residuals,
         scales,
     };
     let free = [true, true, options.fixed_f0.is_none()];
-    let mut start = options
-        .start
-        .or_else(|| linear_start(points, options.fixed_f0))
-        .unwrap_or_else(|| fallback_start(points, options.fixed_f0));
+    let mut start = start;
     if let Some(f0) = options.fixed_f0 {
         start.f0 = f0;
     }

@@ -1,0 +1,136 @@
+//! The bundled measured data sets: a published fit reproduced (Baratta et al. 1995), the
+//! identifiability verdict on a nearly linear and a well-curved set, and every set fittable
+//! with the command documented in `datasets/README.md`.
+
+use std::path::{Path, PathBuf};
+use std::process::Command;
+
+use musco::fit::series::{fit_series, SeriesOptions};
+use musco::fit::{FitOptions, ResidualKind};
+use musco::io::dataset::{read_force_velocity, ColumnSelection};
+
+fn dataset(name: &str) -> PathBuf {
+    Path::new(env!("CARGO_MANIFEST_DIR")).join("datasets").join(name)
+}
+
+#[test]
+fn baratta_1995_published_v0_and_p0_within_two_percent() {
+    // Fig. 5g of Baratta et al. (1995) prints its fit: a = 2920 g, b = 5.4 cm/s, V0 = 5.84 cm/s,
+    // P0 = 3150 g, for load-moving (isotonic) trials: velocity carries the error.
+    let selection = ColumnSelection {
+        velocity: Some("velocity_mid_cm_per_s".into()),
+        force: Some("load_kg".into()),
+        ..ColumnSelection::default()
+    };
+    let table = read_force_velocity(&dataset("baratta_1995_cat_soleus_fig5g.csv"), &selection).unwrap();
+    assert_eq!(table.velocity.unit.as_deref(), Some("cm/s"));
+    assert_eq!(table.force.unit.as_deref(), Some("kg"));
+    let options = SeriesOptions {
+        fit: FitOptions { residuals: ResidualKind::Velocity, ..FitOptions::default() },
+        ..SeriesOptions::default()
+    };
+    let fit = fit_series(&table, &table.series[0], &options).fit.unwrap();
+    let v0 = fit.v0.value;
+    let p0 = fit.constants.f0;
+    assert!((v0 / 5.84 - 1.0).abs() < 0.02, "V0 = {v0}");
+    assert!((p0 / 3.150 - 1.0).abs() < 0.02, "P0 = {p0} kg");
+    // a and b differ more (3.03 kg, 5.66 cm/s) because they are poorly determined: the
+    // published values lie well inside the 95 % intervals, which reach zero.
+    assert!(fit.ci95[0][0] < 2.920 && 2.920 < fit.ci95[0][1]);
+    assert!(fit.ci95[1][0] < 5.4 && 5.4 < fit.ci95[1][1]);
+    assert!(!fit.identifiability.identifiable());
+    assert!(fit.identifiability.ci_ratio[0].is_infinite());
+}
+
+#[test]
+fn identifiability_verdict_on_nearly_linear_and_well_curved_data() {
+    // Holzer et al. 2023, participant 1: in vivo human data, force falls almost linearly
+    // with velocity after the isometric point; the best positive fit drives a to 0.
+    let selection = ColumnSelection {
+        velocity: Some("gm_fascicle_velocity_mm_per_s".into()),
+        series: Some("participant".into()),
+        ..ColumnSelection::default()
+    };
+    let table = read_force_velocity(
+        &dataset("holzer_2023_human_gastrocnemius_medialis_in_vivo.csv"),
+        &selection,
+    )
+    .unwrap();
+    assert_eq!(table.series.len(), 11);
+    for data in &table.series {
+        let report = fit_series(&table, data, &SeriesOptions::default());
+        let fit = report.fit.as_ref().unwrap();
+        assert!(!fit.identifiability.identifiable(), "participant {:?}", data.label);
+        assert!(report.warnings.iter().any(|w| w.contains("not identifiable")));
+    }
+    // Synthetic, a/F0 = 0.25 over 0–0.9 v0 with 1 % noise: clearly curved.
+    let table = read_force_velocity(
+        &dataset("synthetic_hill_F0-1_n20_noise1pct_seed1.csv"),
+        &ColumnSelection::default(),
+    )
+    .unwrap();
+    let report = fit_series(&table, &table.series[0], &SeriesOptions::default());
+    let fit = report.fit.unwrap();
+    assert!(fit.identifiability.identifiable(), "{:?}", fit.identifiability);
+    assert!(fit.identifiability.ci_ratio.iter().all(|&r| r < 1.2));
+    assert!(report.warnings.is_empty(), "{:?}", report.warnings);
+}
+
+/// The commands of `datasets/README.md` (kept in step with it by `readme_lists_every_command`).
+const COMMANDS: [&str; 14] = [
+    "baratta_1995_cat_soleus_fig5g.csv --force-column load_kg --velocity-column velocity_mid_cm_per_s --residuals velocity",
+    "brown_scott_loeb_1996_cat_soleus_fig8a_concentric.csv --shortening-negative",
+    "brown_scott_loeb_1996_cat_soleus_fig9a_eccentric.csv --shortening-negative --eccentric --f0 1",
+    "fontana_roesler_herzog_2015_human_vastus_lateralis_fig5_curves.csv --series-column series",
+    "holzer_2023_human_gastrocnemius_medialis_in_vivo.csv --velocity-column gm_fascicle_velocity_mm_per_s --series-column participant",
+    "joyce_rack_westbury_1969_cat_soleus_fig5.csv --series-column stim_rate_pps --shortening-negative --eccentric",
+    "mashima_akazawa_kushima_fujii_1972_frog_fig4.csv --series-column curve --where method=isotonic_shortening --residuals velocity",
+    "scott_brown_loeb_1996_cat_soleus_fig4a.csv --shortening-negative --eccentric",
+    "vanderzee_2024_human_quadriceps_torque_angular_velocity.csv --force-column torque_N_m --f0 259.426 --eccentric",
+    "synthetic_hill_F0-1_n15_noise3pct_seed2.csv",
+    "synthetic_hill_F0-1_n20_noise1pct_seed1.csv",
+    "synthetic_hill_F0-300_n25_noise1pct_seed4.csv",
+    "synthetic_hill_F0-300_n30_noise2pct_seed3.csv",
+    "synthetic_hill_noise_free.csv",
+];
+
+#[test]
+fn every_bundled_set_fits_with_its_documented_command() {
+    for command in COMMANDS {
+        let mut words = command.split_whitespace();
+        let file = dataset(words.next().unwrap());
+        let output = Command::new(env!("CARGO_BIN_EXE_musco"))
+            .arg("fit")
+            .arg(&file)
+            .args(words)
+            .arg("--json")
+            .output()
+            .unwrap();
+        assert!(output.status.success(), "{command}: {}", String::from_utf8_lossy(&output.stderr));
+        let stdout = String::from_utf8(output.stdout).unwrap();
+        let mut objects = 0;
+        for line in stdout.lines() {
+            let value: serde_json::Value = serde_json::from_str(line).unwrap();
+            let concentric = value.get("a").is_some_and(|a| a.is_number());
+            let eccentric = value.pointer("/eccentric/plateau/value").is_some_and(|p| p.is_number());
+            assert!(concentric || eccentric, "{command}: {line}");
+            objects += 1;
+        }
+        assert!(objects >= 1, "{command}");
+    }
+}
+
+#[test]
+fn readme_lists_every_command() {
+    let readme = std::fs::read_to_string(dataset("README.md")).unwrap();
+    for command in COMMANDS {
+        assert!(readme.contains(&format!("musco fit datasets/{command}")), "README lacks: {command}");
+    }
+    // And every CSV in datasets/ has a command.
+    for entry in std::fs::read_dir(dataset("")).unwrap() {
+        let name = entry.unwrap().file_name().into_string().unwrap();
+        if name.ends_with(".csv") {
+            assert!(COMMANDS.iter().any(|c| c.starts_with(&name)), "no command for {name}");
+        }
+    }
+}
