@@ -274,7 +274,7 @@ fn fit_plot(report: &SeriesReport) -> String {
     let v_max = report.velocity.iter().copied().fold(0.0, f64::max);
     let v_min = report.eccentric_velocity.iter().copied().fold(0.0, f64::min);
     let curve_v: Vec<f64> = (0..=200).map(|i| v_max * 1.05 * i as f64 / 200.0).collect();
-    let t95 = crate::fit::stats::student_t_quantile(0.975, fit.identifiability.degrees_of_freedom as f64);
+    let t95 = crate::fit::stats::student_t_975(fit.identifiability.degrees_of_freedom);
     let curve_f: Vec<f64> = curve_v.iter().map(|&v| hill.force(v)).collect();
     let half: Vec<f64> = curve_v.iter().map(|&v| t95 * fit.force_standard_error(v)).collect();
     let lower: Vec<f64> = curve_f.iter().zip(&half).map(|(f, h)| f - h).collect();

@@ -11,7 +11,7 @@ use serde::Serialize;
 use crate::error::{require_positive, Error, Result};
 use crate::muscle::{EccentricBranch, HillConstants};
 
-use super::linalg::{StreamingQr, Vec3};
+use super::linalg::{inverse_spd, Vec3};
 use super::lm::{self, LeastSquaresProblem, NormalEquations, Termination};
 use super::{stats, Estimate};
 
@@ -119,19 +119,21 @@ pub fn fit_eccentric(
     let outcome = lm::minimise(problem, [excess0.ln(), k0.ln(), 0.0], [true, true, false], settings)
         .map_err(|reason| Error::NoSolution(format!("eccentric fit failed: {reason}")))?;
     let (excess, k) = (outcome.theta[0].exp(), outcome.theta[1].exp());
-    let mut qr = StreamingQr::default();
+    let mut normal = [[0.0; 3]; 3];
     let mut ssr = 0.0;
     for (&v, &f) in velocity.iter().zip(force) {
         let (r, g) = residual(f0, excess, k, v, f);
-        qr.push([g[0], g[1], 0.0]);
+        for a in 0..2 {
+            for b in 0..2 {
+                normal[a][b] += g[a] * g[b];
+            }
+        }
         ssr += r * r;
     }
     let dof = n - 2;
-    let t95 = stats::student_t_quantile(0.975, dof as f64);
+    let t95 = stats::student_t_975(dof);
     let s2 = if dof > 0 { ssr / dof as f64 } else { f64::NAN };
-    let inverse = qr
-        .inverse_normal_matrix([true, true, false])
-        .unwrap_or([[f64::NAN; 3]; 3]);
+    let inverse = inverse_spd(&normal, [true, true, false]).unwrap_or([[f64::NAN; 3]; 3]);
     let estimate = |value: f64, variance: f64| {
         let se = (s2 * variance).sqrt();
         Estimate {

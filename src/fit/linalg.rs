@@ -1,6 +1,6 @@
 //! Fixed-size 3×3 algebra for the fitter: a masked Cholesky solve for the damped normal
-//! equations, a streaming Givens QR of the Jacobian for the covariance (no n×3 matrix is ever
-//! stored), and the Jacobi eigenvalue sweep for the condition number.
+//! equations, a scaled Cholesky inverse for the covariance, and closed-form eigenvalues for the
+//! condition number. Nothing here allocates.
 
 /// A 3-vector.
 pub(crate) type Vec3 = [f64; 3];
@@ -21,154 +21,79 @@ fn masked(a: &Mat3, free: [bool; 3]) -> Mat3 {
     m
 }
 
-/// Lower Cholesky factor of a symmetric positive definite matrix, `None` otherwise.
-fn cholesky(a: &Mat3) -> Option<Mat3> {
-    let mut l = [[0.0; 3]; 3];
-    for i in 0..3 {
-        for j in 0..=i {
-            let mut s = a[i][j];
-            for k in 0..j {
-                s -= l[i][k] * l[j][k];
-            }
-            if i == j {
-                if !(s > 0.0 && s.is_finite()) {
-                    return None;
-                }
-                l[i][i] = s.sqrt();
-            } else {
-                l[i][j] = s / l[j][j];
-            }
-        }
-    }
-    Some(l)
-}
-
-/// Solves `A x = b` on the free parameters (fixed ones get `x = 0`); `None` when the free block
-/// of `A` is not positive definite.
+/// Solves `A x = b` on the free parameters (fixed ones get `x = 0`) by an unrolled LDLᵀ
+/// factorisation (no square roots); `None` when the free block of `A` is not positive definite.
 pub(crate) fn solve_spd(a: &Mat3, b: &Vec3, free: [bool; 3]) -> Option<Vec3> {
-    let l = cholesky(&masked(a, free))?;
-    let mut y = [0.0; 3];
+    let m = masked(a, free);
+    let reciprocal = |d: f64| (d > 0.0 && d.is_finite()).then(|| 1.0 / d);
+    let d0 = m[0][0];
+    let r0 = reciprocal(d0)?;
+    let (l10, l20) = (m[1][0] * r0, m[2][0] * r0);
+    let d1 = m[1][1] - l10 * l10 * d0;
+    let r1 = reciprocal(d1)?;
+    let l21 = (m[2][1] - l20 * l10 * d0) * r1;
+    let d2 = m[2][2] - l20 * l20 * d0 - l21 * l21 * d1;
+    let r2 = reciprocal(d2)?;
+    let rhs = [0, 1, 2].map(|k| if free[k] { b[k] } else { 0.0 });
+    let y0 = rhs[0];
+    let y1 = rhs[1] - l10 * y0;
+    let y2 = rhs[2] - l20 * y0 - l21 * y1;
+    let x2 = y2 * r2;
+    let x1 = y1 * r1 - l21 * x2;
+    let x0 = y0 * r0 - l10 * x1 - l20 * x2;
+    Some([x0, x1, x2])
+}
+
+/// `A⁻¹` on the free parameters (zero rows/columns for fixed ones) of a symmetric positive
+/// definite `A`, by Cholesky after scaling to unit diagonal (so the error grows with the
+/// condition number of the scaled matrix only, van der Sluis 1969); `None` if singular.
+pub(crate) fn inverse_spd(a: &Mat3, free: [bool; 3]) -> Option<Mat3> {
+    let scale = [0, 1, 2].map(|k| if free[k] && a[k][k] > 0.0 { 1.0 / a[k][k].sqrt() } else { 1.0 });
+    let mut scaled = *a;
     for i in 0..3 {
-        let rhs = if free[i] { b[i] } else { 0.0 };
-        let mut s = rhs;
-        for k in 0..i {
-            s -= l[i][k] * y[k];
+        for j in 0..3 {
+            scaled[i][j] *= scale[i] * scale[j];
         }
-        y[i] = s / l[i][i];
     }
-    let mut x = [0.0; 3];
-    for i in (0..3).rev() {
-        let mut s = y[i];
-        for k in i + 1..3 {
-            s -= l[k][i] * x[k];
+    let mut inverse = [[0.0; 3]; 3];
+    for col in 0..3 {
+        if !free[col] {
+            continue;
         }
-        x[i] = s / l[i][i];
+        let mut unit = [0.0; 3];
+        unit[col] = 1.0;
+        let x = solve_spd(&scaled, &unit, free)?;
+        for row in 0..3 {
+            inverse[row][col] = x[row] * scale[row] * scale[col];
+        }
     }
-    Some(x)
+    Some(inverse)
 }
 
-/// Upper-triangular R of the QR factorisation of a tall matrix fed one row at a time
-/// (Givens rotations), so `JᵀJ = RᵀR` without the squared condition number of `JᵀJ`.
-#[derive(Debug, Clone, Copy, Default)]
-pub(crate) struct StreamingQr {
-    r: Mat3,
-}
-
-impl StreamingQr {
-    /// Rotates one Jacobian row into R.
-    pub(crate) fn push(&mut self, row: Vec3) {
-        let mut row = row;
-        for k in 0..3 {
-            if row[k] == 0.0 {
-                continue;
-            }
-            let (x, y) = (self.r[k][k], row[k]);
-            let h = x.hypot(y);
-            let (c, s) = (x / h, y / h);
-            self.r[k][k] = h;
-            row[k] = 0.0;
-            for j in k + 1..3 {
-                let (rk, rj) = (self.r[k][j], row[j]);
-                self.r[k][j] = c * rk + s * rj;
-                row[j] = c * rj - s * rk;
-            }
-        }
-    }
-
-    /// `(JᵀJ)⁻¹` on the free parameters (zero rows/columns for fixed ones), `None` if the
-    /// free columns of J are linearly dependent.
-    pub(crate) fn inverse_normal_matrix(&self, free: [bool; 3]) -> Option<Mat3> {
-        // Fixed parameters have zero Jacobian columns; give them a unit pivot and drop them.
-        let mut r = self.r;
-        for k in 0..3 {
-            if !free[k] {
-                for j in 0..3 {
-                    r[k][j] = 0.0;
-                    r[j][k] = 0.0;
-                }
-                r[k][k] = 1.0;
-            }
-        }
-        let scale = (0..3).map(|k| r[k][k].abs()).fold(0.0, f64::max);
-        if (0..3).any(|k| !(r[k][k].abs() > 1e-300_f64.max(scale * 1e-15))) {
-            return None;
-        }
-        // R⁻¹ by back substitution (upper triangular).
-        let mut inv = [[0.0; 3]; 3];
-        for col in 0..3 {
-            for i in (0..3).rev() {
-                let mut s = if i == col { 1.0 } else { 0.0 };
-                for k in i + 1..3 {
-                    s -= r[i][k] * inv[k][col];
-                }
-                inv[i][col] = s / r[i][i];
-            }
-        }
-        let mut out = [[0.0; 3]; 3];
-        for i in 0..3 {
-            for j in 0..3 {
-                if free[i] && free[j] {
-                    out[i][j] = (0..3).map(|k| inv[i][k] * inv[j][k]).sum();
-                }
-            }
-        }
-        Some(out)
-    }
-}
-
-/// Eigenvalues of a symmetric 3×3 matrix (cyclic Jacobi rotations), ascending.
+/// Eigenvalues of a symmetric 3×3 matrix, ascending, in closed form (Smith 1961, "Eigenvalues
+/// of a symmetric 3 × 3 matrix", Commun. ACM 4:168): with q = tr A/3, p² = ‖A − qI‖²_F/6 and
+/// r = det((A − qI)/p)/2, the eigenvalues are q + 2p·cos(φ + 2πk/3), φ = acos(r)/3.
 pub(crate) fn symmetric_eigenvalues(a: &Mat3) -> Vec3 {
-    let mut m = *a;
-    for _ in 0..50 {
-        let off = m[0][1] * m[0][1] + m[0][2] * m[0][2] + m[1][2] * m[1][2];
-        let diag = m[0][0] * m[0][0] + m[1][1] * m[1][1] + m[2][2] * m[2][2];
-        if off <= 1e-30 * diag || off == 0.0 {
-            break;
-        }
-        for (p, q) in [(0, 1), (0, 2), (1, 2)] {
-            if m[p][q] == 0.0 {
-                continue;
-            }
-            let theta = (m[q][q] - m[p][p]) / (2.0 * m[p][q]);
-            let t = theta.signum() / (theta.abs() + (theta * theta + 1.0).sqrt());
-            let t = if theta == 0.0 { 1.0 } else { t };
-            let c = 1.0 / (t * t + 1.0).sqrt();
-            let s = t * c;
-            for k in 0..3 {
-                let (mkp, mkq) = (m[k][p], m[k][q]);
-                m[k][p] = c * mkp - s * mkq;
-                m[k][q] = s * mkp + c * mkq;
-            }
-            for k in 0..3 {
-                let (mpk, mqk) = (m[p][k], m[q][k]);
-                m[p][k] = c * mpk - s * mqk;
-                m[q][k] = s * mpk + c * mqk;
-            }
-        }
+    let off = a[0][1] * a[0][1] + a[0][2] * a[0][2] + a[1][2] * a[1][2];
+    let q = (a[0][0] + a[1][1] + a[2][2]) / 3.0;
+    let d = [a[0][0] - q, a[1][1] - q, a[2][2] - q];
+    let p2 = d[0] * d[0] + d[1] * d[1] + d[2] * d[2] + 2.0 * off;
+    if p2 == 0.0 {
+        return [q; 3];
     }
-    let mut e = [m[0][0], m[1][1], m[2][2]];
-    e.sort_by(f64::total_cmp);
-    e
+    let p = (p2 / 6.0).sqrt();
+    let b = [
+        [d[0] / p, a[0][1] / p, a[0][2] / p],
+        [a[1][0] / p, d[1] / p, a[1][2] / p],
+        [a[2][0] / p, a[2][1] / p, d[2] / p],
+    ];
+    let det = b[0][0] * (b[1][1] * b[2][2] - b[1][2] * b[2][1])
+        - b[0][1] * (b[1][0] * b[2][2] - b[1][2] * b[2][0])
+        + b[0][2] * (b[1][0] * b[2][1] - b[1][1] * b[2][0]);
+    let phi = (0.5 * det).clamp(-1.0, 1.0).acos() / 3.0;
+    let largest = q + 2.0 * p * phi.cos();
+    let smallest = q + 2.0 * p * (phi + 2.0 * std::f64::consts::FRAC_PI_3).cos();
+    [smallest, 3.0 * q - largest - smallest, largest]
 }
 
 #[cfg(test)]
@@ -195,29 +120,28 @@ mod tests {
     }
 
     #[test]
-    fn streaming_qr_inverts_the_normal_matrix() {
-        let rows = [[1.0, 2.0, 0.5], [0.3, -1.0, 2.0], [2.0, 0.1, 1.0], [-1.0, 1.0, 1.0]];
-        let mut qr = StreamingQr::default();
-        let mut ata = [[0.0; 3]; 3];
-        for row in rows {
-            qr.push(row);
-            for i in 0..3 {
-                for j in 0..3 {
-                    ata[i][j] += row[i] * row[j];
-                }
-            }
-        }
-        let inv = qr.inverse_normal_matrix([true; 3]).unwrap();
+    fn scaled_cholesky_inverse_is_an_inverse() {
+        // Badly scaled rows and columns (like a, b, F0 in different units).
+        let d = [1e-3, 1.0, 3e2];
+        let mut m = A;
         for i in 0..3 {
             for j in 0..3 {
-                let p: f64 = (0..3).map(|k| ata[i][k] * inv[k][j]).sum();
+                m[i][j] *= d[i] * d[j];
+            }
+        }
+        let inv = inverse_spd(&m, [true; 3]).unwrap();
+        for i in 0..3 {
+            for j in 0..3 {
+                let p: f64 = (0..3).map(|k| m[i][k] * inv[k][j]).sum();
                 assert!((p - if i == j { 1.0 } else { 0.0 }).abs() < 1e-13, "{p}");
             }
         }
+        let inv = inverse_spd(&m, [true, true, false]).unwrap();
+        assert_eq!(inv[2], [0.0; 3]);
     }
 
     #[test]
-    fn jacobi_eigenvalues_keep_trace_and_determinant() {
+    fn eigenvalues_keep_trace_and_determinant() {
         let e = symmetric_eigenvalues(&A);
         let trace = A[0][0] + A[1][1] + A[2][2];
         let det = A[0][0] * (A[1][1] * A[2][2] - A[1][2] * A[2][1])

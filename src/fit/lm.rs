@@ -76,6 +76,8 @@ pub(crate) struct Settings {
 #[derive(Debug, Clone, Copy)]
 pub(crate) struct Outcome {
     pub theta: Vec3,
+    /// The normal equations at `theta`.
+    pub normal_equations: NormalEquations,
     pub iterations: u64,
     pub termination: Termination,
 }
@@ -124,11 +126,9 @@ impl<O: LeastSquaresProblem> Solver<O, LmState> for LevenbergMarquardt {
         let eq = problem
             .problem("normal_equations", |p| Ok(p.normal_equations(&theta)))?
             .ok_or_else(domain_error)?;
-        let max_diagonal = (0..3)
-            .filter(|&j| self.free[j])
-            .map(|j| eq.hessian[j][j])
-            .fold(0.0, f64::max);
-        self.lambda = 1e-3 * max_diagonal.max(f64::MIN_POSITIVE);
+        // λ is relative to each parameter's own curvature (Marquardt's scaling). Little initial
+        // damping: the linearised start is usually close, and a bad step costs one rejection.
+        self.lambda = 1e-3;
         self.current = Some(eq);
         let state = state.cost(eq.half_ssr);
         if gradient_vanished(&eq, self.free, self.settings.gradient_tolerance) {
@@ -230,8 +230,10 @@ pub(crate) fn minimise<O: LeastSquaresProblem>(
         .map_err(|e| e.to_string())?;
     let state = result.state();
     let theta = *state.get_param().ok_or("no parameters after the iteration")?;
+    let normal_equations = result.solver().current.ok_or("no evaluation after the iteration")?;
     Ok(Outcome {
         theta,
+        normal_equations,
         iterations: state.get_iter(),
         termination: result.solver().termination,
     })

@@ -28,7 +28,7 @@ pub use bootstrap::{bootstrap, BootstrapIntervals};
 pub use lm::Termination;
 pub use model::{OrthogonalScales, ResidualKind};
 
-use linalg::{solve_spd, symmetric_eigenvalues, Mat3, StreamingQr, Vec3};
+use linalg::{inverse_spd, solve_spd, symmetric_eigenvalues, Mat3, Vec3};
 use lm::{LeastSquaresProblem, NormalEquations};
 
 /// Names of the three constants in the order of every array of this module.
@@ -246,11 +246,49 @@ struct HillProblem<'a> {
     points: Points<'a>,
     kind: ResidualKind,
     scales: OrthogonalScales,
+    /// sqrt(wᵢ), computed once (`None`: unweighted, no square roots per evaluation).
+    sqrt_weights: Option<Vec<f64>>,
 }
 
 impl HillProblem<'_> {
-    fn weight(&self, i: usize) -> f64 {
-        self.points.weights.map_or(1.0, |w| w[i])
+    /// The normal equations with the residual of one point given by `residual(v, F)` returning
+    /// (r, ∂r/∂p, |measured value|); monomorphised per residual kind so the loop has no branch
+    /// on it.
+    #[inline(always)]
+    fn accumulate(
+        &self,
+        p: Vec3,
+        residual: impl Fn(f64, f64) -> Option<(f64, Vec3, f64)>,
+    ) -> Option<NormalEquations> {
+        // Accumulated in locals (registers), lower triangle only.
+        let (mut h00, mut h10, mut h11, mut h20, mut h21, mut h22) = (0.0, 0.0, 0.0, 0.0, 0.0, 0.0);
+        let (mut g0, mut g1, mut g2) = (0.0, 0.0, 0.0);
+        let (mut ssr, mut rounding) = (0.0, 0.0);
+        for i in 0..self.points.velocity.len() {
+            let (r, g, measured) = residual(self.points.velocity[i], self.points.force[i])?;
+            let sw = self.sqrt_weights.as_ref().map_or(1.0, |s| s[i]);
+            rounding += sw * sw * r.abs() * (measured + r.abs());
+            let r = sw * r;
+            // ∂r/∂ln p = p ∂r/∂p.
+            let (j0, j1, j2) = (sw * g[0] * p[0], sw * g[1] * p[1], sw * g[2] * p[2]);
+            ssr += r * r;
+            g0 += j0 * r;
+            g1 += j1 * r;
+            g2 += j2 * r;
+            h00 += j0 * j0;
+            h10 += j1 * j0;
+            h11 += j1 * j1;
+            h20 += j2 * j0;
+            h21 += j2 * j1;
+            h22 += j2 * j2;
+        }
+        let eq = NormalEquations {
+            half_ssr: 0.5 * ssr,
+            half_ssr_rounding: f64::EPSILON * rounding,
+            gradient: [g0, g1, g2],
+            hessian: [[h00, h10, h20], [h10, h11, h21], [h20, h21, h22]],
+        };
+        eq.half_ssr.is_finite().then_some(eq)
     }
 }
 
@@ -258,40 +296,21 @@ impl LeastSquaresProblem for HillProblem<'_> {
     fn normal_equations(&self, theta: &Vec3) -> Option<NormalEquations> {
         let p = theta.map(f64::exp);
         let hill = HillConstants { a: p[0], b: p[1], f0: p[2] };
-        let mut eq = NormalEquations {
-            half_ssr: 0.0,
-            half_ssr_rounding: 0.0,
-            gradient: [0.0; 3],
-            hessian: [[0.0; 3]; 3],
-        };
-        for i in 0..self.points.velocity.len() {
-            let (v, f) = (self.points.velocity[i], self.points.force[i]);
-            let (r, g) = model::point_residual(self.kind, &hill, &self.scales, v, f)?;
-            let measured = match self.kind {
-                ResidualKind::Force => f.abs(),
-                ResidualKind::Velocity => v.abs(),
-                ResidualKind::Orthogonal => v.abs() / self.scales.velocity + f.abs() / self.scales.force,
-            };
-            let w = self.weight(i);
-            eq.half_ssr_rounding += w * r.abs() * f64::EPSILON * (measured + r.abs());
-            let sw = w.sqrt();
-            let r = sw * r;
-            // ∂r/∂ln p = p ∂r/∂p.
-            let j = [sw * g[0] * p[0], sw * g[1] * p[1], sw * g[2] * p[2]];
-            eq.half_ssr += 0.5 * r * r;
-            for k in 0..3 {
-                eq.gradient[k] += j[k] * r;
-                for l in 0..=k {
-                    eq.hessian[k][l] += j[k] * j[l];
-                }
-            }
+        let scales = self.scales;
+        match self.kind {
+            ResidualKind::Force => self.accumulate(p, |v, f| {
+                model::point_residual(ResidualKind::Force, &hill, &scales, v, f)
+                    .map(|(r, g)| (r, g, f.abs()))
+            }),
+            ResidualKind::Velocity => self.accumulate(p, |v, f| {
+                model::point_residual(ResidualKind::Velocity, &hill, &scales, v, f)
+                    .map(|(r, g)| (r, g, v.abs()))
+            }),
+            ResidualKind::Orthogonal => self.accumulate(p, |v, f| {
+                model::point_residual(ResidualKind::Orthogonal, &hill, &scales, v, f)
+                    .map(|(r, g)| (r, g, v.abs() / scales.velocity + f.abs() / scales.force))
+            }),
         }
-        for k in 0..3 {
-            for l in k + 1..3 {
-                eq.hessian[k][l] = eq.hessian[l][k];
-            }
-        }
-        eq.half_ssr.is_finite().then_some(eq)
     }
 }
 
@@ -500,6 +519,7 @@ fn fit_from(
         points: *points,
         kind: options.residuals,
         scales,
+        sqrt_weights: points.weights.map(|w| w.iter().map(|w| w.sqrt()).collect()),
     };
     let free = [true, true, options.fixed_f0.is_none()];
     let mut start = start;
@@ -515,7 +535,7 @@ fn fit_from(
     }
     let settings = lm::Settings {
         max_iterations: options.max_iterations,
-        gradient_tolerance: 1e-13,
+        gradient_tolerance: 1e-11,
         step_tolerance: 1e-15,
     };
     let outcome = lm::minimise(problem, theta0, free, settings).map_err(|reason| {
@@ -523,60 +543,44 @@ fn fit_from(
     })?;
     let p = outcome.theta.map(f64::exp);
     let constants = HillConstants { a: p[0], b: p[1], f0: p[2] };
-    let problem = HillProblem {
-        points: *points,
-        kind: options.residuals,
-        scales,
-    };
-
-    // Final pass in the original constants: QR of J, Jᵀr, SSR, and R² of the measured variable.
-    let mut qr = StreamingQr::default();
+    // The normal equations at the optimum, back from log-constants to the constants:
+    // J = J_log·diag(1/p), so JᵀJ = D⁻¹(J_logᵀJ_log)D⁻¹ and Jᵀr = D⁻¹ J_logᵀr.
+    let eq = outcome.normal_equations;
+    let mut normal = [[0.0; 3]; 3];
     let mut gradient = [0.0; 3];
-    let mut column_norm_sq = [0.0; 3];
-    let (mut ssr, mut measured_ssr) = (0.0, 0.0);
-    let (mut sw, mut s_measured) = (0.0, 0.0);
+    for i in 0..3 {
+        gradient[i] = if free[i] { eq.gradient[i] / p[i] } else { 0.0 };
+        for j in 0..3 {
+            normal[i][j] = if free[i] && free[j] { eq.hessian[i][j] / (p[i] * p[j]) } else { 0.0 };
+        }
+    }
+    let column_norm_sq = [normal[0][0], normal[1][1], normal[2][2]];
+    let ssr = 2.0 * eq.half_ssr;
+
+    // R² of the measured variable: velocity for velocity residuals, force otherwise.
     let measure_velocity = options.residuals == ResidualKind::Velocity;
+    let (mut sw, mut sy, mut syy, mut measured_ssr) = (0.0, 0.0, 0.0, 0.0);
     for i in 0..n {
-        let (v, f) = (points.velocity[i], points.force[i]);
-        let (r, g) = model::point_residual(options.residuals, &constants, &scales, v, f)
-            .ok_or_else(|| Error::NoSolution("the optimum left the model's domain".into()))?;
-        let w = problem.weight(i);
-        let sw_i = w.sqrt();
-        let mut row = [sw_i * g[0], sw_i * g[1], sw_i * g[2]];
-        if !free[2] {
-            row[2] = 0.0;
-        }
-        qr.push(row);
-        for k in 0..3 {
-            gradient[k] += row[k] * sw_i * r;
-            column_norm_sq[k] += row[k] * row[k];
-        }
-        ssr += w * r * r;
-        let measured_residual = if measure_velocity {
-            r
-        } else if options.residuals == ResidualKind::Force {
-            r
-        } else {
-            constants.force(v) - f
-        };
-        measured_ssr += w * measured_residual * measured_residual;
-        sw += w;
-        s_measured += w * if measure_velocity { v } else { f };
-    }
-    let mean_measured = s_measured / sw;
-    let mut measured_sq = 0.0;
-    let mut sst = 0.0;
-    for i in 0..n {
-        let w = problem.weight(i);
+        let w = points.weights.map_or(1.0, |w| w[i]);
         let y = if measure_velocity { points.velocity[i] } else { points.force[i] };
-        sst += w * (y - mean_measured) * (y - mean_measured);
-        measured_sq += w * y * y;
+        sw += w;
+        sy += w * y;
+        syy += w * y * y;
+        if options.residuals == ResidualKind::Orthogonal {
+            let r = constants.force(points.velocity[i]) - points.force[i];
+            measured_ssr += w * r * r;
+        }
     }
+    if options.residuals != ResidualKind::Orthogonal {
+        measured_ssr = ssr;
+    }
+    let measured_sq = syy;
+    let sst = syy - sy * sy / sw;
     let free_count = free.iter().filter(|&&f| f).count();
     let dof = n - free_count;
-    let t95 = stats::student_t_quantile(0.975, dof as f64);
+    let t95 = stats::student_t_975(dof);
     let s2 = if dof > 0 { ssr / dof as f64 } else { f64::NAN };
-    let inverse = qr.inverse_normal_matrix(free).unwrap_or([[f64::NAN; 3]; 3]);
+    let inverse = inverse_spd(&normal, free).unwrap_or([[f64::NAN; 3]; 3]);
     let mut covariance = [[0.0; 3]; 3];
     for i in 0..3 {
         for j in 0..3 {
@@ -638,10 +642,14 @@ fn fit_from(
             condition_number,
             ci_ratio: [ratio(0), ratio(1)],
             // At an exact fit (‖r‖ at rounding level) the relative gradient is meaningless.
-            at_bound: relative_gradient
-                .map(|g| g > Identifiability::BOUND_GRADIENT && ssr > 1e-24 * measured_sq),
+            at_bound: [0, 1, 2].map(|k| {
+                free[k]
+                    && (!(p[k] > 0.0 && p[k].is_finite())
+                        || !(relative_gradient[k] <= Identifiability::BOUND_GRADIENT)
+                            && ssr > 1e-24 * measured_sq)
+            }),
         },
-        linear_trend: linear_trend(points, stats::student_t_quantile(0.975, n as f64 - 2.0)),
+        linear_trend: linear_trend(points, stats::student_t_975(n.saturating_sub(2))),
         start,
     })
 }

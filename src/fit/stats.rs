@@ -116,6 +116,31 @@ pub fn student_t_quantile(p: f64, dof: f64) -> f64 {
     .unwrap_or(f64::NAN)
 }
 
+/// Degrees of freedom up to this many have their 97.5 % quantile cached.
+const CACHED_DOF: usize = 256;
+
+/// The 97.5 % quantile of Student's t (the factor of a two-sided 95 % interval) for integer
+/// `dof`; NaN for `dof` = 0. Cached, as every fit needs it and the inversion costs ~10 µs.
+pub fn student_t_975(dof: usize) -> f64 {
+    use std::sync::atomic::{AtomicU64, Ordering};
+    static CACHE: [AtomicU64; CACHED_DOF] = [const { AtomicU64::new(0) }; CACHED_DOF];
+    if dof == 0 {
+        return f64::NAN;
+    }
+    if dof > CACHED_DOF {
+        return student_t_quantile(0.975, dof as f64);
+    }
+    let slot = &CACHE[dof - 1];
+    let bits = slot.load(Ordering::Relaxed);
+    if bits != 0 {
+        return f64::from_bits(bits);
+    }
+    // The computation is deterministic, so racing threads store the same value.
+    let t = student_t_quantile(0.975, dof as f64);
+    slot.store(t.to_bits(), Ordering::Relaxed);
+    t
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -137,5 +162,10 @@ mod tests {
         let p: f64 = 0.9;
         let closed = (2.0 * p - 1.0) / (2.0 * p * (1.0 - p)).sqrt();
         assert!((student_t_quantile(p, 2.0) - closed).abs() < 1e-12);
+        // The cached integer version is the same number.
+        for dof in [1usize, 5, 17, 300] {
+            assert_eq!(student_t_975(dof), student_t_quantile(0.975, dof as f64));
+            assert_eq!(student_t_975(dof), student_t_975(dof));
+        }
     }
 }

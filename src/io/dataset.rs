@@ -4,6 +4,8 @@
 use std::collections::HashMap;
 use std::path::{Path, PathBuf};
 
+use rayon::prelude::*;
+
 use crate::error::{Error, Result};
 
 /// Which columns to read.
@@ -193,53 +195,164 @@ fn parse_number(path: &Path, line: usize, column: &str, field: &[u8]) -> Result<
     }
 }
 
+/// 1-based line numbers of byte offsets, for records read in file order. csv's own line
+/// counter skips comment lines, and a record's position can point at comment or blank lines
+/// skipped before it.
+struct LineCounter<'a> {
+    bytes: &'a [u8],
+    /// 1-based number of the current line (0 before the first).
+    line: usize,
+    /// Offset where the current line starts.
+    start: usize,
+    /// Offset where the next line starts (`usize::MAX` after the last).
+    next_start: usize,
+}
+
+impl<'a> LineCounter<'a> {
+    fn new(bytes: &'a [u8]) -> Self {
+        Self { bytes, line: 0, start: 0, next_start: 0 }
+    }
+
+    fn advance(&mut self) {
+        self.line += 1;
+        self.start = self.next_start;
+        self.next_start = memchr::memchr(b'\n', &self.bytes[self.start..])
+            .map_or(usize::MAX, |k| self.start + k + 1);
+    }
+
+    fn line_of(&mut self, position: Option<&csv::Position>) -> Option<usize> {
+        let offset = position?.byte() as usize;
+        while self.next_start <= offset {
+            self.advance();
+        }
+        // Skip the comment and blank lines in front of the record.
+        while self.next_start != usize::MAX
+            && matches!(self.bytes.get(self.start), Some(b'#' | b'\n' | b'\r'))
+        {
+            self.advance();
+        }
+        Some(self.line)
+    }
+}
+
+/// Indices of the chosen columns.
+struct Selected<'a> {
+    velocity: usize,
+    force: usize,
+    weights: Option<usize>,
+    series: Option<usize>,
+    filters: Vec<(usize, &'a [u8])>,
+}
+
+/// Parses the data rows of `chunk` (whole lines; `lines_before` lines precede it in the file)
+/// into series in order of first appearance.
+fn parse_rows(
+    path: &Path,
+    chunk: &[u8],
+    lines_before: usize,
+    headers: &[String],
+    columns: &Selected,
+) -> Result<Vec<SeriesData>> {
+    let mut reader = csv::ReaderBuilder::new()
+        .comment(Some(b'#'))
+        .has_headers(false)
+        .flexible(true)
+        .from_reader(chunk);
+    let mut lines = LineCounter::new(chunk);
+    let mut series: Vec<SeriesData> = Vec::new();
+    let mut index_of: HashMap<Vec<u8>, usize> = HashMap::new();
+    let mut last: Option<usize> = None;
+    let mut record = csv::ByteRecord::new();
+    loop {
+        match reader.read_byte_record(&mut record) {
+            Ok(false) => break,
+            Ok(true) => {}
+            Err(e) => {
+                let line = lines.line_of(e.position()).map(|l| l + lines_before);
+                return Err(data_error(path, line, e.to_string()));
+            }
+        }
+        let line = lines.line_of(record.position()).unwrap_or(0) + lines_before;
+        if record.len() != headers.len() {
+            return Err(data_error(
+                path,
+                Some(line),
+                format!("{} fields, but the header has {}", record.len(), headers.len()),
+            ));
+        }
+        if columns.filters.iter().any(|&(i, value)| record[i].trim_ascii() != value) {
+            continue;
+        }
+        let v = parse_number(path, line, &headers[columns.velocity], &record[columns.velocity])?;
+        let f = parse_number(path, line, &headers[columns.force], &record[columns.force])?;
+        let w = columns
+            .weights
+            .map(|i| parse_number(path, line, &headers[i], &record[i]))
+            .transpose()?;
+        let target = match columns.series {
+            None => 0,
+            Some(i) => {
+                let key = record[i].trim_ascii();
+                match last {
+                    Some(k) if series[k].label.as_deref().map(str::as_bytes) == Some(key) => k,
+                    _ => match index_of.get(key) {
+                        Some(&k) => k,
+                        None => {
+                            index_of.insert(key.to_vec(), series.len());
+                            series.push(SeriesData {
+                                label: Some(String::from_utf8_lossy(key).into_owned()),
+                                weights: columns.weights.map(|_| Vec::new()),
+                                ..SeriesData::default()
+                            });
+                            series.len() - 1
+                        }
+                    },
+                }
+            }
+        };
+        if series.is_empty() {
+            series.push(SeriesData {
+                weights: columns.weights.map(|_| Vec::new()),
+                ..SeriesData::default()
+            });
+        }
+        last = Some(target);
+        let s = &mut series[target];
+        s.velocity.push(v);
+        s.force.push(f);
+        if let (Some(ws), Some(w)) = (s.weights.as_mut(), w) {
+            ws.push(w);
+        }
+        s.lines.push(line);
+    }
+    Ok(series)
+}
+
 /// Parses CSV `bytes` (named `path` in errors) and selects the columns.
 pub fn parse_force_velocity(
     path: &Path,
     bytes: &[u8],
     selection: &ColumnSelection,
 ) -> Result<ForceVelocityTable> {
-    let provenance = bytes
-        .split(|&b| b == b'\n')
-        .filter_map(|line| {
-            let text = String::from_utf8_lossy(line);
-            let trimmed = text.trim_start();
-            trimmed
-                .strip_prefix('#')
-                .map(|rest| rest.trim_end_matches('\r').trim().to_string())
+    // `#` lines (csv skips them as comments) are the provenance.
+    let provenance = std::iter::once(0)
+        .chain(memchr::memchr_iter(b'\n', bytes).map(|k| k + 1))
+        .filter(|&start| bytes.get(start) == Some(&b'#'))
+        .map(|start| {
+            let end = memchr::memchr(b'\n', &bytes[start..]).map_or(bytes.len(), |k| start + k);
+            String::from_utf8_lossy(&bytes[start + 1..end]).trim().to_string()
         })
         .collect();
-    // csv's own line counter skips comment lines; count from byte offsets instead.
-    let line_starts: Vec<usize> = std::iter::once(0)
-        .chain(bytes.iter().enumerate().filter(|(_, &b)| b == b'\n').map(|(i, _)| i + 1))
-        .collect();
-    let line_text = |line: usize| {
-        let start = line_starts[line - 1];
-        let end = line_starts.get(line).copied().unwrap_or(bytes.len());
-        &bytes[start..end]
-    };
-    // A record's position can point at comment lines skipped before it.
-    let line_of = |position: Option<&csv::Position>| {
-        position.map(|p| {
-            let mut line = line_starts.partition_point(|&start| start <= p.byte() as usize);
-            while line < line_starts.len()
-                && line_text(line).trim_ascii_start().first().is_none_or(|&b| b == b'#')
-            {
-                line += 1;
-            }
-            line
-        })
-    };
+    let mut lines = LineCounter::new(bytes);
     let mut reader = csv::ReaderBuilder::new()
         .comment(Some(b'#'))
         .has_headers(true)
-        .trim(csv::Trim::All)
         .from_reader(bytes);
     let headers: Vec<String> = reader
         .headers()
-        .map_err(|e| data_error(path, line_of(e.position()), e.to_string()))?
+        .map_err(|e| data_error(path, lines.line_of(e.position()), e.to_string()))?
         .iter()
-        .map(str::to_string)
+        .map(|h| h.trim().to_string())
         .collect();
     if headers.iter().all(String::is_empty) {
         return Err(data_error(path, None, "no header row (the file is empty)"));
@@ -265,62 +378,73 @@ pub fn parse_force_velocity(
         })
         .collect::<Result<Vec<_>>>()?;
 
-    let mut series: Vec<SeriesData> = Vec::new();
-    let mut index_of: HashMap<Vec<u8>, usize> = HashMap::new();
-    let mut last: Option<usize> = None;
-    let mut record = csv::ByteRecord::new();
-    loop {
-        match reader.read_byte_record(&mut record) {
-            Ok(false) => break,
-            Ok(true) => {}
-            Err(e) => {
-                return Err(data_error(path, line_of(e.position()), e.to_string()));
+    let columns = Selected {
+        velocity,
+        force,
+        weights,
+        series: series_column,
+        filters,
+    };
+    // Rows are parsed in parallel in chunks of whole lines (unless quotes could hide a
+    // newline inside a field) and merged in file order, so the result does not depend on the
+    // chunking or the thread count.
+    let body_start = reader.position().byte() as usize;
+    let body = &bytes[body_start.min(bytes.len())..];
+    let mut starts = vec![0];
+    if memchr::memchr(b'"', body).is_none() {
+        const CHUNK: usize = 1 << 18;
+        while let Some(&last) = starts.last() {
+            let target = last + CHUNK;
+            if target >= body.len() {
+                break;
+            }
+            match memchr::memchr(b'\n', &body[target..]) {
+                Some(k) if target + k + 1 < body.len() => starts.push(target + k + 1),
+                _ => break,
             }
         }
-        let line = line_of(record.position()).unwrap_or(0);
-        if filters.iter().any(|&(i, value)| &record[i] != value) {
-            continue;
-        }
-        let v = parse_number(path, line, &headers[velocity], &record[velocity])?;
-        let f = parse_number(path, line, &headers[force], &record[force])?;
-        let w = weights
-            .map(|i| parse_number(path, line, &headers[i], &record[i]))
-            .transpose()?;
-        let target = match series_column {
-            None => 0,
-            Some(i) => {
-                let key = &record[i];
-                match last {
-                    Some(k) if series[k].label.as_deref().map(str::as_bytes) == Some(key) => k,
-                    _ => match index_of.get(key) {
-                        Some(&k) => k,
-                        None => {
-                            index_of.insert(key.to_vec(), series.len());
-                            series.push(SeriesData {
-                                label: Some(String::from_utf8_lossy(key).into_owned()),
-                                weights: weights.map(|_| Vec::new()),
-                                ..SeriesData::default()
-                            });
-                            series.len() - 1
-                        }
-                    },
+    }
+    let lines_before_body = memchr::memchr_iter(b'\n', &bytes[..body_start.min(bytes.len())]).count();
+    let chunk_lines: Vec<usize> = (0..starts.len())
+        .into_par_iter()
+        .map(|k| {
+            let end = starts.get(k + 1).copied().unwrap_or(body.len());
+            memchr::memchr_iter(b'\n', &body[starts[k]..end]).count()
+        })
+        .collect();
+    let mut line_offsets = Vec::with_capacity(starts.len());
+    let mut offset = lines_before_body;
+    for count in &chunk_lines {
+        line_offsets.push(offset);
+        offset += count;
+    }
+    let chunks: Vec<Result<Vec<SeriesData>>> = (0..starts.len())
+        .into_par_iter()
+        .map(|k| {
+            let end = starts.get(k + 1).copied().unwrap_or(body.len());
+            parse_rows(path, &body[starts[k]..end], line_offsets[k], &headers, &columns)
+        })
+        .collect();
+    let mut series: Vec<SeriesData> = Vec::new();
+    let mut index_of: HashMap<Option<String>, usize> = HashMap::new();
+    for chunk in chunks {
+        for part in chunk? {
+            match index_of.get(&part.label) {
+                Some(&k) => {
+                    let s = &mut series[k];
+                    s.velocity.extend_from_slice(&part.velocity);
+                    s.force.extend_from_slice(&part.force);
+                    if let (Some(ws), Some(w)) = (s.weights.as_mut(), &part.weights) {
+                        ws.extend_from_slice(w);
+                    }
+                    s.lines.extend_from_slice(&part.lines);
+                }
+                None => {
+                    index_of.insert(part.label.clone(), series.len());
+                    series.push(part);
                 }
             }
-        };
-        if series.is_empty() {
-            series.push(SeriesData {
-                weights: weights.map(|_| Vec::new()),
-                ..SeriesData::default()
-            });
         }
-        last = Some(target);
-        let s = &mut series[target];
-        s.velocity.push(v);
-        s.force.push(f);
-        if let (Some(ws), Some(w)) = (s.weights.as_mut(), w) {
-            ws.push(w);
-        }
-        s.lines.push(line);
     }
     if series.is_empty() {
         return Err(data_error(path, None, "no data rows"));
@@ -362,6 +486,36 @@ mod tests {
         ] {
             assert_eq!(unit_from_header(header).as_deref(), unit, "{header}");
         }
+    }
+
+    #[test]
+    fn chunked_parsing_keeps_order_and_line_numbers() {
+        // Large enough for several parallel chunks; series interleaved across chunks.
+        let mut text = String::from("# big\nseries,velocity,force\n");
+        for i in 0..40_000 {
+            if i == 30_000 {
+                text.push_str("# a comment deep inside\n");
+            }
+            text.push_str(&format!("s{},{}.25,{}.5\n", i % 3, i, i));
+        }
+        let selection = ColumnSelection {
+            series: Some("series".into()),
+            ..ColumnSelection::default()
+        };
+        let table = parse_force_velocity(Path::new("big.csv"), text.as_bytes(), &selection).unwrap();
+        let labels: Vec<_> = table.series.iter().map(|s| s.label.clone().unwrap()).collect();
+        assert_eq!(labels, ["s0", "s1", "s2"]);
+        let s1 = &table.series[1];
+        assert_eq!(s1.velocity.len(), 13_333);
+        // Row i sits on line i + 3, one more after the comment.
+        for (k, (&v, &line)) in s1.velocity.iter().zip(&s1.lines).enumerate() {
+            let i = 3 * k + 1;
+            assert_eq!(v, i as f64 + 0.25);
+            assert_eq!(line, i + 3 + usize::from(i >= 30_000));
+        }
+        let bad = text.replace("\ns1,35002.25,", "\ns1,oops,");
+        let err = parse_force_velocity(Path::new("big.csv"), bad.as_bytes(), &selection).unwrap_err();
+        assert!(err.to_string().contains("line 35006"), "{err}");
     }
 
     #[test]
