@@ -33,7 +33,11 @@ fn single_fit(c: &mut Criterion) {
     )
     .unwrap();
     let (v, f) = (&table.series[0].velocity, &table.series[0].force);
-    let points = Points { velocity: v, force: f, weights: None };
+    let points = Points {
+        velocity: v,
+        force: f,
+        weights: None,
+    };
     c.bench_function("fit_hill_20_points", |bencher| {
         bencher.iter(|| fit_hill(black_box(&points), &FitOptions::default()).unwrap())
     });
@@ -43,20 +47,28 @@ fn batch(c: &mut Criterion) {
     // Like the peer's batch_specs: n in 15..=30, noise 1–3 % of F0, F0 = 1 or 300.
     let dir = tempfile::tempdir().unwrap();
     let path = dir.path().join("batch_10000.csv");
-    let mut text = String::from("# synthetic batch: 10,000 Hill data sets\ndataset,velocity,force\n");
+    let mut text =
+        String::from("# synthetic batch: 10,000 Hill data sets\ndataset,velocity,force\n");
     let mut noise = Noise(100_000);
     for i in 0..10_000 {
         let n = 15 + (noise.uniform() * 16.0) as usize;
         let sd = 0.01 + 0.02 * noise.uniform();
         let f0 = if i % 2 == 0 { 1.0 } else { 300.0 };
-        let hill = HillConstants { a: 0.25 * f0, b: 2.5, f0 };
+        let hill = HillConstants {
+            a: 0.25 * f0,
+            b: 2.5,
+            f0,
+        };
         for k in 0..n {
             let v = 9.0 * k as f64 / (n - 1) as f64;
             let f = hill.force(v) + sd * f0 * noise.normal();
             text.push_str(&format!("{i},{v:.17e},{f:.17e}\n"));
         }
     }
-    std::fs::File::create(&path).unwrap().write_all(text.as_bytes()).unwrap();
+    std::fs::File::create(&path)
+        .unwrap()
+        .write_all(text.as_bytes())
+        .unwrap();
     let selection = ColumnSelection {
         series: Some("dataset".into()),
         ..ColumnSelection::default()

@@ -98,13 +98,24 @@ pub fn nice_ticks(low: f64, high: f64, target: usize) -> Vec<f64> {
 }
 
 fn escape(text: &str) -> String {
-    text.replace('&', "&amp;").replace('<', "&lt;").replace('>', "&gt;").replace('"', "&quot;")
+    text.replace('&', "&amp;")
+        .replace('<', "&lt;")
+        .replace('>', "&gt;")
+        .replace('"', "&quot;")
 }
 
 fn format_tick(value: f64, step: f64) -> String {
-    let decimals = if step >= 1.0 { 0 } else { (-step.log10().floor()) as usize };
+    let decimals = if step >= 1.0 {
+        0
+    } else {
+        (-step.log10().floor()) as usize
+    };
     let s = format!("{value:.decimals$}");
-    if s == "-0" { "0".into() } else { s }
+    if s == "-0" {
+        "0".into()
+    } else {
+        s
+    }
 }
 
 /// Pixel geometry of one panel.
@@ -129,7 +140,9 @@ impl Frame {
 fn range(values: impl Iterator<Item = f64>) -> [f64; 2] {
     let (lo, hi) = values
         .filter(|v| v.is_finite())
-        .fold((f64::INFINITY, f64::NEG_INFINITY), |(lo, hi), v| (lo.min(v), hi.max(v)));
+        .fold((f64::INFINITY, f64::NEG_INFINITY), |(lo, hi), v| {
+            (lo.min(v), hi.max(v))
+        });
     if !lo.is_finite() {
         [0.0, 1.0]
     } else if hi > lo {
@@ -221,7 +234,9 @@ impl LinePlot {
         let mut legend_y = frame.top + 16.0;
         for series in self.series.iter().filter(|s| !s.name.is_empty()) {
             let color = match &series.style {
-                Style::Line { color, .. } | Style::Points { color, .. } | Style::Band { color, .. } => color,
+                Style::Line { color, .. }
+                | Style::Points { color, .. }
+                | Style::Band { color, .. } => color,
             };
             let _ = writeln!(
                 svg,
@@ -246,18 +261,32 @@ impl LinePlot {
 fn draw_series(svg: &mut String, frame: &Frame, series: &Series) {
     let points = series.x.iter().zip(&series.y);
     match &series.style {
-        Style::Line { color, width, dashed } => {
+        Style::Line {
+            color,
+            width,
+            dashed,
+        } => {
             let mut path = String::new();
             let mut pen_down = false;
             for (&x, &y) in points {
                 if x.is_finite() && y.is_finite() {
-                    let _ = write!(path, "{}{:.2},{:.2} ", if pen_down { "L" } else { "M" }, frame.px(x), frame.py(y));
+                    let _ = write!(
+                        path,
+                        "{}{:.2},{:.2} ",
+                        if pen_down { "L" } else { "M" },
+                        frame.px(x),
+                        frame.py(y)
+                    );
                     pen_down = true;
                 } else {
                     pen_down = false;
                 }
             }
-            let dash = if *dashed { r#" stroke-dasharray="6,4""# } else { "" };
+            let dash = if *dashed {
+                r#" stroke-dasharray="6,4""#
+            } else {
+                ""
+            };
             let _ = writeln!(
                 svg,
                 r#"<path d="{}" fill="none" stroke="{}" stroke-width="{width}"{dash}/>"#,
@@ -276,16 +305,33 @@ fn draw_series(svg: &mut String, frame: &Frame, series: &Series) {
                 );
             }
         }
-        Style::Band { upper, color, opacity } => {
+        Style::Band {
+            upper,
+            color,
+            opacity,
+        } => {
             let mut path = String::new();
             let valid: Vec<usize> = (0..series.x.len().min(upper.len()))
-                .filter(|&i| series.x[i].is_finite() && series.y[i].is_finite() && upper[i].is_finite())
+                .filter(|&i| {
+                    series.x[i].is_finite() && series.y[i].is_finite() && upper[i].is_finite()
+                })
                 .collect();
             for (k, &i) in valid.iter().enumerate() {
-                let _ = write!(path, "{}{:.2},{:.2} ", if k == 0 { "M" } else { "L" }, frame.px(series.x[i]), frame.py(upper[i]));
+                let _ = write!(
+                    path,
+                    "{}{:.2},{:.2} ",
+                    if k == 0 { "M" } else { "L" },
+                    frame.px(series.x[i]),
+                    frame.py(upper[i])
+                );
             }
             for &i in valid.iter().rev() {
-                let _ = write!(path, "L{:.2},{:.2} ", frame.px(series.x[i]), frame.py(series.y[i]));
+                let _ = write!(
+                    path,
+                    "L{:.2},{:.2} ",
+                    frame.px(series.x[i]),
+                    frame.py(series.y[i])
+                );
             }
             let _ = writeln!(
                 svg,
@@ -324,7 +370,9 @@ mod tests {
             let step = t[1] - t[0];
             let mantissa = step / 10f64.powf(step.log10().floor());
             assert!(
-                [1.0, 2.0, 5.0, 10.0].iter().any(|m| (mantissa - m).abs() < 1e-9),
+                [1.0, 2.0, 5.0, 10.0]
+                    .iter()
+                    .any(|m| (mantissa - m).abs() < 1e-9),
                 "step {step}"
             );
             assert!((3..=12).contains(&(t.len() - 1)), "{t:?}");
@@ -360,7 +408,9 @@ mod tests {
         assert_eq!(circles.len(), 3);
         // Frame: x from 70 to 580, y from 30 to 355; x = 0 is the left tick.
         assert!((circles[0].0 - 70.0).abs() < 1e-9);
-        assert!(circles.iter().all(|&(x, y)| (70.0..=580.0).contains(&x) && (30.0..=355.0).contains(&y)));
+        assert!(circles
+            .iter()
+            .all(|&(x, y)| (70.0..=580.0).contains(&x) && (30.0..=355.0).contains(&y)));
         // Larger y is higher up (smaller pixel y).
         assert!(circles[0].1 < circles[1].1 && circles[1].1 < circles[2].1);
     }

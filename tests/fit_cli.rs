@@ -22,7 +22,11 @@ fn write(dir: &Path, name: &str, text: &str) -> PathBuf {
 }
 
 fn dataset(name: &str) -> String {
-    Path::new(env!("CARGO_MANIFEST_DIR")).join("datasets").join(name).display().to_string()
+    Path::new(env!("CARGO_MANIFEST_DIR"))
+        .join("datasets")
+        .join(name)
+        .display()
+        .to_string()
 }
 
 /// Runs on one bad file and checks exit status 1, no panic, and the message fragments.
@@ -37,32 +41,75 @@ fn expect_bad_input(text: &str, extra: &[&str], fragments: &[&str]) {
     assert!(!stderr.contains("panicked"), "{stderr}");
     assert!(stderr.contains("bad.csv"), "{stderr}");
     for fragment in fragments {
-        assert!(stderr.contains(fragment), "expected `{fragment}` in: {stderr}");
+        assert!(
+            stderr.contains(fragment),
+            "expected `{fragment}` in: {stderr}"
+        );
     }
 }
 
 #[test]
 fn bad_inputs_give_clear_errors() {
     let header = "# provenance\nvelocity,force\n";
-    expect_bad_input(&format!("{header}0,1\n1,0.5\n"), &[], &["2 usable shortening points", "at least 3"]);
-    expect_bad_input("speed,force\n0,1\n1,0.5\n2,0.3\n", &[], &["line 1", "no velocity column", "speed, force"]);
-    expect_bad_input(&format!("{header}0,1\n1,0.5\n2,0.3\n"), &["--force-column", "load"], &["line 1", "no column `load`"]);
-    expect_bad_input(&format!("{header}0,1\n1,abc\n2,0.3\n"), &[], &["line 4", "`abc` is not a number", "column `force`"]);
-    expect_bad_input(&format!("{header}0,1\n1,NaN\n2,0.3\n"), &[], &["line 4", "`NaN` is not a finite number"]);
-    expect_bad_input(&format!("{header}0,1\ninf,0.5\n2,0.3\n"), &[], &["line 4", "`inf` is not a finite number", "column `velocity`"]);
-    expect_bad_input(&format!("{header}1,1\n1,0.5\n1,0.3\n"), &[], &["all 3 points are at one velocity"]);
-    expect_bad_input(&format!("{header}0,1\n1,-0.5\n2,0.3\n"), &[], &["line 4", "force -0.5 is negative"]);
+    expect_bad_input(
+        &format!("{header}0,1\n1,0.5\n"),
+        &[],
+        &["2 usable shortening points", "at least 3"],
+    );
+    expect_bad_input(
+        "speed,force\n0,1\n1,0.5\n2,0.3\n",
+        &[],
+        &["line 1", "no velocity column", "speed, force"],
+    );
+    expect_bad_input(
+        &format!("{header}0,1\n1,0.5\n2,0.3\n"),
+        &["--force-column", "load"],
+        &["line 1", "no column `load`"],
+    );
+    expect_bad_input(
+        &format!("{header}0,1\n1,abc\n2,0.3\n"),
+        &[],
+        &["line 4", "`abc` is not a number", "column `force`"],
+    );
+    expect_bad_input(
+        &format!("{header}0,1\n1,NaN\n2,0.3\n"),
+        &[],
+        &["line 4", "`NaN` is not a finite number"],
+    );
+    expect_bad_input(
+        &format!("{header}0,1\ninf,0.5\n2,0.3\n"),
+        &[],
+        &[
+            "line 4",
+            "`inf` is not a finite number",
+            "column `velocity`",
+        ],
+    );
+    expect_bad_input(
+        &format!("{header}1,1\n1,0.5\n1,0.3\n"),
+        &[],
+        &["all 3 points are at one velocity"],
+    );
+    expect_bad_input(
+        &format!("{header}0,1\n1,-0.5\n2,0.3\n"),
+        &[],
+        &["line 4", "force -0.5 is negative"],
+    );
     expect_bad_input(&format!("{header}0,0\n1,0\n2,0\n"), &[], &["one force"]);
     expect_bad_input(&format!("{header}0,1\n1,0.5,7\n2,0.3\n"), &[], &["line 4"]);
     expect_bad_input("", &[], &["no header row"]);
     let good = dataset("synthetic_hill_noise_free.csv");
     let negative_f0 = musco(&[&good, "--f0=-2"], None);
     assert_eq!(negative_f0.status.code(), Some(1));
-    assert!(String::from_utf8_lossy(&negative_f0.stderr).contains("`--f0`: must be a finite number > 0, got -2"));
+    assert!(String::from_utf8_lossy(&negative_f0.stderr)
+        .contains("`--f0`: must be a finite number > 0, got -2"));
     let missing = musco(&["/nonexistent/dir/missing.csv"], None);
     let stderr = String::from_utf8_lossy(&missing.stderr);
     assert_eq!(missing.status.code(), Some(1));
-    assert!(stderr.contains("missing.csv") && !stderr.contains("panicked"), "{stderr}");
+    assert!(
+        stderr.contains("missing.csv") && !stderr.contains("panicked"),
+        "{stderr}"
+    );
 }
 
 #[test]
@@ -73,7 +120,10 @@ fn a_bad_file_in_a_batch_is_skipped_and_the_others_complete() {
     let output = musco(&[&good, bad.to_str().unwrap(), &good, "--json"], None);
     assert_eq!(output.status.code(), Some(1));
     let stdout = String::from_utf8(output.stdout).unwrap();
-    let objects: Vec<serde_json::Value> = stdout.lines().map(|l| serde_json::from_str(l).unwrap()).collect();
+    let objects: Vec<serde_json::Value> = stdout
+        .lines()
+        .map(|l| serde_json::from_str(l).unwrap())
+        .collect();
     assert_eq!(objects.len(), 3);
     assert!(objects[0]["a"].is_number() && objects[2]["a"].is_number());
     assert!(objects[1]["error"].as_str().unwrap().contains("bad.csv"));
@@ -82,17 +132,49 @@ fn a_bad_file_in_a_batch_is_skipped_and_the_others_complete() {
 #[test]
 fn json_has_the_documented_keys_and_output_is_thread_count_independent() {
     let file = dataset("joyce_rack_westbury_1969_cat_soleus_fig5.csv");
-    let args = [file.as_str(), "--series-column", "stim_rate_pps", "--shortening-negative", "--json", "--bootstrap", "200"];
+    let args = [
+        file.as_str(),
+        "--series-column",
+        "stim_rate_pps",
+        "--shortening-negative",
+        "--json",
+        "--bootstrap",
+        "200",
+    ];
     let one = musco(&args, Some(1));
     let two = musco(&args, Some(2));
     assert!(one.status.success());
     assert_eq!(one.stdout, two.stdout, "output depends on the thread count");
     let stdout = String::from_utf8(one.stdout).unwrap();
-    let objects: Vec<serde_json::Value> = stdout.lines().map(|l| serde_json::from_str(l).unwrap()).collect();
-    let series: Vec<&str> = objects.iter().map(|o| o["series"].as_str().unwrap()).collect();
+    let objects: Vec<serde_json::Value> = stdout
+        .lines()
+        .map(|l| serde_json::from_str(l).unwrap())
+        .collect();
+    let series: Vec<&str> = objects
+        .iter()
+        .map(|o| o["series"].as_str().unwrap())
+        .collect();
     assert_eq!(series, ["35", "15", "7", "4"], "file order");
     for o in &objects {
-        for key in ["file", "series", "n", "a", "b", "f0", "c", "v0", "stderr", "ci95", "correlation", "rmse", "r2", "iterations", "identifiable", "warnings", "bootstrap"] {
+        for key in [
+            "file",
+            "series",
+            "n",
+            "a",
+            "b",
+            "f0",
+            "c",
+            "v0",
+            "stderr",
+            "ci95",
+            "correlation",
+            "rmse",
+            "r2",
+            "iterations",
+            "identifiable",
+            "warnings",
+            "bootstrap",
+        ] {
             assert!(o.get(key).is_some(), "missing key {key}");
         }
         for k in ["a", "b", "f0"] {
@@ -103,11 +185,17 @@ fn json_has_the_documented_keys_and_output_is_thread_count_independent() {
         assert_eq!(o["units"]["velocity"], "mm/s");
         assert_eq!(o["units"]["force"], "kg-wt");
         // v0 = b·F0/a and c = F0/a are consistent with the constants.
-        let (a, b, f0) = (o["a"].as_f64().unwrap(), o["b"].as_f64().unwrap(), o["f0"].as_f64().unwrap());
+        let (a, b, f0) = (
+            o["a"].as_f64().unwrap(),
+            o["b"].as_f64().unwrap(),
+            o["f0"].as_f64().unwrap(),
+        );
         assert!((o["v0"].as_f64().unwrap() - b * f0 / a).abs() < 1e-12 * b * f0 / a);
         assert!((o["c"].as_f64().unwrap() - f0 / a).abs() < 1e-12 * f0 / a);
         let warnings = o["warnings"].as_array().unwrap();
-        assert!(warnings.iter().any(|w| w.as_str().unwrap().contains("lengthening point(s)")));
+        assert!(warnings
+            .iter()
+            .any(|w| w.as_str().unwrap().contains("lengthening point(s)")));
     }
 }
 
@@ -127,7 +215,11 @@ fn summary_and_plots_are_written_and_not_overwritten_without_force() {
         plots.to_str().unwrap(),
     ];
     let output = musco(&args, None);
-    assert!(output.status.success(), "{}", String::from_utf8_lossy(&output.stderr));
+    assert!(
+        output.status.success(),
+        "{}",
+        String::from_utf8_lossy(&output.stderr)
+    );
     let text = std::fs::read_to_string(&summary).unwrap();
     let rows: Vec<&str> = text.lines().collect();
     assert_eq!(rows.len(), 4, "header + 3 series");

@@ -10,7 +10,9 @@ use musco::fit::{FitOptions, ResidualKind};
 use musco::io::dataset::{read_force_velocity, ColumnSelection};
 
 fn dataset(name: &str) -> PathBuf {
-    Path::new(env!("CARGO_MANIFEST_DIR")).join("datasets").join(name)
+    Path::new(env!("CARGO_MANIFEST_DIR"))
+        .join("datasets")
+        .join(name)
 }
 
 #[test]
@@ -22,11 +24,15 @@ fn baratta_1995_published_v0_and_p0_within_two_percent() {
         force: Some("load_kg".into()),
         ..ColumnSelection::default()
     };
-    let table = read_force_velocity(&dataset("baratta_1995_cat_soleus_fig5g.csv"), &selection).unwrap();
+    let table =
+        read_force_velocity(&dataset("baratta_1995_cat_soleus_fig5g.csv"), &selection).unwrap();
     assert_eq!(table.velocity.unit.as_deref(), Some("cm/s"));
     assert_eq!(table.force.unit.as_deref(), Some("kg"));
     let options = SeriesOptions {
-        fit: FitOptions { residuals: ResidualKind::Velocity, ..FitOptions::default() },
+        fit: FitOptions {
+            residuals: ResidualKind::Velocity,
+            ..FitOptions::default()
+        },
         ..SeriesOptions::default()
     };
     let fit = fit_series(&table, &table.series[0], &options).fit.unwrap();
@@ -60,8 +66,15 @@ fn identifiability_verdict_on_nearly_linear_and_well_curved_data() {
     for data in &table.series {
         let report = fit_series(&table, data, &SeriesOptions::default());
         let fit = report.fit.as_ref().unwrap();
-        assert!(!fit.identifiability.identifiable(), "participant {:?}", data.label);
-        assert!(report.warnings.iter().any(|w| w.contains("not identifiable")));
+        assert!(
+            !fit.identifiability.identifiable(),
+            "participant {:?}",
+            data.label
+        );
+        assert!(report
+            .warnings
+            .iter()
+            .any(|w| w.contains("not identifiable")));
     }
     // Synthetic, a/F0 = 0.25 over 0–0.9 v0 with 1 % noise: clearly curved.
     let table = read_force_velocity(
@@ -71,7 +84,11 @@ fn identifiability_verdict_on_nearly_linear_and_well_curved_data() {
     .unwrap();
     let report = fit_series(&table, &table.series[0], &SeriesOptions::default());
     let fit = report.fit.unwrap();
-    assert!(fit.identifiability.identifiable(), "{:?}", fit.identifiability);
+    assert!(
+        fit.identifiability.identifiable(),
+        "{:?}",
+        fit.identifiability
+    );
     assert!(fit.identifiability.ci_ratio.iter().all(|&r| r < 1.2));
     assert!(report.warnings.is_empty(), "{:?}", report.warnings);
 }
@@ -106,13 +123,19 @@ fn every_bundled_set_fits_with_its_documented_command() {
             .arg("--json")
             .output()
             .unwrap();
-        assert!(output.status.success(), "{command}: {}", String::from_utf8_lossy(&output.stderr));
+        assert!(
+            output.status.success(),
+            "{command}: {}",
+            String::from_utf8_lossy(&output.stderr)
+        );
         let stdout = String::from_utf8(output.stdout).unwrap();
         let mut objects = 0;
         for line in stdout.lines() {
             let value: serde_json::Value = serde_json::from_str(line).unwrap();
             let concentric = value.get("a").is_some_and(|a| a.is_number());
-            let eccentric = value.pointer("/eccentric/plateau/value").is_some_and(|p| p.is_number());
+            let eccentric = value
+                .pointer("/eccentric/plateau/value")
+                .is_some_and(|p| p.is_number());
             assert!(concentric || eccentric, "{command}: {line}");
             objects += 1;
         }
@@ -124,13 +147,19 @@ fn every_bundled_set_fits_with_its_documented_command() {
 fn readme_lists_every_command() {
     let readme = std::fs::read_to_string(dataset("README.md")).unwrap();
     for command in COMMANDS {
-        assert!(readme.contains(&format!("musco fit datasets/{command}")), "README lacks: {command}");
+        assert!(
+            readme.contains(&format!("musco fit datasets/{command}")),
+            "README lacks: {command}"
+        );
     }
     // And every CSV in datasets/ has a command.
     for entry in std::fs::read_dir(dataset("")).unwrap() {
         let name = entry.unwrap().file_name().into_string().unwrap();
         if name.ends_with(".csv") {
-            assert!(COMMANDS.iter().any(|c| c.starts_with(&name)), "no command for {name}");
+            assert!(
+                COMMANDS.iter().any(|c| c.starts_with(&name)),
+                "no command for {name}"
+            );
         }
     }
 }

@@ -5,7 +5,11 @@
 use musco::fit::{fit_hill, FitOptions, Points, ResidualKind};
 use musco::muscle::HillConstants;
 
-const TRUTH: HillConstants = HillConstants { a: 0.25, b: 2.5, f0: 1.0 };
+const TRUTH: HillConstants = HillConstants {
+    a: 0.25,
+    b: 2.5,
+    f0: 1.0,
+};
 
 /// SplitMix64 + Box–Muller: reproducible standard normal deviates.
 struct Normal(u64);
@@ -29,7 +33,11 @@ fn velocities(n: usize) -> Vec<f64> {
 }
 
 fn points<'a>(v: &'a [f64], f: &'a [f64]) -> Points<'a> {
-    Points { velocity: v, force: f, weights: None }
+    Points {
+        velocity: v,
+        force: f,
+        weights: None,
+    }
 }
 
 fn relative_error(fit: &HillConstants, truth: &HillConstants) -> f64 {
@@ -45,20 +53,48 @@ fn noise_free_data_are_recovered_exactly_from_far_starts() {
     let f: Vec<f64> = v.iter().map(|&v| TRUTH.force(v)).collect();
     let starts = [
         None,
-        Some(HillConstants { a: 25.0, b: 0.025, f0: 3.0 }),
-        Some(HillConstants { a: 0.0025, b: 250.0, f0: 0.3 }),
-        Some(HillConstants { a: 10.0, b: 100.0, f0: 10.0 }),
-        Some(HillConstants { a: 0.01, b: 0.01, f0: 0.1 }),
+        Some(HillConstants {
+            a: 25.0,
+            b: 0.025,
+            f0: 3.0,
+        }),
+        Some(HillConstants {
+            a: 0.0025,
+            b: 250.0,
+            f0: 0.3,
+        }),
+        Some(HillConstants {
+            a: 10.0,
+            b: 100.0,
+            f0: 10.0,
+        }),
+        Some(HillConstants {
+            a: 0.01,
+            b: 0.01,
+            f0: 0.1,
+        }),
     ];
     // When Levenberg–Marquardt from the given start ends in a degenerate corner (a constant
     // at 0 or ∞), the fitter restarts from the linearisation; that must stay the exception.
     let mut restarted = Vec::new();
-    for kind in [ResidualKind::Force, ResidualKind::Velocity, ResidualKind::Orthogonal] {
+    for kind in [
+        ResidualKind::Force,
+        ResidualKind::Velocity,
+        ResidualKind::Orthogonal,
+    ] {
         for start in starts {
-            let options = FitOptions { residuals: kind, start, ..FitOptions::default() };
+            let options = FitOptions {
+                residuals: kind,
+                start,
+                ..FitOptions::default()
+            };
             let fit = fit_hill(&points(&v, &f), &options).unwrap();
             let err = relative_error(&fit.constants, &TRUTH);
-            assert!(err < 1e-10, "{kind:?} from {start:?}: {:?} (error {err:e})", fit.constants);
+            assert!(
+                err < 1e-10,
+                "{kind:?} from {start:?}: {:?} (error {err:e})",
+                fit.constants
+            );
             assert!(fit.termination.converged());
             if start.is_some_and(|start| fit.start != start) {
                 restarted.push(format!("{kind:?} from {start:?}"));
@@ -72,8 +108,14 @@ fn noise_free_data_are_recovered_exactly_from_far_starts() {
 fn fixed_f0_recovers_a_and_b_and_has_no_f0_uncertainty() {
     let v = velocities(10);
     let mut noise = Normal(7);
-    let f: Vec<f64> = v.iter().map(|&v| TRUTH.force(v) + 0.01 * noise.sample()).collect();
-    let options = FitOptions { fixed_f0: Some(1.0), ..FitOptions::default() };
+    let f: Vec<f64> = v
+        .iter()
+        .map(|&v| TRUTH.force(v) + 0.01 * noise.sample())
+        .collect();
+    let options = FitOptions {
+        fixed_f0: Some(1.0),
+        ..FitOptions::default()
+    };
     let fit = fit_hill(&points(&v, &f), &options).unwrap();
     assert_eq!(fit.constants.f0, 1.0);
     assert_eq!(fit.standard_errors[2], 0.0);
@@ -81,7 +123,11 @@ fn fixed_f0_recovers_a_and_b_and_has_no_f0_uncertainty() {
     // Noise-free with F0 fixed: exact.
     let exact: Vec<f64> = v.iter().map(|&v| TRUTH.force(v)).collect();
     let fit = fit_hill(&points(&v, &exact), &options).unwrap();
-    assert!(relative_error(&fit.constants, &TRUTH) < 1e-10, "{:?}", fit.constants);
+    assert!(
+        relative_error(&fit.constants, &TRUTH) < 1e-10,
+        "{:?}",
+        fit.constants
+    );
 }
 
 #[test]
@@ -90,7 +136,10 @@ fn ninety_of_a_hundred_seeds_fall_inside_the_95_percent_intervals() {
     let mut inside = [0usize; 3];
     for seed in 0..100u64 {
         let mut noise = Normal(1000 + seed);
-        let f: Vec<f64> = v.iter().map(|&v| TRUTH.force(v) + 0.01 * noise.sample()).collect();
+        let f: Vec<f64> = v
+            .iter()
+            .map(|&v| TRUTH.force(v) + 0.01 * noise.sample())
+            .collect();
         let fit = fit_hill(&points(&v, &f), &FitOptions::default()).unwrap();
         let truth = [TRUTH.a, TRUTH.b, TRUTH.f0];
         for k in 0..3 {
@@ -101,7 +150,10 @@ fn ninety_of_a_hundred_seeds_fall_inside_the_95_percent_intervals() {
         }
     }
     // Nominal 95; binomial sd ≈ 2.2, so ≥ 90 fails only for an interval that is too narrow.
-    assert!(inside.iter().all(|&k| k >= 90), "coverage of a, b, F0 out of 100: {inside:?}");
+    assert!(
+        inside.iter().all(|&k| k >= 90),
+        "coverage of a, b, F0 out of 100: {inside:?}"
+    );
 }
 
 /// Jᵀr and (JᵀJ)⁻¹ computed here from the formulas of eq. 3.1 solved for F, independently
@@ -115,7 +167,11 @@ fn check_optimality_and_covariance(v: &[f64], f: &[f64]) {
     let mut ssr = 0.0;
     for (&v, &f) in v.iter().zip(f) {
         let r = (b * f0 - a * v) / (v + b) - f;
-        let j = [-v / (v + b), v * (f0 + a) / ((v + b) * (v + b)), b / (v + b)];
+        let j = [
+            -v / (v + b),
+            v * (f0 + a) / ((v + b) * (v + b)),
+            b / (v + b),
+        ];
         ssr += r * r;
         for k in 0..3 {
             jtr[k] += j[k] * r;
@@ -140,7 +196,11 @@ fn check_optimality_and_covariance(v: &[f64], f: &[f64]) {
     let s2 = ssr / (v.len() - 3) as f64;
     for (k, inv) in [inv00, inv11, inv22].iter().enumerate() {
         let se = (s2 * inv).sqrt();
-        assert!(((fit.standard_errors[k] - se) / se).abs() < 1e-8, "se {k}: {} vs {se}", fit.standard_errors[k]);
+        assert!(
+            ((fit.standard_errors[k] - se) / se).abs() < 1e-8,
+            "se {k}: {} vs {se}",
+            fit.standard_errors[k]
+        );
     }
 }
 
@@ -149,7 +209,10 @@ fn gradient_vanishes_and_covariance_is_s2_inverse_normal_matrix() {
     for (seed, n, sd) in [(3u64, 20usize, 0.01), (4, 15, 0.03), (5, 40, 0.02)] {
         let v = velocities(n);
         let mut noise = Normal(seed);
-        let f: Vec<f64> = v.iter().map(|&v| TRUTH.force(v) + sd * noise.sample()).collect();
+        let f: Vec<f64> = v
+            .iter()
+            .map(|&v| TRUTH.force(v) + sd * noise.sample())
+            .collect();
         check_optimality_and_covariance(&v, &f);
     }
 }
@@ -158,11 +221,18 @@ fn gradient_vanishes_and_covariance_is_s2_inverse_normal_matrix() {
 fn a_weight_of_two_equals_a_duplicated_point() {
     let v = velocities(8);
     let mut noise = Normal(11);
-    let f: Vec<f64> = v.iter().map(|&v| TRUTH.force(v) + 0.02 * noise.sample()).collect();
+    let f: Vec<f64> = v
+        .iter()
+        .map(|&v| TRUTH.force(v) + 0.02 * noise.sample())
+        .collect();
     let mut w = vec![1.0; v.len()];
     w[3] = 2.0;
     let weighted = fit_hill(
-        &Points { velocity: &v, force: &f, weights: Some(&w) },
+        &Points {
+            velocity: &v,
+            force: &f,
+            weights: Some(&w),
+        },
         &FitOptions::default(),
     )
     .unwrap();
@@ -180,13 +250,23 @@ fn velocity_residuals_minimise_the_velocity_misfit() {
     // smaller velocity misfit than the force-residual fit on the same points.
     let loads: Vec<f64> = (0..15).map(|i| 0.05 + 0.9 * i as f64 / 14.0).collect();
     let mut noise = Normal(21);
-    let v: Vec<f64> = loads.iter().map(|&f| TRUTH.velocity(f) + 0.1 * noise.sample()).collect();
+    let v: Vec<f64> = loads
+        .iter()
+        .map(|&f| TRUTH.velocity(f) + 0.1 * noise.sample())
+        .collect();
     let velocity_misfit = |h: &HillConstants| -> f64 {
-        loads.iter().zip(&v).map(|(&f, &v)| (h.velocity(f) - v).powi(2)).sum()
+        loads
+            .iter()
+            .zip(&v)
+            .map(|(&f, &v)| (h.velocity(f) - v).powi(2))
+            .sum()
     };
     let by_velocity = fit_hill(
         &points(&v, &loads),
-        &FitOptions { residuals: ResidualKind::Velocity, ..FitOptions::default() },
+        &FitOptions {
+            residuals: ResidualKind::Velocity,
+            ..FitOptions::default()
+        },
     )
     .unwrap();
     let by_force = fit_hill(&points(&v, &loads), &FitOptions::default()).unwrap();

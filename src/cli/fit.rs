@@ -232,7 +232,10 @@ fn write_outputs(args: &Args, reports: &[SeriesReport]) -> Result<(), crate::Err
         set.commit()?;
     }
     if let Some(file) = &args.summary {
-        let dir = file.parent().filter(|p| !p.as_os_str().is_empty()).unwrap_or(Path::new("."));
+        let dir = file
+            .parent()
+            .filter(|p| !p.as_os_str().is_empty())
+            .unwrap_or(Path::new("."));
         let name = file
             .file_name()
             .and_then(|n| n.to_str())
@@ -252,7 +255,13 @@ fn plot_file_name(report: &SeriesReport) -> String {
         .unwrap_or_else(|| "data".into());
     let clean = |s: &str| -> String {
         s.chars()
-            .map(|c| if c.is_ascii_alphanumeric() || c == '-' || c == '.' { c } else { '_' })
+            .map(|c| {
+                if c.is_ascii_alphanumeric() || c == '-' || c == '.' {
+                    c
+                } else {
+                    '_'
+                }
+            })
             .collect()
     };
     match &report.series {
@@ -272,11 +281,18 @@ fn fit_plot(report: &SeriesReport) -> String {
     };
     let hill = fit.constants;
     let v_max = report.velocity.iter().copied().fold(0.0, f64::max);
-    let v_min = report.eccentric_velocity.iter().copied().fold(0.0, f64::min);
+    let v_min = report
+        .eccentric_velocity
+        .iter()
+        .copied()
+        .fold(0.0, f64::min);
     let curve_v: Vec<f64> = (0..=200).map(|i| v_max * 1.05 * i as f64 / 200.0).collect();
     let t95 = crate::fit::stats::student_t_975(fit.identifiability.degrees_of_freedom);
     let curve_f: Vec<f64> = curve_v.iter().map(|&v| hill.force(v)).collect();
-    let half: Vec<f64> = curve_v.iter().map(|&v| t95 * fit.force_standard_error(v)).collect();
+    let half: Vec<f64> = curve_v
+        .iter()
+        .map(|&v| t95 * fit.force_standard_error(v))
+        .collect();
     let lower: Vec<f64> = curve_f.iter().zip(&half).map(|(f, h)| f - h).collect();
     let upper: Vec<f64> = curve_f.iter().zip(&half).map(|(f, h)| f + h).collect();
     let mut series = vec![
@@ -313,7 +329,10 @@ fn fit_plot(report: &SeriesReport) -> String {
         if let Some(Ok(ecc)) = &report.eccentric {
             let ev: Vec<f64> = (0..=100).map(|i| v_min * 1.05 * i as f64 / 100.0).collect();
             let (p1, k) = (ecc.plateau.value - 1.0, ecc.slope.value);
-            let ef = ev.iter().map(|&v| ecc.f0 * (1.0 + p1 - p1 / (1.0 - k * v / p1))).collect();
+            let ef = ev
+                .iter()
+                .map(|&v| ecc.f0 * (1.0 + p1 - p1 / (1.0 - k * v / p1)))
+                .collect();
             series.push(Series {
                 name: "eccentric branch".into(),
                 x: ev,
@@ -322,7 +341,10 @@ fn fit_plot(report: &SeriesReport) -> String {
             });
         }
     }
-    let (vu, fu) = (unit_suffix(&report.velocity_unit), unit_suffix(&report.force_unit));
+    let (vu, fu) = (
+        unit_suffix(&report.velocity_unit),
+        unit_suffix(&report.force_unit),
+    );
     let residuals: Vec<f64> = report
         .velocity
         .iter()
@@ -386,7 +408,12 @@ pub fn to_json(report: &SeriesReport) -> Value {
     let map = object.as_object_mut().expect("json! of an object literal");
     match &report.fit {
         Ok(fit) => {
-            let HillFit { constants: c, standard_errors: se, ci95, .. } = *fit;
+            let HillFit {
+                constants: c,
+                standard_errors: se,
+                ci95,
+                ..
+            } = *fit;
             let extra = json!({
                 "residuals": fit.residuals.name(),
                 "fixed_f0": fit.fixed_f0,
@@ -458,19 +485,48 @@ fn text_report(report: &SeriesReport, residuals: ResidualKind) -> String {
         row(&mut s, "a", c.a, fit.standard_errors[0], fit.ci95[0], &fu);
         row(&mut s, "b", c.b, fit.standard_errors[1], fit.ci95[1], &vu);
         row(&mut s, "F0", c.f0, fit.standard_errors[2], fit.ci95[2], &fu);
-        row(&mut s, "c = F0/a", fit.c.value, fit.c.standard_error, fit.c.ci95, "");
-        row(&mut s, "v0 = b·F0/a", fit.v0.value, fit.v0.standard_error, fit.v0.ci95, &vu);
-        row(&mut s, "a/F0", fit.curvature.value, fit.curvature.standard_error, fit.curvature.ci95, "");
+        row(
+            &mut s,
+            "c = F0/a",
+            fit.c.value,
+            fit.c.standard_error,
+            fit.c.ci95,
+            "",
+        );
+        row(
+            &mut s,
+            "v0 = b·F0/a",
+            fit.v0.value,
+            fit.v0.standard_error,
+            fit.v0.ci95,
+            &vu,
+        );
+        row(
+            &mut s,
+            "a/F0",
+            fit.curvature.value,
+            fit.curvature.standard_error,
+            fit.curvature.ci95,
+            "",
+        );
         let _ = writeln!(s, "  correlation      a        b        F0");
         for (i, name) in ["a", "b", "F0"].iter().enumerate() {
             let r = fit.correlation[i];
-            let _ = writeln!(s, "    {name:<10} {:>8.4} {:>8.4} {:>8.4}", r[0], r[1], r[2]);
+            let _ = writeln!(
+                s,
+                "    {name:<10} {:>8.4} {:>8.4} {:>8.4}",
+                r[0], r[1], r[2]
+            );
         }
         let _ = writeln!(
             s,
             "  RMSE {:.6} {}, R² {:.5}, {} iterations ({})",
             fit.rmse,
-            if residuals == ResidualKind::Velocity { &vu } else { &fu },
+            if residuals == ResidualKind::Velocity {
+                &vu
+            } else {
+                &fu
+            },
             fit.r2,
             fit.iterations,
             fit.termination.describe()
@@ -478,7 +534,11 @@ fn text_report(report: &SeriesReport, residuals: ResidualKind) -> String {
         let _ = writeln!(
             s,
             "  identifiable: {}",
-            if fit.identifiability.identifiable() { "yes" } else { "no" }
+            if fit.identifiability.identifiable() {
+                "yes"
+            } else {
+                "no"
+            }
         );
     }
     if let Some(b) = &report.bootstrap {

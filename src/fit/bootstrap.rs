@@ -96,7 +96,11 @@ pub fn bootstrap(
         replicates,
         successful: samples[0].len(),
         seed,
-        ci95: [interval(&samples[0]), interval(&samples[1]), interval(&samples[2])],
+        ci95: [
+            interval(&samples[0]),
+            interval(&samples[1]),
+            interval(&samples[2]),
+        ],
         v0_ci95: interval(&samples[3]),
     }
 }

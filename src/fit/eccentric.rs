@@ -110,14 +110,23 @@ pub fn fit_eccentric(
         .min_by(|&i, &j| velocity[i].abs().total_cmp(&velocity[j].abs()))
         .unwrap_or(0);
     let k0 = ((force[slowest] / f0 - 1.0) / -velocity[slowest]).max(excess0 / -velocity[slowest]);
-    let problem = EccentricProblem { velocity, force, f0 };
+    let problem = EccentricProblem {
+        velocity,
+        force,
+        f0,
+    };
     let settings = lm::Settings {
         max_iterations: 500,
         gradient_tolerance: 1e-13,
         step_tolerance: 1e-15,
     };
-    let outcome = lm::minimise(problem, [excess0.ln(), k0.ln(), 0.0], [true, true, false], settings)
-        .map_err(|reason| Error::NoSolution(format!("eccentric fit failed: {reason}")))?;
+    let outcome = lm::minimise(
+        problem,
+        [excess0.ln(), k0.ln(), 0.0],
+        [true, true, false],
+        settings,
+    )
+    .map_err(|reason| Error::NoSolution(format!("eccentric fit failed: {reason}")))?;
     let (excess, k) = (outcome.theta[0].exp(), outcome.theta[1].exp());
     let mut normal = [[0.0; 3]; 3];
     let mut ssr = 0.0;
@@ -177,7 +186,10 @@ mod tests {
             },
         };
         let velocity: Vec<f64> = (1..=10).map(|i| -0.4 * i as f64).collect();
-        let force: Vec<f64> = velocity.iter().map(|&v| curve.value(v / shape.v0)).collect();
+        let force: Vec<f64> = velocity
+            .iter()
+            .map(|&v| curve.value(v / shape.v0))
+            .collect();
         let fit = fit_eccentric(&velocity, &force, 1.0, Some(&hill)).unwrap();
         let branch = fit.branch.unwrap();
         assert!((branch.plateau - 1.6).abs() < 1e-10, "{branch:?}");
@@ -189,8 +201,10 @@ mod tests {
         let (f0, excess, k, v, f) = (2.0, 0.5, 0.8, -0.7, 2.6);
         let (_, g) = residual(f0, excess, k, v, f);
         let h = 1e-6;
-        let fd_e = (residual(f0, excess + h, k, v, f).0 - residual(f0, excess - h, k, v, f).0) / (2.0 * h);
-        let fd_k = (residual(f0, excess, k + h, v, f).0 - residual(f0, excess, k - h, v, f).0) / (2.0 * h);
+        let fd_e =
+            (residual(f0, excess + h, k, v, f).0 - residual(f0, excess - h, k, v, f).0) / (2.0 * h);
+        let fd_k =
+            (residual(f0, excess, k + h, v, f).0 - residual(f0, excess, k - h, v, f).0) / (2.0 * h);
         assert!((fd_e - g[0]).abs() < 1e-8 && (fd_k - g[1]).abs() < 1e-8);
     }
 }

@@ -48,7 +48,13 @@ pub(crate) fn solve_spd(a: &Mat3, b: &Vec3, free: [bool; 3]) -> Option<Vec3> {
 /// definite `A`, by Cholesky after scaling to unit diagonal (so the error grows with the
 /// condition number of the scaled matrix only, van der Sluis 1969); `None` if singular.
 pub(crate) fn inverse_spd(a: &Mat3, free: [bool; 3]) -> Option<Mat3> {
-    let scale = [0, 1, 2].map(|k| if free[k] && a[k][k] > 0.0 { 1.0 / a[k][k].sqrt() } else { 1.0 });
+    let scale = [0, 1, 2].map(|k| {
+        if free[k] && a[k][k] > 0.0 {
+            1.0 / a[k][k].sqrt()
+        } else {
+            1.0
+        }
+    });
     let mut scaled = *a;
     for i in 0..3 {
         for j in 0..3 {

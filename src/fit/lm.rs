@@ -133,7 +133,10 @@ impl<O: LeastSquaresProblem> Solver<O, LmState> for LevenbergMarquardt {
         let state = state.cost(eq.half_ssr);
         if gradient_vanished(&eq, self.free, self.settings.gradient_tolerance) {
             self.termination = Termination::GradientVanished;
-            return Ok((state.terminate_with(argmin::core::TerminationReason::SolverConverged), None));
+            return Ok((
+                state.terminate_with(argmin::core::TerminationReason::SolverConverged),
+                None,
+            ));
         }
         Ok((state, None))
     }
@@ -166,7 +169,9 @@ impl<O: LeastSquaresProblem> Solver<O, LmState> for LevenbergMarquardt {
         // Predicted decrease of the quadratic model: −δᵀg − ½δᵀHδ = ½δᵀ(λD δ − g).
         let mut predicted = 0.0;
         for i in 0..3 {
-            predicted += 0.5 * step[i] * (self.lambda * current.hessian[i][i].max(1e-300) * step[i] - current.gradient[i]);
+            predicted += 0.5
+                * step[i]
+                * (self.lambda * current.hessian[i][i].max(1e-300) * step[i] - current.gradient[i]);
         }
         // Near the optimum the decrease of ½‖r‖² falls below its rounding error long before
         // Jᵀr vanishes; there a step is also taken when the cost is unchanged to rounding and
@@ -225,12 +230,22 @@ pub(crate) fn minimise<O: LeastSquaresProblem>(
         termination: Termination::IterationLimit,
     };
     let result = Executor::new(problem, solver)
-        .configure(|state| state.param(start).max_iters(settings.max_iterations).counting(false))
+        .configure(|state| {
+            state
+                .param(start)
+                .max_iters(settings.max_iterations)
+                .counting(false)
+        })
         .run()
         .map_err(|e| e.to_string())?;
     let state = result.state();
-    let theta = *state.get_param().ok_or("no parameters after the iteration")?;
-    let normal_equations = result.solver().current.ok_or("no evaluation after the iteration")?;
+    let theta = *state
+        .get_param()
+        .ok_or("no parameters after the iteration")?;
+    let normal_equations = result
+        .solver()
+        .current
+        .ok_or("no evaluation after the iteration")?;
     Ok(Outcome {
         theta,
         normal_equations,

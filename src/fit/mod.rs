@@ -295,7 +295,11 @@ impl HillProblem<'_> {
 impl LeastSquaresProblem for HillProblem<'_> {
     fn normal_equations(&self, theta: &Vec3) -> Option<NormalEquations> {
         let p = theta.map(f64::exp);
-        let hill = HillConstants { a: p[0], b: p[1], f0: p[2] };
+        let hill = HillConstants {
+            a: p[0],
+            b: p[1],
+            f0: p[2],
+        };
         let scales = self.scales;
         match self.kind {
             ResidualKind::Force => self.accumulate(p, |v, f| {
@@ -348,12 +352,22 @@ fn validate(points: &Points, options: &FitOptions) -> Result<()> {
     }
     if let Some(w) = points.weights {
         if w.len() != n {
-            return Err(Error::invalid("weights", format!("{} weights for {n} points", w.len())));
-        }
-        if let Some((i, w)) = w.iter().enumerate().find(|(_, w)| !(w.is_finite() && **w > 0.0)) {
             return Err(Error::invalid(
                 "weights",
-                format!("weight of point {} is {w}; weights must be finite and > 0", i + 1),
+                format!("{} weights for {n} points", w.len()),
+            ));
+        }
+        if let Some((i, w)) = w
+            .iter()
+            .enumerate()
+            .find(|(_, w)| !(w.is_finite() && **w > 0.0))
+        {
+            return Err(Error::invalid(
+                "weights",
+                format!(
+                    "weight of point {} is {w}; weights must be finite and > 0",
+                    i + 1
+                ),
             ));
         }
     }
@@ -372,7 +386,10 @@ fn validate(points: &Points, options: &FitOptions) -> Result<()> {
         ));
     }
     if points.force.iter().all(|&f| f <= 0.0) {
-        return Err(Error::invalid("force", "no force is positive; a muscle pulls (F > 0)"));
+        return Err(Error::invalid(
+            "force",
+            "no force is positive; a muscle pulls (F > 0)",
+        ));
     }
     if let Some(f0) = options.fixed_f0 {
         crate::error::require_positive("f0", f0)?;
@@ -415,7 +432,11 @@ fn fallback_start(points: &Points, fixed_f0: Option<f64>) -> HillConstants {
     let v_max = points.velocity.iter().copied().fold(f64::MIN, f64::max);
     let f0 = fixed_f0.unwrap_or(f_max);
     let a = 0.3 * f0;
-    HillConstants { a, b: 1.2 * v_max * a / f0, f0 }
+    HillConstants {
+        a,
+        b: 1.2 * v_max * a / f0,
+        f0,
+    }
 }
 
 fn linear_trend(points: &Points, t95: f64) -> LinearTrend {
@@ -443,7 +464,11 @@ fn linear_trend(points: &Points, t95: f64) -> LinearTrend {
         ssr += w * r * r;
     }
     let n = points.velocity.len();
-    let se = if n > 2 { (ssr / (n - 2) as f64 / sxx).sqrt() } else { f64::NAN };
+    let se = if n > 2 {
+        (ssr / (n - 2) as f64 / sxx).sqrt()
+    } else {
+        f64::NAN
+    };
     LinearTrend {
         intercept,
         slope: Estimate {
@@ -538,11 +563,14 @@ fn fit_from(
         gradient_tolerance: 1e-11,
         step_tolerance: 1e-15,
     };
-    let outcome = lm::minimise(problem, theta0, free, settings).map_err(|reason| {
-        Error::NoSolution(format!("Levenberg–Marquardt failed: {reason}"))
-    })?;
+    let outcome = lm::minimise(problem, theta0, free, settings)
+        .map_err(|reason| Error::NoSolution(format!("Levenberg–Marquardt failed: {reason}")))?;
     let p = outcome.theta.map(f64::exp);
-    let constants = HillConstants { a: p[0], b: p[1], f0: p[2] };
+    let constants = HillConstants {
+        a: p[0],
+        b: p[1],
+        f0: p[2],
+    };
     // The normal equations at the optimum, back from log-constants to the constants:
     // J = J_log·diag(1/p), so JᵀJ = D⁻¹(J_logᵀJ_log)D⁻¹ and Jᵀr = D⁻¹ J_logᵀr.
     let eq = outcome.normal_equations;
@@ -551,7 +579,11 @@ fn fit_from(
     for i in 0..3 {
         gradient[i] = if free[i] { eq.gradient[i] / p[i] } else { 0.0 };
         for j in 0..3 {
-            normal[i][j] = if free[i] && free[j] { eq.hessian[i][j] / (p[i] * p[j]) } else { 0.0 };
+            normal[i][j] = if free[i] && free[j] {
+                eq.hessian[i][j] / (p[i] * p[j])
+            } else {
+                0.0
+            };
         }
     }
     let column_norm_sq = [normal[0][0], normal[1][1], normal[2][2]];
@@ -562,7 +594,11 @@ fn fit_from(
     let (mut sw, mut sy, mut syy, mut measured_ssr) = (0.0, 0.0, 0.0, 0.0);
     for i in 0..n {
         let w = points.weights.map_or(1.0, |w| w[i]);
-        let y = if measure_velocity { points.velocity[i] } else { points.force[i] };
+        let y = if measure_velocity {
+            points.velocity[i]
+        } else {
+            points.force[i]
+        };
         sw += w;
         sy += w * y;
         syy += w * y * y;
@@ -590,12 +626,21 @@ fn fit_from(
         }
     }
     let standard_errors = [0, 1, 2].map(|k| covariance[k][k].sqrt());
-    let ci95 = [0, 1, 2].map(|k| [p[k] - t95 * standard_errors[k], p[k] + t95 * standard_errors[k]]);
+    let ci95 = [0, 1, 2].map(|k| {
+        [
+            p[k] - t95 * standard_errors[k],
+            p[k] + t95 * standard_errors[k],
+        ]
+    });
     let mut correlation = [[0.0; 3]; 3];
     for i in 0..3 {
         for j in 0..3 {
             correlation[i][j] = if !(free[i] && free[j]) {
-                if i == j { 1.0 } else { 0.0 }
+                if i == j {
+                    1.0
+                } else {
+                    0.0
+                }
             } else {
                 covariance[i][j] / (standard_errors[i] * standard_errors[j])
             };
@@ -611,10 +656,18 @@ fn fit_from(
         }
     });
     let eigen = symmetric_eigenvalues(&correlation);
-    let condition_number = if eigen[0] > 0.0 { eigen[2] / eigen[0] } else { f64::INFINITY };
+    let condition_number = if eigen[0] > 0.0 {
+        eigen[2] / eigen[0]
+    } else {
+        f64::INFINITY
+    };
     let ratio = |k: usize| {
         let [lo, hi] = ci95[k];
-        if lo > 0.0 { hi / lo } else { f64::INFINITY }
+        if lo > 0.0 {
+            hi / lo
+        } else {
+            f64::INFINITY
+        }
     };
     let HillConstants { a, b, f0 } = constants;
     Ok(HillFit {
@@ -627,7 +680,12 @@ fn fit_from(
         ci95,
         correlation,
         c: estimate(f0 / a, [-f0 / (a * a), 0.0, 1.0 / a], &covariance, t95),
-        v0: estimate(b * f0 / a, [-b * f0 / (a * a), f0 / a, b / a], &covariance, t95),
+        v0: estimate(
+            b * f0 / a,
+            [-b * f0 / (a * a), f0 / a, b / a],
+            &covariance,
+            t95,
+        ),
         curvature: estimate(a / f0, [1.0 / f0, 0.0, -a / (f0 * f0)], &covariance, t95),
         ssr,
         rmse: (ssr / n as f64).sqrt(),

@@ -51,7 +51,9 @@ impl OrthogonalScales {
         let range = |x: &[f64]| {
             let (lo, hi) = x
                 .iter()
-                .fold((f64::INFINITY, f64::NEG_INFINITY), |(lo, hi), &v| (lo.min(v), hi.max(v)));
+                .fold((f64::INFINITY, f64::NEG_INFINITY), |(lo, hi), &v| {
+                    (lo.min(v), hi.max(v))
+                });
             let r = hi - lo;
             if r > 0.0 {
                 r
@@ -172,9 +174,17 @@ mod tests {
             let h = 1e-6;
             let mut p = [hill.a, hill.b, hill.f0];
             p[j] += h;
-            let plus = HillConstants { a: p[0], b: p[1], f0: p[2] };
+            let plus = HillConstants {
+                a: p[0],
+                b: p[1],
+                f0: p[2],
+            };
             p[j] -= 2.0 * h;
-            let minus = HillConstants { a: p[0], b: p[1], f0: p[2] };
+            let minus = HillConstants {
+                a: p[0],
+                b: p[1],
+                f0: p[2],
+            };
             let rp = point_residual(kind, &plus, &scales, v, force).unwrap().0;
             let rm = point_residual(kind, &minus, &scales, v, force).unwrap().0;
             let fd = (rp - rm) / (2.0 * h);

@@ -82,8 +82,16 @@ fn line_list(lines: &[usize]) -> String {
 }
 
 /// Fits one series of `table`.
-pub fn fit_series(table: &ForceVelocityTable, data: &SeriesData, options: &SeriesOptions) -> SeriesReport {
-    let sign = if options.shortening_negative { -1.0 } else { 1.0 };
+pub fn fit_series(
+    table: &ForceVelocityTable,
+    data: &SeriesData,
+    options: &SeriesOptions,
+) -> SeriesReport {
+    let sign = if options.shortening_negative {
+        -1.0
+    } else {
+        1.0
+    };
     let mut report = SeriesReport {
         file: table.path.clone(),
         series: data.label.clone(),
@@ -100,7 +108,10 @@ pub fn fit_series(table: &ForceVelocityTable, data: &SeriesData, options: &Serie
     };
     let where_ = report.label();
     let f_max = data.force.iter().copied().fold(f64::MIN, f64::max);
-    let mut weights = data.weights.as_ref().map(|_| Vec::with_capacity(data.velocity.len()));
+    let mut weights = data
+        .weights
+        .as_ref()
+        .map(|_| Vec::with_capacity(data.velocity.len()));
     let mut eccentric_lines = Vec::new();
     let mut small_negative = Vec::new();
     for i in 0..data.velocity.len() {
@@ -152,7 +163,11 @@ pub fn fit_series(table: &ForceVelocityTable, data: &SeriesData, options: &Serie
              concentric fit{}",
             eccentric_lines.len(),
             line_list(&eccentric_lines),
-            if options.eccentric { "; fitted to the eccentric branch" } else { "; --eccentric fits the eccentric branch to them" }
+            if options.eccentric {
+                "; fitted to the eccentric branch"
+            } else {
+                "; --eccentric fits the eccentric branch to them"
+            }
         ));
     }
     let points = Points {
@@ -226,7 +241,9 @@ pub fn fit_series(table: &ForceVelocityTable, data: &SeriesData, options: &Serie
         if report.fit.is_err() {
             if let Some(Ok(_)) = &report.eccentric {
                 let reason = report.fit.as_ref().err().cloned().unwrap_or_default();
-                report.warnings.push(format!("no concentric fit ({reason}); eccentric branch only"));
+                report.warnings.push(format!(
+                    "no concentric fit ({reason}); eccentric branch only"
+                ));
             }
         }
     }

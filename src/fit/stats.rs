@@ -75,7 +75,8 @@ fn incomplete_beta(a: f64, b: f64, x: f64) -> f64 {
     if x >= 1.0 {
         return 1.0;
     }
-    let front = (ln_gamma(a + b) - ln_gamma(a) - ln_gamma(b) + a * x.ln() + b * (1.0 - x).ln()).exp();
+    let front =
+        (ln_gamma(a + b) - ln_gamma(a) - ln_gamma(b) + a * x.ln() + b * (1.0 - x).ln()).exp();
     if x < (a + 1.0) / (a + b + 2.0) {
         front * beta_continued_fraction(a, b, x) / a
     } else {
@@ -156,7 +157,10 @@ mod tests {
             (100.0, 1.983_971_518_523_55),
         ] {
             let t = student_t_quantile(0.975, dof);
-            assert!((t - expected).abs() < 1e-9 * expected, "dof {dof}: {t} vs {expected}");
+            assert!(
+                (t - expected).abs() < 1e-9 * expected,
+                "dof {dof}: {t} vs {expected}"
+            );
         }
         // dof = 2 has a closed form: t = (2p − 1)/sqrt(2p(1 − p)).
         let p: f64 = 0.9;

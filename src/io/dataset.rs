@@ -48,6 +48,20 @@ pub struct SeriesData {
     pub lines: Vec<usize>,
 }
 
+impl SeriesData {
+    /// An empty series with room for a typical trial (fewer reallocations in big batches).
+    fn with_label(label: Option<String>, weighted: bool) -> Self {
+        const TYPICAL: usize = 32;
+        Self {
+            label,
+            velocity: Vec::with_capacity(TYPICAL),
+            force: Vec::with_capacity(TYPICAL),
+            weights: weighted.then(|| Vec::with_capacity(TYPICAL)),
+            lines: Vec::with_capacity(TYPICAL),
+        }
+    }
+}
+
 /// A force-velocity data file, read.
 #[derive(Debug, Clone, PartialEq)]
 pub struct ForceVelocityTable {
@@ -160,14 +174,21 @@ fn choose_column(
         [] => Err(data_error(
             path,
             Some(1),
-            format!("no {quantity} column found; name one with {flag} (columns: {})", listing()),
+            format!(
+                "no {quantity} column found; name one with {flag} (columns: {})",
+                listing()
+            ),
         )),
         several => Err(data_error(
             path,
             Some(1),
             format!(
                 "several {quantity} columns ({}); choose one with {flag}",
-                several.iter().map(|&i| headers[i].as_str()).collect::<Vec<_>>().join(", ")
+                several
+                    .iter()
+                    .map(|&i| headers[i].as_str())
+                    .collect::<Vec<_>>()
+                    .join(", ")
             ),
         )),
     }
@@ -178,7 +199,11 @@ fn parse_number(path: &Path, line: usize, column: &str, field: &[u8]) -> Result<
         .map_err(|_| data_error(path, Some(line), format!("column `{column}`: not UTF-8")))?
         .trim();
     if text.is_empty() {
-        return Err(data_error(path, Some(line), format!("column `{column}`: empty value")));
+        return Err(data_error(
+            path,
+            Some(line),
+            format!("column `{column}`: empty value"),
+        ));
     }
     match text.parse::<f64>() {
         Ok(x) if x.is_finite() => Ok(x),
@@ -210,7 +235,12 @@ struct LineCounter<'a> {
 
 impl<'a> LineCounter<'a> {
     fn new(bytes: &'a [u8]) -> Self {
-        Self { bytes, line: 0, start: 0, next_start: 0 }
+        Self {
+            bytes,
+            line: 0,
+            start: 0,
+            next_start: 0,
+        }
     }
 
     fn advance(&mut self) {
@@ -244,24 +274,146 @@ struct Selected<'a> {
     filters: Vec<(usize, &'a [u8])>,
 }
 
+/// Collects parsed rows into series in order of first appearance.
+struct RowSink<'a> {
+    path: &'a Path,
+    headers: &'a [String],
+    columns: &'a Selected<'a>,
+    series: Vec<SeriesData>,
+    index_of: HashMap<Vec<u8>, usize>,
+    last: Option<usize>,
+}
+
+impl<'a> RowSink<'a> {
+    fn new(path: &'a Path, headers: &'a [String], columns: &'a Selected<'a>) -> Self {
+        Self {
+            path,
+            headers,
+            columns,
+            series: Vec::new(),
+            index_of: HashMap::new(),
+            last: None,
+        }
+    }
+
+    /// One data row (fields untrimmed) found on file line `line`.
+    fn push(&mut self, line: usize, fields: &[&[u8]]) -> Result<()> {
+        let (path, headers, columns) = (self.path, self.headers, self.columns);
+        if fields.len() != headers.len() {
+            return Err(data_error(
+                path,
+                Some(line),
+                format!(
+                    "{} fields, but the header has {}",
+                    fields.len(),
+                    headers.len()
+                ),
+            ));
+        }
+        if columns
+            .filters
+            .iter()
+            .any(|&(i, value)| fields[i].trim_ascii() != value)
+        {
+            return Ok(());
+        }
+        let v = parse_number(
+            path,
+            line,
+            &headers[columns.velocity],
+            fields[columns.velocity],
+        )?;
+        let f = parse_number(path, line, &headers[columns.force], fields[columns.force])?;
+        let w = columns
+            .weights
+            .map(|i| parse_number(path, line, &headers[i], fields[i]))
+            .transpose()?;
+        let target = match columns.series {
+            None => 0,
+            Some(i) => {
+                let key = fields[i].trim_ascii();
+                match self.last {
+                    Some(k) if self.series[k].label.as_deref().map(str::as_bytes) == Some(key) => k,
+                    _ => match self.index_of.get(key) {
+                        Some(&k) => k,
+                        None => {
+                            self.index_of.insert(key.to_vec(), self.series.len());
+                            self.series.push(SeriesData::with_label(
+                                Some(String::from_utf8_lossy(key).into_owned()),
+                                columns.weights.is_some(),
+                            ));
+                            self.series.len() - 1
+                        }
+                    },
+                }
+            }
+        };
+        if self.series.is_empty() {
+            self.series
+                .push(SeriesData::with_label(None, columns.weights.is_some()));
+        }
+        self.last = Some(target);
+        let s = &mut self.series[target];
+        s.velocity.push(v);
+        s.force.push(f);
+        if let (Some(ws), Some(w)) = (s.weights.as_mut(), w) {
+            ws.push(w);
+        }
+        s.lines.push(line);
+        Ok(())
+    }
+}
+
 /// Parses the data rows of `chunk` (whole lines; `lines_before` lines precede it in the file)
-/// into series in order of first appearance.
+/// into series in order of first appearance. Without quotes a line is split at commas
+/// directly; with quotes (fields may hold commas or newlines) the csv crate parses it.
 fn parse_rows(
     path: &Path,
     chunk: &[u8],
     lines_before: usize,
     headers: &[String],
     columns: &Selected,
+    quoted: bool,
 ) -> Result<Vec<SeriesData>> {
+    let mut sink = RowSink::new(path, headers, columns);
+    if !quoted {
+        let mut fields: Vec<&[u8]> = Vec::with_capacity(headers.len());
+        let mut line = lines_before;
+        let (mut line_start, mut field_start) = (0, 0);
+        // One SIMD scan of the chunk for both separators; a final virtual newline ends a last
+        // line without one.
+        let separators =
+            memchr::memchr2_iter(b',', b'\n', chunk).chain(std::iter::once(chunk.len()));
+        for at in separators {
+            if at < chunk.len() && chunk[at] == b',' {
+                fields.push(&chunk[field_start..at]);
+                field_start = at + 1;
+                continue;
+            }
+            if line_start >= chunk.len() {
+                break;
+            }
+            line += 1;
+            let last = &chunk[field_start..at];
+            fields.push(last.strip_suffix(b"\r").unwrap_or(last));
+            let text = &chunk[line_start..at];
+            line_start = at + 1;
+            field_start = at + 1;
+            // csv's rules: `#` lines are comments, empty lines are skipped.
+            let blank = text.is_empty() || text == b"\r";
+            if !(blank || text[0] == b'#') {
+                sink.push(line, &fields)?;
+            }
+            fields.clear();
+        }
+        return Ok(sink.series);
+    }
     let mut reader = csv::ReaderBuilder::new()
         .comment(Some(b'#'))
         .has_headers(false)
         .flexible(true)
         .from_reader(chunk);
     let mut lines = LineCounter::new(chunk);
-    let mut series: Vec<SeriesData> = Vec::new();
-    let mut index_of: HashMap<Vec<u8>, usize> = HashMap::new();
-    let mut last: Option<usize> = None;
     let mut record = csv::ByteRecord::new();
     loop {
         match reader.read_byte_record(&mut record) {
@@ -273,59 +425,10 @@ fn parse_rows(
             }
         }
         let line = lines.line_of(record.position()).unwrap_or(0) + lines_before;
-        if record.len() != headers.len() {
-            return Err(data_error(
-                path,
-                Some(line),
-                format!("{} fields, but the header has {}", record.len(), headers.len()),
-            ));
-        }
-        if columns.filters.iter().any(|&(i, value)| record[i].trim_ascii() != value) {
-            continue;
-        }
-        let v = parse_number(path, line, &headers[columns.velocity], &record[columns.velocity])?;
-        let f = parse_number(path, line, &headers[columns.force], &record[columns.force])?;
-        let w = columns
-            .weights
-            .map(|i| parse_number(path, line, &headers[i], &record[i]))
-            .transpose()?;
-        let target = match columns.series {
-            None => 0,
-            Some(i) => {
-                let key = record[i].trim_ascii();
-                match last {
-                    Some(k) if series[k].label.as_deref().map(str::as_bytes) == Some(key) => k,
-                    _ => match index_of.get(key) {
-                        Some(&k) => k,
-                        None => {
-                            index_of.insert(key.to_vec(), series.len());
-                            series.push(SeriesData {
-                                label: Some(String::from_utf8_lossy(key).into_owned()),
-                                weights: columns.weights.map(|_| Vec::new()),
-                                ..SeriesData::default()
-                            });
-                            series.len() - 1
-                        }
-                    },
-                }
-            }
-        };
-        if series.is_empty() {
-            series.push(SeriesData {
-                weights: columns.weights.map(|_| Vec::new()),
-                ..SeriesData::default()
-            });
-        }
-        last = Some(target);
-        let s = &mut series[target];
-        s.velocity.push(v);
-        s.force.push(f);
-        if let (Some(ws), Some(w)) = (s.weights.as_mut(), w) {
-            ws.push(w);
-        }
-        s.lines.push(line);
+        let fields: Vec<&[u8]> = record.iter().collect();
+        sink.push(line, &fields)?;
     }
-    Ok(series)
+    Ok(sink.series)
 }
 
 /// Parses CSV `bytes` (named `path` in errors) and selects the columns.
@@ -340,7 +443,9 @@ pub fn parse_force_velocity(
         .filter(|&start| bytes.get(start) == Some(&b'#'))
         .map(|start| {
             let end = memchr::memchr(b'\n', &bytes[start..]).map_or(bytes.len(), |k| start + k);
-            String::from_utf8_lossy(&bytes[start + 1..end]).trim().to_string()
+            String::from_utf8_lossy(&bytes[start + 1..end])
+                .trim()
+                .to_string()
         })
         .collect();
     let mut lines = LineCounter::new(bytes);
@@ -357,8 +462,20 @@ pub fn parse_force_velocity(
     if headers.iter().all(String::is_empty) {
         return Err(data_error(path, None, "no header row (the file is empty)"));
     }
-    let velocity = choose_column(path, &headers, selection.velocity.as_deref(), "velocity", "--velocity-column")?;
-    let force = choose_column(path, &headers, selection.force.as_deref(), "force", "--force-column")?;
+    let velocity = choose_column(
+        path,
+        &headers,
+        selection.velocity.as_deref(),
+        "velocity",
+        "--velocity-column",
+    )?;
+    let force = choose_column(
+        path,
+        &headers,
+        selection.force.as_deref(),
+        "force",
+        "--force-column",
+    )?;
     let weights = selection
         .weights
         .as_deref()
@@ -391,7 +508,8 @@ pub fn parse_force_velocity(
     let body_start = reader.position().byte() as usize;
     let body = &bytes[body_start.min(bytes.len())..];
     let mut starts = vec![0];
-    if memchr::memchr(b'"', body).is_none() {
+    let quoted = memchr::memchr(b'"', body).is_some();
+    if !quoted {
         const CHUNK: usize = 1 << 18;
         while let Some(&last) = starts.last() {
             let target = last + CHUNK;
@@ -404,7 +522,8 @@ pub fn parse_force_velocity(
             }
         }
     }
-    let lines_before_body = memchr::memchr_iter(b'\n', &bytes[..body_start.min(bytes.len())]).count();
+    let lines_before_body =
+        memchr::memchr_iter(b'\n', &bytes[..body_start.min(bytes.len())]).count();
     let chunk_lines: Vec<usize> = (0..starts.len())
         .into_par_iter()
         .map(|k| {
@@ -422,7 +541,14 @@ pub fn parse_force_velocity(
         .into_par_iter()
         .map(|k| {
             let end = starts.get(k + 1).copied().unwrap_or(body.len());
-            parse_rows(path, &body[starts[k]..end], line_offsets[k], &headers, &columns)
+            parse_rows(
+                path,
+                &body[starts[k]..end],
+                line_offsets[k],
+                &headers,
+                &columns,
+                quoted,
+            )
         })
         .collect();
     let mut series: Vec<SeriesData> = Vec::new();
@@ -502,8 +628,13 @@ mod tests {
             series: Some("series".into()),
             ..ColumnSelection::default()
         };
-        let table = parse_force_velocity(Path::new("big.csv"), text.as_bytes(), &selection).unwrap();
-        let labels: Vec<_> = table.series.iter().map(|s| s.label.clone().unwrap()).collect();
+        let table =
+            parse_force_velocity(Path::new("big.csv"), text.as_bytes(), &selection).unwrap();
+        let labels: Vec<_> = table
+            .series
+            .iter()
+            .map(|s| s.label.clone().unwrap())
+            .collect();
         assert_eq!(labels, ["s0", "s1", "s2"]);
         let s1 = &table.series[1];
         assert_eq!(s1.velocity.len(), 13_333);
@@ -514,7 +645,8 @@ mod tests {
             assert_eq!(line, i + 3 + usize::from(i >= 30_000));
         }
         let bad = text.replace("\ns1,35002.25,", "\ns1,oops,");
-        let err = parse_force_velocity(Path::new("big.csv"), bad.as_bytes(), &selection).unwrap_err();
+        let err =
+            parse_force_velocity(Path::new("big.csv"), bad.as_bytes(), &selection).unwrap_err();
         assert!(err.to_string().contains("line 35006"), "{err}");
     }
 
@@ -524,6 +656,9 @@ mod tests {
         let err = parse_force_velocity(Path::new("t.csv"), text, &ColumnSelection::default())
             .unwrap_err()
             .to_string();
-        assert!(err.contains("t.csv, line 5") && err.contains("`x` is not a number"), "{err}");
+        assert!(
+            err.contains("t.csv, line 5") && err.contains("`x` is not a number"),
+            "{err}"
+        );
     }
 }

@@ -9,6 +9,9 @@ pub mod hill_type;
 pub mod passive;
 pub mod tendon;
 
+pub use activation::{
+    ActivationDynamics, ActiveStateRelation, DeGrooteActivation, FirstOrderActivation, WintersStark,
+};
 pub use force_length::{
     ActiveForceLengthCurve, DeGrooteForceLength, GaussianForceLength, GordonForceLength,
 };
@@ -16,13 +19,8 @@ pub use force_velocity::{
     DeGrooteForceVelocity, EccentricBranch, ForceVelocityCurve, HillConstants, HillForceVelocity,
     HillShape,
 };
+pub use hill_type::{
+    FiberGeometry, HillTypeMuscle, MuscleForces, MuscleState, PassiveArrangement, TendonCompliance,
+};
 pub use passive::{DeGrootePassive, ExponentialPassive, PassiveForceLengthCurve};
 pub use tendon::{DeGrooteTendon, ExponentialTendon, TendonForceLengthCurve};
-pub use activation::{
-    ActivationDynamics, ActiveStateRelation, DeGrooteActivation, FirstOrderActivation,
-    WintersStark,
-};
-pub use hill_type::{
-    FiberGeometry, HillTypeMuscle, MuscleForces, MuscleState, PassiveArrangement,
-    TendonCompliance,
-};
