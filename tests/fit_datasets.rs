@@ -163,3 +163,61 @@ fn readme_lists_every_command() {
         }
     }
 }
+
+#[test]
+fn scott_1996_text_values_and_brown_1996_eccentric_plateau() {
+    // Scott, Brown & Loeb (1996) p. 211: F = 0.5 F0 at 0.5 L0/s and 0.3 F0 at 1 L0/s
+    // shortening; vmax ≈ 4.65 L0/s read off their Fig. 4.
+    let table = read_force_velocity(
+        &dataset("scott_brown_loeb_1996_cat_soleus_fig4a.csv"),
+        &ColumnSelection::default(),
+    )
+    .unwrap();
+    let options = SeriesOptions {
+        shortening_negative: true,
+        eccentric: true,
+        ..SeriesOptions::default()
+    };
+    let report = fit_series(&table, &table.series[0], &options);
+    let fit = report.fit.unwrap();
+    let hill = fit.constants;
+    assert!(
+        (hill.force(0.5) / hill.f0 - 0.5).abs() < 0.03,
+        "{}",
+        hill.force(0.5) / hill.f0
+    );
+    assert!(
+        (hill.force(1.0) / hill.f0 - 0.3).abs() < 0.03,
+        "{}",
+        hill.force(1.0) / hill.f0
+    );
+    assert!(
+        fit.v0.ci95[0] < 4.65 && 4.65 < fit.v0.ci95[1],
+        "{:?}",
+        fit.v0
+    );
+    assert_eq!(report.eccentric_velocity.len(), 39);
+    // Brown, Scott & Loeb (1996) Fig. 9A: lengthening plateau ≈ 1.5–1.6 F0 (forces are F/F0).
+    let table = read_force_velocity(
+        &dataset("brown_scott_loeb_1996_cat_soleus_fig9a_eccentric.csv"),
+        &ColumnSelection::default(),
+    )
+    .unwrap();
+    let options = SeriesOptions {
+        fit: FitOptions {
+            fixed_f0: Some(1.0),
+            ..FitOptions::default()
+        },
+        shortening_negative: true,
+        eccentric: true,
+        ..SeriesOptions::default()
+    };
+    let report = fit_series(&table, &table.series[0], &options);
+    assert!(report.fit.is_err() && !report.failed());
+    let eccentric = report.eccentric.unwrap().unwrap();
+    assert!(
+        (1.5..=1.65).contains(&eccentric.plateau.value),
+        "{:?}",
+        eccentric.plateau
+    );
+}

@@ -273,3 +273,36 @@ fn velocity_residuals_minimise_the_velocity_misfit() {
     assert!((by_velocity.ssr - velocity_misfit(&by_velocity.constants)).abs() < 1e-12);
     assert!(velocity_misfit(&by_velocity.constants) < velocity_misfit(&by_force.constants));
 }
+
+#[test]
+fn bootstrap_intervals_are_reproducible_and_close_to_the_t_intervals() {
+    use musco::fit::bootstrap;
+    let v = velocities(40);
+    let mut noise = Normal(31);
+    let f: Vec<f64> = v
+        .iter()
+        .map(|&v| TRUTH.force(v) + 0.01 * noise.sample())
+        .collect();
+    let pts = points(&v, &f);
+    let options = FitOptions::default();
+    let fit = fit_hill(&pts, &options).unwrap();
+    let first = bootstrap(&pts, &options, &fit, 2000, 7);
+    assert_eq!(
+        first,
+        bootstrap(&pts, &options, &fit, 2000, 7),
+        "same seed, same intervals"
+    );
+    assert_ne!(first.ci95, bootstrap(&pts, &options, &fit, 2000, 8).ci95);
+    assert_eq!(first.successful, 2000);
+    // With 40 points and Gaussian noise the percentile and t intervals should have similar
+    // widths (both estimate the same sampling spread).
+    for k in 0..3 {
+        let t_width = fit.ci95[k][1] - fit.ci95[k][0];
+        let b_width = first.ci95[k][1] - first.ci95[k][0];
+        let ratio = b_width / t_width;
+        assert!(
+            (0.7..1.3).contains(&ratio),
+            "constant {k}: bootstrap/t width {ratio}"
+        );
+    }
+}
