@@ -53,13 +53,14 @@ fn residual(f0: f64, excess: f64, k: f64, v: f64, force: f64) -> (f64, [f64; 2])
 }
 
 impl LeastSquaresProblem for EccentricProblem<'_> {
-    fn normal_equations(&self, theta: &Vec3) -> Option<NormalEquations> {
+    fn normal_equations(&self, theta: &Vec3, _second_order: bool) -> Option<NormalEquations> {
         let (excess, k) = (theta[0].exp(), theta[1].exp());
         let mut eq = NormalEquations {
             half_ssr: 0.0,
             half_ssr_rounding: 0.0,
             gradient: [0.0; 3],
             hessian: [[0.0; 3]; 3],
+            second_order: [[0.0; 3]; 3],
         };
         for (&v, &f) in self.velocity.iter().zip(self.force) {
             let (r, g) = residual(self.f0, excess, k, v, f);

@@ -21,14 +21,17 @@ pub(crate) struct NormalEquations {
     pub half_ssr_rounding: f64,
     /// Jᵀr.
     pub gradient: Vec3,
-    /// JᵀJ.
+    /// JᵀJ (the Gauss–Newton matrix).
     pub hessian: Mat3,
+    /// Σ rᵢ∇²rᵢ, the rest of the exact Hessian of ½‖r‖² (zero when not asked for).
+    pub second_order: Mat3,
 }
 
 /// A least-squares problem in three parameters (some may be held fixed).
 pub(crate) trait LeastSquaresProblem {
-    /// The normal equations at `theta`, `None` outside the model's domain.
-    fn normal_equations(&self, theta: &Vec3) -> Option<NormalEquations>;
+    /// The normal equations at `theta`, with the second-order term when `second_order`;
+    /// `None` outside the model's domain.
+    fn normal_equations(&self, theta: &Vec3, second_order: bool) -> Option<NormalEquations>;
 }
 
 /// Why the iteration stopped.
@@ -88,6 +91,8 @@ struct LevenbergMarquardt {
     lambda: f64,
     growth: f64,
     current: Option<NormalEquations>,
+    /// Whether the exact-Hessian end game has started.
+    newton: bool,
     termination: Termination,
 }
 
@@ -98,6 +103,20 @@ fn gradient_vanished(eq: &NormalEquations, free: [bool; 3], tolerance: f64) -> b
     (0..3).all(|j| {
         !free[j] || eq.gradient[j].abs() <= tolerance * eq.hessian[j][j].sqrt() * residual_norm
     })
+}
+
+/// Below this relative gradient the trial points are evaluated with the second-order term.
+const NEWTON_SWITCH: f64 = 1e-3;
+/// The damping kept once the exact Hessian is used.
+const NEWTON_DAMPING: f64 = 1e-9;
+
+/// max over free j of |Jⱼᵀr| / (‖Jⱼ‖‖r‖).
+fn relative_gradient(eq: &NormalEquations, free: [bool; 3]) -> f64 {
+    let residual_norm = (2.0 * eq.half_ssr).sqrt();
+    (0..3)
+        .filter(|&j| free[j] && eq.hessian[j][j] > 0.0)
+        .map(|j| eq.gradient[j].abs() / (eq.hessian[j][j].sqrt() * residual_norm))
+        .fold(0.0, f64::max)
 }
 
 /// max over free j of |Jⱼᵀr| / ‖Jⱼ‖.
@@ -124,7 +143,10 @@ impl<O: LeastSquaresProblem> Solver<O, LmState> for LevenbergMarquardt {
     ) -> Result<(LmState, Option<KV>), ArgminError> {
         let theta = *state.get_param().ok_or_else(domain_error)?;
         let eq = problem
-            .problem("normal_equations", |p| Ok(p.normal_equations(&theta)))?
+            .problem(
+                "normal_equations",
+                |p| Ok(p.normal_equations(&theta, false)),
+            )?
             .ok_or_else(domain_error)?;
         // λ is relative to each parameter's own curvature (Marquardt's scaling). Little initial
         // damping: the linearised start is usually close, and a bad step costs one rejection.
@@ -149,13 +171,34 @@ impl<O: LeastSquaresProblem> Solver<O, LmState> for LevenbergMarquardt {
         let converged = argmin::core::TerminationReason::SolverConverged;
         let current = self.current.ok_or_else(domain_error)?;
         let theta = *state.get_param().ok_or_else(domain_error)?;
-        // Marquardt's scaling: damp each parameter in proportion to its own curvature.
-        let mut damped = current.hessian;
-        for j in 0..3 {
-            damped[j][j] += self.lambda * current.hessian[j][j].max(1e-300);
+        // Near the optimum Gauss–Newton converges only linearly when the residuals are not
+        // small; there the exact Hessian JᵀJ + Σrᵢ∇²rᵢ (when the problem provides it) restores
+        // quadratic convergence. Marquardt's scaling: damping in proportion to each
+        // parameter's own Gauss–Newton curvature.
+        let near = relative_gradient(&current, self.free) < NEWTON_SWITCH;
+        if near && !self.newton {
+            // Close to the optimum the exact quadratic model is trusted: drop the damping
+            // (it would otherwise slow the convergence to linear again).
+            self.newton = true;
+            self.lambda = self.lambda.min(NEWTON_DAMPING);
         }
+        let damp = |matrix: &Mat3| {
+            let mut damped = *matrix;
+            for j in 0..3 {
+                damped[j][j] += self.lambda * current.hessian[j][j].max(1e-300);
+            }
+            damped
+        };
         let minus_gradient = current.gradient.map(|g| -g);
-        let Some(step) = solve_spd(&damped, &minus_gradient, self.free) else {
+        let mut exact = current.hessian;
+        for i in 0..3 {
+            for j in 0..3 {
+                exact[i][j] += current.second_order[i][j];
+            }
+        }
+        let step = solve_spd(&damp(&exact), &minus_gradient, self.free)
+            .or_else(|| solve_spd(&damp(&current.hessian), &minus_gradient, self.free));
+        let Some(step) = step else {
             self.lambda *= self.growth;
             self.growth *= 2.0;
             return Ok((state, None));
@@ -165,7 +208,13 @@ impl<O: LeastSquaresProblem> Solver<O, LmState> for LevenbergMarquardt {
             return Ok((state.terminate_with(converged), None));
         }
         let trial = [theta[0] + step[0], theta[1] + step[1], theta[2] + step[2]];
-        let evaluated = problem.problem("normal_equations", |p| Ok(p.normal_equations(&trial)))?;
+        // The problem directly (not `Problem::problem`): evaluation counting hashes a key per
+        // call, a measurable share of a microsecond fit; the iteration count says as much.
+        let evaluated = problem
+            .problem
+            .as_ref()
+            .ok_or_else(domain_error)?
+            .normal_equations(&trial, near);
         // Predicted decrease of the quadratic model: −δᵀg − ½δᵀHδ = ½δᵀ(λD δ − g).
         let mut predicted = 0.0;
         for i in 0..3 {
@@ -227,6 +276,7 @@ pub(crate) fn minimise<O: LeastSquaresProblem>(
         lambda: 0.0,
         growth: 2.0,
         current: None,
+        newton: false,
         termination: Termination::IterationLimit,
     };
     let result = Executor::new(problem, solver)

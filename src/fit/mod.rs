@@ -253,20 +253,35 @@ struct HillProblem<'a> {
 impl HillProblem<'_> {
     /// The normal equations with the residual of one point given by `residual(v, F)` returning
     /// (r, ∂r/∂p, |measured value|); monomorphised per residual kind so the loop has no branch
-    /// on it.
+    /// on it. With `second_order`, also Σ wᵢrᵢ∇²rᵢ in log-constants:
+    /// ∂²r/∂θᵢ∂θⱼ = pᵢpⱼ ∂²r/∂pᵢ∂pⱼ + δᵢⱼ pᵢ ∂r/∂pᵢ.
     #[inline(always)]
-    fn accumulate(
+    fn accumulate<const SECOND_ORDER: bool>(
         &self,
         p: Vec3,
+        hill: &HillConstants,
         residual: impl Fn(f64, f64) -> Option<(f64, Vec3, f64)>,
     ) -> Option<NormalEquations> {
         // Accumulated in locals (registers), lower triangle only.
         let (mut h00, mut h10, mut h11, mut h20, mut h21, mut h22) = (0.0, 0.0, 0.0, 0.0, 0.0, 0.0);
         let (mut g0, mut g1, mut g2) = (0.0, 0.0, 0.0);
         let (mut ssr, mut rounding) = (0.0, 0.0);
+        let mut s = [0.0; 6];
         for i in 0..self.points.velocity.len() {
-            let (r, g, measured) = residual(self.points.velocity[i], self.points.force[i])?;
+            let (v, f) = (self.points.velocity[i], self.points.force[i]);
+            let (r, g, measured) = residual(v, f)?;
             let sw = self.sqrt_weights.as_ref().map_or(1.0, |s| s[i]);
+            if SECOND_ORDER {
+                let d2 = model::point_second_derivatives(self.kind, hill, v, f);
+                let wr = sw * sw * r;
+                for k in 0..6 {
+                    s[k] += wr * d2[k];
+                }
+                // The first-derivative part of the log-constant chain rule, on the diagonal.
+                s[0] += wr * g[0] / p[0];
+                s[3] += wr * g[1] / p[1];
+                s[5] += wr * g[2] / p[2];
+            }
             rounding += sw * sw * r.abs() * (measured + r.abs());
             let r = sw * r;
             // ∂r/∂ln p = p ∂r/∂p.
@@ -282,18 +297,22 @@ impl HillProblem<'_> {
             h21 += j2 * j1;
             h22 += j2 * j2;
         }
+        // s holds Σ wr(∂²r/∂pᵢ∂pⱼ + δᵢⱼ (∂r/∂pᵢ)/pᵢ); scale by pᵢpⱼ.
+        let (s00, s01, s02) = (s[0] * p[0] * p[0], s[1] * p[0] * p[1], s[2] * p[0] * p[2]);
+        let (s11, s12, s22) = (s[3] * p[1] * p[1], s[4] * p[1] * p[2], s[5] * p[2] * p[2]);
         let eq = NormalEquations {
             half_ssr: 0.5 * ssr,
             half_ssr_rounding: f64::EPSILON * rounding,
             gradient: [g0, g1, g2],
             hessian: [[h00, h10, h20], [h10, h11, h21], [h20, h21, h22]],
+            second_order: [[s00, s01, s02], [s01, s11, s12], [s02, s12, s22]],
         };
         eq.half_ssr.is_finite().then_some(eq)
     }
 }
 
 impl LeastSquaresProblem for HillProblem<'_> {
-    fn normal_equations(&self, theta: &Vec3) -> Option<NormalEquations> {
+    fn normal_equations(&self, theta: &Vec3, second_order: bool) -> Option<NormalEquations> {
         let p = theta.map(f64::exp);
         let hill = HillConstants {
             a: p[0],
@@ -301,16 +320,21 @@ impl LeastSquaresProblem for HillProblem<'_> {
             f0: p[2],
         };
         let scales = self.scales;
-        match self.kind {
-            ResidualKind::Force => self.accumulate(p, |v, f| {
-                model::point_residual(ResidualKind::Force, &hill, &scales, v, f)
-                    .map(|(r, g)| (r, g, f.abs()))
-            }),
-            ResidualKind::Velocity => self.accumulate(p, |v, f| {
-                model::point_residual(ResidualKind::Velocity, &hill, &scales, v, f)
-                    .map(|(r, g)| (r, g, v.abs()))
-            }),
-            ResidualKind::Orthogonal => self.accumulate(p, |v, f| {
+        let force = |v: f64, f: f64| {
+            model::point_residual(ResidualKind::Force, &hill, &scales, v, f)
+                .map(|(r, g)| (r, g, f.abs()))
+        };
+        let velocity = |v: f64, f: f64| {
+            model::point_residual(ResidualKind::Velocity, &hill, &scales, v, f)
+                .map(|(r, g)| (r, g, v.abs()))
+        };
+        match (self.kind, second_order) {
+            (ResidualKind::Force, false) => self.accumulate::<false>(p, &hill, force),
+            (ResidualKind::Force, true) => self.accumulate::<true>(p, &hill, force),
+            (ResidualKind::Velocity, false) => self.accumulate::<false>(p, &hill, velocity),
+            (ResidualKind::Velocity, true) => self.accumulate::<true>(p, &hill, velocity),
+            // Orthogonal residuals have no second-order term here.
+            (ResidualKind::Orthogonal, _) => self.accumulate::<false>(p, &hill, |v, f| {
                 model::point_residual(ResidualKind::Orthogonal, &hill, &scales, v, f)
                     .map(|(r, g)| (r, g, v.abs() / scales.velocity + f.abs() / scales.force))
             }),
@@ -552,7 +576,7 @@ fn fit_from(
         start.f0 = f0;
     }
     let mut theta0 = [start.a.ln(), start.b.ln(), start.f0.ln()];
-    if problem.normal_equations(&theta0).is_none() {
+    if problem.normal_equations(&theta0, false).is_none() {
         // The start puts a point outside the domain (e.g. F ≤ −a); the fallback never does
         // for forces > −0.3·F0.
         start = fallback_start(points, options.fixed_f0);

@@ -105,6 +105,39 @@ pub(crate) fn point_residual(
     }
 }
 
+/// Second derivatives of the residual with respect to (a, b, F0), in the order
+/// (aa, ab, aF0, bb, bF0, F0F0); zero for orthogonal residuals (their Gauss–Newton matrix is
+/// used as is).
+#[inline]
+pub(crate) fn point_second_derivatives(
+    kind: ResidualKind,
+    hill: &HillConstants,
+    v: f64,
+    force: f64,
+) -> [f64; 6] {
+    let HillConstants { a, b, f0 } = *hill;
+    match kind {
+        ResidualKind::Force => {
+            let inv = 1.0 / (v + b);
+            let ab = v * inv * inv;
+            [0.0, ab, 0.0, -2.0 * v * (f0 + a) * inv * inv * inv, ab, 0.0]
+        }
+        ResidualKind::Velocity => {
+            let inv = 1.0 / (force + a);
+            let model = b * (f0 - force) * inv;
+            [
+                2.0 * model * inv * inv,
+                -(f0 - force) * inv * inv,
+                -b * inv * inv,
+                0.0,
+                inv,
+                0.0,
+            ]
+        }
+        ResidualKind::Orthogonal => [0.0; 6],
+    }
+}
+
 /// Signed distance from (v, F) to the hyperbola in scaled coordinates x = v/s_v, y = F/s_F.
 ///
 /// With u = x + β, w = y + α (β = b/s_v, α = a/s_F) the curve is u·w = k, k = β(F0/s_F + α);
@@ -202,6 +235,45 @@ mod tests {
             finite_difference_check(ResidualKind::Force, v, f);
             finite_difference_check(ResidualKind::Velocity, v, f);
             finite_difference_check(ResidualKind::Orthogonal, v, f);
+        }
+    }
+
+    #[test]
+    fn second_derivatives_match_finite_differences_of_the_gradient() {
+        let hill = HillConstants::new(0.3, 2.2, 1.1).unwrap();
+        let scales = OrthogonalScales {
+            velocity: 1.0,
+            force: 1.0,
+        };
+        let pairs = [(0, 0), (0, 1), (0, 2), (1, 1), (1, 2), (2, 2)];
+        for kind in [ResidualKind::Force, ResidualKind::Velocity] {
+            for (v, f) in [(0.5, 0.8), (3.0, 0.2)] {
+                let exact = point_second_derivatives(kind, &hill, v, f);
+                for (k, &(i, j)) in pairs.iter().enumerate() {
+                    let h = 1e-6;
+                    let mut p = [hill.a, hill.b, hill.f0];
+                    p[j] += h;
+                    let plus = HillConstants {
+                        a: p[0],
+                        b: p[1],
+                        f0: p[2],
+                    };
+                    p[j] -= 2.0 * h;
+                    let minus = HillConstants {
+                        a: p[0],
+                        b: p[1],
+                        f0: p[2],
+                    };
+                    let gp = point_residual(kind, &plus, &scales, v, f).unwrap().1[i];
+                    let gm = point_residual(kind, &minus, &scales, v, f).unwrap().1[i];
+                    let fd = (gp - gm) / (2.0 * h);
+                    assert!(
+                        (fd - exact[k]).abs() < 1e-7 * (1.0 + fd.abs()),
+                        "{kind:?} {i}{j}: {} vs {fd}",
+                        exact[k]
+                    );
+                }
+            }
         }
     }
 
