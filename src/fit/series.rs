@@ -106,7 +106,11 @@ pub fn fit_series(
         bootstrap: None,
         warnings: Vec::new(),
     };
-    let where_ = report.label();
+    // Formatted only for messages (a batch of thousands of series rarely needs it).
+    let where_ = || match &data.label {
+        Some(label) => format!("{} [series {label}]", table.path.display()),
+        None => table.path.display().to_string(),
+    };
     let f_max = data.force.iter().copied().fold(f64::MIN, f64::max);
     let mut weights = data
         .weights
@@ -175,7 +179,7 @@ pub fn fit_series(
         force: &report.force,
         weights: weights.as_deref(),
     };
-    report.fit = fit_hill(&points, &options.fit).map_err(|e| format!("{where_}: {e}"));
+    report.fit = fit_hill(&points, &options.fit).map_err(|e| format!("{}: {e}", where_()));
     if let Ok(fit) = &report.fit {
         if !fit.termination.converged() {
             report.warnings.push(format!(
@@ -233,9 +237,10 @@ pub fn fit_series(
                 f0,
                 report.fit.as_ref().ok().map(|f| &f.constants),
             )
-            .map_err(|e| format!("{where_}: {e}")),
+            .map_err(|e| format!("{}: {e}", where_())),
             None => Err(format!(
-                "{where_}: the eccentric fit needs F0: from a concentric fit or --f0"
+                "{}: the eccentric fit needs F0: from a concentric fit or --f0",
+                where_()
             )),
         });
         if report.fit.is_err() {
