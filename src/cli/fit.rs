@@ -398,14 +398,18 @@ fn pair(x: [f64; 2]) -> Value {
 
 /// The JSON object of one series.
 pub fn to_json(report: &SeriesReport) -> Value {
-    let mut object = json!({
-        "file": report.file.display().to_string(),
-        "series": report.series,
-        "units": {"velocity": report.velocity_unit, "force": report.force_unit},
-        "n_lengthening": report.eccentric_velocity.len(),
-        "warnings": report.warnings,
-    });
-    let map = object.as_object_mut().expect("json! of an object literal");
+    let mut map = serde_json::Map::new();
+    map.insert("file".into(), json!(report.file.display().to_string()));
+    map.insert("series".into(), json!(report.series));
+    map.insert(
+        "units".into(),
+        json!({"velocity": report.velocity_unit, "force": report.force_unit}),
+    );
+    map.insert(
+        "n_lengthening".into(),
+        json!(report.eccentric_velocity.len()),
+    );
+    map.insert("warnings".into(), json!(report.warnings));
     match &report.fit {
         Ok(fit) => {
             let HillFit {
@@ -455,7 +459,7 @@ pub fn to_json(report: &SeriesReport) -> Value {
             },
         );
     }
-    object
+    Value::Object(map)
 }
 
 fn text_report(report: &SeriesReport, residuals: ResidualKind) -> String {
