@@ -6,6 +6,9 @@
 //! analytic Jacobian and ftol = xtol = gtol = 1e-15, stderr = sqrt(diag(pcov)) with
 //! absolute_sigma = False. The tests do not run Python.
 
+// SciPy's numbers are kept exactly as printed (17 significant digits).
+#![allow(clippy::excessive_precision, clippy::needless_range_loop)]
+
 use std::path::Path;
 
 use musco::fit::series::{fit_series, SeriesOptions};

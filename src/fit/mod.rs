@@ -11,6 +11,10 @@
 //! Velocities here follow the chapter: shortening positive. Lengthening points belong to the
 //! eccentric branch ([`eccentric`]) and are rejected by [`fit_hill`].
 
+// `!(x > 0.0)` is meant where it appears: it also rejects NaN. Index loops over 3×3 arrays
+// read like the formulas they implement.
+#![allow(clippy::neg_cmp_op_on_partial_ord, clippy::needless_range_loop)]
+
 mod bootstrap;
 pub mod eccentric;
 mod linalg;

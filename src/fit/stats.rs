@@ -105,7 +105,7 @@ fn student_t_density(t: f64, dof: f64) -> f64 {
 /// The `p`-quantile (0.5 < p < 1) of Student's t with `dof` ≥ 1 degrees of freedom; NaN when
 /// `dof` is not positive.
 pub fn student_t_quantile(p: f64, dof: f64) -> f64 {
-    if !(dof > 0.0) || !(p > 0.5 && p < 1.0) {
+    if !(dof > 0.0 && p > 0.5 && p < 1.0) {
         return f64::NAN;
     }
     solve_bracketed(
