@@ -429,11 +429,20 @@ fn validate(points: &Points, options: &FitOptions) -> Result<()> {
 /// linear least squares in (a, b, b·F0) (with F0 fixed: in (a, b)); `None` when the solution
 /// is not positive.
 pub fn linear_start(points: &Points, fixed_f0: Option<f64>) -> Option<HillConstants> {
+    algebraic_fit(points, fixed_f0, |_, _| 1.0)
+}
+
+/// The linearisation with each point's weight multiplied by `extra(v, F)`.
+fn algebraic_fit(
+    points: &Points,
+    fixed_f0: Option<f64>,
+    extra: impl Fn(f64, f64) -> f64,
+) -> Option<HillConstants> {
     let mut normal = [[0.0; 3]; 3];
     let mut rhs = [0.0; 3];
     for i in 0..points.velocity.len() {
         let (v, f) = (points.velocity[i], points.force[i]);
-        let w = points.weights.map_or(1.0, |w| w[i]);
+        let w = points.weights.map_or(1.0, |w| w[i]) * extra(v, f);
         // Fixed F0: v·F = −a·v + b·(F0 − F), unknowns (a, b).
         let (row, target) = match fixed_f0 {
             None => ([-v, -f, 1.0], v * f),
@@ -451,6 +460,28 @@ pub fn linear_start(points: &Points, fixed_f0: Option<f64>) -> Option<HillConsta
     let (a, b) = (x[0], x[1]);
     let f0 = fixed_f0.unwrap_or(x[2] / b);
     HillConstants::new(a, b, f0).ok()
+}
+
+/// The linearisation reweighted so that its residual `R = (v + b)(F + a) − b(F0 + a)`
+/// approximates the chosen one to first order (Sampson 1982): `R/(v + b)` for force,
+/// `R/(F + a)` for velocity, `R/|∇R|` in scaled coordinates for orthogonal residuals, with a
+/// and b from `first`. One pass lands close to the least-squares optimum.
+fn reweighted_start(
+    points: &Points,
+    fixed_f0: Option<f64>,
+    kind: ResidualKind,
+    scales: OrthogonalScales,
+    first: HillConstants,
+) -> Option<HillConstants> {
+    let HillConstants { a, b, .. } = first;
+    match kind {
+        ResidualKind::Force => algebraic_fit(points, fixed_f0, |v, _| 1.0 / ((v + b) * (v + b))),
+        ResidualKind::Velocity => algebraic_fit(points, fixed_f0, |_, f| 1.0 / ((f + a) * (f + a))),
+        ResidualKind::Orthogonal => algebraic_fit(points, fixed_f0, |v, f| {
+            let (dx, dy) = ((f + a) * scales.velocity, (v + b) * scales.force);
+            1.0 / (dx * dx + dy * dy)
+        }),
+    }
 }
 
 /// A start that always exists: F0 from the largest force, curvature a/F0 = 0.3 and v0 a fifth
@@ -526,8 +557,11 @@ pub fn fit_hill(points: &Points, options: &FitOptions) -> Result<HillFit> {
         .orthogonal_scales
         .unwrap_or_else(|| OrthogonalScales::from_ranges(points.velocity, points.force));
     let linear = linear_start(points, options.fixed_f0);
+    let refined = linear
+        .and_then(|l| reweighted_start(points, options.fixed_f0, options.residuals, scales, l))
+        .or(linear);
     let fallback = fallback_start(points, options.fixed_f0);
-    let first = options.start.or(linear).unwrap_or(fallback);
+    let first = options.start.or(refined).unwrap_or(fallback);
     let fit = fit_from(points, options, scales, first)?;
     if !suspicious(&fit, points) {
         return Ok(fit);
@@ -535,7 +569,7 @@ pub fn fit_hill(points: &Points, options: &FitOptions) -> Result<HillFit> {
     // A poor start can end in a degenerate corner (a constant at 0 or ∞): try the other
     // starts and keep the lowest objective.
     let mut best = fit;
-    for start in [linear, Some(fallback)].into_iter().flatten() {
+    for start in [refined, linear, Some(fallback)].into_iter().flatten() {
         if start == first {
             continue;
         }
@@ -738,4 +772,63 @@ fn fit_from(
         linear_trend: linear_trend(points, stats::student_t_975(n.saturating_sub(2))),
         start,
     })
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn reweighted_start_is_closer_to_the_optimum_than_the_linearisation() {
+        let truth = HillConstants {
+            a: 0.25,
+            b: 2.5,
+            f0: 1.0,
+        };
+        let v: Vec<f64> = (0..15).map(|i| 0.6 * i as f64).collect();
+        // Deterministic ±2 % perturbations.
+        let f: Vec<f64> = v
+            .iter()
+            .enumerate()
+            .map(|(i, &v)| truth.force(v) + 0.02 * ((i * 7 % 5) as f64 - 2.0) / 2.0)
+            .collect();
+        let points = Points {
+            velocity: &v,
+            force: &f,
+            weights: None,
+        };
+        let ssr = |h: &HillConstants| -> f64 {
+            v.iter()
+                .zip(&f)
+                .map(|(&v, &f)| (h.force(v) - f).powi(2))
+                .sum()
+        };
+        let linear = linear_start(&points, None).unwrap();
+        let scales = OrthogonalScales::from_ranges(&v, &f);
+        let refined = reweighted_start(&points, None, ResidualKind::Force, scales, linear).unwrap();
+        let optimum = fit_hill(&points, &FitOptions::default()).unwrap();
+        assert!(
+            ssr(&refined) < ssr(&linear),
+            "{} vs {}",
+            ssr(&refined),
+            ssr(&linear)
+        );
+        assert!(ssr(&optimum.constants) <= ssr(&refined));
+        // Noise-free data: both starts are exact.
+        let exact: Vec<f64> = v.iter().map(|&v| truth.force(v)).collect();
+        let points = Points {
+            velocity: &v,
+            force: &exact,
+            weights: None,
+        };
+        let linear = linear_start(&points, None).unwrap();
+        let refined = reweighted_start(&points, None, ResidualKind::Force, scales, linear).unwrap();
+        for h in [linear, refined] {
+            assert!(
+                (h.a - 0.25).abs() < 1e-12
+                    && (h.b - 2.5).abs() < 1e-11
+                    && (h.f0 - 1.0).abs() < 1e-12
+            );
+        }
+    }
 }
