@@ -6,6 +6,7 @@ use std::process::ExitCode;
 
 use clap::{Parser, Subcommand};
 
+pub mod fit;
 pub mod huxley;
 pub mod simulate;
 
@@ -25,6 +26,8 @@ pub enum Command {
     Simulate(simulate::Args),
     /// Huxley's cross-bridge model: steady force-velocity curve, transients, energy, Hill fit.
     Huxley(huxley::Args),
+    /// Identify Hill's constants a, b, F0 from force-velocity CSV files.
+    Fit(fit::Args),
 }
 
 /// Exit status for bad input.
@@ -38,6 +41,7 @@ pub fn main() -> ExitCode {
     match cli.command {
         Command::Simulate(args) => simulate::run(args),
         Command::Huxley(args) => huxley::run(args),
+        Command::Fit(args) => fit::run(args),
     }
 }
 
