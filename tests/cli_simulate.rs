@@ -246,3 +246,12 @@ fn excitation_table_is_read_from_csv() {
         "{stderr}"
     );
 }
+
+#[test]
+fn malformed_command_line_is_bad_input_and_help_succeeds() {
+    let unknown = musco().args(["simulate", "--no-such-flag"]).output().unwrap();
+    assert_eq!(unknown.status.code(), Some(1));
+    let help = musco().arg("--help").output().unwrap();
+    assert_eq!(help.status.code(), Some(0));
+    assert!(String::from_utf8_lossy(&help.stdout).contains("simulate"));
+}

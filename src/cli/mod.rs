@@ -37,7 +37,19 @@ pub const EXIT_NOT_SOLVED: u8 = 2;
 
 /// Parses the command line and runs the subcommand.
 pub fn main() -> ExitCode {
-    let cli = Cli::parse();
+    let cli = match Cli::try_parse() {
+        Ok(cli) => cli,
+        Err(error) => {
+            // Help and version go to stdout with status 0; a malformed command line is bad
+            // input (status 1), not clap's default 2, which musco reserves for failed solves.
+            let _ = error.print();
+            return if error.use_stderr() {
+                ExitCode::from(EXIT_BAD_INPUT)
+            } else {
+                ExitCode::SUCCESS
+            };
+        }
+    };
     match cli.command {
         Command::Simulate(args) => simulate::run(args),
         Command::Huxley(args) => huxley::run(args),
