@@ -26,6 +26,9 @@ pub struct Args {
     /// Overwrite existing result files.
     #[arg(long)]
     pub force: bool,
+    /// Also write an SVG figure per run (excitation, activation, forces, fibre length) into DIR.
+    #[arg(long, value_name = "DIR")]
+    pub plot: Option<PathBuf>,
 }
 
 /// One run's line of `--json` output and of the summary file.
@@ -97,7 +100,21 @@ fn simulate(args: &Args) -> Result<()> {
         message: e.to_string(),
     })?;
     outputs.stage(&format!("{}_summary.json", problem.name), &json)?;
-    let written = outputs.commit()?;
+    let mut plots = match &args.plot {
+        Some(directory) => {
+            let mut plots = OutputSet::new(directory, args.force)?;
+            for (run, result) in runs.iter().zip(&results) {
+                let svg = output::trajectory_svg(&run.label, &result.trajectory);
+                plots.stage(&format!("{}.svg", run.label), svg.as_bytes())?;
+            }
+            Some(plots)
+        }
+        None => None,
+    };
+    let mut written = outputs.commit()?;
+    if let Some(plots) = plots.take() {
+        written.extend(plots.commit()?);
+    }
 
     for line in &lines {
         if args.json {

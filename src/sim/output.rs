@@ -2,6 +2,7 @@
 //! Column names carry their units (`_s`, `_m`, `_m_per_s`, `_rad`, `_N`).
 
 use crate::error::{Error, Result};
+use crate::plot::{stack, LinePlot, Series, Style};
 use crate::sim::{problem::Run, SimulationResult, Trajectory};
 
 /// The trajectory as CSV text.
@@ -113,4 +114,41 @@ fn serialization(message: String) -> Error {
         what: "CSV".into(),
         message,
     }
+}
+
+/// A figure of one run: excitation and active state, forces, and fibre length against time.
+pub fn trajectory_svg(title: &str, trajectory: &Trajectory) -> String {
+    let time: Vec<f64> = trajectory.samples.iter().map(|s| s.time).collect();
+    let series = |name: &str, color: &str, value: &dyn Fn(&crate::sim::Sample) -> f64| Series {
+        name: name.to_string(),
+        x: time.clone(),
+        y: trajectory.samples.iter().map(value).collect(),
+        style: Style::line(color),
+    };
+    let activation = LinePlot {
+        title: format!("{title}: excitation and activation"),
+        x_label: "time [s]".into(),
+        y_label: "[0, 1]".into(),
+        series: vec![
+            series("excitation u", "#999999", &|s| s.excitation),
+            series("active state q", "#d62728", &|s| s.activation),
+        ],
+    };
+    let forces = LinePlot {
+        title: "forces".into(),
+        x_label: "time [s]".into(),
+        y_label: "force [N]".into(),
+        series: vec![
+            series("active fibre F_CE", "#1f77b4", &|s| s.muscle.forces.active_fiber_force),
+            series("passive F_PE", "#2ca02c", &|s| s.muscle.forces.passive_force),
+            series("muscle-tendon F_mus", "#000000", &|s| s.muscle.forces.muscle_tendon_force),
+        ],
+    };
+    let length = LinePlot {
+        title: "fibre length".into(),
+        x_label: "time [s]".into(),
+        y_label: "length [m]".into(),
+        series: vec![series("fibre l_M", "#9467bd", &|s| s.muscle.fiber_length)],
+    };
+    stack(&[activation, forces, length], 800.0, 260.0)
 }
