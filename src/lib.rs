@@ -14,6 +14,7 @@ pub mod cli;
 pub mod error;
 pub mod io;
 pub mod muscle;
+pub mod ocp;
 pub mod roots;
 
 pub use error::{Error, Result};

@@ -7,6 +7,7 @@ use std::process::ExitCode;
 use clap::{Parser, Subcommand};
 
 pub mod simulate;
+pub mod solve;
 
 /// musco: Hill-type muscle models, optimal control by direct collocation, parameter fitting.
 #[derive(Debug, Parser)]
@@ -22,6 +23,8 @@ pub struct Cli {
 pub enum Command {
     /// Forward-simulate a muscle under a given excitation (twitch, pulse train, tetanus).
     Simulate(simulate::Args),
+    /// Minimal-effort muscle excitations by direct collocation (a convex conic program).
+    Solve(solve::Args),
 }
 
 /// Exit status for bad input.
@@ -34,6 +37,7 @@ pub fn main() -> ExitCode {
     let cli = Cli::parse();
     match cli.command {
         Command::Simulate(args) => simulate::run(args),
+        Command::Solve(args) => solve::run(args),
     }
 }
 

@@ -2,3 +2,4 @@
 
 pub mod output;
 pub mod problem_file;
+pub mod sto;

@@ -1,0 +1,187 @@
+//! Why an infeasible problem is infeasible: the times at which the muscles cannot produce the
+//! required moment, and which group falls short.
+//!
+//! Two checks, in order: the static capacity (every activation anywhere in its range), then
+//! the capacity reachable from a fixed initial activation through the activation dynamics
+//! (each stage driven at its bound, the trapezoidal recursion of [`super::transcription`]).
+
+use crate::ocp::problem::{Boundary, Problem};
+use crate::ocp::transcription::MeshData;
+
+/// Moment range [N·m] at each point when activation i lies in `range[i][j]`.
+fn capacity(data: &MeshData, ranges: &[Vec<[f64; 2]>]) -> Vec<[f64; 2]> {
+    (0..data.times.len())
+        .map(|j| {
+            let mut low = data.passive_torque[j];
+            let mut high = low;
+            for (mesh, range) in data.muscles.iter().zip(ranges) {
+                let r = mesh.moment_arm[j];
+                let base = r * mesh.passive_force[j];
+                let per_activation = r * mesh.active_force[j];
+                let (a, b) = (per_activation * range[j][0], per_activation * range[j][1]);
+                low += base + a.min(b);
+                high += base + a.max(b);
+            }
+            [low, high]
+        })
+        .collect()
+}
+
+/// Describes the stretches of time where the required moment lies outside `capacity`.
+fn describe(
+    problem: &Problem,
+    data: &MeshData,
+    capacity: &[[f64; 2]],
+    cause: &str,
+) -> Option<String> {
+    let points = data.times.len();
+    // +1: more positive moment needed than available, −1: more negative.
+    let shortfall: Vec<i8> = (0..points)
+        .map(|j| {
+            let required = data.required_moment[j];
+            let tolerance = 1e-9 * (1.0 + required.abs());
+            if required > capacity[j][1] + tolerance {
+                1
+            } else if required < capacity[j][0] - tolerance {
+                -1
+            } else {
+                0
+            }
+        })
+        .collect();
+    let mut sentences = Vec::new();
+    let mut j = 0;
+    while j < points {
+        if shortfall[j] == 0 {
+            j += 1;
+            continue;
+        }
+        let sign = shortfall[j];
+        let start = j;
+        while j < points && shortfall[j] == sign {
+            j += 1;
+        }
+        let end = j - 1;
+        // The worst point of the stretch.
+        let worst = (start..=end)
+            .max_by(|&a, &b| {
+                let gap = |k: usize| {
+                    if sign > 0 {
+                        data.required_moment[k] - capacity[k][1]
+                    } else {
+                        capacity[k][0] - data.required_moment[k]
+                    }
+                };
+                gap(a).total_cmp(&gap(b))
+            })
+            .unwrap_or(start);
+        let group = if sign > 0 {
+            &problem.groups[0]
+        } else {
+            &problem.groups[1]
+        };
+        let members: Vec<&str> = problem
+            .muscles
+            .iter()
+            .zip(&data.muscles)
+            .filter(|(_, mesh)| {
+                let c = mesh.moment_arm[worst] * mesh.active_force[worst];
+                if sign > 0 {
+                    c > 0.0
+                } else {
+                    c < 0.0
+                }
+            })
+            .map(|(m, _)| m.name.as_str())
+            .collect();
+        let when = if start == end {
+            format!("at t = {:.3} s", data.times[start])
+        } else {
+            format!(
+                "from t = {:.3} s to {:.3} s",
+                data.times[start], data.times[end]
+            )
+        };
+        let (verb, available) = if sign > 0 {
+            ("at most", capacity[worst][1])
+        } else {
+            ("at least", capacity[worst][0])
+        };
+        let who = if members.is_empty() {
+            format!("no muscle acts as one of the {group}, and the joint")
+        } else {
+            format!("the {group} ({})", members.join(", "))
+        };
+        sentences.push(format!(
+            "{when} {who} can deliver {verb} {available:.1} N·m{cause}; {:.1} N·m is required \
+             (at t = {:.3} s)",
+            data.required_moment[worst], data.times[worst]
+        ));
+    }
+    if sentences.is_empty() {
+        None
+    } else {
+        Some(sentences.join("; "))
+    }
+}
+
+/// A sentence explaining the infeasibility, with a suggestion.
+pub fn diagnose(problem: &Problem, data: &MeshData) -> String {
+    let points = data.times.len();
+    let static_ranges: Vec<Vec<[f64; 2]>> = problem
+        .muscles
+        .iter()
+        .map(|m| vec![m.excitation_bounds; points])
+        .collect();
+    let advice = "; add a reserve actuator ([reserve] optimal_moment = …, weight = …) or make \
+                  the muscles stronger";
+    if let Some(text) = describe(problem, data, &capacity(data, &static_ranges), "") {
+        return format!("{text}{advice}");
+    }
+    if let Boundary::Fixed { activation } = problem.boundary {
+        let reachable = reachable_ranges(problem, data, activation);
+        if let Some(text) = describe(
+            problem,
+            data,
+            &capacity(data, &reachable),
+            &format!(" with activations starting at {activation}"),
+        ) {
+            return format!("{text}{advice}, or free the initial activation");
+        }
+    }
+    "no single instant is beyond the muscles' reach: the excitation bounds, the boundary \
+     conditions and the activation dynamics conflict over time; try a free boundary or a \
+     reserve actuator"
+        .to_string()
+}
+
+/// The activation range reachable at each point from a fixed start, every stage driven at
+/// its lower or upper excitation bound (trapezoidal recursion on the collocation points).
+fn reachable_ranges(problem: &Problem, data: &MeshData, start: f64) -> Vec<Vec<[f64; 2]>> {
+    let step = data.times[1] - data.times[0];
+    problem
+        .muscles
+        .iter()
+        .map(|muscle| {
+            let bounds = muscle.excitation_bounds;
+            let points = data.times.len();
+            let mut ranges = vec![[start, start]; points];
+            for (side, &bound) in bounds.iter().enumerate() {
+                let mut input = vec![bound; points];
+                for &tau in &muscle.stage_time_constants {
+                    let a = tau / step;
+                    let mut x = vec![start; points];
+                    for k in 0..points - 1 {
+                        let mean_input = 0.5 * (input[k] + input[k + 1]);
+                        x[k + 1] = (mean_input + (a - 0.5) * x[k]) / (a + 0.5);
+                    }
+                    input = x;
+                }
+                for (range, value) in ranges.iter_mut().zip(&input) {
+                    range[side] = *value;
+                }
+            }
+            ranges
+        })
+        .collect()
+}

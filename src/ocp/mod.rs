@@ -1,0 +1,51 @@
+//! Minimal-effort neural excitation of the muscles of one joint by direct collocation, solved
+//! as one sparse convex conic program by Clarabel.
+//!
+//! With prescribed kinematics and rigid tendons every muscle force is affine in its
+//! activation, and with linear activation dynamics the muscle-redundancy problem is convex:
+//! a QP for ∫Σ w u², an LP for min–max or p = 1, a power-cone program for other p
+//! (`docs/transcription.md`). [`solve`] runs the whole pipeline:
+//! [`transcription::MeshData`] → [`transcription::transcribe`] → [`clarabel_adapter::solve`]
+//! → [`solution::Solution`] (with musco's own check of defects and moment balance) →
+//! [`diagnosis::diagnose`] when the problem is infeasible.
+
+use std::time::Instant;
+
+pub mod clarabel_adapter;
+pub mod conic;
+pub mod diagnosis;
+pub mod kinematics;
+pub mod problem;
+pub mod report;
+pub mod solution;
+pub mod transcription;
+
+pub use clarabel_adapter::SolveStatus;
+pub use problem::{load, Boundary, Muscle, Objective, PeakQuantity, Problem, Scheme};
+pub use solution::{MuscleSolution, Solution};
+
+use crate::error::Result;
+
+/// Transcribes and solves `problem`.
+pub fn solve(problem: &Problem) -> Result<Solution> {
+    problem.validate()?;
+    let start = Instant::now();
+    let data = transcription::MeshData::new(problem)?;
+    let (program, layout) = transcription::transcribe(problem, &data);
+    let assembly_time = start.elapsed().as_secs_f64();
+    let result = clarabel_adapter::solve(&program, &problem.solver)?;
+    let mut solution = Solution::new(
+        problem,
+        &data,
+        &layout,
+        &result,
+        program.objective_scale,
+        program.objective_constant,
+        (program.a.ncols, program.a.nrows),
+        assembly_time,
+    );
+    if solution.status == SolveStatus::Infeasible {
+        solution.diagnosis = Some(diagnosis::diagnose(problem, &data));
+    }
+    Ok(solution)
+}

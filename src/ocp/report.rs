@@ -1,0 +1,179 @@
+//! The output files of `musco solve`: `<name>_solution.csv`, `<name>_solution.sto` (Moco's
+//! labels) and `<name>_summary.json`, written all-or-nothing through
+//! [`crate::io::output::OutputSet`].
+
+use std::path::{Path, PathBuf};
+
+use crate::error::{Error, Result};
+use crate::io::output::OutputSet;
+use crate::io::sto::StoTable;
+use crate::ocp::problem::Scheme;
+use crate::ocp::solution::Solution;
+
+/// The excitation of a muscle at collocation point `j` (a trapezoidal interval's value is
+/// held from its start node; the last node repeats the last interval).
+fn excitation_at(solution: &Solution, muscle: usize, j: usize) -> f64 {
+    let u = &solution.muscles[muscle].excitation;
+    match solution.scheme {
+        Scheme::Trapezoidal => u[j.min(u.len() - 1)],
+        Scheme::HermiteSimpson => u[j],
+    }
+}
+
+/// Shortest round-trip decimal, in exponent form when very small or large; −0 prints as 0.
+fn format_csv(value: f64) -> String {
+    let value = value + 0.0;
+    if value == 0.0 || (1e-4..1e15).contains(&value.abs()) || !value.is_finite() {
+        format!("{value}")
+    } else {
+        format!("{value:e}")
+    }
+}
+
+/// The CSV text: one row per collocation point, unit-suffixed column names.
+pub fn csv_text(solution: &Solution) -> String {
+    let mut header = vec![
+        "time_s".to_string(),
+        "angle_rad".into(),
+        "angular_velocity_rad_s".into(),
+    ];
+    for m in &solution.muscles {
+        header.push(format!("{}_excitation", m.name));
+        for state in &m.state_names {
+            header.push(format!("{}_{state}", m.name));
+        }
+        if m.state_names.last().map(String::as_str) != Some("activation") {
+            header.push(format!("{}_activation", m.name));
+        }
+        header.push(format!("{}_fiber_length_m", m.name));
+        header.push(format!("{}_fiber_velocity_m_s", m.name));
+        header.push(format!("{}_force_N", m.name));
+    }
+    header.extend(
+        [
+            "required_moment_Nm",
+            "produced_moment_Nm",
+            "passive_joint_torque_Nm",
+            "reserve_moment_Nm",
+        ]
+        .map(String::from),
+    );
+    let mut text = header.join(",");
+    text.push('\n');
+    for j in 0..solution.times.len() {
+        let mut row = vec![
+            solution.times[j],
+            solution.angle[j],
+            solution.angular_velocity[j],
+        ];
+        for (i, m) in solution.muscles.iter().enumerate() {
+            row.push(excitation_at(solution, i, j));
+            for state in &m.states {
+                row.push(state[j]);
+            }
+            if m.state_names.last().map(String::as_str) != Some("activation") {
+                row.push(m.activation()[j]);
+            }
+            row.push(m.fiber_length[j]);
+            row.push(m.fiber_velocity[j]);
+            row.push(m.force[j]);
+        }
+        row.push(solution.required_moment[j]);
+        row.push(solution.produced_moment[j]);
+        row.push(solution.passive_torque[j]);
+        row.push(solution.reserve_moment[j]);
+        let fields: Vec<String> = row.iter().map(|&v| format_csv(v)).collect();
+        text.push_str(&fields.join(","));
+        text.push('\n');
+    }
+    text
+}
+
+/// The `.sto` table: states (`/forceset/<m>/activation`, …), then controls
+/// (`/forceset/<m>`, and `/forceset/reserve` for a reserve actuator).
+pub fn sto_table(solution: &Solution) -> StoTable {
+    let mut labels = Vec::new();
+    for m in &solution.muscles {
+        for (s, state) in m.state_names.iter().enumerate() {
+            let name = if s + 1 == m.state_names.len() {
+                "activation"
+            } else {
+                state.as_str()
+            };
+            labels.push(format!("/forceset/{}/{name}", m.name));
+        }
+    }
+    let num_states = labels.len();
+    for m in &solution.muscles {
+        labels.push(format!("/forceset/{}", m.name));
+    }
+    let has_reserve = solution.reserve_moment.iter().any(|&r| r != 0.0);
+    if has_reserve {
+        labels.push("/forceset/reserve".into());
+    }
+    let rows = (0..solution.times.len())
+        .map(|j| {
+            let mut row: Vec<f64> = solution
+                .muscles
+                .iter()
+                .flat_map(|m| m.states.iter().map(move |s| s[j]))
+                .collect();
+            row.extend((0..solution.muscles.len()).map(|i| excitation_at(solution, i, j)));
+            if has_reserve {
+                row.push(solution.reserve_moment[j]);
+            }
+            row
+        })
+        .collect();
+    let header = vec![
+        ("inDegrees".into(), "no".into()),
+        (
+            "num_controls".into(),
+            (labels.len() - num_states).to_string(),
+        ),
+        ("num_derivatives".into(), "0".into()),
+        ("num_iterations".into(), solution.iterations.to_string()),
+        ("num_multipliers".into(), "0".into()),
+        ("num_parameters".into(), "0".into()),
+        ("num_slacks".into(), "0".into()),
+        ("num_states".into(), num_states.to_string()),
+        ("objective".into(), format!("{:.15e}", solution.objective)),
+        ("status".into(), solution.status.name().into()),
+        (
+            "success".into(),
+            (solution.status.name() == "solved").to_string(),
+        ),
+    ];
+    StoTable {
+        header,
+        labels,
+        times: solution.times.clone(),
+        rows,
+    }
+}
+
+/// The summary as pretty JSON.
+pub fn summary_json(solution: &Solution) -> Result<String> {
+    serde_json::to_string_pretty(&solution.summary())
+        .map_err(|e| Error::NoSolution(format!("cannot encode the summary: {e}")))
+}
+
+/// Writes the files into `directory`: all three for a solved problem, only the summary
+/// otherwise. Nothing is written if any file fails (or exists without `overwrite`).
+pub fn write(solution: &Solution, directory: &Path, overwrite: bool) -> Result<Vec<PathBuf>> {
+    let mut outputs = OutputSet::new(directory, overwrite)?;
+    let name = &solution.name;
+    if solution.status.name() == "solved" {
+        outputs.stage(
+            &format!("{name}_solution.csv"),
+            csv_text(solution).as_bytes(),
+        )?;
+        let sto = sto_table(solution).to_text(&format!("{name}_solution"));
+        outputs.stage(&format!("{name}_solution.sto"), sto.as_bytes())?;
+    }
+    outputs.stage(
+        &format!("{name}_summary.json"),
+        summary_json(solution)?.as_bytes(),
+    )?;
+    outputs.commit()
+}

@@ -1,0 +1,379 @@
+//! The solution of a transcribed problem, and musco's own check of it: the collocation defects
+//! and the moment balance are re-evaluated from the solution's trajectories with the muscle
+//! model itself (not from the program's rows), so an assembly error cannot hide.
+
+use serde::Serialize;
+
+use crate::ocp::clarabel_adapter::{ConicSolution, SolveStatus};
+use crate::ocp::problem::{Objective, PeakQuantity, Problem, Scheme};
+use crate::ocp::transcription::{Layout, MeshData};
+
+/// One muscle's trajectories.
+#[derive(Debug, Clone, PartialEq)]
+pub struct MuscleSolution {
+    /// Name.
+    pub name: String,
+    /// Names of the activation states, first stage first.
+    pub state_names: Vec<String>,
+    /// Excitation u: one value per mesh interval (trapezoidal, held constant over the
+    /// interval) or per collocation point (Hermite–Simpson).
+    pub excitation: Vec<f64>,
+    /// States `[stage][point]`; the last stage is the activation.
+    pub states: Vec<Vec<f64>>,
+    /// Fibre length [m] per point.
+    pub fiber_length: Vec<f64>,
+    /// Fibre velocity dl_M/dt [m/s] per point (positive lengthening).
+    pub fiber_velocity: Vec<f64>,
+    /// Force at the unit's ends [N] per point.
+    pub force: Vec<f64>,
+    /// Moment arm [m] per point.
+    pub moment_arm: Vec<f64>,
+}
+
+impl MuscleSolution {
+    /// The activation q per point.
+    pub fn activation(&self) -> &[f64] {
+        &self.states[self.states.len() - 1]
+    }
+}
+
+/// Everything `musco solve` reports.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Solution {
+    /// Problem name.
+    pub name: String,
+    /// How the solve ended.
+    pub status: SolveStatus,
+    /// Scheme.
+    pub scheme: Scheme,
+    /// N.
+    pub intervals: usize,
+    /// Collocation times [s].
+    pub times: Vec<f64>,
+    /// Times of the excitation values [s] (interval midpoints for trapezoidal).
+    pub excitation_times: Vec<f64>,
+    /// θ [rad] per point.
+    pub angle: Vec<f64>,
+    /// θ̇ [rad/s] per point.
+    pub angular_velocity: Vec<f64>,
+    /// Required joint moment [N·m].
+    pub required_moment: Vec<f64>,
+    /// Moment of the muscles and the passive joint torque [N·m].
+    pub produced_moment: Vec<f64>,
+    /// Passive joint torque [N·m].
+    pub passive_torque: Vec<f64>,
+    /// Reserve moment [N·m] (zeros without a reserve).
+    pub reserve_moment: Vec<f64>,
+    /// The muscles.
+    pub muscles: Vec<MuscleSolution>,
+    /// Objective, evaluated by musco from the trajectories.
+    pub objective: f64,
+    /// Objective as reported by the solver (unscaled).
+    pub solver_objective: f64,
+    /// Iterations.
+    pub iterations: u32,
+    /// Solver time [s].
+    pub solve_time: f64,
+    /// Assembly time [s].
+    pub assembly_time: f64,
+    /// Solver's primal residual.
+    pub primal_residual: f64,
+    /// Solver's dual residual.
+    pub dual_residual: f64,
+    /// Largest collocation defect of the activation dynamics (state units).
+    pub max_defect: f64,
+    /// Largest moment-balance error [N·m].
+    pub max_moment_error: f64,
+    /// Largest violation of an excitation or state bound.
+    pub max_bound_violation: f64,
+    /// Number of variables and of constraint rows of the program.
+    pub size: (usize, usize),
+    /// Explanation when the problem is infeasible.
+    pub diagnosis: Option<String>,
+}
+
+/// The summary written as JSON.
+#[derive(Debug, Clone, Serialize)]
+pub struct Summary<'a> {
+    /// Problem name.
+    pub name: &'a str,
+    /// Status.
+    pub status: &'static str,
+    /// Objective (musco's evaluation).
+    pub objective: f64,
+    /// Objective as the solver reported it.
+    pub solver_objective: f64,
+    /// Iterations.
+    pub iterations: u32,
+    /// Solver time [s].
+    pub solve_time_s: f64,
+    /// Assembly time [s].
+    pub assembly_time_s: f64,
+    /// Scheme.
+    pub scheme: &'static str,
+    /// N.
+    pub mesh_intervals: usize,
+    /// Largest collocation defect.
+    pub max_defect: f64,
+    /// Largest moment error [N·m].
+    pub max_moment_error: f64,
+    /// Largest bound violation.
+    pub max_bound_violation: f64,
+    /// Solver residuals.
+    pub primal_residual: f64,
+    /// Solver residuals.
+    pub dual_residual: f64,
+    /// Number of variables.
+    pub variables: usize,
+    /// Number of constraint rows.
+    pub constraints: usize,
+    /// Muscle names.
+    pub muscles: Vec<&'a str>,
+    /// Peak reserve moment [N·m].
+    pub max_reserve_moment: f64,
+    /// Diagnosis of an infeasible problem.
+    pub diagnosis: Option<&'a str>,
+}
+
+impl Solution {
+    /// Extracts and checks the solution.
+    pub fn new(
+        problem: &Problem,
+        data: &MeshData,
+        layout: &Layout,
+        result: &ConicSolution,
+        objective_scale: f64,
+        objective_constant: f64,
+        size: (usize, usize),
+        assembly_time: f64,
+    ) -> Self {
+        let x = &result.x;
+        let points = data.times.len();
+        let h = data.interval;
+        let excitation_times: Vec<f64> = match problem.scheme {
+            Scheme::Trapezoidal => data.times.windows(2).map(|w| 0.5 * (w[0] + w[1])).collect(),
+            Scheme::HermiteSimpson => data.times.clone(),
+        };
+        let reserve_moment: Vec<f64> = match problem.reserve {
+            Some(reserve) => layout
+                .reserve
+                .iter()
+                .map(|&v| reserve.optimal_moment * x[v])
+                .collect(),
+            None => vec![0.0; points],
+        };
+        let mut muscles = Vec::with_capacity(problem.muscles.len());
+        let mut produced_moment = data.passive_torque.clone();
+        for (i, muscle) in problem.muscles.iter().enumerate() {
+            let stages = muscle.stage_time_constants.len();
+            let states: Vec<Vec<f64>> = (0..stages)
+                .map(|s| (0..points).map(|j| layout.state(i, s, j).eval(x)).collect())
+                .collect();
+            let excitation: Vec<f64> = (0..layout.excitation_count())
+                .map(|e| layout.excitation(i, e).eval(x))
+                .collect();
+            let mesh = &data.muscles[i];
+            let mut solution = MuscleSolution {
+                name: muscle.name.clone(),
+                state_names: muscle.state_names.clone(),
+                excitation,
+                fiber_length: Vec::with_capacity(points),
+                fiber_velocity: Vec::with_capacity(points),
+                force: Vec::with_capacity(points),
+                moment_arm: mesh.moment_arm.clone(),
+                states,
+            };
+            for j in 0..points {
+                let q = solution.states[stages - 1][j];
+                // The model itself, at the solved activation (not the affine coefficients).
+                match muscle
+                    .model
+                    .rigid_tendon_state(q, mesh.length[j], mesh.velocity[j])
+                {
+                    Ok(state) => {
+                        solution.fiber_length.push(state.fiber_length);
+                        solution.fiber_velocity.push(state.fiber_velocity);
+                        solution.force.push(state.forces.muscle_tendon_force);
+                    }
+                    Err(_) => {
+                        solution.fiber_length.push(f64::NAN);
+                        solution.fiber_velocity.push(f64::NAN);
+                        solution.force.push(f64::NAN);
+                    }
+                }
+                produced_moment[j] += mesh.moment_arm[j] * solution.force[j];
+            }
+            muscles.push(solution);
+        }
+        let max_moment_error = (0..points)
+            .map(|j| (produced_moment[j] + reserve_moment[j] - data.required_moment[j]).abs())
+            .fold(0.0, f64::max);
+        let max_defect = problem
+            .muscles
+            .iter()
+            .zip(&muscles)
+            .map(|(m, s)| max_defect(problem.scheme, h, &m.stage_time_constants, s))
+            .fold(0.0, f64::max);
+        let max_bound_violation = problem
+            .muscles
+            .iter()
+            .zip(&muscles)
+            .map(|(m, s)| {
+                let [lower, upper] = m.excitation_bounds;
+                let u = s.excitation.iter().map(|&u| (lower - u).max(u - upper));
+                let states = s.states.iter().flatten().map(|&v| (-v).max(v - 1.0));
+                u.chain(states).fold(0.0, f64::max)
+            })
+            .fold(0.0, f64::max);
+        let objective = evaluate_objective(problem, layout, &muscles, &reserve_moment);
+        Self {
+            name: problem.name.clone(),
+            status: result.status,
+            scheme: problem.scheme,
+            intervals: problem.intervals,
+            times: data.times.clone(),
+            excitation_times,
+            angle: data.kinematics.iter().map(|k| k.angle).collect(),
+            angular_velocity: data.kinematics.iter().map(|k| k.velocity).collect(),
+            required_moment: data.required_moment.clone(),
+            produced_moment,
+            passive_torque: data.passive_torque.clone(),
+            reserve_moment,
+            muscles,
+            objective,
+            solver_objective: result.objective / objective_scale + objective_constant,
+            iterations: result.iterations,
+            solve_time: result.solve_time,
+            assembly_time,
+            primal_residual: result.primal_residual,
+            dual_residual: result.dual_residual,
+            max_defect,
+            max_moment_error,
+            max_bound_violation,
+            size,
+            diagnosis: None,
+        }
+    }
+
+    /// The summary for JSON output.
+    pub fn summary(&self) -> Summary<'_> {
+        Summary {
+            name: &self.name,
+            status: self.status.name(),
+            objective: self.objective,
+            solver_objective: self.solver_objective,
+            iterations: self.iterations,
+            solve_time_s: self.solve_time,
+            assembly_time_s: self.assembly_time,
+            scheme: self.scheme.name(),
+            mesh_intervals: self.intervals,
+            max_defect: self.max_defect,
+            max_moment_error: self.max_moment_error,
+            max_bound_violation: self.max_bound_violation,
+            primal_residual: self.primal_residual,
+            dual_residual: self.dual_residual,
+            variables: self.size.0,
+            constraints: self.size.1,
+            muscles: self.muscles.iter().map(|m| m.name.as_str()).collect(),
+            max_reserve_moment: self.reserve_moment.iter().fold(0.0, |m, r| m.max(r.abs())),
+            diagnosis: self.diagnosis.as_deref(),
+        }
+    }
+}
+
+/// The largest defect of the activation dynamics `τ_s·dx_s/dt = x_{s−1} − x_s` (x_0 = u),
+/// evaluated from the trajectories with the scheme's own formulas (Moco's `CasOCTrapezoidal`
+/// and `CasOCHermiteSimpson` defects).
+fn max_defect(scheme: Scheme, h: f64, taus: &[f64], muscle: &MuscleSolution) -> f64 {
+    let mut worst: f64 = 0.0;
+    for (s, &tau) in taus.iter().enumerate() {
+        let x = &muscle.states[s];
+        match scheme {
+            Scheme::Trapezoidal => {
+                for k in 0..x.len() - 1 {
+                    let (input_k, input_k1) = if s == 0 {
+                        (muscle.excitation[k], muscle.excitation[k])
+                    } else {
+                        (muscle.states[s - 1][k], muscle.states[s - 1][k + 1])
+                    };
+                    let f_k = (input_k - x[k]) / tau;
+                    let f_k1 = (input_k1 - x[k + 1]) / tau;
+                    worst = worst.max((x[k + 1] - x[k] - 0.5 * h * (f_k + f_k1)).abs());
+                }
+            }
+            Scheme::HermiteSimpson => {
+                let input = |j: usize| {
+                    if s == 0 {
+                        muscle.excitation[j]
+                    } else {
+                        muscle.states[s - 1][j]
+                    }
+                };
+                let f = |j: usize| (input(j) - x[j]) / tau;
+                for k in 0..(x.len() - 1) / 2 {
+                    let (a, m, b) = (2 * k, 2 * k + 1, 2 * k + 2);
+                    let midpoint = x[m] - 0.5 * (x[a] + x[b]) - h / 8.0 * (f(a) - f(b));
+                    let simpson = x[b] - x[a] - h / 6.0 * (f(a) + 4.0 * f(m) + f(b));
+                    worst = worst.max(midpoint.abs()).max(simpson.abs());
+                }
+            }
+        }
+    }
+    worst
+}
+
+/// The objective by quadrature of the trajectories.
+fn evaluate_objective(
+    problem: &Problem,
+    layout: &Layout,
+    muscles: &[MuscleSolution],
+    reserve_moment: &[f64],
+) -> f64 {
+    let point_weights = layout.point_weights();
+    let excitation_weights = layout.excitation_weights();
+    let mut total = 0.0;
+    for (muscle, solution) in problem.muscles.iter().zip(muscles) {
+        total += match problem.objective {
+            Objective::Effort { exponent } => {
+                muscle.weight
+                    * excitation_weights
+                        .iter()
+                        .zip(&solution.excitation)
+                        .map(|(w, u)| w * u.abs().powf(exponent))
+                        .sum::<f64>()
+            }
+            Objective::ActivationSquared => {
+                muscle.weight
+                    * point_weights
+                        .iter()
+                        .zip(solution.activation())
+                        .map(|(w, q)| w * q * q)
+                        .sum::<f64>()
+            }
+            Objective::MinMax { .. } => 0.0,
+        };
+    }
+    if let Objective::MinMax { quantity } = problem.objective {
+        total = problem
+            .muscles
+            .iter()
+            .zip(muscles)
+            .map(|(muscle, s)| {
+                let values = match quantity {
+                    PeakQuantity::Activation => s.activation(),
+                    PeakQuantity::Excitation => &s.excitation[..],
+                };
+                muscle.weight * values.iter().fold(f64::NEG_INFINITY, |m, &v| m.max(v))
+            })
+            .fold(f64::NEG_INFINITY, f64::max);
+    }
+    if let Some(reserve) = problem.reserve {
+        total += reserve.weight
+            * point_weights
+                .iter()
+                .zip(reserve_moment)
+                .map(|(w, m)| w * (m / reserve.optimal_moment).powi(2))
+                .sum::<f64>();
+    }
+    total
+}

@@ -1,0 +1,505 @@
+//! Direct collocation of the muscle-redundancy problem into one conic program
+//! (`docs/transcription.md` has the derivations).
+//!
+//! With prescribed kinematics and rigid tendons, each muscle's force is affine in its
+//! activation, `F_i = a_i(t)·q_i + p_i(t)` (eq. 3.5 with l and v known), and linear activation
+//! dynamics (a chain of stages `τ_s·dx_s/dt = x_{s−1} − x_s`, x_0 = u, eq. 3.6 with τ_a = τ_d)
+//! make every constraint affine.
+//!
+//! * **Trapezoidal** (one excitation per mesh interval): the first stage's trapezoidal defect
+//!   `x_{k+1} − x_k = h/(2τ)·(2u_k − x_k − x_{k+1})` is solved for the excitation,
+//!   `u_k = τ(x_{k+1} − x_k)/h + (x_k + x_{k+1})/2`, which is eliminated. The variables are the
+//!   states at the nodes; a piecewise-constant excitation has no alternating null mode (the
+//!   node-wise trapezoidal transcription only sees `u_k + u_{k+1}` and zig-zags). With
+//!   τ/h ≥ ½ each state is a convex combination of its predecessor and its input, so bounds on
+//!   the excitation imply the state bounds, which are dropped.
+//! * **Hermite–Simpson** (separated form, Moco's `CasOCHermiteSimpson`): each stage is the C¹
+//!   piecewise cubic with node values x_k and slopes x'_k; the midpoint defect
+//!   `x_m = (x_k + x_{k+1})/2 + h/8·(x'_k − x'_{k+1})` defines x_m and the Simpson defect defines
+//!   the midpoint slope `x'_m = 3(x_{k+1} − x_k)/(2h) − (x'_k + x'_{k+1})/4`. The first stage's
+//!   node slopes are variables, so `u = x + τ·x'` at nodes and midpoints is eliminated; later
+//!   stages' node slopes follow from their inputs and their midpoint equations are
+//!   constraints.
+
+use crate::error::{Error, Result};
+use crate::ocp::conic::{ConicProgram, LinExpr, ProgramBuilder, Slot};
+use crate::ocp::kinematics::AngleSample;
+use crate::ocp::problem::{Boundary, Objective, PeakQuantity, Problem, RequiredMoment, Scheme};
+
+/// Known quantities at the collocation points.
+#[derive(Debug, Clone, PartialEq)]
+pub struct MeshData {
+    /// Collocation times [s]: the N+1 nodes (trapezoidal) or the 2N+1 nodes and midpoints.
+    pub times: Vec<f64>,
+    /// Mesh interval h [s].
+    pub interval: f64,
+    /// θ, θ̇, θ̈ at each point.
+    pub kinematics: Vec<AngleSample>,
+    /// Required joint moment [N·m].
+    pub required_moment: Vec<f64>,
+    /// Passive joint torque [N·m].
+    pub passive_torque: Vec<f64>,
+    /// Per muscle.
+    pub muscles: Vec<MuscleMesh>,
+}
+
+/// One muscle's known quantities at the collocation points.
+#[derive(Debug, Clone, PartialEq)]
+pub struct MuscleMesh {
+    /// r(θ) [m].
+    pub moment_arm: Vec<f64>,
+    /// l_MT [m].
+    pub length: Vec<f64>,
+    /// dl_MT/dt [m/s].
+    pub velocity: Vec<f64>,
+    /// Force at the unit's ends per unit activation, a_i [N].
+    pub active_force: Vec<f64>,
+    /// Force at zero activation (passive element, damping), p_i [N].
+    pub passive_force: Vec<f64>,
+}
+
+impl MeshData {
+    /// Evaluates kinematics, required moment and muscle coefficients on the problem's grid.
+    pub fn new(problem: &Problem) -> Result<Self> {
+        let n = problem.intervals;
+        let duration = problem.final_time - problem.initial_time;
+        let interval = duration / n as f64;
+        let points = match problem.scheme {
+            Scheme::Trapezoidal => n + 1,
+            Scheme::HermiteSimpson => 2 * n + 1,
+        };
+        let spacing = duration / (points - 1) as f64;
+        let times: Vec<f64> = (0..points)
+            .map(|j| problem.initial_time + j as f64 * spacing)
+            .collect();
+        let kinematics: Vec<AngleSample> = times
+            .iter()
+            .map(|&t| problem.trajectory.sample(t))
+            .collect();
+        let required_moment = kinematics
+            .iter()
+            .zip(&times)
+            .map(|(k, &t)| match &problem.required_moment {
+                RequiredMoment::Segment {
+                    inertia,
+                    gravity_moment,
+                    horizontal_angle,
+                } => inertia * k.acceleration + gravity_moment * (k.angle - horizontal_angle).cos(),
+                RequiredMoment::Table(spline) => spline.sample(t).angle,
+            })
+            .collect();
+        let passive_torque = kinematics
+            .iter()
+            .map(|k| problem.passive_joint_torque(k.angle, k.velocity))
+            .collect();
+        let mut muscles = Vec::with_capacity(problem.muscles.len());
+        for (i, muscle) in problem.muscles.iter().enumerate() {
+            let mut mesh = MuscleMesh {
+                moment_arm: Vec::with_capacity(points),
+                length: Vec::with_capacity(points),
+                velocity: Vec::with_capacity(points),
+                active_force: Vec::with_capacity(points),
+                passive_force: Vec::with_capacity(points),
+            };
+            for (k, &t) in kinematics.iter().zip(&times) {
+                let length = muscle.path.length(k.angle);
+                let velocity = muscle.path.lengthening_velocity(k.angle, k.velocity);
+                let state = |q: f64| {
+                    muscle
+                        .model
+                        .rigid_tendon_state(q, length, velocity)
+                        .map_err(|e| {
+                            Error::invalid(
+                                format!("muscles[{i}].path"),
+                                format!(
+                                    "muscle `{}` at t = {t} s (θ = {:.4} rad): {e}",
+                                    muscle.name, k.angle
+                                ),
+                            )
+                        })
+                };
+                let passive = state(0.0)?.forces.muscle_tendon_force;
+                let full = state(1.0)?.forces.muscle_tendon_force;
+                let active = full - passive;
+                if !(active.is_finite() && passive.is_finite()) {
+                    return Err(Error::NonFinite {
+                        what: format!("the force of muscle `{}`", muscle.name),
+                        time: t,
+                    });
+                }
+                mesh.moment_arm.push(muscle.path.moment_arm(k.angle));
+                mesh.length.push(length);
+                mesh.velocity.push(velocity);
+                mesh.active_force.push(active);
+                mesh.passive_force.push(passive);
+            }
+            muscles.push(mesh);
+        }
+        Ok(Self {
+            times,
+            interval,
+            kinematics,
+            required_moment,
+            passive_torque,
+            muscles,
+        })
+    }
+}
+
+/// Where each unknown of the transcription lives in the program's variable vector.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Layout {
+    /// Scheme.
+    pub scheme: Scheme,
+    /// N.
+    pub intervals: usize,
+    /// h [s].
+    pub interval: f64,
+    /// `[muscle][stage][node]`.
+    pub values: Vec<Vec<Vec<Slot>>>,
+    /// Hermite–Simpson: the first stage's node slopes `[muscle][node]`.
+    pub slopes: Vec<Vec<Slot>>,
+    /// Stage time constants `[muscle][stage]`.
+    pub time_constants: Vec<Vec<f64>>,
+    /// Reserve control at each collocation point.
+    pub reserve: Vec<usize>,
+    /// The peak of a min–max objective.
+    pub peak: Option<usize>,
+    /// Number of variables.
+    pub variable_count: usize,
+}
+
+impl Layout {
+    /// Number of collocation points.
+    pub fn point_count(&self) -> usize {
+        match self.scheme {
+            Scheme::Trapezoidal => self.intervals + 1,
+            Scheme::HermiteSimpson => 2 * self.intervals + 1,
+        }
+    }
+
+    /// Number of excitation values: one per interval (trapezoidal) or per point.
+    pub fn excitation_count(&self) -> usize {
+        match self.scheme {
+            Scheme::Trapezoidal => self.intervals,
+            Scheme::HermiteSimpson => 2 * self.intervals + 1,
+        }
+    }
+
+    fn node(&self, muscle: usize, stage: usize, node: usize) -> LinExpr {
+        LinExpr::slot(self.values[muscle][stage][node], 1.0)
+    }
+
+    /// Hermite–Simpson node slope of a stage.
+    fn node_slope(&self, muscle: usize, stage: usize, node: usize) -> LinExpr {
+        if stage == 0 {
+            LinExpr::slot(self.slopes[muscle][node], 1.0)
+        } else {
+            let tau = self.time_constants[muscle][stage];
+            LinExpr::combine(
+                1.0 / tau,
+                &self.node(muscle, stage - 1, node),
+                -1.0 / tau,
+                &self.node(muscle, stage, node),
+            )
+        }
+    }
+
+    /// Hermite–Simpson midpoint slope of interval `k`: `3(x_{k+1} − x_k)/(2h) − (x'_k + x'_{k+1})/4`.
+    fn midpoint_slope(&self, muscle: usize, stage: usize, k: usize) -> LinExpr {
+        let h = self.interval;
+        let mut e = LinExpr::combine(
+            1.5 / h,
+            &self.node(muscle, stage, k + 1),
+            -1.5 / h,
+            &self.node(muscle, stage, k),
+        );
+        e.add(&self.node_slope(muscle, stage, k), -0.25);
+        e.add(&self.node_slope(muscle, stage, k + 1), -0.25);
+        e
+    }
+
+    /// A state at collocation point `point`.
+    pub fn state(&self, muscle: usize, stage: usize, point: usize) -> LinExpr {
+        match self.scheme {
+            Scheme::Trapezoidal => self.node(muscle, stage, point),
+            Scheme::HermiteSimpson if point % 2 == 0 => self.node(muscle, stage, point / 2),
+            Scheme::HermiteSimpson => {
+                let k = point / 2;
+                let h = self.interval;
+                let mut e = LinExpr::combine(
+                    0.5,
+                    &self.node(muscle, stage, k),
+                    0.5,
+                    &self.node(muscle, stage, k + 1),
+                );
+                e.add(&self.node_slope(muscle, stage, k), h / 8.0);
+                e.add(&self.node_slope(muscle, stage, k + 1), -h / 8.0);
+                e
+            }
+        }
+    }
+
+    /// The activation (last stage) at a collocation point.
+    pub fn activation(&self, muscle: usize, point: usize) -> LinExpr {
+        self.state(muscle, self.time_constants[muscle].len() - 1, point)
+    }
+
+    /// Excitation number `index` (an interval, or a collocation point).
+    pub fn excitation(&self, muscle: usize, index: usize) -> LinExpr {
+        let tau = self.time_constants[muscle][0];
+        match self.scheme {
+            Scheme::Trapezoidal => {
+                let h = self.interval;
+                LinExpr::combine(
+                    0.5 + tau / h,
+                    &self.node(muscle, 0, index + 1),
+                    0.5 - tau / h,
+                    &self.node(muscle, 0, index),
+                )
+            }
+            Scheme::HermiteSimpson => {
+                let slope = if index % 2 == 0 {
+                    self.node_slope(muscle, 0, index / 2)
+                } else {
+                    self.midpoint_slope(muscle, 0, index / 2)
+                };
+                let mut e = self.state(muscle, 0, index);
+                e.add(&slope, tau);
+                e
+            }
+        }
+    }
+
+    /// Quadrature weights of the collocation points: trapezoid or Simpson.
+    pub fn point_weights(&self) -> Vec<f64> {
+        let h = self.interval;
+        let n = self.point_count();
+        match self.scheme {
+            Scheme::Trapezoidal => (0..n)
+                .map(|j| if j == 0 || j == n - 1 { h / 2.0 } else { h })
+                .collect(),
+            Scheme::HermiteSimpson => (0..n)
+                .map(|j| {
+                    if j % 2 == 1 {
+                        2.0 * h / 3.0
+                    } else if j == 0 || j == n - 1 {
+                        h / 6.0
+                    } else {
+                        h / 3.0
+                    }
+                })
+                .collect(),
+        }
+    }
+
+    /// Quadrature weights of the excitation values: h per interval (exact for a
+    /// piecewise-constant excitation), or Simpson's.
+    pub fn excitation_weights(&self) -> Vec<f64> {
+        match self.scheme {
+            Scheme::Trapezoidal => vec![self.interval; self.intervals],
+            Scheme::HermiteSimpson => self.point_weights(),
+        }
+    }
+}
+
+/// Transcribes the problem into a conic program.
+pub fn transcribe(problem: &Problem, data: &MeshData) -> (ConicProgram, Layout) {
+    let n = problem.intervals;
+    let h = data.interval;
+    let duration = problem.final_time - problem.initial_time;
+    let mut builder = ProgramBuilder::new(1.0 / duration);
+    let muscle_count = problem.muscles.len();
+
+    // Variables: states at the nodes (node N shared with node 0 when periodic, node 0 fixed
+    // for a fixed start), first-stage slopes (Hermite–Simpson), reserve, peak.
+    let mut values = Vec::with_capacity(muscle_count);
+    let mut slopes = Vec::with_capacity(muscle_count);
+    for muscle in &problem.muscles {
+        let stages = muscle.stage_time_constants.len();
+        let mut per_stage = Vec::with_capacity(stages);
+        for _ in 0..stages {
+            let mut nodes = Vec::with_capacity(n + 1);
+            for k in 0..=n {
+                let slot = match (problem.boundary, k) {
+                    (Boundary::Fixed { activation }, 0) => Slot::Fixed(activation),
+                    (Boundary::Periodic, k) if k == n => nodes[0],
+                    _ => Slot::Var(builder.variable()),
+                };
+                nodes.push(slot);
+            }
+            per_stage.push(nodes);
+        }
+        values.push(per_stage);
+        let mut muscle_slopes = Vec::new();
+        if problem.scheme == Scheme::HermiteSimpson {
+            for k in 0..=n {
+                let slot = match (problem.boundary, k) {
+                    (Boundary::Periodic, k) if k == n => muscle_slopes[0],
+                    _ => Slot::Var(builder.variable()),
+                };
+                muscle_slopes.push(slot);
+            }
+        }
+        slopes.push(muscle_slopes);
+    }
+    let points = data.times.len();
+    let reserve: Vec<usize> = match problem.reserve {
+        Some(_) => (0..points).map(|_| builder.variable()).collect(),
+        None => Vec::new(),
+    };
+    let peak = match problem.objective {
+        Objective::MinMax { .. } => Some(builder.variable()),
+        _ => None,
+    };
+    let layout = Layout {
+        scheme: problem.scheme,
+        intervals: n,
+        interval: h,
+        values,
+        slopes,
+        time_constants: problem
+            .muscles
+            .iter()
+            .map(|m| m.stage_time_constants.clone())
+            .collect(),
+        reserve,
+        peak,
+        variable_count: builder.variable_count(),
+    };
+
+    // Moment balance at every collocation point: Σ r·(a·q + p) + τ_passive + R·a_r = M_req.
+    for j in 0..points {
+        let mut e = LinExpr::constant(data.passive_torque[j] - data.required_moment[j]);
+        for (i, mesh) in data.muscles.iter().enumerate() {
+            let r = mesh.moment_arm[j];
+            e.add(&layout.activation(i, j), r * mesh.active_force[j]);
+            e.constant += r * mesh.passive_force[j];
+        }
+        if let Some(reserve) = problem.reserve {
+            e.add_slot(Slot::Var(layout.reserve[j]), reserve.optimal_moment);
+        }
+        builder.equal_zero(e);
+    }
+
+    // Dynamics of the later stages.
+    for (i, taus) in layout.time_constants.iter().enumerate() {
+        for (s, &tau) in taus.iter().enumerate().skip(1) {
+            for k in 0..n {
+                let e = match problem.scheme {
+                    Scheme::Trapezoidal => {
+                        // x_{k+1} − x_k − h/(2τ)·(x⁻_k + x⁻_{k+1} − x_k − x_{k+1}) = 0
+                        let c = h / (2.0 * tau);
+                        let mut e = LinExpr::combine(
+                            1.0 + c,
+                            &layout.node(i, s, k + 1),
+                            c - 1.0,
+                            &layout.node(i, s, k),
+                        );
+                        e.add(&layout.node(i, s - 1, k), -c);
+                        e.add(&layout.node(i, s - 1, k + 1), -c);
+                        e
+                    }
+                    Scheme::HermiteSimpson => {
+                        // x⁻_m − x_m − τ·x'_m = 0
+                        let m = 2 * k + 1;
+                        let mut e = layout.state(i, s - 1, m);
+                        e.add(&layout.state(i, s, m), -1.0);
+                        e.add(&layout.midpoint_slope(i, s, k), -tau);
+                        e
+                    }
+                };
+                builder.equal_zero(e);
+            }
+        }
+    }
+
+    // Bounds.
+    for (i, muscle) in problem.muscles.iter().enumerate() {
+        let [lower, upper] = muscle.excitation_bounds;
+        for e in 0..layout.excitation_count() {
+            builder.between(&layout.excitation(i, e), lower, upper);
+        }
+        for (s, &tau) in muscle.stage_time_constants.iter().enumerate() {
+            match problem.scheme {
+                Scheme::Trapezoidal if tau / h >= 0.5 => {
+                    // Implied by the excitation bounds except for a free start.
+                    if problem.boundary == Boundary::Free {
+                        builder.between(&layout.node(i, s, 0), 0.0, 1.0);
+                    }
+                }
+                _ => {
+                    for j in 0..points {
+                        builder.between(&layout.state(i, s, j), 0.0, 1.0);
+                    }
+                }
+            }
+        }
+    }
+
+    // Objective.
+    let point_weights = layout.point_weights();
+    let excitation_weights = layout.excitation_weights();
+    match problem.objective {
+        Objective::Effort { exponent } => {
+            for (i, muscle) in problem.muscles.iter().enumerate() {
+                for (e, &w) in excitation_weights.iter().enumerate() {
+                    let u = layout.excitation(i, e);
+                    let weight = muscle.weight * w;
+                    if exponent == 2.0 {
+                        builder.add_square(u, weight);
+                    } else if exponent == 1.0 {
+                        builder.add_linear(&u, weight);
+                    } else {
+                        // t ≥ u^p ⇔ (t, 1, u) in the power cone with α = 1/p.
+                        let t = builder.variable();
+                        let epigraph = LinExpr::slot(Slot::Var(t), 1.0);
+                        builder.add_linear(&epigraph, weight);
+                        builder.power_cone(1.0 / exponent, [epigraph, LinExpr::constant(1.0), u]);
+                    }
+                }
+            }
+        }
+        Objective::ActivationSquared => {
+            for (i, muscle) in problem.muscles.iter().enumerate() {
+                for (j, &w) in point_weights.iter().enumerate() {
+                    builder.add_square(layout.activation(i, j), muscle.weight * w);
+                }
+            }
+        }
+        Objective::MinMax { quantity } => {
+            let peak = Slot::Var(layout.peak.unwrap_or_default());
+            for (i, muscle) in problem.muscles.iter().enumerate() {
+                let count = match quantity {
+                    PeakQuantity::Activation => points,
+                    PeakQuantity::Excitation => layout.excitation_count(),
+                };
+                for j in 0..count {
+                    let x = match quantity {
+                        PeakQuantity::Activation => layout.activation(i, j),
+                        PeakQuantity::Excitation => layout.excitation(i, j),
+                    };
+                    let mut e = LinExpr::default();
+                    e.add(&x, muscle.weight);
+                    e.add_slot(peak, -1.0);
+                    builder.at_most_zero(e);
+                }
+            }
+            // The peak is a value, not an integral: divide out the objective's 1/T.
+            builder.add_linear(&LinExpr::slot(peak, 1.0), 1.0);
+        }
+    }
+    if let Some(reserve) = problem.reserve {
+        for (j, &w) in point_weights.iter().enumerate() {
+            builder.add_square(
+                LinExpr::slot(Slot::Var(layout.reserve[j]), 1.0),
+                reserve.weight * w,
+            );
+        }
+    }
+    let layout = Layout {
+        variable_count: builder.variable_count(),
+        ..layout
+    };
+    (builder.build(), layout)
+}
