@@ -75,10 +75,7 @@ pub fn require_positive(field: &str, value: f64) -> Result<()> {
     if value.is_finite() && value > 0.0 {
         Ok(())
     } else {
-        Err(Error::invalid(
-            field,
-            format!("must be a finite number > 0, got {value}"),
-        ))
+        Err(Error::invalid(field, format!("must be a finite number > 0, got {value}")))
     }
 }
 
@@ -87,10 +84,7 @@ pub fn require_non_negative(field: &str, value: f64) -> Result<()> {
     if value.is_finite() && value >= 0.0 {
         Ok(())
     } else {
-        Err(Error::invalid(
-            field,
-            format!("must be a finite number ≥ 0, got {value}"),
-        ))
+        Err(Error::invalid(field, format!("must be a finite number ≥ 0, got {value}")))
     }
 }
 
@@ -99,9 +93,6 @@ pub fn require_in_range(field: &str, value: f64, low: f64, high: f64) -> Result<
     if value.is_finite() && value >= low && value <= high {
         Ok(())
     } else {
-        Err(Error::invalid(
-            field,
-            format!("must lie in [{low}, {high}], got {value}"),
-        ))
+        Err(Error::invalid(field, format!("must lie in [{low}, {high}], got {value}")))
     }
 }

@@ -83,9 +83,7 @@ mod tests {
     #[test]
     fn unknown_key_names_line_and_key() {
         let text = "name = \"x\"\nvalue = 1.0\nvalu = 2.0\n";
-        let err = parse::<Example>(text, Path::new("p.toml"))
-            .unwrap_err()
-            .to_string();
+        let err = parse::<Example>(text, Path::new("p.toml")).unwrap_err().to_string();
         assert!(err.contains("p.toml"), "{err}");
         assert!(err.contains("line 3"), "{err}");
         assert!(err.contains("valu"), "{err}");
@@ -94,9 +92,7 @@ mod tests {
     #[test]
     fn wrong_type_names_line() {
         let text = "name = \"x\"\nvalue = \"fast\"\n";
-        let err = parse::<Example>(text, Path::new("p.toml"))
-            .unwrap_err()
-            .to_string();
+        let err = parse::<Example>(text, Path::new("p.toml")).unwrap_err().to_string();
         assert!(err.contains("line 2"), "{err}");
     }
 }

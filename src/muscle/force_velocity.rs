@@ -218,17 +218,11 @@ impl HillForceVelocity {
     /// Checks c > 0, plateau > 1 and slope factor > 0, naming the field under `prefix`.
     pub fn validate(&self, prefix: &str) -> Result<()> {
         require_positive(&format!("{prefix}.shape_factor"), self.shape_factor)?;
-        require_positive(
-            &format!("{prefix}.eccentric.slope_factor"),
-            self.eccentric.slope_factor,
-        )?;
+        require_positive(&format!("{prefix}.eccentric.slope_factor"), self.eccentric.slope_factor)?;
         if !(self.eccentric.plateau.is_finite() && self.eccentric.plateau > 1.0) {
             return Err(Error::invalid(
                 format!("{prefix}.eccentric.plateau"),
-                format!(
-                    "must be > 1 (in units of F0), got {}",
-                    self.eccentric.plateau
-                ),
+                format!("must be > 1 (in units of F0), got {}", self.eccentric.plateau),
             ));
         }
         Ok(())

@@ -140,11 +140,7 @@ impl HillTypeMuscle {
 
     /// A unit with the given F_max, l_opt and l_ts and every other setting at its default
     /// (no pennation, v_max = 10 l_opt/s, Gaussian f(l), Hill g(v), exponential PE, rigid tendon).
-    pub fn new(
-        max_isometric_force: f64,
-        optimal_fiber_length: f64,
-        tendon_slack_length: f64,
-    ) -> Self {
+    pub fn new(max_isometric_force: f64, optimal_fiber_length: f64, tendon_slack_length: f64) -> Self {
         Self {
             max_isometric_force,
             optimal_fiber_length,
@@ -163,18 +159,9 @@ impl HillTypeMuscle {
 
     /// Checks every parameter, naming fields under `prefix` (e.g. `muscle`).
     pub fn validate(&self, prefix: &str) -> Result<()> {
-        require_positive(
-            &format!("{prefix}.max_isometric_force"),
-            self.max_isometric_force,
-        )?;
-        require_positive(
-            &format!("{prefix}.optimal_fiber_length"),
-            self.optimal_fiber_length,
-        )?;
-        require_positive(
-            &format!("{prefix}.tendon_slack_length"),
-            self.tendon_slack_length,
-        )?;
+        require_positive(&format!("{prefix}.max_isometric_force"), self.max_isometric_force)?;
+        require_positive(&format!("{prefix}.optimal_fiber_length"), self.optimal_fiber_length)?;
+        require_positive(&format!("{prefix}.tendon_slack_length"), self.tendon_slack_length)?;
         require_positive(
             &format!("{prefix}.max_contraction_velocity"),
             self.max_contraction_velocity,
@@ -187,13 +174,10 @@ impl HillTypeMuscle {
                 format!("must lie in [0, π/2) rad (below 90°), got {alpha} rad"),
             ));
         }
-        self.force_length
-            .validate(&format!("{prefix}.force_length"))?;
-        self.force_velocity
-            .validate(&format!("{prefix}.force_velocity"))?;
+        self.force_length.validate(&format!("{prefix}.force_length"))?;
+        self.force_velocity.validate(&format!("{prefix}.force_velocity"))?;
         self.passive.validate(&format!("{prefix}.passive"))?;
-        self.tendon_curve
-            .validate(&format!("{prefix}.tendon_curve"))
+        self.tendon_curve.validate(&format!("{prefix}.tendon_curve"))
     }
 
     /// The constant fibre width `w = l_opt·sin α_opt` [m] (planimetric model).
@@ -343,12 +327,7 @@ impl HillTypeMuscle {
         }
         let fv = &self.force_velocity;
         solve_monotone(
-            |nu| {
-                (
-                    scale * fv.value(nu) - beta * nu - target,
-                    scale * fv.derivative(nu) - beta,
-                )
-            },
+            |nu| (scale * fv.value(nu) - beta * nu - target, scale * fv.derivative(nu) - beta),
             0.0,
             0.5,
             1e-14,
@@ -419,11 +398,7 @@ impl HillTypeMuscle {
 
     /// The normalised tendon force at which an elastic tendon is in static equilibrium with a
     /// fibre at rest (ν = 0), for activation `q` and length `l_MT` — the natural initial state.
-    pub fn equilibrium_tendon_force(
-        &self,
-        activation: f64,
-        muscle_tendon_length: f64,
-    ) -> Result<f64> {
+    pub fn equilibrium_tendon_force(&self, activation: f64, muscle_tendon_length: f64) -> Result<f64> {
         // The residual increases with f̃_T (tendon stretches, fibre shortens); find where the
         // projection still is positive, then bracket.
         let min_force = self.tendon_curve.min_force().max(0.0);
@@ -445,7 +420,13 @@ impl HillTypeMuscle {
             }
         }
         // Plain bisection (a NaN slope disables the Newton step): this runs once per start.
-        solve_bracketed(|f| (residual(f), f64::NAN), min_force, high, 1e-15).ok_or_else(|| {
+        solve_bracketed(
+            |f| (residual(f), f64::NAN),
+            min_force,
+            high,
+            1e-15,
+        )
+        .ok_or_else(|| {
             Error::NoSolution(format!(
                 "no tendon force balances the fibre at l_MT = {muscle_tendon_length} m"
             ))

@@ -10,9 +10,6 @@ pub mod hill_type;
 pub mod passive;
 pub mod tendon;
 
-pub use activation::{
-    ActivationDynamics, ActiveStateRelation, DeGrooteActivation, FirstOrderActivation, WintersStark,
-};
 pub use force_length::{
     ActiveForceLengthCurve, DeGrooteForceLength, GaussianForceLength, GordonForceLength,
 };
@@ -20,9 +17,14 @@ pub use force_velocity::{
     DeGrooteForceVelocity, EccentricBranch, ForceVelocityCurve, HillConstants, HillForceVelocity,
     HillShape,
 };
-pub use geometry::{joint_moment, MusclePath};
-pub use hill_type::{
-    FiberGeometry, HillTypeMuscle, MuscleForces, MuscleState, PassiveArrangement, TendonCompliance,
-};
 pub use passive::{DeGrootePassive, ExponentialPassive, PassiveForceLengthCurve};
 pub use tendon::{DeGrooteTendon, ExponentialTendon, TendonForceLengthCurve};
+pub use activation::{
+    ActivationDynamics, ActiveStateRelation, DeGrooteActivation, FirstOrderActivation,
+    WintersStark,
+};
+pub use geometry::{joint_moment, MusclePath};
+pub use hill_type::{
+    FiberGeometry, HillTypeMuscle, MuscleForces, MuscleState, PassiveArrangement,
+    TendonCompliance,
+};
