@@ -294,7 +294,7 @@ pub enum Boundary {
         /// Initial activation in [0, 1].
         activation: f64,
     },
-    /// Every state (and, for Hermite–Simpson, the excitation) ends where it started.
+    /// Every activation state ends where it started.
     Periodic,
 }
 
@@ -329,7 +329,7 @@ impl SolverOptions {
         200
     }
     fn default_tolerance() -> f64 {
-        1e-10
+        1e-9
     }
 }
 

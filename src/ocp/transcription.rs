@@ -333,12 +333,11 @@ pub fn transcribe(problem: &Problem, data: &MeshData) -> (ConicProgram, Layout) 
         values.push(per_stage);
         let mut muscle_slopes = Vec::new();
         if problem.scheme == Scheme::HermiteSimpson {
-            for k in 0..=n {
-                let slot = match (problem.boundary, k) {
-                    (Boundary::Periodic, k) if k == n => muscle_slopes[0],
-                    _ => Slot::Var(builder.variable()),
-                };
-                muscle_slopes.push(slot);
+            // Periodicity binds the states only: with the moment balance forcing the
+            // activations at every point, a periodic excitation as well would over-determine
+            // the node slopes.
+            for _ in 0..=n {
+                muscle_slopes.push(Slot::Var(builder.variable()));
             }
         }
         slopes.push(muscle_slopes);
@@ -485,7 +484,6 @@ pub fn transcribe(problem: &Problem, data: &MeshData) -> (ConicProgram, Layout) 
                     builder.at_most_zero(e);
                 }
             }
-            // The peak is a value, not an integral: divide out the objective's 1/T.
             builder.add_linear(&LinExpr::slot(peak, 1.0), 1.0);
         }
     }

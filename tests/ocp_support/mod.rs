@@ -1,0 +1,77 @@
+//! Problems with known solutions, shared by the `ocp_*` tests.
+#![allow(dead_code)]
+
+use musco::muscle::{HillTypeMuscle, MusclePath};
+use musco::ocp::kinematics::{CubicSpline, Trajectory};
+use musco::ocp::problem::{RequiredMoment, SolverOptions};
+use musco::ocp::{Boundary, Muscle, Objective, Problem, Scheme};
+
+/// Joint angle of the isometric problems [rad].
+pub const ANGLE: f64 = 1.1;
+/// Activation time constant [s].
+pub const TAU: f64 = 0.04;
+
+/// A muscle at its optimal fibre length at [`ANGLE`] with constant moment arm `r` and no
+/// passive force there: at rest its force per unit activation is exactly `f_max`.
+pub fn isometric_muscle(name: &str, f_max: f64, r: f64) -> Muscle {
+    let model = HillTypeMuscle::new(f_max, 0.1, 0.2);
+    let path = MusclePath::ConstantMomentArm {
+        moment_arm: r,
+        length_at_reference: 0.3,
+        reference_angle: ANGLE,
+    };
+    Muscle::first_order(name, model, path, TAU)
+}
+
+/// M(t) = 10 + 4 sin 2πt + cos 4πt [N·m] on [0, 1] s, periodic.
+pub fn smooth_moment(t: f64) -> f64 {
+    10.0 + 4.0 * (2.0 * std::f64::consts::PI * t).sin() + (4.0 * std::f64::consts::PI * t).cos()
+}
+
+/// dM/dt.
+pub fn smooth_moment_rate(t: f64) -> f64 {
+    let w = 2.0 * std::f64::consts::PI;
+    4.0 * w * (w * t).cos() - 2.0 * w * (2.0 * w * t).sin()
+}
+
+/// The required moment as a fine table (its spline error is far below any mesh's).
+pub fn moment_table(moment: impl Fn(f64) -> f64) -> RequiredMoment {
+    let n = 4000;
+    let times: Vec<f64> = (0..=n).map(|i| i as f64 / n as f64).collect();
+    let values: Vec<f64> = times.iter().map(|&t| moment(t)).collect();
+    RequiredMoment::Table(CubicSpline::smoothing(&times, &values, 0.0))
+}
+
+/// An isometric problem at [`ANGLE`] over [0, 1] s.
+pub fn isometric_problem(
+    muscles: Vec<Muscle>,
+    moment: RequiredMoment,
+    intervals: usize,
+    scheme: Scheme,
+    objective: Objective,
+    boundary: Boundary,
+) -> Problem {
+    Problem {
+        name: "isometric".into(),
+        muscles,
+        trajectory: Trajectory::Polynomial {
+            coefficients: vec![ANGLE],
+        },
+        required_moment: moment,
+        passive_torque: None,
+        initial_time: 0.0,
+        final_time: 1.0,
+        intervals,
+        scheme,
+        objective,
+        boundary,
+        reserve: None,
+        groups: ["flexors".into(), "extensors".into()],
+        solver: SolverOptions::default(),
+    }
+}
+
+/// The bundled problems' directory.
+pub fn problems_dir() -> std::path::PathBuf {
+    std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("problems")
+}
