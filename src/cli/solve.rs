@@ -1,4 +1,5 @@
 //! `musco solve`: minimal-effort excitations by direct collocation on Clarabel.
+use std::io::Write;
 use std::path::PathBuf;
 use std::process::ExitCode;
 
@@ -47,7 +48,10 @@ pub fn run(args: Args) -> ExitCode {
     }
     if args.json {
         match report::summary_json(&solution) {
-            Ok(json) => println!("{json}"),
+            Ok(json) => {
+                // A closed pipe (e.g. `| head`) is not an error of the solve.
+                let _ = writeln!(std::io::stdout(), "{json}");
+            }
             Err(error) => report_error(&error),
         }
     } else {
