@@ -54,7 +54,7 @@ pub fn run(args: Args) -> ExitCode {
             }
             Err(error) => report_error(&error),
         }
-    } else {
+    } else if solution.status == SolveStatus::Solved {
         eprintln!(
             "{}: {} (objective {:.6e}, {} iterations, {:.3} s; max defect {:.1e}, max moment error {:.1e} N·m)",
             solution.name,
@@ -64,6 +64,13 @@ pub fn run(args: Args) -> ExitCode {
             solution.solve_time + solution.assembly_time,
             solution.max_defect,
             solution.max_moment_error
+        );
+    } else {
+        eprintln!(
+            "{}: {} after {} iterations",
+            solution.name,
+            solution.status.name(),
+            solution.iterations
         );
     }
     if let Some(diagnosis) = &solution.diagnosis {

@@ -138,6 +138,22 @@ pub fn diagnose(problem: &Problem, data: &MeshData) -> String {
     if let Some(text) = describe(problem, data, &capacity(data, &static_ranges), "") {
         return format!("{text}{advice}");
     }
+    if problem.boundary == Boundary::Periodic {
+        let last = points - 1;
+        let (first_angle, last_angle) = (data.kinematics[0].angle, data.kinematics[last].angle);
+        let (first_moment, last_moment) = (data.required_moment[0], data.required_moment[last]);
+        let angle_gap = (first_angle - last_angle).abs();
+        let moment_gap = (first_moment - last_moment).abs();
+        if angle_gap > 1e-9 || moment_gap > 1e-9 * (1.0 + first_moment.abs()) {
+            return format!(
+                "the boundary is periodic but the motion is not: θ = {first_angle:.6} rad and \
+                 M = {first_moment:.4} N·m at t = {:.3} s, θ = {last_angle:.6} rad and \
+                 M = {last_moment:.4} N·m at t = {:.3} s, while the activations must be equal; \
+                 use [boundary] kind = \"free\" or a periodic trajectory",
+                data.times[0], data.times[last]
+            );
+        }
+    }
     if let Boundary::Fixed { activation } = problem.boundary {
         let reachable = reachable_ranges(problem, data, activation);
         if let Some(text) = describe(
