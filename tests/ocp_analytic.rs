@@ -84,9 +84,9 @@ fn single_muscle_equals_the_closed_form() {
         "bounds must be inactive"
     );
     let computed = &solution.muscles[0];
-    for k in 0..=n {
+    for (k, q_k) in q.iter().enumerate() {
         assert!(
-            (computed.activation()[k] - q[k]).abs() < 1e-8,
+            (computed.activation()[k] - q_k).abs() < 1e-8,
             "q at node {k}"
         );
     }
@@ -214,5 +214,35 @@ fn raising_p_moves_the_allocation_towards_min_max() {
             pair[1] < pair[0],
             "spread must shrink as p grows: {spreads:?}"
         );
+    }
+}
+
+/// One isometric muscle (24 N·m per unit activation) against 30 N·m with a reserve R = 10 N·m
+/// penalised by w·∫a²: steady state q = u, so min q² + w·a² subject to 24q + 10a = 30 gives
+/// q = 720w/(576w + 100) unless that exceeds 1, where q = 1 and a = 0.6.
+#[test]
+fn reserve_actuator_takes_the_optimal_share() {
+    for (weight, expected_q) in [(0.1, 72.0 / 157.6), (10.0, 1.0)] {
+        let mut problem = isometric_problem(
+            vec![isometric_muscle("alone", 600.0, 0.04)],
+            moment_table(|_| 30.0),
+            40,
+            Scheme::Trapezoidal,
+            Objective::Effort { exponent: 2.0 },
+            Boundary::Periodic,
+        );
+        problem.reserve = Some(musco::ocp::problem::Reserve {
+            optimal_moment: 10.0,
+            weight,
+        });
+        let solution = solve(&problem).unwrap();
+        assert_eq!(solution.status, SolveStatus::Solved);
+        let expected_reserve = 30.0 - 24.0 * expected_q;
+        for j in 0..solution.times.len() {
+            let q = solution.muscles[0].activation()[j];
+            assert!((q - expected_q).abs() < 1e-6, "w = {weight}: q = {q}");
+            assert!((solution.reserve_moment[j] - expected_reserve).abs() < 1e-5);
+        }
+        assert!(solution.max_moment_error < 1e-8);
     }
 }

@@ -182,7 +182,8 @@ fn kinematics_table_errors_name_file_line_and_column() {
             )
         })
         .collect();
-    let rows = |f: &dyn Fn(usize, &(f64, String)) -> (f64, String)| {
+    type Row = (f64, String);
+    let rows = |f: &dyn Fn(usize, &Row) -> Row| {
         let r: Vec<(f64, String)> = good.iter().enumerate().map(|(i, r)| f(i, r)).collect();
         table(&r.iter().map(|(t, v)| (*t, v.as_str())).collect::<Vec<_>>())
     };

@@ -160,3 +160,40 @@ fn every_bundled_problem_solves_and_checks() {
     }
     assert!(count >= 1);
 }
+
+/// The Python peer's situation: the chapter's kinked curves (Hill with eccentric slope
+/// factor 2, exponential passive element). One excitation per interval still does not
+/// zig-zag; Hermite–Simpson warns about the kinks.
+#[test]
+fn kinked_curves_do_not_zig_zag_with_trapezoidal_and_warn_with_hermite_simpson() {
+    let kinked = |scheme: Scheme, intervals: usize| {
+        let mut problem = ocp::load(&problems_dir().join("elbow_effort.toml")).unwrap();
+        for muscle in &mut problem.muscles {
+            muscle.model.force_length = Default::default();
+            muscle.model.force_velocity = Default::default();
+            muscle.model.passive = Default::default();
+        }
+        problem.intervals = intervals;
+        problem.scheme = scheme;
+        let solution = ocp::solve(&problem).unwrap();
+        assert_eq!(solution.status, SolveStatus::Solved);
+        solution
+    };
+    for n in [50, 100, 200, 400, 800] {
+        let solution = kinked(Scheme::Trapezoidal, n);
+        let flips = flip_fraction(&solution);
+        assert!(flips < 0.10, "N = {n}: {flips}");
+        assert!(solution.warnings.is_empty());
+    }
+    let solution = kinked(Scheme::HermiteSimpson, 50);
+    assert!(
+        solution
+            .warnings
+            .iter()
+            .any(|w| w.contains("kink at v = 0")),
+        "{:?}",
+        solution.warnings
+    );
+    let smooth = solve_bundled("elbow_effort.toml", 50, Scheme::HermiteSimpson);
+    assert!(smooth.warnings.is_empty(), "{:?}", smooth.warnings);
+}

@@ -73,6 +73,9 @@ pub fn run(args: Args) -> ExitCode {
             solution.iterations
         );
     }
+    for warning in &solution.warnings {
+        eprintln!("{}: warning: {warning}", solution.name);
+    }
     if let Some(diagnosis) = &solution.diagnosis {
         eprintln!("{}: infeasible: {diagnosis}", solution.name);
     }

@@ -73,15 +73,6 @@ impl SparseColumns {
             nzval,
         }
     }
-
-    /// y += M·x.
-    pub fn multiply_add(&self, x: &[f64], y: &mut [f64]) {
-        for c in 0..self.ncols {
-            for k in self.colptr[c]..self.colptr[c + 1] {
-                y[self.rowval[k]] += self.nzval[k] * x[c];
-            }
-        }
-    }
 }
 
 /// Triplets (row, column, value) of a matrix under construction.

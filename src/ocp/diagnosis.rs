@@ -201,3 +201,50 @@ fn reachable_ranges(problem: &Problem, data: &MeshData, start: f64) -> Vec<Vec<[
         })
         .collect()
 }
+
+/// Kinks of the muscle curves that the motion crosses: there the optimal excitation
+/// τq̇ + q jumps, which Hermite–Simpson's continuous piecewise-quadratic excitation can only
+/// fit with an oscillation (see `docs/transcription.md`). One sentence per muscle and kink.
+pub fn crossed_kinks(problem: &Problem, data: &MeshData) -> Vec<String> {
+    use crate::muscle::{ActiveForceLengthCurve, ForceVelocityCurve, PassiveForceLengthCurve};
+    let mut warnings = Vec::new();
+    for (muscle, mesh) in problem.muscles.iter().zip(&data.muscles) {
+        let model = &muscle.model;
+        let changes_sign = |values: &mut dyn Iterator<Item = f64>| {
+            let values: Vec<f64> = values.collect();
+            values.windows(2).any(|w| w[0] * w[1] < 0.0)
+        };
+        let normalized_length = |j: usize| {
+            let projected = mesh.length[j] - model.tendon_slack_length;
+            projected.hypot(model.fiber_width()) / model.optimal_fiber_length
+        };
+        let points = mesh.length.len();
+        if let ForceVelocityCurve::Hill(hill) = &model.force_velocity {
+            if hill.eccentric.slope_factor != 1.0
+                && changes_sign(&mut mesh.velocity.iter().copied())
+            {
+                warnings.push(format!(
+                    "muscle `{}`: the Hill force-velocity curve has a kink at v = 0 (eccentric \
+                     slope_factor = {}) and the fibre velocity changes sign",
+                    muscle.name, hill.eccentric.slope_factor
+                ));
+            }
+        }
+        if matches!(model.passive, PassiveForceLengthCurve::Exponential(_))
+            && changes_sign(&mut (0..points).map(|j| normalized_length(j) - 1.0))
+        {
+            warnings.push(format!(
+                "muscle `{}`: the exponential passive curve has a kink at the optimal fibre \
+                 length, which the fibre crosses",
+                muscle.name
+            ));
+        }
+        if matches!(model.force_length, ActiveForceLengthCurve::Gordon1966(_)) {
+            warnings.push(format!(
+                "muscle `{}`: the Gordon (1966) force-length curve is piecewise linear",
+                muscle.name
+            ));
+        }
+    }
+    warnings
+}

@@ -126,7 +126,7 @@ impl CubicSpline {
             }
             let cj = q_column(j);
             rhs[j] = cj.iter().map(|&(i, q)| q * values[i]).sum();
-            for offset in 0..3 {
+            for (offset, entry) in band[j].iter_mut().enumerate() {
                 if j + offset >= interior {
                     break;
                 }
@@ -140,7 +140,7 @@ impl CubicSpline {
                             .sum::<f64>()
                     })
                     .sum();
-                band[j][offset] += smoothing * dot;
+                *entry += smoothing * dot;
             }
         }
         let gamma_interior = solve_pentadiagonal(&band, &rhs);
@@ -431,5 +431,31 @@ mod tests {
         for t in [0.05, 0.5, 0.93] {
             assert!((spline.sample(t).angle - at(t)).abs() < 1e-6);
         }
+    }
+
+    #[test]
+    fn reads_storage_files_and_reports_bad_rows() {
+        let dir = tempfile::tempdir().unwrap();
+        let path = dir.path().join("motion.mot");
+        std::fs::write(
+            &path,
+            "motion\nversion=1\ninDegrees=yes\nendheader\ntime\telbow_flexion\tother\n\
+             0.0\t30.0\t1\n0.5\t100.0\t1\n1.0\t30.0\t1\n",
+        )
+        .unwrap();
+        let table = read_table(&path, "time", "elbow_flexion").unwrap();
+        assert_eq!(table.times, vec![0.0, 0.5, 1.0]);
+        assert_eq!(table.values, vec![30.0, 100.0, 30.0]);
+        assert_eq!(table.in_degrees, Some(true));
+        let missing = read_table(&path, "time", "shoulder")
+            .unwrap_err()
+            .to_string();
+        assert!(
+            missing.contains("line 5") && missing.contains("shoulder"),
+            "{missing}"
+        );
+        std::fs::write(&path, "time,a\n0,1\n1,x\n2,3\n").unwrap();
+        let bad = read_table(&path, "time", "a").unwrap_err().to_string();
+        assert!(bad.contains("line 3") && bad.contains("`x`"), "{bad}");
     }
 }

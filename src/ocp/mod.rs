@@ -34,16 +34,18 @@ pub fn solve(problem: &Problem) -> Result<Solution> {
     let (program, layout) = transcription::transcribe(problem, &data);
     let assembly_time = start.elapsed().as_secs_f64();
     let result = clarabel_adapter::solve(&program, &problem.solver)?;
-    let mut solution = Solution::new(
-        problem,
-        &data,
-        &layout,
-        &result,
-        program.objective_scale,
-        program.objective_constant,
-        (program.a.ncols, program.a.nrows),
-        assembly_time,
-    );
+    let mut solution = Solution::new(problem, &data, &layout, &program, &result, assembly_time);
+    if problem.scheme == Scheme::HermiteSimpson {
+        solution.warnings = diagnosis::crossed_kinks(problem, &data)
+            .into_iter()
+            .map(|kink| {
+                format!(
+                    "{kink}: the optimal excitation jumps there and Hermite–Simpson may make it \
+                     oscillate; use smooth curves (e.g. De Groote 2016) or the trapezoidal scheme"
+                )
+            })
+            .collect();
+    }
     if solution.status == SolveStatus::Infeasible {
         solution.diagnosis = Some(diagnosis::diagnose(problem, &data));
     }

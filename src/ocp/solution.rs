@@ -5,6 +5,7 @@
 use serde::Serialize;
 
 use crate::ocp::clarabel_adapter::{ConicSolution, SolveStatus};
+use crate::ocp::conic::ConicProgram;
 use crate::ocp::problem::{Objective, PeakQuantity, Problem, Scheme};
 use crate::ocp::transcription::{Layout, MeshData};
 
@@ -90,6 +91,8 @@ pub struct Solution {
     pub size: (usize, usize),
     /// Explanation when the problem is infeasible.
     pub diagnosis: Option<String>,
+    /// Warnings about the problem (e.g. curve kinks under Hermite–Simpson).
+    pub warnings: Vec<String>,
 }
 
 /// The summary written as JSON.
@@ -133,6 +136,8 @@ pub struct Summary<'a> {
     pub max_reserve_moment: f64,
     /// Diagnosis of an infeasible problem.
     pub diagnosis: Option<&'a str>,
+    /// Warnings.
+    pub warnings: &'a [String],
 }
 
 impl Solution {
@@ -141,10 +146,8 @@ impl Solution {
         problem: &Problem,
         data: &MeshData,
         layout: &Layout,
+        program: &ConicProgram,
         result: &ConicSolution,
-        objective_scale: f64,
-        objective_constant: f64,
-        size: (usize, usize),
         assembly_time: f64,
     ) -> Self {
         let x = &result.x;
@@ -183,7 +186,7 @@ impl Solution {
                 moment_arm: mesh.moment_arm.clone(),
                 states,
             };
-            for j in 0..points {
+            for (j, moment) in produced_moment.iter_mut().enumerate() {
                 let q = solution.states[stages - 1][j];
                 // The model itself, at the solved activation (not the affine coefficients).
                 match muscle
@@ -201,7 +204,7 @@ impl Solution {
                         solution.force.push(f64::NAN);
                     }
                 }
-                produced_moment[j] += mesh.moment_arm[j] * solution.force[j];
+                *moment += mesh.moment_arm[j] * solution.force[j];
             }
             muscles.push(solution);
         }
@@ -241,7 +244,8 @@ impl Solution {
             reserve_moment,
             muscles,
             objective,
-            solver_objective: result.objective / objective_scale + objective_constant,
+            solver_objective: result.objective / program.objective_scale
+                + program.objective_constant,
             iterations: result.iterations,
             solve_time: result.solve_time,
             assembly_time,
@@ -250,8 +254,9 @@ impl Solution {
             max_defect,
             max_moment_error,
             max_bound_violation,
-            size,
+            size: (program.a.ncols, program.a.nrows),
             diagnosis: None,
+            warnings: Vec::new(),
         }
     }
 
@@ -277,6 +282,7 @@ impl Solution {
             muscles: self.muscles.iter().map(|m| m.name.as_str()).collect(),
             max_reserve_moment: self.reserve_moment.iter().fold(0.0, |m, r| m.max(r.abs())),
             diagnosis: self.diagnosis.as_deref(),
+            warnings: &self.warnings,
         }
     }
 }

@@ -223,7 +223,9 @@ impl Layout {
     pub fn state(&self, muscle: usize, stage: usize, point: usize) -> LinExpr {
         match self.scheme {
             Scheme::Trapezoidal => self.node(muscle, stage, point),
-            Scheme::HermiteSimpson if point % 2 == 0 => self.node(muscle, stage, point / 2),
+            Scheme::HermiteSimpson if point.is_multiple_of(2) => {
+                self.node(muscle, stage, point / 2)
+            }
             Scheme::HermiteSimpson => {
                 let k = point / 2;
                 let h = self.interval;
@@ -259,7 +261,7 @@ impl Layout {
                 )
             }
             Scheme::HermiteSimpson => {
-                let slope = if index % 2 == 0 {
+                let slope = if index.is_multiple_of(2) {
                     self.node_slope(muscle, 0, index / 2)
                 } else {
                     self.midpoint_slope(muscle, 0, index / 2)
@@ -313,34 +315,31 @@ pub fn transcribe(problem: &Problem, data: &MeshData) -> (ConicProgram, Layout) 
 
     // Variables: states at the nodes (node N shared with node 0 when periodic, node 0 fixed
     // for a fixed start), first-stage slopes (Hermite–Simpson), reserve, peak.
-    let mut values = Vec::with_capacity(muscle_count);
-    let mut slopes = Vec::with_capacity(muscle_count);
-    for muscle in &problem.muscles {
-        let stages = muscle.stage_time_constants.len();
-        let mut per_stage = Vec::with_capacity(stages);
-        for _ in 0..stages {
-            let mut nodes = Vec::with_capacity(n + 1);
-            for k in 0..=n {
+    // Time-major numbering (node by node) keeps coupled variables close together.
+    let hermite_simpson = problem.scheme == Scheme::HermiteSimpson;
+    let mut values: Vec<Vec<Vec<Slot>>> = problem
+        .muscles
+        .iter()
+        .map(|m| vec![Vec::with_capacity(n + 1); m.stage_time_constants.len()])
+        .collect();
+    let mut slopes: Vec<Vec<Slot>> = vec![Vec::new(); muscle_count];
+    for k in 0..=n {
+        for i in 0..muscle_count {
+            for s in 0..values[i].len() {
                 let slot = match (problem.boundary, k) {
                     (Boundary::Fixed { activation }, 0) => Slot::Fixed(activation),
-                    (Boundary::Periodic, k) if k == n => nodes[0],
+                    (Boundary::Periodic, k) if k == n => values[i][s][0],
                     _ => Slot::Var(builder.variable()),
                 };
-                nodes.push(slot);
+                values[i][s].push(slot);
             }
-            per_stage.push(nodes);
-        }
-        values.push(per_stage);
-        let mut muscle_slopes = Vec::new();
-        if problem.scheme == Scheme::HermiteSimpson {
             // Periodicity binds the states only: with the moment balance forcing the
             // activations at every point, a periodic excitation as well would over-determine
             // the node slopes.
-            for _ in 0..=n {
-                muscle_slopes.push(Slot::Var(builder.variable()));
+            if hermite_simpson {
+                slopes[i].push(Slot::Var(builder.variable()));
             }
         }
-        slopes.push(muscle_slopes);
     }
     let points = data.times.len();
     let reserve: Vec<usize> = match problem.reserve {
