@@ -281,3 +281,36 @@ fn existing_outputs_are_kept_without_force() {
     assert_eq!(solve(true), 0);
     assert!(Path::new(&out.join("elbow_effort_solution.sto")).exists());
 }
+
+#[test]
+fn moment_table_file_sets_the_required_moment() {
+    // Isometric (constant θ), the moment read from a CSV table at 11 points.
+    let start = base().find("[kinematics]").unwrap();
+    let end = base().find("[mesh]").unwrap();
+    let mut text = base();
+    text.replace_range(
+        start..end,
+        "[kinematics]\nkind = \"polynomial\"\ncoefficients = [80.0]\n\n\
+         [moment]\nkind = \"table\"\nfile = \"moment.csv\"\ncolumn = \"elbow_moment\"\n\n",
+    );
+    let text = text.replace("intervals = 100", "intervals = 10");
+    let mut table = String::from("time,elbow_moment\n");
+    for i in 0..=10 {
+        table.push_str(&format!("{},{}\n", i as f64 * 0.1, 5.0 + (i % 5) as f64));
+    }
+    let dir = tempfile::tempdir().unwrap();
+    std::fs::write(dir.path().join("moment.csv"), table).unwrap();
+    let problem_path = dir.path().join("p.toml");
+    std::fs::write(&problem_path, text).unwrap();
+    let problem = musco::ocp::load(&problem_path).unwrap();
+    let solution = musco::ocp::solve(&problem).unwrap();
+    assert_eq!(solution.status, musco::ocp::SolveStatus::Solved);
+    for (k, required) in solution.required_moment.iter().enumerate() {
+        // The interpolating spline passes through the table's values at its knots.
+        assert!(
+            (required - (5.0 + (k % 5) as f64)).abs() < 1e-12,
+            "node {k}: {required}"
+        );
+        assert!((solution.produced_moment[k] - required).abs() < 1e-8);
+    }
+}

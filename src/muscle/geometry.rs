@@ -247,4 +247,28 @@ mod tests {
         let m = joint_moment(&[0.03, -0.02], &[100.0, 50.0], 0.5);
         assert!((m - (3.0 - 1.0 + 0.5)).abs() < 1e-15);
     }
+
+    #[test]
+    fn angle_scale_converts_degree_paths_to_radians() {
+        let scale = std::f64::consts::PI / 180.0;
+        let in_degrees = MusclePath::Polynomial {
+            coefficients: vec![0.3, -5e-4, 2e-6],
+        };
+        let in_radians = in_degrees.with_angle_scale(scale);
+        for degrees in [10.0, 65.0, 120.0] {
+            let radians: f64 = degrees * scale;
+            let expected = 0.3 - 5e-4 * degrees + 2e-6 * degrees * degrees;
+            assert!((in_radians.length(radians) - expected).abs() < 1e-14);
+            // r = −dl/dθ per radian = −(dl/dθ_deg)·(180/π).
+            let arm = -(-5e-4 + 4e-6 * degrees) / scale;
+            assert!((in_radians.moment_arm(radians) - arm).abs() < 1e-12);
+        }
+        let constant = MusclePath::ConstantMomentArm {
+            moment_arm: 0.04,
+            length_at_reference: 0.3,
+            reference_angle: 90.0,
+        }
+        .with_angle_scale(scale);
+        assert!((constant.length(std::f64::consts::FRAC_PI_2) - 0.3).abs() < 1e-15);
+    }
 }

@@ -85,6 +85,7 @@ impl MeshData {
                     gravity_moment,
                     horizontal_angle,
                 } => inertia * k.acceleration + gravity_moment * (k.angle - horizontal_angle).cos(),
+                // A moment table is a spline too: its value is in the `angle` field.
                 RequiredMoment::Table(spline) => spline.sample(t).angle,
             })
             .collect();
