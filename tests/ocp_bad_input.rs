@@ -314,3 +314,25 @@ fn moment_table_file_sets_the_required_moment() {
         assert!((solution.produced_moment[k] - required).abs() < 1e-8);
     }
 }
+
+#[test]
+fn fixed_start_that_cannot_carry_the_load_is_diagnosed() {
+    // Every activation starts at 0, but at t = 0 the load already needs ≈ 11 N·m of flexion.
+    let mut problem = musco::ocp::load(&problems_dir().join("elbow_effort.toml")).unwrap();
+    problem.boundary = musco::ocp::Boundary::Fixed { activation: 0.0 };
+    let solution = musco::ocp::solve(&problem).unwrap();
+    assert_eq!(solution.status, musco::ocp::SolveStatus::Infeasible);
+    let diagnosis = solution.diagnosis.unwrap();
+    assert!(
+        diagnosis.starts_with("at t = 0.000 s the flexors ("),
+        "{diagnosis}"
+    );
+    assert!(
+        diagnosis.contains("with activations starting at 0"),
+        "{diagnosis}"
+    );
+    assert!(
+        diagnosis.contains("free the initial activation"),
+        "{diagnosis}"
+    );
+}
