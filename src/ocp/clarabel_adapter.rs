@@ -89,7 +89,8 @@ fn to_csc(m: &SparseColumns) -> CscMatrix<f64> {
 /// took about 40 % of the solve time, and without them every bundled problem and test still
 /// ends with residuals below 1e-9 (row equilibration keeps these KKT systems well
 /// conditioned). Should that attempt end inaccurate or with a numerical error, the program is
-/// solved again with Clarabel's defaults.
+/// solved again with Clarabel's defaults ([`solve_carefully`], which [`crate::ocp::solve`]
+/// also uses when musco's own check of a solution finds it less accurate than the tolerance).
 pub fn solve(program: &ConicProgram, options: &SolverOptions) -> Result<ConicSolution> {
     let fast = attempt(program, options, false)?;
     match fast.status {
@@ -98,6 +99,11 @@ pub fn solve(program: &ConicProgram, options: &SolverOptions) -> Result<ConicSol
         }
         _ => Ok(fast),
     }
+}
+
+/// Solves the program with Clarabel's defaults (iterative refinement and presolve on).
+pub fn solve_carefully(program: &ConicProgram, options: &SolverOptions) -> Result<ConicSolution> {
+    attempt(program, options, true)
 }
 
 fn attempt(

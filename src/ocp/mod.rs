@@ -26,6 +26,16 @@ pub use solution::{MuscleSolution, Solution};
 
 use crate::error::Result;
 
+/// Whether musco's own check meets the tolerance: defects below it, moment errors below it
+/// times the size of the required moment.
+fn accurate(solution: &Solution, tolerance: f64) -> bool {
+    let moment_scale = solution
+        .required_moment
+        .iter()
+        .fold(1.0_f64, |m, r| m.max(r.abs()));
+    solution.max_defect <= tolerance && solution.max_moment_error <= tolerance * moment_scale
+}
+
 /// Transcribes and solves `problem`.
 pub fn solve(problem: &Problem) -> Result<Solution> {
     problem.validate()?;
@@ -35,6 +45,19 @@ pub fn solve(problem: &Problem) -> Result<Solution> {
     let assembly_time = start.elapsed().as_secs_f64();
     let result = clarabel_adapter::solve(&program, &problem.solver)?;
     let mut solution = Solution::new(problem, &data, &layout, &program, &result, assembly_time);
+    if solution.status == SolveStatus::Solved && !accurate(&solution, problem.solver.tolerance) {
+        let careful = clarabel_adapter::solve_carefully(&program, &problem.solver)?;
+        let retry = Solution::new(problem, &data, &layout, &program, &careful, assembly_time);
+        if retry.status == SolveStatus::Solved
+            && retry.max_moment_error + retry.max_defect
+                < solution.max_moment_error + solution.max_defect
+        {
+            solution = Solution {
+                solve_time: solution.solve_time + retry.solve_time,
+                ..retry
+            };
+        }
+    }
     if problem.scheme == Scheme::HermiteSimpson {
         solution.warnings = diagnosis::crossed_kinks(problem, &data)
             .into_iter()
