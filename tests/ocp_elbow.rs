@@ -197,3 +197,22 @@ fn kinked_curves_do_not_zig_zag_with_trapezoidal_and_warn_with_hermite_simpson()
     let smooth = solve_bundled("elbow_effort.toml", 50, Scheme::HermiteSimpson);
     assert!(smooth.warnings.is_empty(), "{:?}", smooth.warnings);
 }
+
+#[test]
+fn winters_stark_meets_the_self_check_under_both_schemes() {
+    for scheme in [Scheme::Trapezoidal, Scheme::HermiteSimpson] {
+        let solution = solve_bundled("elbow_winters_stark.toml", 100, scheme);
+        assert_eq!(solution.muscles[0].states.len(), 2);
+        assert!(
+            solution.max_defect <= 1e-9,
+            "{scheme:?}: {}",
+            solution.max_defect
+        );
+        assert!(
+            solution.max_moment_error <= 1e-8,
+            "{scheme:?}: {}",
+            solution.max_moment_error
+        );
+        assert!(solution.max_bound_violation <= 1e-9);
+    }
+}
