@@ -1,20 +1,28 @@
-//! `musco solve`: minimal-effort excitations by direct collocation on Clarabel.
+//! `musco solve`: minimal-effort excitations by direct collocation on Clarabel, for one problem
+//! file or a batch (files and directories of `*.toml`), solved in parallel.
 use std::io::Write;
-use std::path::PathBuf;
+use std::path::{Path, PathBuf};
 use std::process::ExitCode;
+use std::sync::atomic::{AtomicUsize, Ordering};
+use std::sync::Mutex;
 
 use crate::cli::{report_error, EXIT_BAD_INPUT, EXIT_NOT_SOLVED};
-use crate::ocp::{self, report, SolveStatus};
+use crate::error::{Error, Result};
+use crate::io::output::OutputSet;
+use crate::ocp::problem::{load_with_overrides, Override};
+use crate::ocp::{self, report, Solution, SolveStatus};
 
 /// Arguments of `musco solve`.
 #[derive(Debug, clap::Args)]
 pub struct Args {
-    /// The problem file (TOML, see docs/problem-format.md).
-    pub problem: PathBuf,
-    /// Output directory for `<name>_solution.csv`, `<name>_solution.sto`, `<name>_summary.json`.
+    /// Problem files (TOML, see docs/problem-format.md) or directories of them.
+    #[arg(required = true)]
+    pub problems: Vec<PathBuf>,
+    /// Output directory for `<name>_solution.csv`, `<name>_solution.sto`,
+    /// `<name>_summary.json` (a batch writes each problem into `DIR/<name>/`).
     #[arg(long)]
     pub out: PathBuf,
-    /// Print the summary as JSON on stdout.
+    /// Print the summary as JSON on stdout (an array for a batch).
     #[arg(long)]
     pub json: bool,
     /// Overwrite existing output files.
@@ -23,42 +31,169 @@ pub struct Args {
     /// Show the solver's iterations.
     #[arg(long)]
     pub verbose: bool,
+    /// Override a value of every problem file, e.g. `--set mesh.intervals=400` or
+    /// `--set muscles.biceps_long.model.max_isometric_force=700` (repeatable).
+    #[arg(long = "set", value_name = "KEY=VALUE")]
+    pub overrides: Vec<String>,
+    /// Write one row per problem to this CSV file.
+    #[arg(long, value_name = "FILE.csv")]
+    pub summary: Option<PathBuf>,
+}
+
+/// The outcome of one problem of a batch.
+enum Outcome {
+    BadInput(Error),
+    Ran(Box<Solution>),
 }
 
 /// Runs `musco solve`.
 pub fn run(args: Args) -> ExitCode {
-    let mut problem = match ocp::load(&args.problem) {
-        Ok(problem) => problem,
+    let overrides: Vec<Override> = match args.overrides.iter().map(|o| Override::parse(o)).collect()
+    {
+        Ok(overrides) => overrides,
         Err(error) => {
             report_error(&error);
             return ExitCode::from(EXIT_BAD_INPUT);
         }
     };
-    problem.solver.verbose |= args.verbose;
-    let solution = match ocp::solve(&problem) {
-        Ok(solution) => solution,
+    let files = match problem_files(&args.problems) {
+        Ok(files) => files,
         Err(error) => {
             report_error(&error);
             return ExitCode::from(EXIT_BAD_INPUT);
         }
     };
-    if let Err(error) = report::write(&solution, &args.out, args.force) {
-        report_error(&error);
-        return ExitCode::from(EXIT_BAD_INPUT);
+    let batch = files.len() > 1 || args.problems.iter().any(|p| p.is_dir());
+    let outcomes = solve_all(&files, &overrides, &args, batch);
+
+    let mut bad_input = false;
+    let mut not_solved = false;
+    let mut summaries = Vec::new();
+    for (file, outcome) in files.iter().zip(&outcomes) {
+        match outcome {
+            Outcome::BadInput(error) => {
+                bad_input = true;
+                report_error(error);
+            }
+            Outcome::Ran(solution) => {
+                describe(solution);
+                not_solved |= solution.status != SolveStatus::Solved;
+                summaries.push((file, solution.as_ref()));
+            }
+        }
     }
     if args.json {
-        match report::summary_json(&solution) {
-            Ok(json) => {
-                // A closed pipe (e.g. `| head`) is not an error of the solve.
-                let _ = writeln!(std::io::stdout(), "{json}");
-            }
-            Err(error) => report_error(&error),
+        let values: Vec<_> = summaries.iter().map(|(_, s)| s.summary()).collect();
+        let json = if batch {
+            serde_json::to_string_pretty(&values)
+        } else {
+            values
+                .first()
+                .map(serde_json::to_string_pretty)
+                .unwrap_or_else(|| Ok(String::new()))
+        };
+        if let Ok(json) = json {
+            // A closed pipe (e.g. `| head`) is not an error of the solve.
+            let _ = writeln!(std::io::stdout(), "{json}");
         }
-    } else if solution.status == SolveStatus::Solved {
+    }
+    if let Some(path) = &args.summary {
+        if let Err(error) = write_summary(path, &summaries, args.force) {
+            report_error(&error);
+            bad_input = true;
+        }
+    }
+    if bad_input {
+        ExitCode::from(EXIT_BAD_INPUT)
+    } else if not_solved {
+        ExitCode::from(EXIT_NOT_SOLVED)
+    } else {
+        ExitCode::SUCCESS
+    }
+}
+
+/// The files named, with every `*.toml` of a named directory (sorted).
+fn problem_files(paths: &[PathBuf]) -> Result<Vec<PathBuf>> {
+    let mut files = Vec::new();
+    for path in paths {
+        if path.is_dir() {
+            let entries = std::fs::read_dir(path).map_err(|source| Error::Io {
+                path: path.clone(),
+                source,
+            })?;
+            let mut found: Vec<PathBuf> = entries
+                .filter_map(|e| e.ok().map(|e| e.path()))
+                .filter(|p| p.extension().is_some_and(|e| e == "toml"))
+                .collect();
+            found.sort();
+            files.extend(found);
+        } else {
+            files.push(path.clone());
+        }
+    }
+    Ok(files)
+}
+
+/// Solves every file, in parallel, and returns the outcomes in input order.
+fn solve_all(files: &[PathBuf], overrides: &[Override], args: &Args, batch: bool) -> Vec<Outcome> {
+    let next = AtomicUsize::new(0);
+    let done = AtomicUsize::new(0);
+    let results: Mutex<Vec<Option<Outcome>>> = Mutex::new((0..files.len()).map(|_| None).collect());
+    let workers = std::thread::available_parallelism()
+        .map(|n| n.get())
+        .unwrap_or(1)
+        .min(files.len())
+        .max(1);
+    std::thread::scope(|scope| {
+        for _ in 0..workers {
+            scope.spawn(|| loop {
+                let index = next.fetch_add(1, Ordering::SeqCst);
+                let Some(file) = files.get(index) else { break };
+                let outcome = solve_one(file, overrides, args, batch);
+                let finished = done.fetch_add(1, Ordering::SeqCst) + 1;
+                if batch {
+                    eprintln!("[{finished}/{}] {}", files.len(), file.display());
+                }
+                if let Ok(mut results) = results.lock() {
+                    results[index] = Some(outcome);
+                }
+            });
+        }
+    });
+    results
+        .into_inner()
+        .unwrap_or_default()
+        .into_iter()
+        .map(|o| o.unwrap_or_else(|| Outcome::BadInput(Error::NoSolution("not run".into()))))
+        .collect()
+}
+
+fn solve_one(file: &Path, overrides: &[Override], args: &Args, batch: bool) -> Outcome {
+    let run = || -> Result<Solution> {
+        let mut problem = load_with_overrides(file, overrides)?;
+        problem.solver.verbose |= args.verbose;
+        let solution = ocp::solve(&problem)?;
+        let directory = if batch {
+            args.out.join(&solution.name)
+        } else {
+            args.out.clone()
+        };
+        report::write(&solution, &directory, args.force)?;
+        Ok(solution)
+    };
+    match run() {
+        Ok(solution) => Outcome::Ran(Box::new(solution)),
+        Err(error) => Outcome::BadInput(error),
+    }
+}
+
+/// One line on stderr per problem, then its warnings and diagnosis.
+fn describe(solution: &Solution) {
+    if solution.status == SolveStatus::Solved {
         eprintln!(
-            "{}: {} (objective {:.6e}, {} iterations, {:.3} s; max defect {:.1e}, max moment error {:.1e} N·m)",
+            "{}: solved (objective {:.6e}, {} iterations, {:.3} s; max defect {:.1e}, max \
+             moment error {:.1e} N·m)",
             solution.name,
-            solution.status.name(),
             solution.objective,
             solution.iterations,
             solution.solve_time + solution.assembly_time,
@@ -79,9 +214,62 @@ pub fn run(args: Args) -> ExitCode {
     if let Some(diagnosis) = &solution.diagnosis {
         eprintln!("{}: infeasible: {diagnosis}", solution.name);
     }
-    if solution.status == SolveStatus::Solved {
-        ExitCode::SUCCESS
-    } else {
-        ExitCode::from(EXIT_NOT_SOLVED)
+}
+
+/// The batch summary: one CSV row per problem that ran.
+fn write_summary(path: &Path, rows: &[(&PathBuf, &Solution)], force: bool) -> Result<()> {
+    let mut writer = csv::Writer::from_writer(Vec::new());
+    let header = [
+        "file",
+        "name",
+        "status",
+        "objective",
+        "iterations",
+        "solve_time_s",
+        "assembly_time_s",
+        "scheme",
+        "mesh_intervals",
+        "max_defect",
+        "max_moment_error_Nm",
+        "diagnosis",
+    ];
+    let csv_error = |e: csv::Error| Error::Io {
+        path: path.to_path_buf(),
+        source: std::io::Error::other(e.to_string()),
+    };
+    writer.write_record(header).map_err(csv_error)?;
+    for (file, s) in rows {
+        writer
+            .write_record([
+                file.display().to_string(),
+                s.name.clone(),
+                s.status.name().to_string(),
+                report::format_csv(s.objective),
+                s.iterations.to_string(),
+                report::format_csv(s.solve_time),
+                report::format_csv(s.assembly_time),
+                s.scheme.name().to_string(),
+                s.intervals.to_string(),
+                report::format_csv(s.max_defect),
+                report::format_csv(s.max_moment_error),
+                s.diagnosis.clone().unwrap_or_default(),
+            ])
+            .map_err(csv_error)?;
     }
+    let bytes = writer.into_inner().map_err(|e| Error::Io {
+        path: path.to_path_buf(),
+        source: std::io::Error::other(e.to_string()),
+    })?;
+    let directory = path
+        .parent()
+        .filter(|p| !p.as_os_str().is_empty())
+        .unwrap_or(Path::new("."));
+    let name = path
+        .file_name()
+        .map(|n| n.to_string_lossy().into_owned())
+        .ok_or_else(|| Error::invalid("--summary", "must name a file"))?;
+    let mut outputs = OutputSet::new(directory, force)?;
+    outputs.stage(&name, &bytes)?;
+    outputs.commit()?;
+    Ok(())
 }

@@ -639,12 +639,138 @@ pub fn linear_stages(activation: &ActivationDynamics, prefix: &str) -> Result<Ve
 /// Reads, resolves and validates a problem file. Every error names the file, and where the
 /// fault is a key of the file, its line and the key.
 pub fn load(path: &Path) -> Result<Problem> {
+    load_with_overrides(path, &[])
+}
+
+/// One `--set key.path=value` override of a problem file's value.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Override {
+    /// Dotted key: `mesh.intervals`, `muscles[2].weight`, or a muscle by name,
+    /// `muscles.biceps_long.model.max_isometric_force`.
+    pub key: String,
+    /// The new value.
+    pub value: toml::Value,
+}
+
+impl Override {
+    /// Parses `key=value`; the value is read as TOML (`200`, `1.5`, `"hermite-simpson"`,
+    /// `[0, 0.5]`), and as a plain string if it is not valid TOML.
+    pub fn parse(text: &str) -> Result<Self> {
+        let (key, value) = text.split_once('=').ok_or_else(|| {
+            Error::invalid(format!("--set {text}"), "expected key.path=value")
+        })?;
+        let key = key.trim().to_string();
+        if key.is_empty() {
+            return Err(Error::invalid(format!("--set {text}"), "the key is empty"));
+        }
+        let value = value.trim();
+        let value = toml::from_str::<toml::Table>(&format!("value = {value}"))
+            .ok()
+            .and_then(|mut table| table.remove("value"))
+            .unwrap_or_else(|| toml::Value::String(value.to_string()));
+        Ok(Self { key, value })
+    }
+
+    /// Sets the value in a parsed problem file.
+    fn apply(&self, root: &mut toml::Table) -> Result<()> {
+        let fail = |reason: String| Error::invalid(format!("--set {}", self.key), reason);
+        let segments: Vec<&str> = self.key.split('.').collect();
+        let mut table = root;
+        let mut i = 0;
+        while i + 1 < segments.len() {
+            let (name, index) = split_index(segments[i]);
+            let entry = table
+                .entry(name.to_string())
+                .or_insert_with(|| toml::Value::Table(toml::Table::new()));
+            table = match (entry, index) {
+                (toml::Value::Array(items), Some(index)) => {
+                    let count = items.len();
+                    match items.get_mut(index).and_then(|v| v.as_table_mut()) {
+                        Some(t) => t,
+                        None => return Err(fail(format!("`{name}` has {count} entries, not {}", index + 1))),
+                    }
+                }
+                (toml::Value::Array(items), None) => {
+                    // `muscles.<name>`: the entry whose `name` is the next segment.
+                    i += 1;
+                    let wanted = segments[i];
+                    let names: Vec<String> = items
+                        .iter()
+                        .filter_map(|v| v.get("name").and_then(|n| n.as_str()).map(String::from))
+                        .collect();
+                    match items
+                        .iter_mut()
+                        .find(|v| v.get("name").and_then(|n| n.as_str()) == Some(wanted))
+                        .and_then(|v| v.as_table_mut())
+                    {
+                        Some(t) => t,
+                        None => {
+                            return Err(fail(format!(
+                                "no entry of `{name}` is named `{wanted}`; the names are {}",
+                                names.join(", ")
+                            )))
+                        }
+                    }
+                }
+                (toml::Value::Table(t), None) => t,
+                _ => return Err(fail(format!("`{name}` is not a table"))),
+            };
+            i += 1;
+        }
+        let Some(last) = segments.get(i) else {
+            return Err(fail("the key names a muscle, not one of its values".into()));
+        };
+        table.insert(last.to_string(), self.value.clone());
+        Ok(())
+    }
+}
+
+fn split_index(segment: &str) -> (&str, Option<usize>) {
+    match segment.split_once('[') {
+        Some((name, rest)) => (name, rest.trim_end_matches(']').parse().ok()),
+        None => (segment, None),
+    }
+}
+
+/// [`load`] with `--set` overrides applied before the file is interpreted.
+pub fn load_with_overrides(path: &Path, overrides: &[Override]) -> Result<Problem> {
     let text = std::fs::read_to_string(path).map_err(|source| Error::Io {
         path: path.to_path_buf(),
         source,
     })?;
-    let file: ProblemFile = problem_file::parse(&text, path)?;
-    resolve(file, path).map_err(|error| locate_error(error, &text, path))
+    let file: ProblemFile = if overrides.is_empty() {
+        problem_file::parse(&text, path)?
+    } else {
+        let mut table: toml::Table = problem_file::parse(&text, path)?;
+        for item in overrides {
+            item.apply(&mut table).map_err(|error| Error::ProblemFile {
+                path: path.to_path_buf(),
+                message: error.to_string(),
+            })?;
+        }
+        toml::Value::Table(table)
+            .try_into()
+            .map_err(|e: toml::de::Error| Error::ProblemFile {
+                path: path.to_path_buf(),
+                message: format!("with the --set overrides: {}", e.message().trim()),
+            })?
+    };
+    resolve(file, path).map_err(|error| {
+        let overridden = match &error {
+            Error::InvalidParameter { field, .. } => overrides
+                .iter()
+                .any(|o| field.ends_with(o.key.rsplit('.').next().unwrap_or_default())),
+            _ => false,
+        };
+        let located = locate_error(error, &text, path);
+        match located {
+            Error::ProblemFile { path, message } if overridden => Error::ProblemFile {
+                path,
+                message: format!("{message} (a value given by --set)"),
+            },
+            other => other,
+        }
+    })
 }
 
 /// Turns an [`Error::InvalidParameter`] into an [`Error::ProblemFile`] with the line of its key.

@@ -21,7 +21,7 @@ fn excitation_at(solution: &Solution, muscle: usize, j: usize) -> f64 {
 }
 
 /// Shortest round-trip decimal, in exponent form when very small or large; −0 prints as 0.
-fn format_csv(value: f64) -> String {
+pub fn format_csv(value: f64) -> String {
     let value = value + 0.0;
     if value == 0.0 || (1e-4..1e15).contains(&value.abs()) || !value.is_finite() {
         format!("{value}")
