@@ -12,7 +12,7 @@ pub struct StoTable {
     pub header: Vec<(String, String)>,
     /// Column labels after `time`.
     pub labels: Vec<String>,
-    /// Times [s].
+    /// Times \[s\].
     pub times: Vec<f64>,
     /// One row per time, one value per label.
     pub rows: Vec<Vec<f64>>,

@@ -22,31 +22,31 @@ use crate::error::{require_positive, Error, Result};
 pub enum MusclePath {
     /// Constant moment arm r: `l_MT(θ) = length_at_reference − r·(θ − reference_angle)`.
     ConstantMomentArm {
-        /// r [m]; positive when the muscle's force turns the joint towards larger θ.
+        /// r \[m\]; positive when the muscle's force turns the joint towards larger θ.
         moment_arm: f64,
-        /// l_MT at the reference angle [m].
+        /// l_MT at the reference angle \[m\].
         length_at_reference: f64,
-        /// The reference angle [rad].
+        /// The reference angle \[rad\].
         #[serde(default)]
         reference_angle: f64,
     },
     /// A straight line from an origin fixed on the proximal segment to an insertion on the
-    /// distal segment (rotating with θ), in the joint's plane, joint centre at (0, 0) [m].
+    /// distal segment (rotating with θ), in the joint's plane, joint centre at (0, 0) \[m\].
     StraightLine {
-        /// Origin (x, y) [m], fixed.
+        /// Origin (x, y) \[m\], fixed.
         origin: [f64; 2],
-        /// Insertion (x, y) [m] at θ = 0; it rotates about the joint centre with θ.
+        /// Insertion (x, y) \[m\] at θ = 0; it rotates about the joint centre with θ.
         insertion: [f64; 2],
     },
-    /// A polynomial `l_MT(θ) = Σ a_n θⁿ` [m, θ in rad], coefficients from a_0 upwards.
+    /// A polynomial `l_MT(θ) = Σ a_n θⁿ` \[m, θ in rad\], coefficients from a_0 upwards.
     Polynomial {
-        /// a_0, a_1, … [m/radⁿ].
+        /// a_0, a_1, … \[m/radⁿ\].
         coefficients: Vec<f64>,
     },
 }
 
 impl MusclePath {
-    /// l_MT(θ) [m].
+    /// l_MT(θ) \[m\].
     pub fn length(&self, angle: f64) -> f64 {
         match self {
             Self::ConstantMomentArm {
@@ -65,7 +65,7 @@ impl MusclePath {
         }
     }
 
-    /// r(θ) = −dl_MT/dθ [m].
+    /// r(θ) = −dl_MT/dθ \[m\].
     pub fn moment_arm(&self, angle: f64) -> f64 {
         match self {
             Self::ConstantMomentArm { moment_arm, .. } => *moment_arm,
@@ -86,7 +86,7 @@ impl MusclePath {
         }
     }
 
-    /// dl_MT/dt = −r(θ)·dθ/dt [m/s], positive when the unit lengthens.
+    /// dl_MT/dt = −r(θ)·dθ/dt \[m/s\], positive when the unit lengthens.
     pub fn lengthening_velocity(&self, angle: f64, angular_velocity: f64) -> f64 {
         -self.moment_arm(angle) * angular_velocity
     }
@@ -175,8 +175,8 @@ fn rotate(point: [f64; 2], angle: f64) -> [f64; 2] {
     ]
 }
 
-/// The joint moment `M = Σ r_i F_i + τ_passive` [N·m] of muscles with moment arms `r_i` [m]
-/// and forces `F_i` [N] (chapter fig. 3.11).
+/// The joint moment `M = Σ r_i F_i + τ_passive` \[N·m\] of muscles with moment arms `r_i` \[m\]
+/// and forces `F_i` \[N\] (chapter fig. 3.11).
 pub fn joint_moment(moment_arms: &[f64], forces: &[f64], passive_torque: f64) -> f64 {
     moment_arms
         .iter()

@@ -65,7 +65,7 @@ pub struct ConicSolution {
     pub objective: f64,
     /// Interior-point iterations.
     pub iterations: u32,
-    /// Clarabel's own solve time [s].
+    /// Clarabel's own solve time \[s\].
     pub solve_time: f64,
     /// Primal residual.
     pub primal_residual: f64,

@@ -8,7 +8,7 @@
 use crate::ocp::problem::{Boundary, Problem};
 use crate::ocp::transcription::MeshData;
 
-/// Moment range [N·m] at each point when activation i lies in `range[i][j]`.
+/// Moment range \[N·m\] at each point when activation i lies in `range[i][j]`.
 fn capacity(data: &MeshData, ranges: &[Vec<[f64; 2]>]) -> Vec<[f64; 2]> {
     (0..data.times.len())
         .map(|j| {

@@ -6,14 +6,14 @@ use std::path::{Path, PathBuf};
 
 use crate::error::{Error, Result};
 
-/// θ, θ̇, θ̈ at one instant [rad, rad/s, rad/s²].
+/// θ, θ̇, θ̈ at one instant \[rad, rad/s, rad/s²\].
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct AngleSample {
-    /// θ [rad].
+    /// θ \[rad\].
     pub angle: f64,
-    /// dθ/dt [rad/s].
+    /// dθ/dt \[rad/s\].
     pub velocity: f64,
-    /// d²θ/dt² [rad/s²].
+    /// d²θ/dt² \[rad/s²\].
     pub acceleration: f64,
 }
 
@@ -22,16 +22,16 @@ pub struct AngleSample {
 pub enum Trajectory {
     /// `θ = mean + Σ_n (cosine_n cos(nωt) + sine_n sin(nωt))`, ω = 2π/period.
     Fourier {
-        /// Period [s].
+        /// Period \[s\].
         period: f64,
-        /// Mean [rad].
+        /// Mean \[rad\].
         mean: f64,
-        /// Cosine coefficients for n = 1, 2, … [rad].
+        /// Cosine coefficients for n = 1, 2, … \[rad\].
         cosine: Vec<f64>,
-        /// Sine coefficients for n = 1, 2, … [rad].
+        /// Sine coefficients for n = 1, 2, … \[rad\].
         sine: Vec<f64>,
     },
-    /// `θ = Σ_n a_n tⁿ` [rad/sⁿ].
+    /// `θ = Σ_n a_n tⁿ` \[rad/sⁿ\].
     Polynomial {
         /// a_0, a_1, ….
         coefficients: Vec<f64>,
@@ -240,7 +240,7 @@ fn solve_pentadiagonal(band: &[[f64; 3]], rhs: &[f64]) -> Vec<f64> {
 /// Columns read from a data table.
 #[derive(Debug, Clone)]
 pub struct TableColumns {
-    /// The time column [s], strictly increasing.
+    /// The time column \[s\], strictly increasing.
     pub times: Vec<f64>,
     /// The requested column.
     pub values: Vec<f64>,

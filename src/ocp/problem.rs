@@ -106,11 +106,11 @@ impl Default for JointSpec {
 #[derive(Debug, Clone, Copy, PartialEq, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct PassiveTorqueSpec {
-    /// k [N·m/rad].
+    /// k \[N·m/rad\].
     pub stiffness: f64,
-    /// θ_rest [angle unit].
+    /// θ_rest \[angle unit\].
     pub rest_angle: f64,
-    /// b [N·m·s/rad].
+    /// b \[N·m·s/rad\].
     #[serde(default)]
     pub damping: f64,
 }
@@ -121,18 +121,18 @@ pub struct PassiveTorqueSpec {
 pub enum KinematicsSpec {
     /// `θ = mean + Σ cosine_n cos(2πnt/period) + sine_n sin(2πnt/period)`.
     Fourier {
-        /// Period [s].
+        /// Period \[s\].
         period: f64,
-        /// Mean [angle unit].
+        /// Mean \[angle unit\].
         mean: f64,
-        /// Cosine coefficients [angle unit].
+        /// Cosine coefficients \[angle unit\].
         #[serde(default)]
         cosine: Vec<f64>,
-        /// Sine coefficients [angle unit].
+        /// Sine coefficients \[angle unit\].
         #[serde(default)]
         sine: Vec<f64>,
     },
-    /// `θ = Σ a_n tⁿ` [angle unit/sⁿ].
+    /// `θ = Σ a_n tⁿ` \[angle unit/sⁿ\].
     Polynomial {
         /// a_0, a_1, ….
         coefficients: Vec<f64>,
@@ -162,23 +162,23 @@ fn default_time_column() -> String {
 pub enum MomentSpec {
     /// Inverse dynamics of one segment: `M = I·θ̈ + g·(Σ m·d)·cos(θ − θ_h)`.
     Segment {
-        /// Moment of inertia of the segment about the joint [kg·m²].
+        /// Moment of inertia of the segment about the joint \[kg·m²\].
         inertia: f64,
-        /// Segment mass [kg].
+        /// Segment mass \[kg\].
         mass: f64,
-        /// Distance of its centre of mass from the joint [m].
+        /// Distance of its centre of mass from the joint \[m\].
         center_of_mass_distance: f64,
-        /// Joint angle at which the segment is horizontal [angle unit].
+        /// Joint angle at which the segment is horizontal \[angle unit\].
         #[serde(default)]
         horizontal_angle: f64,
-        /// Gravitational acceleration [m/s²].
+        /// Gravitational acceleration \[m/s²\].
         #[serde(default = "default_gravity")]
         gravity: f64,
         /// Point masses carried by the segment (e.g. a hand-held load).
         #[serde(default)]
         point_masses: Vec<PointMass>,
     },
-    /// A column of a CSV or `.sto` file [N·m], interpolated by a cubic spline.
+    /// A column of a CSV or `.sto` file \[N·m\], interpolated by a cubic spline.
     Table {
         /// The file, relative to the problem file.
         file: PathBuf,
@@ -198,9 +198,9 @@ fn default_gravity() -> f64 {
 #[derive(Debug, Clone, Copy, PartialEq, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct PointMass {
-    /// Mass [kg].
+    /// Mass \[kg\].
     pub mass: f64,
-    /// Distance from the joint [m].
+    /// Distance from the joint \[m\].
     pub distance: f64,
 }
 
@@ -229,10 +229,10 @@ impl Scheme {
 #[derive(Debug, Clone, Copy, PartialEq, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct MeshSpec {
-    /// Start time [s].
+    /// Start time \[s\].
     #[serde(default)]
     pub initial_time: f64,
-    /// End time [s].
+    /// End time \[s\].
     pub final_time: f64,
     /// Number of mesh intervals N.
     pub intervals: usize,
@@ -291,7 +291,7 @@ pub enum Boundary {
     Free,
     /// Every state starts in equilibrium with the given activation.
     Fixed {
-        /// Initial activation in [0, 1].
+        /// Initial activation in \[0, 1\].
         activation: f64,
     },
     /// Every activation state ends where it started.
@@ -303,7 +303,7 @@ pub enum Boundary {
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct Reserve {
-    /// R [N·m].
+    /// R \[N·m\].
     pub optimal_moment: f64,
     /// w > 0.
     pub weight: f64,
@@ -352,7 +352,7 @@ pub struct MuscleSpec {
     /// Weight w_i of the objective.
     #[serde(default = "default_weight")]
     pub weight: f64,
-    /// Bounds on the excitation, within [0, 1].
+    /// Bounds on the excitation, within \[0, 1\].
     #[serde(default = "default_bounds")]
     pub excitation_bounds: [f64; 2],
     /// The Hill-type unit.
@@ -381,7 +381,7 @@ pub struct Muscle {
     pub name: String,
     /// Weight in the objective.
     pub weight: f64,
-    /// Excitation bounds [lower, upper] ⊂ [0, 1].
+    /// Excitation bounds \[lower, upper\] ⊂ \[0, 1\].
     pub excitation_bounds: [f64; 2],
     /// The Hill-type unit (rigid tendon).
     pub model: HillTypeMuscle,
@@ -395,7 +395,7 @@ pub struct Muscle {
 }
 
 impl Muscle {
-    /// A muscle with first-order activation `τ·dq/dt = u − q`, weight 1 and bounds [0, 1].
+    /// A muscle with first-order activation `τ·dq/dt = u − q`, weight 1 and bounds \[0, 1\].
     pub fn first_order(name: &str, model: HillTypeMuscle, path: MusclePath, tau: f64) -> Self {
         Self {
             name: name.into(),
@@ -412,16 +412,16 @@ impl Muscle {
 /// The required joint moment of the resolved problem.
 #[derive(Debug, Clone, PartialEq)]
 pub enum RequiredMoment {
-    /// `M = I·θ̈ + G·cos(θ − θ_h)` with `I` the total inertia [kg·m²], `G = g·Σ m·d` [N·m].
+    /// `M = I·θ̈ + G·cos(θ − θ_h)` with `I` the total inertia \[kg·m²\], `G = g·Σ m·d` \[N·m\].
     Segment {
-        /// I [kg·m²].
+        /// I \[kg·m²\].
         inertia: f64,
-        /// G [N·m].
+        /// G \[N·m\].
         gravity_moment: f64,
-        /// θ_h [rad].
+        /// θ_h \[rad\].
         horizontal_angle: f64,
     },
-    /// A spline through tabulated values [N·m].
+    /// A spline through tabulated values \[N·m\].
     Table(CubicSpline),
 }
 
@@ -436,11 +436,11 @@ pub struct Problem {
     pub trajectory: Trajectory,
     /// The moment to produce.
     pub required_moment: RequiredMoment,
-    /// Passive joint torque `τ = −k(θ − θ_rest) − b·θ̇`: (k, θ_rest [rad], b).
+    /// Passive joint torque `τ = −k(θ − θ_rest) − b·θ̇`: (k, θ_rest \[rad\], b).
     pub passive_torque: Option<(f64, f64, f64)>,
-    /// Start time [s].
+    /// Start time \[s\].
     pub initial_time: f64,
-    /// End time [s].
+    /// End time \[s\].
     pub final_time: f64,
     /// Number of mesh intervals.
     pub intervals: usize,
@@ -577,7 +577,7 @@ impl Problem {
         Ok(())
     }
 
-    /// Passive joint torque at (θ, θ̇) [N·m].
+    /// Passive joint torque at (θ, θ̇) \[N·m\].
     pub fn passive_joint_torque(&self, angle: f64, velocity: f64) -> f64 {
         match self.passive_torque {
             Some((k, rest, b)) => -k * (angle - rest) - b * velocity,
@@ -656,9 +656,9 @@ impl Override {
     /// Parses `key=value`; the value is read as TOML (`200`, `1.5`, `"hermite-simpson"`,
     /// `[0, 0.5]`), and as a plain string if it is not valid TOML.
     pub fn parse(text: &str) -> Result<Self> {
-        let (key, value) = text.split_once('=').ok_or_else(|| {
-            Error::invalid(format!("--set {text}"), "expected key.path=value")
-        })?;
+        let (key, value) = text
+            .split_once('=')
+            .ok_or_else(|| Error::invalid(format!("--set {text}"), "expected key.path=value"))?;
         let key = key.trim().to_string();
         if key.is_empty() {
             return Err(Error::invalid(format!("--set {text}"), "the key is empty"));
@@ -687,7 +687,12 @@ impl Override {
                     let count = items.len();
                     match items.get_mut(index).and_then(|v| v.as_table_mut()) {
                         Some(t) => t,
-                        None => return Err(fail(format!("`{name}` has {count} entries, not {}", index + 1))),
+                        None => {
+                            return Err(fail(format!(
+                                "`{name}` has {count} entries, not {}",
+                                index + 1
+                            )))
+                        }
                     }
                 }
                 (toml::Value::Array(items), None) => {

@@ -21,13 +21,13 @@ pub struct MuscleSolution {
     pub excitation: Vec<f64>,
     /// States `[stage][point]`; the last stage is the activation.
     pub states: Vec<Vec<f64>>,
-    /// Fibre length [m] per point.
+    /// Fibre length \[m\] per point.
     pub fiber_length: Vec<f64>,
-    /// Fibre velocity dl_M/dt [m/s] per point (positive lengthening).
+    /// Fibre velocity dl_M/dt \[m/s\] per point (positive lengthening).
     pub fiber_velocity: Vec<f64>,
-    /// Force at the unit's ends [N] per point.
+    /// Force at the unit's ends \[N\] per point.
     pub force: Vec<f64>,
-    /// Moment arm [m] per point.
+    /// Moment arm \[m\] per point.
     pub moment_arm: Vec<f64>,
 }
 
@@ -49,21 +49,21 @@ pub struct Solution {
     pub scheme: Scheme,
     /// N.
     pub intervals: usize,
-    /// Collocation times [s].
+    /// Collocation times \[s\].
     pub times: Vec<f64>,
-    /// Times of the excitation values [s] (interval midpoints for trapezoidal).
+    /// Times of the excitation values \[s\] (interval midpoints for trapezoidal).
     pub excitation_times: Vec<f64>,
-    /// θ [rad] per point.
+    /// θ \[rad\] per point.
     pub angle: Vec<f64>,
-    /// θ̇ [rad/s] per point.
+    /// θ̇ \[rad/s\] per point.
     pub angular_velocity: Vec<f64>,
-    /// Required joint moment [N·m].
+    /// Required joint moment \[N·m\].
     pub required_moment: Vec<f64>,
-    /// Moment of the muscles and the passive joint torque [N·m].
+    /// Moment of the muscles and the passive joint torque \[N·m\].
     pub produced_moment: Vec<f64>,
-    /// Passive joint torque [N·m].
+    /// Passive joint torque \[N·m\].
     pub passive_torque: Vec<f64>,
-    /// Reserve moment [N·m] (zeros without a reserve).
+    /// Reserve moment \[N·m\] (zeros without a reserve).
     pub reserve_moment: Vec<f64>,
     /// The muscles.
     pub muscles: Vec<MuscleSolution>,
@@ -73,9 +73,9 @@ pub struct Solution {
     pub solver_objective: f64,
     /// Iterations.
     pub iterations: u32,
-    /// Solver time [s].
+    /// Solver time \[s\].
     pub solve_time: f64,
-    /// Assembly time [s].
+    /// Assembly time \[s\].
     pub assembly_time: f64,
     /// Solver's primal residual.
     pub primal_residual: f64,
@@ -83,7 +83,7 @@ pub struct Solution {
     pub dual_residual: f64,
     /// Largest collocation defect of the activation dynamics (state units).
     pub max_defect: f64,
-    /// Largest moment-balance error [N·m].
+    /// Largest moment-balance error \[N·m\].
     pub max_moment_error: f64,
     /// Largest violation of an excitation or state bound.
     pub max_bound_violation: f64,
@@ -108,9 +108,9 @@ pub struct Summary<'a> {
     pub solver_objective: f64,
     /// Iterations.
     pub iterations: u32,
-    /// Solver time [s].
+    /// Solver time \[s\].
     pub solve_time_s: f64,
-    /// Assembly time [s].
+    /// Assembly time \[s\].
     pub assembly_time_s: f64,
     /// Scheme.
     pub scheme: &'static str,
@@ -118,7 +118,7 @@ pub struct Summary<'a> {
     pub mesh_intervals: usize,
     /// Largest collocation defect.
     pub max_defect: f64,
-    /// Largest moment error [N·m].
+    /// Largest moment error \[N·m\].
     pub max_moment_error: f64,
     /// Largest bound violation.
     pub max_bound_violation: f64,
@@ -132,7 +132,7 @@ pub struct Summary<'a> {
     pub constraints: usize,
     /// Muscle names.
     pub muscles: Vec<&'a str>,
-    /// Peak reserve moment [N·m].
+    /// Peak reserve moment \[N·m\].
     pub max_reserve_moment: f64,
     /// Diagnosis of an infeasible problem.
     pub diagnosis: Option<&'a str>,

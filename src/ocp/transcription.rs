@@ -29,15 +29,15 @@ use crate::ocp::problem::{Boundary, Objective, PeakQuantity, Problem, RequiredMo
 /// Known quantities at the collocation points.
 #[derive(Debug, Clone, PartialEq)]
 pub struct MeshData {
-    /// Collocation times [s]: the N+1 nodes (trapezoidal) or the 2N+1 nodes and midpoints.
+    /// Collocation times \[s\]: the N+1 nodes (trapezoidal) or the 2N+1 nodes and midpoints.
     pub times: Vec<f64>,
-    /// Mesh interval h [s].
+    /// Mesh interval h \[s\].
     pub interval: f64,
     /// θ, θ̇, θ̈ at each point.
     pub kinematics: Vec<AngleSample>,
-    /// Required joint moment [N·m].
+    /// Required joint moment \[N·m\].
     pub required_moment: Vec<f64>,
-    /// Passive joint torque [N·m].
+    /// Passive joint torque \[N·m\].
     pub passive_torque: Vec<f64>,
     /// Per muscle.
     pub muscles: Vec<MuscleMesh>,
@@ -46,15 +46,15 @@ pub struct MeshData {
 /// One muscle's known quantities at the collocation points.
 #[derive(Debug, Clone, PartialEq)]
 pub struct MuscleMesh {
-    /// r(θ) [m].
+    /// r(θ) \[m\].
     pub moment_arm: Vec<f64>,
-    /// l_MT [m].
+    /// l_MT \[m\].
     pub length: Vec<f64>,
-    /// dl_MT/dt [m/s].
+    /// dl_MT/dt \[m/s\].
     pub velocity: Vec<f64>,
-    /// Force at the unit's ends per unit activation, a_i [N].
+    /// Force at the unit's ends per unit activation, a_i \[N\].
     pub active_force: Vec<f64>,
-    /// Force at zero activation (passive element, damping), p_i [N].
+    /// Force at zero activation (passive element, damping), p_i \[N\].
     pub passive_force: Vec<f64>,
 }
 
@@ -154,7 +154,7 @@ pub struct Layout {
     pub scheme: Scheme,
     /// N.
     pub intervals: usize,
-    /// h [s].
+    /// h \[s\].
     pub interval: f64,
     /// `[muscle][stage][node]`.
     pub values: Vec<Vec<Vec<Slot>>>,
