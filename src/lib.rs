@@ -15,6 +15,7 @@ pub mod error;
 pub mod fit;
 pub mod io;
 pub mod muscle;
+pub mod ocp;
 pub mod plot;
 pub mod roots;
 pub mod scp;

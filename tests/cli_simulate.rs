@@ -249,7 +249,10 @@ fn excitation_table_is_read_from_csv() {
 
 #[test]
 fn malformed_command_line_is_bad_input_and_help_succeeds() {
-    let unknown = musco().args(["simulate", "--no-such-flag"]).output().unwrap();
+    let unknown = musco()
+        .args(["simulate", "--no-such-flag"])
+        .output()
+        .unwrap();
     assert_eq!(unknown.status.code(), Some(1));
     let help = musco().arg("--help").output().unwrap();
     assert_eq!(help.status.code(), Some(0));

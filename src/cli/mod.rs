@@ -9,6 +9,7 @@ use clap::{Parser, Subcommand};
 pub mod fit;
 pub mod huxley;
 pub mod simulate;
+pub mod solve;
 
 /// musco: Hill-type muscle models, optimal control by direct collocation, parameter fitting.
 #[derive(Debug, Parser)]
@@ -28,6 +29,8 @@ pub enum Command {
     Huxley(huxley::Args),
     /// Identify Hill's constants a, b, F0 from force-velocity CSV files.
     Fit(fit::Args),
+    /// Minimal-effort muscle excitations by direct collocation (a convex conic program).
+    Solve(solve::Args),
 }
 
 /// Exit status for bad input.
@@ -54,6 +57,7 @@ pub fn main() -> ExitCode {
         Command::Simulate(args) => simulate::run(args),
         Command::Huxley(args) => huxley::run(args),
         Command::Fit(args) => fit::run(args),
+        Command::Solve(args) => solve::run(args),
     }
 }
 

@@ -3,4 +3,5 @@
 pub mod dataset;
 pub mod output;
 pub mod problem_file;
+pub mod sto;
 pub mod table;

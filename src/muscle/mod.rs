@@ -6,6 +6,7 @@ pub mod activation;
 pub mod crossbridge;
 pub mod force_length;
 pub mod force_velocity;
+pub mod geometry;
 pub mod hill_type;
 pub mod passive;
 pub mod tendon;
@@ -20,6 +21,7 @@ pub use force_velocity::{
     DeGrooteForceVelocity, EccentricBranch, ForceVelocityCurve, HillConstants, HillForceVelocity,
     HillShape,
 };
+pub use geometry::{joint_moment, MusclePath};
 pub use hill_type::{
     FiberGeometry, HillTypeMuscle, MuscleForces, MuscleState, PassiveArrangement, TendonCompliance,
 };

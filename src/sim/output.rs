@@ -139,9 +139,15 @@ pub fn trajectory_svg(title: &str, trajectory: &Trajectory) -> String {
         x_label: "time [s]".into(),
         y_label: "force [N]".into(),
         series: vec![
-            series("active fibre F_CE", "#1f77b4", &|s| s.muscle.forces.active_fiber_force),
-            series("passive F_PE", "#2ca02c", &|s| s.muscle.forces.passive_force),
-            series("muscle-tendon F_mus", "#000000", &|s| s.muscle.forces.muscle_tendon_force),
+            series("active fibre F_CE", "#1f77b4", &|s| {
+                s.muscle.forces.active_fiber_force
+            }),
+            series("passive F_PE", "#2ca02c", &|s| {
+                s.muscle.forces.passive_force
+            }),
+            series("muscle-tendon F_mus", "#000000", &|s| {
+                s.muscle.forces.muscle_tendon_force
+            }),
         ],
     };
     let length = LinePlot {

@@ -1,0 +1,76 @@
+//! Minimal-effort neural excitation of the muscles of one joint by direct collocation, solved
+//! as one sparse convex conic program by Clarabel.
+//!
+//! With prescribed kinematics and rigid tendons every muscle force is affine in its
+//! activation, and with linear activation dynamics the muscle-redundancy problem is convex:
+//! a QP for ∫Σ w u², an LP for min–max or p = 1, a power-cone program for other p
+//! (`docs/transcription.md`). [`solve`] runs the whole pipeline:
+//! [`transcription::MeshData`] → [`transcription::transcribe`] → [`clarabel_adapter::solve`]
+//! → [`solution::Solution`] (with musco's own check of defects and moment balance) →
+//! [`diagnosis::diagnose`] when the problem is infeasible.
+
+use std::time::Instant;
+
+pub mod clarabel_adapter;
+pub mod conic;
+pub mod diagnosis;
+pub mod kinematics;
+pub mod problem;
+pub mod report;
+pub mod solution;
+pub mod transcription;
+
+pub use clarabel_adapter::SolveStatus;
+pub use problem::{load, Boundary, Muscle, Objective, PeakQuantity, Problem, Scheme};
+pub use solution::{MuscleSolution, Solution};
+
+use crate::error::Result;
+
+/// Whether musco's own check meets the tolerance: defects below it, moment errors below it
+/// times the size of the required moment.
+fn accurate(solution: &Solution, tolerance: f64) -> bool {
+    let moment_scale = solution
+        .required_moment
+        .iter()
+        .fold(1.0_f64, |m, r| m.max(r.abs()));
+    solution.max_defect <= tolerance && solution.max_moment_error <= tolerance * moment_scale
+}
+
+/// Transcribes and solves `problem`.
+pub fn solve(problem: &Problem) -> Result<Solution> {
+    problem.validate()?;
+    let start = Instant::now();
+    let data = transcription::MeshData::new(problem)?;
+    let (program, layout) = transcription::transcribe(problem, &data);
+    let assembly_time = start.elapsed().as_secs_f64();
+    let result = clarabel_adapter::solve(&program, &problem.solver)?;
+    let mut solution = Solution::new(problem, &data, &layout, &program, &result, assembly_time);
+    if solution.status == SolveStatus::Solved && !accurate(&solution, problem.solver.tolerance) {
+        let careful = clarabel_adapter::solve_carefully(&program, &problem.solver)?;
+        let retry = Solution::new(problem, &data, &layout, &program, &careful, assembly_time);
+        if retry.status == SolveStatus::Solved
+            && retry.max_moment_error + retry.max_defect
+                < solution.max_moment_error + solution.max_defect
+        {
+            solution = Solution {
+                solve_time: solution.solve_time + retry.solve_time,
+                ..retry
+            };
+        }
+    }
+    if problem.scheme == Scheme::HermiteSimpson {
+        solution.warnings = diagnosis::crossed_kinks(problem, &data)
+            .into_iter()
+            .map(|kink| {
+                format!(
+                    "{kink}: the optimal excitation jumps there and Hermite–Simpson may make it \
+                     oscillate; use smooth curves (e.g. De Groote 2016) or the trapezoidal scheme"
+                )
+            })
+            .collect();
+    }
+    if solution.status == SolveStatus::Infeasible {
+        solution.diagnosis = Some(diagnosis::diagnose(problem, &data));
+    }
+    Ok(solution)
+}
