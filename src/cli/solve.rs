@@ -1,5 +1,8 @@
 //! `musco solve`: minimal-effort excitations by direct collocation on Clarabel, for one problem
-//! file or a batch (files and directories of `*.toml`), solved in parallel.
+//! file or a batch (files and directories of `*.toml`), solved in parallel. A problem file with
+//! a `[skeleton]` table is a predictive problem (the motion is unknown) and is solved by
+//! sequential convex programming (`musco::scp`); the others are muscle-redundancy problems
+//! with prescribed kinematics (`musco::ocp`).
 use std::io::Write;
 use std::path::{Path, PathBuf};
 use std::process::ExitCode;
@@ -11,6 +14,8 @@ use crate::error::{Error, Result};
 use crate::io::output::OutputSet;
 use crate::ocp::problem::{load_with_overrides, Override};
 use crate::ocp::{self, report, Solution, SolveStatus};
+use crate::scp::problem::{PredictiveProblem, PredictiveSolution};
+use crate::scp::ScpStatus;
 
 /// Arguments of `musco solve`.
 #[derive(Debug, clap::Args)]
@@ -44,7 +49,24 @@ pub struct Args {
 enum Outcome {
     BadInput(Error),
     Ran(Box<Solution>),
+    Predicted(Box<(PredictiveProblem, PredictiveSolution)>),
 }
+
+/// One row of the `--summary` CSV.
+const SUMMARY_HEADER: [&str; 12] = [
+    "file",
+    "name",
+    "status",
+    "objective",
+    "iterations",
+    "solve_time_s",
+    "assembly_time_s",
+    "scheme",
+    "mesh_intervals",
+    "max_defect",
+    "max_moment_error_Nm",
+    "diagnosis",
+];
 
 /// Runs `musco solve`.
 pub fn run(args: Args) -> ExitCode {
@@ -68,7 +90,8 @@ pub fn run(args: Args) -> ExitCode {
 
     let mut bad_input = false;
     let mut not_solved = false;
-    let mut summaries = Vec::new();
+    let mut values = Vec::new();
+    let mut rows = Vec::new();
     for (file, outcome) in files.iter().zip(&outcomes) {
         match outcome {
             Outcome::BadInput(error) => {
@@ -78,12 +101,20 @@ pub fn run(args: Args) -> ExitCode {
             Outcome::Ran(solution) => {
                 describe(solution);
                 not_solved |= solution.status != SolveStatus::Solved;
-                summaries.push((file, solution.as_ref()));
+                values.push(serde_json::to_value(solution.summary()).unwrap_or_default());
+                rows.push(summary_row(file, solution));
+            }
+            Outcome::Predicted(predicted) => {
+                let (problem, solution) = predicted.as_ref();
+                describe_predictive(problem, solution);
+                not_solved |= solution.status != ScpStatus::Solved;
+                let summary = crate::scp::report::summary(problem, solution);
+                values.push(serde_json::to_value(&summary).unwrap_or_default());
+                rows.push(predictive_summary_row(file, problem, solution));
             }
         }
     }
     if args.json {
-        let values: Vec<_> = summaries.iter().map(|(_, s)| s.summary()).collect();
         let json = if batch {
             serde_json::to_string_pretty(&values)
         } else {
@@ -98,7 +129,7 @@ pub fn run(args: Args) -> ExitCode {
         }
     }
     if let Some(path) = &args.summary {
-        if let Err(error) = write_summary(path, &summaries, args.force) {
+        if let Err(error) = write_summary(path, &rows, args.force) {
             report_error(&error);
             bad_input = true;
         }
@@ -168,7 +199,53 @@ fn solve_all(files: &[PathBuf], overrides: &[Override], args: &Args, batch: bool
         .collect()
 }
 
+/// Whether a problem file is a predictive problem (it has a `[skeleton]` table).
+fn is_predictive(file: &Path) -> Result<bool> {
+    let text = std::fs::read_to_string(file).map_err(|source| Error::Io {
+        path: file.to_path_buf(),
+        source,
+    })?;
+    // A file that does not parse is left to the loader, which reports where.
+    Ok(text
+        .parse::<toml::Table>()
+        .map(|table| table.contains_key("skeleton"))
+        .unwrap_or(false))
+}
+
+fn solve_predictive(file: &Path, overrides: &[Override], args: &Args, batch: bool) -> Outcome {
+    let run = || -> Result<(PredictiveProblem, PredictiveSolution)> {
+        if !overrides.is_empty() {
+            return Err(Error::invalid(
+                "--set",
+                format!(
+                    "{}: overrides apply to muscle-redundancy problems, not to predictive ones",
+                    file.display()
+                ),
+            ));
+        }
+        let mut problem = PredictiveProblem::load(file)?;
+        problem.solver.scp.verbose |= args.verbose;
+        let solution = problem.solve()?;
+        let directory = if batch {
+            args.out.join(&problem.name)
+        } else {
+            args.out.clone()
+        };
+        crate::scp::report::write(&problem, &solution, &directory, args.force)?;
+        Ok((problem, solution))
+    };
+    match run() {
+        Ok(result) => Outcome::Predicted(Box::new(result)),
+        Err(error) => Outcome::BadInput(error),
+    }
+}
+
 fn solve_one(file: &Path, overrides: &[Override], args: &Args, batch: bool) -> Outcome {
+    match is_predictive(file) {
+        Ok(true) => return solve_predictive(file, overrides, args, batch),
+        Ok(false) => {}
+        Err(error) => return Outcome::BadInput(error),
+    }
     let run = || -> Result<Solution> {
         let mut problem = load_with_overrides(file, overrides)?;
         problem.solver.verbose |= args.verbose;
@@ -216,45 +293,68 @@ fn describe(solution: &Solution) {
     }
 }
 
+/// One line on stderr for a predictive problem.
+fn describe_predictive(problem: &PredictiveProblem, solution: &PredictiveSolution) {
+    eprintln!(
+        "{}: {} (objective {:.10e}, {} SCP iterations, {:.3} s; max defect {:.1e}, KKT residual \
+         {:.1e})",
+        problem.name,
+        solution.status.name(),
+        solution.objective,
+        solution.history.len(),
+        solution.solve_time,
+        solution.max_defect,
+        solution.kkt_residual
+    );
+}
+
+/// The `--summary` row of a muscle-redundancy problem.
+fn summary_row(file: &Path, s: &Solution) -> [String; 12] {
+    [
+        file.display().to_string(),
+        s.name.clone(),
+        s.status.name().to_string(),
+        report::format_csv(s.objective),
+        s.iterations.to_string(),
+        report::format_csv(s.solve_time),
+        report::format_csv(s.assembly_time),
+        s.scheme.name().to_string(),
+        s.intervals.to_string(),
+        report::format_csv(s.max_defect),
+        report::format_csv(s.max_moment_error),
+        s.diagnosis.clone().unwrap_or_default(),
+    ]
+}
+
+/// The `--summary` row of a predictive problem (no moment error or diagnosis).
+fn predictive_summary_row(file: &Path, problem: &PredictiveProblem, s: &PredictiveSolution) -> [String; 12] {
+    let summary = crate::scp::report::summary(problem, s);
+    [
+        file.display().to_string(),
+        problem.name.clone(),
+        summary.status.to_string(),
+        report::format_csv(s.objective),
+        summary.scp_iterations.to_string(),
+        report::format_csv(s.solve_time),
+        String::new(),
+        summary.scheme.to_string(),
+        summary.mesh_intervals.to_string(),
+        report::format_csv(s.max_defect),
+        String::new(),
+        String::new(),
+    ]
+}
+
 /// The batch summary: one CSV row per problem that ran.
-fn write_summary(path: &Path, rows: &[(&PathBuf, &Solution)], force: bool) -> Result<()> {
+fn write_summary(path: &Path, rows: &[[String; 12]], force: bool) -> Result<()> {
     let mut writer = csv::Writer::from_writer(Vec::new());
-    let header = [
-        "file",
-        "name",
-        "status",
-        "objective",
-        "iterations",
-        "solve_time_s",
-        "assembly_time_s",
-        "scheme",
-        "mesh_intervals",
-        "max_defect",
-        "max_moment_error_Nm",
-        "diagnosis",
-    ];
     let csv_error = |e: csv::Error| Error::Io {
         path: path.to_path_buf(),
         source: std::io::Error::other(e.to_string()),
     };
-    writer.write_record(header).map_err(csv_error)?;
-    for (file, s) in rows {
-        writer
-            .write_record([
-                file.display().to_string(),
-                s.name.clone(),
-                s.status.name().to_string(),
-                report::format_csv(s.objective),
-                s.iterations.to_string(),
-                report::format_csv(s.solve_time),
-                report::format_csv(s.assembly_time),
-                s.scheme.name().to_string(),
-                s.intervals.to_string(),
-                report::format_csv(s.max_defect),
-                report::format_csv(s.max_moment_error),
-                s.diagnosis.clone().unwrap_or_default(),
-            ])
-            .map_err(csv_error)?;
+    writer.write_record(SUMMARY_HEADER).map_err(csv_error)?;
+    for row in rows {
+        writer.write_record(row).map_err(csv_error)?;
     }
     let bytes = writer.into_inner().map_err(|e| Error::Io {
         path: path.to_path_buf(),

@@ -27,24 +27,40 @@ pub fn parse<T: DeserializeOwned>(text: &str, path: &Path) -> Result<T> {
     })
 }
 
-/// "line L, column C: message" for a TOML error.
+/// "line L, column C (key `k`): message" for a TOML error.
+///
+/// Inside internally tagged tables (`kind = "..."`) the parser can only point at the table;
+/// for an unknown field the line of that key is then looked up after the reported position.
 fn located_message(text: &str, error: &toml::de::Error) -> String {
     let message = error.message().trim().to_string();
-    match error.span() {
-        Some(span) => {
-            let (line, column) = line_and_column(text, span.start);
-            let key = text
-                .lines()
-                .nth(line - 1)
-                .and_then(|l| l.split('=').next())
-                .map(|k| k.trim())
-                .filter(|k| !k.is_empty() && !k.starts_with('['))
-                .map(|k| format!(" (key `{k}`)"))
-                .unwrap_or_default();
-            format!("line {line}, column {column}{key}: {message}")
+    let Some(span) = error.span() else {
+        return message;
+    };
+    let (mut line, mut column) = line_and_column(text, span.start);
+    if let Some(field) = unknown_field(&message) {
+        let found = text.lines().enumerate().skip(line - 1).find(|(_, l)| {
+            l.split('=').next().map(str::trim) == Some(field) && l.contains('=')
+        });
+        if let Some((index, _)) = found {
+            line = index + 1;
+            column = 1;
         }
-        None => message,
     }
+    let key = text
+        .lines()
+        .nth(line - 1)
+        .and_then(|l| l.split('=').next())
+        .map(|k| k.trim())
+        .filter(|k| !k.is_empty() && !k.starts_with('['))
+        .map(|k| format!(" (key `{k}`)"))
+        .unwrap_or_default();
+    format!("line {line}, column {column}{key}: {message}")
+}
+
+/// The field named by serde's "unknown field `x`, expected …" message.
+fn unknown_field(message: &str) -> Option<&str> {
+    let rest = message.strip_prefix("unknown field `")?;
+    rest.split('`').next()
 }
 
 /// The 1-based line on which the dotted key `field` (e.g. `muscle.force_length.width`) is

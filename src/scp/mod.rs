@@ -8,6 +8,7 @@ pub mod hessian;
 pub mod model;
 pub mod predictive;
 pub mod problem;
+pub mod report;
 pub mod solver;
 pub mod transcription;
 

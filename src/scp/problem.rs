@@ -134,6 +134,17 @@ impl PredictiveProblem {
                 format!("unknown format {}, expected 1", self.format),
             ));
         }
+        let valid_name = !self.name.is_empty()
+            && self
+                .name
+                .chars()
+                .all(|c| c.is_ascii_alphanumeric() || c == '-' || c == '_');
+        if !valid_name {
+            return Err(Error::invalid(
+                "name",
+                format!("`{}` must be non-empty letters, digits, `-` or `_`", self.name),
+            ));
+        }
         require_positive("final_time", self.final_time)?;
         if self.solver.mesh_intervals == 0 {
             return Err(Error::invalid(
