@@ -8,40 +8,70 @@ fn musco() -> Command {
 }
 
 fn bundled(name: &str) -> PathBuf {
-    Path::new(env!("CARGO_MANIFEST_DIR")).join("problems").join(name)
+    Path::new(env!("CARGO_MANIFEST_DIR"))
+        .join("problems")
+        .join(name)
 }
 
 #[test]
 fn hanging_mass_writes_csv_sto_and_summary() {
     let dir = tempfile::tempdir().unwrap();
     let output = musco()
-        .args(["solve", bundled("hanging-mass.toml").to_str().unwrap(), "--json", "--out"])
+        .args([
+            "solve",
+            bundled("hanging-mass.toml").to_str().unwrap(),
+            "--json",
+            "--out",
+        ])
         .arg(dir.path())
         .output()
         .unwrap();
-    assert!(output.status.success(), "{}", String::from_utf8_lossy(&output.stderr));
+    assert!(
+        output.status.success(),
+        "{}",
+        String::from_utf8_lossy(&output.stderr)
+    );
     let summary: serde_json::Value = serde_json::from_slice(&output.stdout).unwrap();
     assert_eq!(summary["status"], "solved");
     let objective = summary["objective"].as_f64().unwrap();
-    assert!((objective - 0.0161243963).abs() < 1e-6 * 0.0161243963, "{objective}");
-    for key in ["scp_iterations", "kkt_residual", "max_defect", "solve_time_s", "mesh_intervals"] {
+    assert!(
+        (objective - 0.0161243963).abs() < 1e-6 * 0.0161243963,
+        "{objective}"
+    );
+    for key in [
+        "scp_iterations",
+        "kkt_residual",
+        "max_defect",
+        "solve_time_s",
+        "mesh_intervals",
+    ] {
         assert!(summary.get(key).is_some(), "missing {key}");
     }
     assert!(summary["kkt_residual"].as_f64().unwrap() <= 1e-8);
     let sto = std::fs::read_to_string(dir.path().join("hanging-mass_solution.sto")).unwrap();
-    let labels = sto.lines().skip_while(|l| *l != "endheader").nth(1).unwrap();
+    let labels = sto
+        .lines()
+        .skip_while(|l| *l != "endheader")
+        .nth(1)
+        .unwrap();
     assert_eq!(
         labels,
         "time\t/jointset/slider/position/value\t/jointset/slider/position/speed\t/forceset/muscle/activation\t/forceset/muscle"
     );
     let csv = std::fs::read_to_string(dir.path().join("hanging-mass_solution.csv")).unwrap();
-    assert_eq!(csv.lines().count(), 1 + 101, "header and the 2N + 1 collocation points");
+    assert_eq!(
+        csv.lines().count(),
+        1 + 101,
+        "header and the 2N + 1 collocation points"
+    );
 }
 
 #[test]
 fn unknown_key_in_a_predictive_problem_names_file_line_and_key() {
     let dir = tempfile::tempdir().unwrap();
-    let text = std::fs::read_to_string(bundled("hanging-mass.toml")).unwrap().replace("mass = 0.5", "mas = 0.5");
+    let text = std::fs::read_to_string(bundled("hanging-mass.toml"))
+        .unwrap()
+        .replace("mass = 0.5", "mas = 0.5");
     let path = dir.path().join("p.toml");
     std::fs::write(&path, &text).unwrap();
     let output = musco()
@@ -52,8 +82,17 @@ fn unknown_key_in_a_predictive_problem_names_file_line_and_key() {
     assert_eq!(output.status.code(), Some(1));
     let stderr = String::from_utf8_lossy(&output.stderr);
     let line = text.lines().position(|l| l.starts_with("mas = ")).unwrap() + 1;
-    assert!(stderr.contains("p.toml") && stderr.contains("mas") && stderr.contains(&format!("line {line}")), "{stderr}");
-    assert!(!dir.path().join("out").join("hanging-mass_summary.json").exists());
+    assert!(
+        stderr.contains("p.toml")
+            && stderr.contains("mas")
+            && stderr.contains(&format!("line {line}")),
+        "{stderr}"
+    );
+    assert!(!dir
+        .path()
+        .join("out")
+        .join("hanging-mass_summary.json")
+        .exists());
 }
 
 #[test]
@@ -61,10 +100,17 @@ fn out_of_bounds_boundary_value_is_named() {
     let dir = tempfile::tempdir().unwrap();
     let text = std::fs::read_to_string(bundled("hanging-mass.toml"))
         .unwrap()
-        .replace("initial = 0.15, final = 0.13", "initial = 0.25, final = 0.13");
+        .replace(
+            "initial = 0.15, final = 0.13",
+            "initial = 0.25, final = 0.13",
+        );
     let path = dir.path().join("p.toml");
     std::fs::write(&path, &text).unwrap();
-    let output = musco().args(["solve", path.to_str().unwrap(), "--out"]).arg(dir.path()).output().unwrap();
+    let output = musco()
+        .args(["solve", path.to_str().unwrap(), "--out"])
+        .arg(dir.path())
+        .output()
+        .unwrap();
     assert_eq!(output.status.code(), Some(1));
     let stderr = String::from_utf8_lossy(&output.stderr);
     assert!(stderr.contains("skeleton.position.initial"), "{stderr}");

@@ -327,7 +327,11 @@ fn summary_row(file: &Path, s: &Solution) -> [String; 12] {
 }
 
 /// The `--summary` row of a predictive problem (no moment error or diagnosis).
-fn predictive_summary_row(file: &Path, problem: &PredictiveProblem, s: &PredictiveSolution) -> [String; 12] {
+fn predictive_summary_row(
+    file: &Path,
+    problem: &PredictiveProblem,
+    s: &PredictiveSolution,
+) -> [String; 12] {
     let summary = crate::scp::report::summary(problem, s);
     [
         file.display().to_string(),

@@ -38,9 +38,10 @@ fn located_message(text: &str, error: &toml::de::Error) -> String {
     };
     let (mut line, mut column) = line_and_column(text, span.start);
     if let Some(field) = unknown_field(&message) {
-        let found = text.lines().enumerate().skip(line - 1).find(|(_, l)| {
-            l.split('=').next().map(str::trim) == Some(field) && l.contains('=')
-        });
+        let found =
+            text.lines().enumerate().skip(line - 1).find(|(_, l)| {
+                l.split('=').next().map(str::trim) == Some(field) && l.contains('=')
+            });
         if let Some((index, _)) = found {
             line = index + 1;
             column = 1;

@@ -142,7 +142,10 @@ impl PredictiveProblem {
         if !valid_name {
             return Err(Error::invalid(
                 "name",
-                format!("`{}` must be non-empty letters, digits, `-` or `_`", self.name),
+                format!(
+                    "`{}` must be non-empty letters, digits, `-` or `_`",
+                    self.name
+                ),
             ));
         }
         require_positive("final_time", self.final_time)?;

@@ -43,7 +43,10 @@ pub struct PredictiveSummary<'a> {
 }
 
 /// The summary of `solution`.
-pub fn summary<'a>(problem: &'a PredictiveProblem, solution: &PredictiveSolution) -> PredictiveSummary<'a> {
+pub fn summary<'a>(
+    problem: &'a PredictiveProblem,
+    solution: &PredictiveSolution,
+) -> PredictiveSummary<'a> {
     PredictiveSummary {
         name: &problem.name,
         status: solution.status.name(),
@@ -84,13 +87,27 @@ pub fn csv_text(solution: &PredictiveSolution) -> String {
 
 /// The `.sto` table with Moco's header keys.
 pub fn sto_table(solution: &PredictiveSolution) -> StoTable {
-    let labels: Vec<String> = solution.state_names.iter().chain(&solution.control_names).cloned().collect();
+    let labels: Vec<String> = solution
+        .state_names
+        .iter()
+        .chain(&solution.control_names)
+        .cloned()
+        .collect();
     let rows = (0..solution.times.len())
-        .map(|j| solution.states[j].iter().chain(&solution.controls[j]).copied().collect())
+        .map(|j| {
+            solution.states[j]
+                .iter()
+                .chain(&solution.controls[j])
+                .copied()
+                .collect()
+        })
         .collect();
     let header = vec![
         ("inDegrees".into(), "no".into()),
-        ("num_controls".into(), solution.control_names.len().to_string()),
+        (
+            "num_controls".into(),
+            solution.control_names.len().to_string(),
+        ),
         ("num_derivatives".into(), "0".into()),
         ("num_iterations".into(), solution.history.len().to_string()),
         ("num_multipliers".into(), "0".into()),
@@ -99,7 +116,10 @@ pub fn sto_table(solution: &PredictiveSolution) -> StoTable {
         ("num_states".into(), solution.state_names.len().to_string()),
         ("objective".into(), format!("{:.15e}", solution.objective)),
         ("status".into(), solution.status.name().into()),
-        ("success".into(), (solution.status.name() == "solved").to_string()),
+        (
+            "success".into(),
+            (solution.status.name() == "solved").to_string(),
+        ),
     ];
     StoTable {
         header,
@@ -120,13 +140,18 @@ pub fn write(
     let mut outputs = OutputSet::new(directory, overwrite)?;
     let name = &problem.name;
     if solution.status.name() == "solved" {
-        outputs.stage(&format!("{name}_solution.csv"), csv_text(solution).as_bytes())?;
+        outputs.stage(
+            &format!("{name}_solution.csv"),
+            csv_text(solution).as_bytes(),
+        )?;
         let sto = sto_table(solution).to_text(&format!("{name}_solution"));
         outputs.stage(&format!("{name}_solution.sto"), sto.as_bytes())?;
     }
-    let json = serde_json::to_string_pretty(&summary(problem, solution)).map_err(|e| Error::Serialization {
-        what: "the summary".into(),
-        message: e.to_string(),
+    let json = serde_json::to_string_pretty(&summary(problem, solution)).map_err(|e| {
+        Error::Serialization {
+            what: "the summary".into(),
+            message: e.to_string(),
+        }
     })?;
     outputs.stage(&format!("{name}_summary.json"), json.as_bytes())?;
     outputs.commit()
