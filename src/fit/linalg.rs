@@ -1,6 +1,7 @@
-//! Fixed-size 3×3 algebra for the fitter: a masked Cholesky solve for the damped normal
-//! equations, a scaled Cholesky inverse for the covariance, and closed-form eigenvalues for the
-//! condition number. Nothing here allocates.
+//! Fixed-size 3×3 algebra: a masked Cholesky solve for the fitter's damped normal equations, a
+//! scaled Cholesky inverse for its covariance, closed-form eigenvalues for its condition number,
+//! and a pivoted Gaussian elimination for general (non-symmetric) systems such as the Newton
+//! steps of Zahalak's moment model (`muscle::crossbridge::zahalak`). Nothing here allocates.
 
 /// A 3-vector.
 pub(crate) type Vec3 = [f64; 3];
@@ -76,6 +77,33 @@ pub(crate) fn inverse_spd(a: &Mat3, free: [bool; 3]) -> Option<Mat3> {
     Some(inverse)
 }
 
+/// Solves a general `A x = b` by Gaussian elimination with partial pivoting; `None` when a
+/// pivot is zero or not finite (A singular to working precision).
+pub(crate) fn solve_general(a: &Mat3, b: &Vec3) -> Option<Vec3> {
+    let (mut a, mut b) = (*a, *b);
+    for col in 0..3 {
+        let pivot = (col..3).max_by(|&i, &k| a[i][col].abs().total_cmp(&a[k][col].abs()))?;
+        if !(a[pivot][col].abs() > 1e-300 && a[pivot][col].is_finite()) {
+            return None;
+        }
+        a.swap(col, pivot);
+        b.swap(col, pivot);
+        for row in col + 1..3 {
+            let factor = a[row][col] / a[col][col];
+            for k in col..3 {
+                a[row][k] -= factor * a[col][k];
+            }
+            b[row] -= factor * b[col];
+        }
+    }
+    let mut x = [0.0; 3];
+    for row in (0..3).rev() {
+        let tail: f64 = (row + 1..3).map(|k| a[row][k] * x[k]).sum();
+        x[row] = (b[row] - tail) / a[row][row];
+    }
+    Some(x)
+}
+
 /// Eigenvalues of a symmetric 3×3 matrix, ascending, in closed form (Smith 1961, "Eigenvalues
 /// of a symmetric 3 × 3 matrix", Commun. ACM 4:168): with q = tr A/3, p² = ‖A − qI‖²_F/6 and
 /// r = det((A − qI)/p)/2, the eigenvalues are q + 2p·cos(φ + 2πk/3), φ = acos(r)/3.
@@ -144,6 +172,21 @@ mod tests {
         }
         let inv = inverse_spd(&m, [true, true, false]).unwrap();
         assert_eq!(inv[2], [0.0; 3]);
+    }
+
+    #[test]
+    fn general_solve_needs_pivoting_and_satisfies_the_system() {
+        // A zero leading entry (no factorisation without row exchange) and no symmetry.
+        let m = [[0.0, 2.0, -1.0], [3.0, 1e-3, 4.0], [-2.0, 5.0, 1.0]];
+        let b = [1.0, -2.0, 0.5];
+        let x = solve_general(&m, &b).unwrap();
+        for i in 0..3 {
+            let mx: f64 = (0..3).map(|j| m[i][j] * x[j]).sum();
+            assert!((mx - b[i]).abs() < 1e-14, "row {i}: {mx} vs {}", b[i]);
+        }
+        // Rank 2 (third row twice the second; elimination is exact): no solution reported.
+        let singular = [[2.0, 0.0, 0.0], [0.0, 1.0, 1.0], [0.0, 2.0, 2.0]];
+        assert!(solve_general(&singular, &b).is_none());
     }
 
     #[test]

@@ -17,7 +17,7 @@
 
 mod bootstrap;
 pub mod eccentric;
-mod linalg;
+pub(crate) mod linalg;
 mod lm;
 mod model;
 pub mod series;

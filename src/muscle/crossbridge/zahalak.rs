@@ -12,9 +12,9 @@
 use serde::Serialize;
 
 use crate::error::{Error, Result};
+use crate::fit::linalg::solve_general;
 
 use super::distribution::CrossBridgeModel;
-use super::hill_fit::solve3;
 use super::transient::{step_times, ActivationState, InitialState, Loading, TransientSpec};
 
 /// The moments (∫n dx, ∫x·n dx, ∫x²·n dx) / N.
@@ -212,7 +212,7 @@ fn newton(
                 jacobian[row][k] = (rs[row] - r[row]) / step;
             }
         }
-        let Some(delta) = solve3(jacobian, [-r[0], -r[1], -r[2]]) else {
+        let Some(delta) = solve_general(&jacobian, &[-r[0], -r[1], -r[2]]) else {
             break;
         };
         let current = norm(r, q);
