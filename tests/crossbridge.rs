@@ -1,6 +1,7 @@
 //! Huxley's cross-bridge model (eqs. 3.7, 3.8): the moving-grid solver against the closed-form
 //! steady state, analytic transients, identities of the equations and published numbers.
 
+use musco::fit::{fit_hill, FitOptions};
 use musco::muscle::crossbridge::*;
 use musco::muscle::{ActivationDynamics, WintersStark};
 
@@ -457,30 +458,54 @@ fn energy_identities_closed_form_and_fenn_effect() {
     }
 }
 
+/// Hill's eq. 3.1 in the form the cross-bridge curve is read in,
+/// F = F0·(1 − v/v0)/(1 + v/(κ·v0)) with κ = a/F0 (so a = κ·F0, b = κ·v0), and its gradient
+/// with respect to (F0, κ, v0).
+fn hyperbola([f0, kappa, v0]: [f64; 3], v: f64) -> (f64, [f64; 3]) {
+    let numerator = 1.0 - v / v0;
+    let denominator = 1.0 + v / (kappa * v0);
+    let d2 = denominator * denominator;
+    (
+        f0 * numerator / denominator,
+        [
+            numerator / denominator,
+            f0 * numerator * v / (kappa * kappa * v0 * d2),
+            f0 * v / (v0 * v0) * (denominator + numerator / kappa) / d2,
+        ],
+    )
+}
+
+fn points<'a>(velocity: &'a [f64], force: &'a [f64]) -> musco::fit::Points<'a> {
+    musco::fit::Points {
+        velocity,
+        force,
+        weights: None,
+    }
+}
+
 #[test]
-fn hill_fit_recovers_an_exact_hyperbola_and_its_jacobian_is_exact() {
+fn shared_fitter_recovers_an_exact_hyperbola_in_the_curvature_form() {
     let velocity: Vec<f64> = (0..30).map(|i| i as f64 / 29.0 * 3.0).collect();
     let truth = [2.0, 0.3, 3.0];
-    let force: Vec<f64> = velocity
-        .iter()
-        .map(|&v| hill_fit::hyperbola(truth, v).0)
-        .collect();
-    let fit = fit_hill(&velocity, &force).unwrap();
+    let force: Vec<f64> = velocity.iter().map(|&v| hyperbola(truth, v).0).collect();
+    let fit = fit_hill(&points(&velocity, &force), &FitOptions::default()).unwrap();
     assert!(
-        (fit.f0 - 2.0).abs() < 1e-9
-            && (fit.a_over_f0 - 0.3).abs() < 1e-9
-            && (fit.v0 - 3.0).abs() < 1e-9,
+        (fit.constants.f0 - 2.0).abs() < 1e-9
+            && (fit.curvature.value - 0.3).abs() < 1e-9
+            && (fit.v0.value - 3.0).abs() < 1e-9
+            && (fit.constants.b - 0.9).abs() < 1e-9,
         "{fit:?}"
     );
-    assert!(fit.a_over_f0_half_width < 1e-8);
+    assert!(fit.curvature.ci95[1] - fit.curvature.ci95[0] < 1e-8);
+    // The test's own gradient of the curvature form, against central differences.
     for v in [0.1, 1.0, 2.5] {
-        let (_, gradient) = hill_fit::hyperbola(truth, v);
+        let (_, gradient) = hyperbola(truth, v);
         for i in 0..3 {
             let step = 1e-6 * truth[i];
             let (mut up, mut down) = (truth, truth);
             up[i] += step;
             down[i] -= step;
-            let fd = (hill_fit::hyperbola(up, v).0 - hill_fit::hyperbola(down, v).0) / (2.0 * step);
+            let fd = (hyperbola(up, v).0 - hyperbola(down, v).0) / (2.0 * step);
             assert!(
                 (fd - gradient[i]).abs() < 1e-7 * gradient[i].abs().max(1.0),
                 "∂/∂p{i} at v = {v}"
@@ -491,22 +516,76 @@ fn hill_fit_recovers_an_exact_hyperbola_and_its_jacobian_is_exact() {
 
 #[test]
 fn huxley_rates_imply_hill_curvature_near_0_2() {
-    // The 100-point steady curve (shortening) fitted with F0, a/F0 and v0 free.
+    // The 100-point steady curve (shortening), fitted by musco::fit with a, b, F0 free.
     let (model, grid) = (model(), grid(100));
     let curve = force_velocity_curve(&model, &grid, &SteadyCurveSpec::default()).unwrap();
     let velocity: Vec<f64> = curve.points.iter().map(|p| p.normalized_velocity).collect();
     let force: Vec<f64> = curve.points.iter().map(|p| p.normalized_force).collect();
-    let fit = fit_hill(&velocity, &force).unwrap();
-    // Measured: a/F0 = 0.1964 ± 0.0062 (95 %), F0 = 1.024, v0 = 1.054 v_max (SciPy curve_fit on
-    // the closed form gives 0.19641 ± 0.0062). Hill's frog value is 0.25; the hyperbola misses
-    // Huxley's curve by up to 0.024 F0 (at the isometric end).
-    assert!((fit.a_over_f0 - 0.1964).abs() < 5e-4, "{fit:?}");
-    assert!((fit.a_over_f0_half_width - 0.0062).abs() < 5e-4, "{fit:?}");
+    let fit = fit_hill(&points(&velocity, &force), &FitOptions::default()).unwrap();
+    // Measured at Δx = h/100: a/F0 = 0.196380 ± 0.006213 (95 %, t with 97 dof), F0 = 1.02404,
+    // v0 = 1.05420 v_max, b = 0.20702 v_max; at h/160 (problems/huxley_1957.toml) 0.196398
+    // ± 0.006212. SciPy curve_fit on the closed form gives 0.19641 ± 0.0062. Hill's frog value
+    // is 0.25; the hyperbola misses Huxley's curve by up to 0.024 F0 (at the isometric end).
+    let curvature = fit.curvature;
+    let half_width = 0.5 * (curvature.ci95[1] - curvature.ci95[0]);
+    assert!((curvature.value - 0.196380).abs() < 1e-6, "{curvature:?}");
+    assert!((half_width - 0.006213).abs() < 1e-6, "{curvature:?}");
     assert!(
-        (fit.f0 - 1.024).abs() < 1e-3 && (fit.v0 - 1.054).abs() < 1e-3,
+        (fit.constants.f0 - 1.02404).abs() < 1e-5
+            && (fit.v0.value - 1.05420).abs() < 1e-5
+            && (fit.constants.b - 0.20702).abs() < 1e-5,
         "{fit:?}"
     );
-    assert!(fit.max_residual < 0.03);
+    assert!(fit.identifiability.identifiable(), "{fit:?}");
+    let max_residual = velocity
+        .iter()
+        .zip(&force)
+        .map(|(&v, &f)| (fit.constants.force(v) - f).abs())
+        .fold(0.0, f64::max);
+    assert!((max_residual - 0.024).abs() < 1e-3, "{max_residual}");
+
+    // The delta-method intervals of a/F0 and v0 are those of a fit in (F0, a/F0, v0) itself:
+    // the linearised covariance s²(JᵀJ)⁻¹ transforms with the Jacobian of the
+    // reparametrisation, exactly, at the common optimum.
+    let parameters = [fit.constants.f0, curvature.value, fit.v0.value];
+    let mut jtj = [[0.0; 3]; 3];
+    for &v in &velocity {
+        let (_, j) = hyperbola(parameters, v);
+        for k in 0..3 {
+            for l in 0..3 {
+                jtj[k][l] += j[k] * j[l];
+            }
+        }
+    }
+    let m = jtj;
+    let det = m[0][0] * (m[1][1] * m[2][2] - m[1][2] * m[2][1])
+        - m[0][1] * (m[1][0] * m[2][2] - m[1][2] * m[2][0])
+        + m[0][2] * (m[1][0] * m[2][1] - m[1][1] * m[2][0]);
+    let inverse_diagonal = [
+        (m[1][1] * m[2][2] - m[1][2] * m[2][1]) / det,
+        (m[0][0] * m[2][2] - m[0][2] * m[2][0]) / det,
+        (m[0][0] * m[1][1] - m[0][1] * m[1][0]) / det,
+    ];
+    let dof = velocity.len() - 3;
+    let s2 = fit.ssr / dof as f64;
+    let direct = inverse_diagonal.map(|d| (s2 * d).sqrt());
+    for (name, shared, direct) in [
+        ("F0", fit.standard_errors[2], direct[0]),
+        ("a/F0", curvature.standard_error, direct[1]),
+        ("v0", fit.v0.standard_error, direct[2]),
+    ] {
+        assert!(
+            (shared / direct - 1.0).abs() < 1e-7,
+            "{name}: delta method {shared} vs direct {direct}"
+        );
+    }
+    // c = F0/a = 1/(a/F0): its standard error is that of a/F0 divided by (a/F0)².
+    assert!(
+        (fit.c.standard_error * curvature.value.powi(2) / curvature.standard_error - 1.0).abs()
+            < 1e-12
+    );
+    let t = musco::fit::stats::student_t_975(dof);
+    assert!((half_width / (t * curvature.standard_error) - 1.0).abs() < 1e-12);
 }
 
 #[test]

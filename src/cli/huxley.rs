@@ -1,11 +1,13 @@
 //! `musco huxley PROBLEM.toml --out DIR [--json] [--force]`: Huxley's cross-bridge model
 //! (eqs. 3.7, 3.8). Writes the steady force-velocity curve, n(x) snapshots, energy rates, an
-//! optional transient, and the Hill constants the rates imply.
+//! optional transient, and the Hill constants the rates imply (fitted by `musco::fit`, as
+//! `musco fit DIR/force_velocity.csv` would).
 use std::path::PathBuf;
 use std::process::ExitCode;
 
 use serde_json::json;
 
+use crate::cli::fit::hill_fit_json;
 use crate::cli::{report_error, EXIT_BAD_INPUT, EXIT_NOT_SOLVED};
 use crate::error::{Error, Result};
 use crate::io::output::OutputSet;
@@ -78,18 +80,27 @@ fn execute(args: &Args) -> Result<()> {
                 .unwrap_or_else(|| "n/a".into()),
             report.curve.isometric_force
         );
+        // Half-widths of the symmetric t intervals.
+        let half = |ci: [f64; 2]| 0.5 * (ci[1] - ci[0]);
         println!(
-            "Hill fit (v in units of v_max, F in F0): a/F0 = {:.4} ± {:.4}, b = {:.4} ± {:.4}, \
-             v0 = {:.4} ± {:.4}, F0 = {:.4} ± {:.4} (95 %), rms residual {:.2e}",
-            fit.a_over_f0,
-            fit.a_over_f0_half_width,
-            fit.b,
-            fit.b_half_width,
-            fit.v0,
-            fit.v0_half_width,
-            fit.f0,
-            fit.f0_half_width,
-            fit.rms_residual
+            "Hill fit (musco::fit; v in units of v_max, F in F0): a/F0 = {:.4} ± {:.4}, \
+             b = {:.4} ± {:.4}, v0 = {:.4} ± {:.4}, F0 = {:.4} ± {:.4} (95 %), RMSE {:.2e}, \
+             largest residual {:.2e}{}",
+            fit.curvature.value,
+            half(fit.curvature.ci95),
+            fit.constants.b,
+            half(fit.ci95[1]),
+            fit.v0.value,
+            half(fit.v0.ci95),
+            fit.constants.f0,
+            half(fit.ci95[2]),
+            fit.rmse,
+            report.hill_fit_max_residual(),
+            if fit.identifiability.identifiable() {
+                ""
+            } else {
+                " (not identifiable)"
+            }
         );
         println!(
             "wrote {} and summary.json to {}",
@@ -286,7 +297,16 @@ fn snapshots_csv(report: &HuxleyReport) -> Result<Vec<u8>> {
 }
 
 fn summary(report: &HuxleyReport, files: &[&str]) -> serde_json::Value {
-    let fit = &report.hill_fit;
+    // The same fields as `musco fit --json` on force_velocity.csv, plus units and the largest
+    // residual.
+    let mut hill_fit = hill_fit_json(&report.hill_fit);
+    if let serde_json::Value::Object(map) = &mut hill_fit {
+        map.insert(
+            "units".into(),
+            json!("velocity in v_max, force in F0 (shortening points only)"),
+        );
+        map.insert("max_residual".into(), json!(report.hill_fit_max_residual()));
+    }
     let zahalak_error = |lengthening: bool| {
         report
             .curve
@@ -301,19 +321,7 @@ fn summary(report: &HuxleyReport, files: &[&str]) -> serde_json::Value {
         "max_shortening_velocity": report.curve.max_shortening_velocity,
         "closed_form_max_shortening_velocity": report.closed_form_max_velocity,
         "isometric_force": report.curve.isometric_force,
-        "hill_fit": {
-            "units": "velocity in v_max, force in F0 (shortening points only)",
-            "a_over_f0": fit.a_over_f0,
-            "a_over_f0_ci95": [fit.a_over_f0 - fit.a_over_f0_half_width, fit.a_over_f0 + fit.a_over_f0_half_width],
-            "b": fit.b,
-            "b_ci95": [fit.b - fit.b_half_width, fit.b + fit.b_half_width],
-            "v0": fit.v0,
-            "v0_ci95": [fit.v0 - fit.v0_half_width, fit.v0 + fit.v0_half_width],
-            "f0": fit.f0,
-            "f0_ci95": [fit.f0 - fit.f0_half_width, fit.f0 + fit.f0_half_width],
-            "rms_residual": fit.rms_residual,
-            "max_residual": fit.max_residual,
-        },
+        "hill_fit": hill_fit,
         "zahalak_max_error_shortening": zahalak_error(false),
         "zahalak_max_error_lengthening": zahalak_error(true),
         "transient_final_normalized_force": report

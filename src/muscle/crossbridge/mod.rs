@@ -8,15 +8,14 @@
 //! * [`transient`]: velocity histories, isotonic loads, activation coupling (N scaled by q(t)).
 //! * [`steady`]: Huxley's closed-form steady state, the numerical steady state, F-V curves.
 //! * [`energy`]: ATP turnover, mechanical power, work per cycle.
-//! * [`hill_fit`]: the Hill hyperbola fitted to a steady curve (a/F0, b, v0 with CIs).
-//! * [`problem`]: the `musco huxley` problem file and its report.
+//! * [`problem`]: the `musco huxley` problem file and its report, with the Hill constants the
+//!   rates imply (fitted by [`crate::fit::fit_hill`]).
 //! * [`zahalak`]: Zahalak's (1981) distribution-moment approximation (three moments).
 //!
 //! See `docs/crossbridge.md` for the discretisation and its convergence.
 
 pub mod distribution;
 pub mod energy;
-pub mod hill_fit;
 pub mod problem;
 pub mod rates;
 pub mod steady;
@@ -25,7 +24,6 @@ pub mod zahalak;
 
 pub use distribution::{CrossBridgeModel, Distribution, Grid, GridSpec, Integrals};
 pub use energy::EnergyRates;
-pub use hill_fit::{fit_hill, HillFit};
 pub use problem::{HuxleyProblem, HuxleyReport, SteadySnapshot};
 pub use rates::{HuxleyRates, PiecewiseLinearRate, PiecewiseLinearRates, RateFunctions};
 pub use steady::{

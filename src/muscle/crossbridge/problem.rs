@@ -1,12 +1,14 @@
 //! A cross-bridge problem file (`musco huxley PROBLEM.toml`): the model, its grid, the steady
-//! force-velocity curve to sample and an optional transient run, and the report they give.
+//! force-velocity curve to sample and an optional transient run, and the report they give,
+//! including the Hill constants (eq. 3.1) that the rates imply, fitted by the project's fitter
+//! [`crate::fit::fit_hill`] exactly as `musco fit` fits the written `force_velocity.csv`.
 
 use serde::{Deserialize, Serialize};
 
 use crate::error::Result;
+use crate::fit::{fit_hill, FitOptions, HillFit, Points};
 
 use super::distribution::{CrossBridgeModel, GridSpec};
-use super::hill_fit::{fit_hill, HillFit};
 use super::rates::RateFunctions;
 use super::steady::{force_velocity_curve, steady_distribution, SteadyCurve, SteadyCurveSpec};
 use super::transient::{simulate, Transient, TransientSpec};
@@ -66,7 +68,9 @@ pub struct HuxleyReport {
     pub closed_form_max_velocity: Option<f64>,
     /// Closed-form F/F0 at each curve point, where it exists.
     pub closed_form_force: Vec<Option<f64>>,
-    /// The Hill hyperbola fitted to the shortening points (normalised units).
+    /// Hill's eq. 3.1 fitted to the shortening points (v_s/v_max, F/F0) with the default
+    /// [`FitOptions`] (force residuals, a, b, F0 free): what `musco fit force_velocity.csv`
+    /// gives.
     pub hill_fit: HillFit,
     /// Steady n(x) at the requested velocities.
     pub steady_snapshots: Vec<SteadySnapshot>,
@@ -76,6 +80,21 @@ pub struct HuxleyReport {
     pub transient: Option<Transient>,
     /// The same run with Zahalak's moment model: F/F0 (its own F0) at each sample time.
     pub zahalak_transient_force: Vec<f64>,
+}
+
+impl HuxleyReport {
+    /// Largest |F_Hill(v) − F| over the fitted (shortening) points, in F0: how far Huxley's
+    /// curve is from a hyperbola.
+    pub fn hill_fit_max_residual(&self) -> f64 {
+        self.curve
+            .points
+            .iter()
+            .filter(|p| p.normalized_velocity >= 0.0)
+            .map(|p| {
+                (self.hill_fit.constants.force(p.normalized_velocity) - p.normalized_force).abs()
+            })
+            .fold(0.0, f64::max)
+    }
 }
 
 /// Solves a problem.
@@ -110,7 +129,19 @@ pub fn run(problem: &HuxleyProblem) -> Result<HuxleyReport> {
         .filter(|p| p.normalized_velocity >= 0.0)
         .map(|p| (p.normalized_velocity, p.normalized_force))
         .unzip();
-    let hill_fit = fit_hill(&velocity, &force)?;
+    let points = Points {
+        velocity: &velocity,
+        force: &force,
+        weights: None,
+    };
+    // The fitter names its own inputs (`points`, `force`); say which curve they were.
+    let hill_fit = fit_hill(&points, &FitOptions::default()).map_err(|error| match error {
+        crate::Error::InvalidParameter { field, reason } => crate::Error::invalid(
+            format!("hill_fit.{field}"),
+            format!("the steady shortening curve cannot be fitted: {reason}"),
+        ),
+        other => other,
+    })?;
     // The distribution-moment model, started from the full model's isometric moments.
     let isometric = super::distribution::Distribution::isometric(&model, &grid, 1.0);
     let start = DistributionMoments {
