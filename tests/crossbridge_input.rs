@@ -183,7 +183,7 @@ fn cli_writes_a_fit_ready_force_velocity_curve_and_refuses_to_overwrite() {
     );
     let summary: serde_json::Value = serde_json::from_slice(&run.stdout).unwrap();
     let a_over_f0 = summary["hill_fit"]["a_over_f0"].as_f64().unwrap();
-    assert!((a_over_f0 - 0.1964).abs() < 1e-3, "{a_over_f0}");
+    assert!((a_over_f0 - 0.1964).abs() < 1e-4, "{a_over_f0}");
     let numerical = summary["max_shortening_velocity"].as_f64().unwrap();
     let closed = summary["closed_form_max_shortening_velocity"]
         .as_f64()
@@ -239,6 +239,67 @@ fn cli_writes_a_fit_ready_force_velocity_curve_and_refuses_to_overwrite() {
         std::fs::read(out.join("force_velocity.csv")).unwrap(),
         before
     );
+}
+
+#[test]
+fn musco_fit_on_the_written_curve_gives_the_hill_constants_musco_huxley_reports() {
+    // The two-command bridge: `musco huxley … --out DIR`, then `musco fit DIR/force_velocity.csv`.
+    let dir = tempfile::tempdir().unwrap();
+    let out = dir.path().join("out");
+    let out_str = out.display().to_string();
+    let huxley = musco(&[
+        "huxley",
+        &problem("huxley_1957.toml"),
+        "--out",
+        &out_str,
+        "--json",
+    ]);
+    assert!(
+        huxley.status.success(),
+        "{}",
+        String::from_utf8_lossy(&huxley.stderr)
+    );
+    let summary: serde_json::Value = serde_json::from_slice(&huxley.stdout).unwrap();
+    let reported = &summary["hill_fit"];
+
+    let csv = out.join("force_velocity.csv").display().to_string();
+    let fit = musco(&["fit", &csv, "--json"]);
+    assert!(
+        fit.status.success(),
+        "{}",
+        String::from_utf8_lossy(&fit.stderr)
+    );
+    // One JSON object per series; the file has one.
+    let objects: Vec<serde_json::Value> = serde_json::Deserializer::from_slice(&fit.stdout)
+        .into_iter()
+        .collect::<Result<_, _>>()
+        .unwrap();
+    assert_eq!(objects.len(), 1);
+    let fitted = &objects[0];
+    // The 20 lengthening rows go to the eccentric side, the 100 shortening rows are fitted.
+    assert_eq!(fitted["n"].as_u64(), Some(100));
+    assert_eq!(fitted["n_lengthening"].as_u64(), Some(20));
+
+    let agree = |what: &str, x: &serde_json::Value, y: &serde_json::Value| {
+        let (x, y) = (x.as_f64().unwrap(), y.as_f64().unwrap());
+        assert!(
+            ((x - y) / y).abs() <= 1e-9,
+            "{what}: musco huxley {x} vs musco fit {y}"
+        );
+    };
+    let a_over_f0 = reported["a_over_f0"].as_f64().unwrap();
+    assert!((a_over_f0 - 0.196398).abs() < 1e-6, "{a_over_f0}");
+    agree("a/F0", &reported["a_over_f0"], &fitted["a_over_f0"]);
+    for end in 0..2 {
+        agree(
+            "a/F0 95 % bound",
+            &reported["ci95"]["a_over_f0"][end],
+            &fitted["ci95"]["a_over_f0"][end],
+        );
+    }
+    for key in ["a", "b", "f0", "v0"] {
+        agree(key, &reported[key], &fitted[key]);
+    }
 }
 
 #[test]
