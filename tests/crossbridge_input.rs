@@ -303,6 +303,26 @@ fn musco_fit_on_the_written_curve_gives_the_hill_constants_musco_huxley_reports(
 }
 
 #[test]
+fn a_curve_too_short_for_the_hill_fit_names_the_steady_points_key() {
+    let dir = tempfile::tempdir().unwrap();
+    let base = std::fs::read_to_string(problem("huxley_1957.toml")).unwrap();
+    let path = dir.path().join("two_points.toml");
+    std::fs::write(&path, base.replace("points = 100", "points = 2")).unwrap();
+    let out = dir.path().join("out").display().to_string();
+    let run = musco(&["huxley", &path.display().to_string(), "--out", &out]);
+    assert_eq!(run.status.code(), Some(1));
+    let stderr = String::from_utf8_lossy(&run.stderr);
+    assert!(
+        stderr.contains("two_points.toml")
+            && stderr.contains("key `points`")
+            && stderr.contains("hill_fit.points")
+            && stderr.contains("at least 3"),
+        "{stderr}"
+    );
+    assert!(!dir.path().join("out").join("summary.json").exists());
+}
+
+#[test]
 fn cli_names_file_line_and_key_of_bad_input() {
     let dir = tempfile::tempdir().unwrap();
     let write = |name: &str, text: &str| {
