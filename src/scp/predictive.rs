@@ -46,7 +46,7 @@ impl Bounds {
 
     fn validate(&self, field: &str) -> Result<()> {
         let ok = |v: f64| (self.lower..=self.upper).contains(&v);
-        if !(self.lower <= self.upper) || self.lower.is_nan() || self.upper.is_nan() {
+        if self.lower.is_nan() || self.upper.is_nan() || self.lower > self.upper {
             return Err(Error::invalid(
                 format!("{field}.lower"),
                 format!(
@@ -549,12 +549,11 @@ impl PredictiveModel {
                 activation_partials(&muscle.activation, excitation, states, branch);
             out.dynamics[l.first_activation_state..l.first_activation_state + l.activation_states]
                 .copy_from_slice(&derivatives);
-            for a in 0..l.activation_states {
-                for b in 0..l.activation_states {
-                    jacobian.push(partials[a][b]);
-                }
+            for (a, row) in partials.iter().enumerate() {
+                jacobian.extend_from_slice(&row[..l.activation_states]);
                 if a == 0 {
-                    jacobian.push(partials[a][l.activation_states]);
+                    // Only the first stage is driven by the excitation.
+                    jacobian.push(row[l.activation_states]);
                 }
             }
             if let (Some(s), Some(rate), Some(p)) = (l.tendon_state, l.tendon_rate, l.path) {

@@ -200,10 +200,9 @@ impl Subproblem {
         let weights = t.quadrature_weights();
         let control_weights = t.model.control_weights();
         let mut objective_diagonal = vec![0.0; n];
-        for j in 0..t.point_count() {
+        for (j, quadrature) in weights.iter().enumerate() {
             for (c, w) in control_weights.iter().enumerate() {
-                let i = t.control_index(j, c);
-                objective_diagonal[i] = 2.0 * objective_scale * weights[j] * w;
+                objective_diagonal[t.control_index(j, c)] = 2.0 * objective_scale * quadrature * w;
             }
         }
         // Rows: [linearised constraints (m), fixed values] zero cone; [lower bounds, upper
@@ -325,8 +324,8 @@ impl Subproblem {
         for (&(row, col), &v) in t.jacobian_pattern().iter().zip(&c.jacobian) {
             b[row] += v * zeta[col] * self.variable_scale[col];
         }
-        for r in 0..m {
-            b[r] = self.row_scale[r] * (b[r] - c.values[r]);
+        for ((value, scale), residual) in b[..m].iter_mut().zip(&self.row_scale).zip(&c.values) {
+            *value = scale * (*value - residual);
         }
         for (k, &i) in self.fixed.iter().enumerate() {
             b[m + k] = self.lower[i] / self.variable_scale[i];
@@ -824,6 +823,7 @@ pub fn solve(t: &Transcription, z0: Vec<f64>, settings: &ScpSettings) -> Result<
 /// subproblem's multipliers: for every free variable not held by the trust region,
 /// `(Pζ)_i + Σ_r J̃_ri(z)·y_r − y_lower,i + y_upper,i`, with J̃ the scaled Jacobian at the
 /// candidate itself.
+#[allow(clippy::too_many_arguments)]
 fn stationarity(
     t: &Transcription,
     sub: &Subproblem,
