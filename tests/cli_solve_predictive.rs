@@ -115,3 +115,36 @@ fn out_of_bounds_boundary_value_is_named() {
     let stderr = String::from_utf8_lossy(&output.stderr);
     assert!(stderr.contains("skeleton.position.initial"), "{stderr}");
 }
+
+#[test]
+fn solve_plot_writes_one_svg_per_solved_problem() {
+    let dir = tempfile::tempdir().unwrap();
+    let plots = dir.path().join("plots");
+    let output = musco()
+        .args([
+            "solve",
+            bundled("elbow_reserve.toml").to_str().unwrap(),
+            "--out",
+        ])
+        .arg(dir.path().join("out"))
+        .arg("--plot")
+        .arg(&plots)
+        .output()
+        .unwrap();
+    assert!(
+        output.status.success(),
+        "{}",
+        String::from_utf8_lossy(&output.stderr)
+    );
+    let svg = std::fs::read_to_string(plots.join("elbow_reserve_solution.svg")).unwrap();
+    assert!(svg.starts_with("<svg") && svg.trim_end().ends_with("</svg>"));
+    for text in [
+        "excitation",
+        "activation",
+        "muscle force",
+        "moment balance",
+        "reserve",
+    ] {
+        assert!(svg.contains(text), "missing {text}");
+    }
+}

@@ -43,6 +43,10 @@ pub struct Args {
     /// Write one row per problem to this CSV file.
     #[arg(long, value_name = "FILE.csv")]
     pub summary: Option<PathBuf>,
+    /// Write `<name>_solution.svg` (excitation, activation and force per muscle, the moment
+    /// balance) for every solved muscle-redundancy problem into this directory.
+    #[arg(long, value_name = "DIR")]
+    pub plot: Option<PathBuf>,
 }
 
 /// The outcome of one problem of a batch.
@@ -256,6 +260,12 @@ fn solve_one(file: &Path, overrides: &[Override], args: &Args, batch: bool) -> O
             args.out.clone()
         };
         report::write(&solution, &directory, args.force)?;
+        if let (Some(plots), SolveStatus::Solved) = (&args.plot, solution.status) {
+            let mut outputs = OutputSet::new(plots, args.force)?;
+            let svg = report::solution_svg(&solution);
+            outputs.stage(&format!("{}_solution.svg", solution.name), svg.as_bytes())?;
+            outputs.commit()?;
+        }
         Ok(solution)
     };
     match run() {

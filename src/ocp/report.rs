@@ -9,6 +9,7 @@ use crate::io::output::OutputSet;
 use crate::io::sto::StoTable;
 use crate::ocp::problem::Scheme;
 use crate::ocp::solution::Solution;
+use crate::plot::{stack, LinePlot, Series, Style};
 
 /// The excitation of a muscle at collocation point `j` (a trapezoidal interval's value is
 /// held from its start node; the last node repeats the last interval).
@@ -176,4 +177,77 @@ pub fn write(solution: &Solution, directory: &Path, overwrite: bool) -> Result<V
         summary_json(solution)?.as_bytes(),
     )?;
     outputs.commit()
+}
+
+/// Colours cycled over the muscles of a figure.
+const PALETTE: [&str; 8] = [
+    "#1f77b4", "#d62728", "#2ca02c", "#9467bd", "#ff7f0e", "#8c564b", "#e377c2", "#17becf",
+];
+
+/// A figure of the solution: excitation, activation and force per muscle against time, and the
+/// moment balance (required, produced by the muscles, reserve).
+pub fn solution_svg(solution: &Solution) -> String {
+    let panel =
+        |title: &str, y_label: &str, value: &dyn Fn(usize) -> (Vec<f64>, Vec<f64>)| LinePlot {
+            title: title.to_string(),
+            x_label: "time [s]".into(),
+            y_label: y_label.to_string(),
+            series: solution
+                .muscles
+                .iter()
+                .enumerate()
+                .map(|(i, m)| {
+                    let (x, y) = value(i);
+                    Series {
+                        name: m.name.clone(),
+                        x,
+                        y,
+                        style: Style::line(PALETTE[i % PALETTE.len()]),
+                    }
+                })
+                .collect(),
+        };
+    let times = solution.times.clone();
+    let excitation = panel(&format!("{}: excitation", solution.name), "u", &|i| {
+        let x = match solution.scheme {
+            Scheme::Trapezoidal => solution.excitation_times.clone(),
+            Scheme::HermiteSimpson => times.clone(),
+        };
+        (x, solution.muscles[i].excitation.clone())
+    });
+    let activation = panel("activation", "q", &|i| {
+        (times.clone(), solution.muscles[i].activation().to_vec())
+    });
+    let force = panel("muscle force", "force [N]", &|i| {
+        (times.clone(), solution.muscles[i].force.clone())
+    });
+    let line = |name: &str, y: &[f64], color: &str, dashed: bool| Series {
+        name: name.to_string(),
+        x: times.clone(),
+        y: y.to_vec(),
+        style: Style::Line {
+            color: color.to_string(),
+            width: 2.0,
+            dashed,
+        },
+    };
+    let mut moments = vec![
+        line("required", &solution.required_moment, "#000000", false),
+        line(
+            "produced by the muscles",
+            &solution.produced_moment,
+            "#d62728",
+            true,
+        ),
+    ];
+    if solution.reserve_moment.iter().any(|&r| r != 0.0) {
+        moments.push(line("reserve", &solution.reserve_moment, "#7f7f7f", false));
+    }
+    let balance = LinePlot {
+        title: "moment balance".into(),
+        x_label: "time [s]".into(),
+        y_label: "moment [N·m]".into(),
+        series: moments,
+    };
+    stack(&[excitation, activation, force, balance], 800.0, 260.0)
 }
