@@ -19,6 +19,43 @@ pub fn load<T: DeserializeOwned>(path: &Path) -> Result<T> {
     parse(&text, path)
 }
 
+/// Reads a problem file, parses it into `T` and checks it with `validate`; validation errors
+/// are located on the line of their key ([`locate_error`]).
+pub fn load_validated<T: DeserializeOwned>(
+    path: &Path,
+    validate: impl FnOnce(&mut T) -> Result<()>,
+) -> Result<T> {
+    let text = std::fs::read_to_string(path).map_err(|source| Error::Io {
+        path: path.to_path_buf(),
+        source,
+    })?;
+    let mut value: T = parse(&text, path)?;
+    validate(&mut value).map_err(|e| locate_error(e, &text, path))?;
+    Ok(value)
+}
+
+/// Checks a problem's `format` (1) and `name` (used in output file names: non-empty ASCII
+/// letters, digits, `-` and `_`).
+pub fn check_format_and_name(format: u32, name: &str) -> Result<()> {
+    if format != 1 {
+        return Err(Error::invalid(
+            "format",
+            format!("unknown format {format}, expected 1"),
+        ));
+    }
+    let valid = !name.is_empty()
+        && name
+            .chars()
+            .all(|c| c.is_ascii_alphanumeric() || c == '-' || c == '_');
+    if !valid {
+        return Err(Error::invalid(
+            "name",
+            format!("`{name}` must be non-empty letters, digits, `-` or `_`"),
+        ));
+    }
+    Ok(())
+}
+
 /// Parses TOML `text` (read from `path`, used in messages) into `T`.
 pub fn parse<T: DeserializeOwned>(text: &str, path: &Path) -> Result<T> {
     toml::from_str(text).map_err(|e| Error::ProblemFile {

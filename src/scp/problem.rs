@@ -115,39 +115,12 @@ pub struct PredictiveSolution {
 impl PredictiveProblem {
     /// Reads and validates a problem file.
     pub fn load(path: &Path) -> Result<Self> {
-        let text = std::fs::read_to_string(path).map_err(|source| Error::Io {
-            path: path.to_path_buf(),
-            source,
-        })?;
-        let problem: PredictiveProblem = problem_file::parse(&text, path)?;
-        problem
-            .validate()
-            .map_err(|e| problem_file::locate_error(e, &text, path))?;
-        Ok(problem)
+        problem_file::load_validated(path, |problem: &mut Self| problem.validate())
     }
 
     /// Checks every part.
     pub fn validate(&self) -> Result<()> {
-        if self.format != 1 {
-            return Err(Error::invalid(
-                "format",
-                format!("unknown format {}, expected 1", self.format),
-            ));
-        }
-        let valid_name = !self.name.is_empty()
-            && self
-                .name
-                .chars()
-                .all(|c| c.is_ascii_alphanumeric() || c == '-' || c == '_');
-        if !valid_name {
-            return Err(Error::invalid(
-                "name",
-                format!(
-                    "`{}` must be non-empty letters, digits, `-` or `_`",
-                    self.name
-                ),
-            ));
-        }
+        problem_file::check_format_and_name(self.format, &self.name)?;
         require_positive("final_time", self.final_time)?;
         if self.solver.mesh_intervals == 0 {
             return Err(Error::invalid(

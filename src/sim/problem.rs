@@ -107,40 +107,15 @@ pub struct Run {
 impl SimulationProblem {
     /// Reads, completes (excitation tables) and validates a problem file.
     pub fn load(path: &Path) -> Result<Self> {
-        let text = std::fs::read_to_string(path).map_err(|source| Error::Io {
-            path: path.to_path_buf(),
-            source,
-        })?;
-        let mut problem: SimulationProblem = problem_file::parse(&text, path)?;
-        problem.excitation.load_table(path)?;
-        problem
-            .validate()
-            .map_err(|e| problem_file::locate_error(e, &text, path))?;
-        Ok(problem)
+        problem_file::load_validated(path, |problem: &mut Self| {
+            problem.excitation.load_table(path)?;
+            problem.validate()
+        })
     }
 
     /// Checks the name, the format and every run.
     pub fn validate(&self) -> Result<()> {
-        if self.format != 1 {
-            return Err(Error::invalid(
-                "format",
-                format!("unknown format {}, expected 1", self.format),
-            ));
-        }
-        let valid_name = !self.name.is_empty()
-            && self
-                .name
-                .chars()
-                .all(|c| c.is_ascii_alphanumeric() || c == '-' || c == '_');
-        if !valid_name {
-            return Err(Error::invalid(
-                "name",
-                format!(
-                    "`{}` must be non-empty letters, digits, `-` or `_`",
-                    self.name
-                ),
-            ));
-        }
+        problem_file::check_format_and_name(self.format, &self.name)?;
         if let Some(sweep) = &self.sweep {
             if sweep.values.is_empty() {
                 return Err(Error::invalid("sweep.values", "needs at least one value"));
