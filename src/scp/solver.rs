@@ -592,9 +592,11 @@ impl SubproblemSolver {
             inputs.modes,
         );
         let q = self.q(inputs);
-        match &mut self.solver {
-            Some(solver) if self.penalty == inputs.penalty || self.form.virtual_count == 0 => {
-                solver.update(&p_values, &q, &a_values, &b)?
+        let reusable = self.penalty == inputs.penalty || self.form.virtual_count == 0;
+        let solver = match self.solver.take() {
+            Some(mut solver) if reusable => {
+                solver.update(&p_values, &q, &a_values, &b)?;
+                solver
             }
             _ => {
                 // First use, or a raised penalty (which only the elastic form's q carries).
@@ -605,11 +607,11 @@ impl SubproblemSolver {
                     b,
                     zero_rows: self.form.zero_rows,
                 };
-                self.solver = Some(ReusableQp::new(&data, false)?);
                 self.penalty = inputs.penalty;
+                ReusableQp::new(&data, false)?
             }
-        }
-        let solver = self.solver.as_mut().unwrap_or_else(|| unreachable!());
+        };
+        let solver = self.solver.insert(solver);
         solver.set_tolerance(inputs.tolerance)?;
         Ok(solver.solve())
     }

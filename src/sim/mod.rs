@@ -129,12 +129,15 @@ pub struct SimulationResult {
 }
 
 /// What the contraction state (the last entry of the state vector, when present) is.
-#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+#[derive(Debug, Clone, Copy, PartialEq)]
 enum Phase {
     /// l_MT prescribed (isometric, prescribed length, or isotonic before the release).
     LengthDriven,
     /// Constant load after an isotonic release; the fibre length is the contraction state.
-    LoadClamped,
+    LoadClamped {
+        /// The load carried after the release [N].
+        load: f64,
+    },
 }
 
 impl Simulation {
@@ -219,8 +222,8 @@ impl Simulation {
                     }
                 }
             }
-            Phase::LoadClamped => {
-                let (rate, state) = self.load_clamped(q, x[n_act])?;
+            Phase::LoadClamped { load } => {
+                let (rate, state) = self.load_clamped(q, x[n_act], load)?;
                 derivative[n_act] = rate;
                 state
             }
@@ -237,11 +240,13 @@ impl Simulation {
 
     /// After an isotonic release: the fibre-length rate and the unit's state for fibre length
     /// `fiber_length`, from the force balance `F_mus = load`.
-    fn load_clamped(&self, activation: f64, fiber_length: f64) -> Result<(f64, MuscleState)> {
+    fn load_clamped(
+        &self,
+        activation: f64,
+        fiber_length: f64,
+        load: f64,
+    ) -> Result<(f64, MuscleState)> {
         let muscle = &self.muscle;
-        let LoadingCondition::Isotonic { load, .. } = self.condition else {
-            unreachable!("load clamp only follows an isotonic release")
-        };
         let f_max = muscle.max_isometric_force;
         let geometry = muscle.geometry_from_fiber_length(fiber_length)?;
         let projected = fiber_length * geometry.cos_pennation;
@@ -497,14 +502,16 @@ impl Simulation {
     fn integrate(&self, step: f64) -> Result<Trajectory> {
         let (boundaries, outputs) = self.segment_boundaries();
         let release = match self.condition {
-            LoadingCondition::Isotonic { release_time, .. } => Some(release_time),
+            LoadingCondition::Isotonic {
+                release_time, load, ..
+            } => Some((release_time, load)),
             _ => None,
         };
         let mut phase = Phase::LengthDriven;
         let mut x = self.initial_state()?;
-        if release == Some(0.0) {
+        if let Some((0.0, load)) = release {
             x = self.release(0.0, &x)?;
-            phase = Phase::LoadClamped;
+            phase = Phase::LoadClamped { load };
         }
         let mut samples = Vec::with_capacity(outputs.len());
         let mut next_output = 0;
@@ -515,9 +522,11 @@ impl Simulation {
         for window in boundaries.windows(2) {
             let (a, b) = (window[0], window[1]);
             self.integrate_segment(phase, a, b, step, &mut x)?;
-            if phase == Phase::LengthDriven && release.is_some_and(|r| (r - b).abs() < 1e-12) {
-                x = self.release(b, &x)?;
-                phase = Phase::LoadClamped;
+            if let Some((time, load)) = release {
+                if phase == Phase::LengthDriven && (time - b).abs() < 1e-12 {
+                    x = self.release(b, &x)?;
+                    phase = Phase::LoadClamped { load };
+                }
             }
             if outputs
                 .get(next_output)
