@@ -25,6 +25,9 @@ pub enum SolveStatus {
     MaxIterations,
     /// Clarabel stopped for numerical reasons.
     NumericalError,
+    /// Sequential convex programming (nonlinear problems): the trust region collapsed before
+    /// the KKT test passed.
+    Stalled,
 }
 
 impl SolveStatus {
@@ -36,6 +39,7 @@ impl SolveStatus {
             Self::Infeasible => "infeasible",
             Self::MaxIterations => "max-iterations",
             Self::NumericalError => "numerical-error",
+            Self::Stalled => "stalled",
         }
     }
 }

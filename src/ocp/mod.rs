@@ -7,7 +7,10 @@
 //! (`docs/transcription.md`). [`solve`] runs the whole pipeline:
 //! [`transcription::MeshData`] → [`transcription::transcribe`] → [`clarabel_adapter::solve`]
 //! → [`solution::Solution`] (with musco's own check of defects and moment balance) →
-//! [`diagnosis::diagnose`] when the problem is infeasible.
+//! [`diagnosis::diagnose`] when the problem is infeasible. Nonlinear problems (elastic
+//! tendons, asymmetric Winters–Stark or De Groote activation, curvilinear h(ψ)) go to
+//! sequential convex programming ([`crate::scp::prescribed`]) and come back as the same
+//! [`solution::Solution`].
 
 use std::time::Instant;
 
@@ -39,6 +42,9 @@ fn accurate(solution: &Solution, tolerance: f64) -> bool {
 /// Transcribes and solves `problem`.
 pub fn solve(problem: &Problem) -> Result<Solution> {
     problem.validate()?;
+    if problem.is_nonlinear() {
+        return crate::scp::prescribed::solve(problem);
+    }
     let start = Instant::now();
     let data = transcription::MeshData::new(problem)?;
     let (program, layout) = transcription::transcribe(problem, &data);

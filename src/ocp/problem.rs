@@ -10,7 +10,7 @@ use crate::io::problem_file;
 use crate::muscle::{
     ActivationDynamics, ActiveStateRelation, HillTypeMuscle, MusclePath, TendonCompliance,
 };
-use crate::ocp::kinematics::{read_table, CubicSpline, Trajectory};
+use crate::ocp::kinematics::{read_table, AngleSample, CubicSpline, Trajectory};
 
 /// Unit of every angle written in a problem file.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize)]
@@ -359,7 +359,8 @@ pub struct MuscleSpec {
     pub model: HillTypeMuscle,
     /// Its path across the joint (angles in the file's unit; moment arms in m).
     pub path: MusclePath,
-    /// Activation dynamics (linear ones only).
+    /// Activation dynamics (linear ones give a convex program; the others are solved by
+    /// sequential convex programming).
     #[serde(default = "default_activation")]
     pub activation: ActivationDynamics,
 }
@@ -383,12 +384,15 @@ pub struct Muscle {
     pub weight: f64,
     /// Excitation bounds \[lower, upper\] ⊂ \[0, 1\].
     pub excitation_bounds: [f64; 2],
-    /// The Hill-type unit (rigid tendon).
+    /// The Hill-type unit.
     pub model: HillTypeMuscle,
     /// Its path, angles in radians.
     pub path: MusclePath,
+    /// The activation dynamics as written.
+    pub activation: ActivationDynamics,
     /// The activation dynamics as a chain of linear first-order stages
-    /// `τ_s·dx_s/dt = x_{s−1} − x_s`, x_0 = u, the last stage the activation q.
+    /// `τ_s·dx_s/dt = x_{s−1} − x_s`, x_0 = u, the last stage the activation q; empty when
+    /// the dynamics are nonlinear.
     pub stage_time_constants: Vec<f64>,
     /// Names of the states (as in [`ActivationDynamics::state_names`]).
     pub state_names: Vec<String>,
@@ -403,9 +407,19 @@ impl Muscle {
             excitation_bounds: [0.0, 1.0],
             model,
             path,
+            activation: ActivationDynamics::FirstOrder(crate::muscle::FirstOrderActivation {
+                time_constant: tau,
+            }),
             stage_time_constants: vec![tau],
             state_names: vec!["activation".into()],
         }
+    }
+
+    /// Whether the muscle keeps the problem convex: a rigid tendon and linear activation
+    /// dynamics (a chain of linear stages).
+    pub fn is_convex(&self) -> bool {
+        self.model.tendon == TendonCompliance::Rigid
+            && linear_stages(&self.activation, "activation").is_ok()
     }
 }
 
@@ -493,17 +507,16 @@ impl Problem {
                 ));
             }
             muscle.model.validate(&format!("{prefix}.model"))?;
-            if muscle.model.tendon != TendonCompliance::Rigid {
-                return Err(Error::invalid(
-                    format!("{prefix}.model.tendon"),
-                    "`musco solve` needs a rigid tendon (an elastic tendon makes the problem \
-                     nonlinear)",
-                ));
-            }
             muscle.path.validate(&format!("{prefix}.path"))?;
+            muscle
+                .activation
+                .validate(&format!("{prefix}.activation"))?;
             for (s, &tau) in muscle.stage_time_constants.iter().enumerate() {
                 require_positive(&format!("{prefix}.activation.time_constant[{s}]"), tau)?;
             }
+        }
+        if let Some(i) = self.muscles.iter().position(|m| !m.is_convex()) {
+            self.validate_nonlinear(i)?;
         }
         if !(self.initial_time.is_finite() && self.final_time.is_finite())
             || self.final_time <= self.initial_time
@@ -575,6 +588,70 @@ impl Problem {
             ));
         }
         Ok(())
+    }
+
+    /// Whether some muscle makes the problem nonlinear (elastic tendon, asymmetric or
+    /// De Groote activation, curvilinear h(ψ)): it is then solved by sequential convex
+    /// programming (`docs/scp.md`).
+    pub fn is_nonlinear(&self) -> bool {
+        self.muscles.iter().any(|m| !m.is_convex())
+    }
+
+    /// What the sequential-convex-programming path supports; `first` is a nonlinear muscle.
+    fn validate_nonlinear(&self, first: usize) -> Result<()> {
+        let why = {
+            let muscle = &self.muscles[first];
+            if muscle.model.tendon != TendonCompliance::Rigid {
+                format!("muscle `{}` has an elastic tendon", muscle.name)
+            } else {
+                format!("muscle `{}` has nonlinear activation dynamics", muscle.name)
+            }
+        };
+        if self.scheme != Scheme::HermiteSimpson {
+            return Err(Error::invalid(
+                "mesh.scheme",
+                format!(
+                    "{why}, which musco solves by sequential convex programming with                      scheme = \"hermite-simpson\" only (the trapezoidal rule would need an \
+                     excitation per node, which zig-zags)"
+                ),
+            ));
+        }
+        if self.objective != (Objective::Effort { exponent: 2.0 }) {
+            return Err(Error::invalid(
+                "objective.kind",
+                format!(
+                    "{why}; nonlinear problems are solved with the quadratic effort objective \
+                     only (kind = \"effort\", exponent = 2)"
+                ),
+            ));
+        }
+        if self.boundary == Boundary::Periodic {
+            return Err(Error::invalid(
+                "boundary.kind",
+                format!(
+                    "{why}; periodic boundary conditions are available for convex problems \
+                     only: use kind = \"free\" or \"fixed\""
+                ),
+            ));
+        }
+        Ok(())
+    }
+
+    /// The required joint moment at time t with the kinematics `sample` there \[N·m\]:
+    /// inverse dynamics of the segment, or the table's spline.
+    pub fn required_moment_at(&self, t: f64, sample: &AngleSample) -> f64 {
+        match &self.required_moment {
+            RequiredMoment::Segment {
+                inertia,
+                gravity_moment,
+                horizontal_angle,
+            } => {
+                inertia * sample.acceleration
+                    + gravity_moment * (sample.angle - horizontal_angle).cos()
+            }
+            // A moment table is a spline too: its value is in the `angle` field.
+            RequiredMoment::Table(spline) => spline.sample(t).angle,
+        }
     }
 
     /// Passive joint torque at (θ, θ̇) \[N·m\].
@@ -953,7 +1030,9 @@ pub fn resolve(file: ProblemFile, path: &Path) -> Result<Problem> {
     for (i, spec) in file.muscles.iter().enumerate() {
         let prefix = format!("muscles[{i}]");
         spec.activation.validate(&format!("{prefix}.activation"))?;
-        let stages = linear_stages(&spec.activation, &format!("{prefix}.activation"))?;
+        // Nonlinear dynamics have no linear stages; they go to the SCP path.
+        let stages =
+            linear_stages(&spec.activation, &format!("{prefix}.activation")).unwrap_or_default();
         spec.path.validate(&format!("{prefix}.path"))?;
         muscles.push(Muscle {
             name: spec.name.clone(),
@@ -961,6 +1040,7 @@ pub fn resolve(file: ProblemFile, path: &Path) -> Result<Problem> {
             excitation_bounds: spec.excitation_bounds,
             model: spec.model.clone(),
             path: spec.path.with_angle_scale(scale),
+            activation: spec.activation,
             stage_time_constants: stages,
             state_names: spec
                 .activation

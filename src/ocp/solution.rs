@@ -29,6 +29,10 @@ pub struct MuscleSolution {
     pub force: Vec<f64>,
     /// Moment arm \[m\] per point.
     pub moment_arm: Vec<f64>,
+    /// Normalised tendon force f̃_T per point (elastic tendon; empty for a rigid one).
+    pub normalized_tendon_force: Vec<f64>,
+    /// Its rate df̃_T/dt \[1/s\] per point (elastic tendon; empty for a rigid one).
+    pub tendon_force_rate: Vec<f64>,
 }
 
 impl MuscleSolution {
@@ -93,6 +97,10 @@ pub struct Solution {
     pub diagnosis: Option<String>,
     /// Warnings about the problem (e.g. curve kinks under Hermite–Simpson).
     pub warnings: Vec<String>,
+    /// Subproblems solved by sequential convex programming (nonlinear problems only).
+    pub scp_iterations: Option<usize>,
+    /// Scaled KKT stationarity residual of the nonlinear problem (nonlinear problems only).
+    pub kkt_residual: Option<f64>,
 }
 
 /// The summary written as JSON.
@@ -138,6 +146,12 @@ pub struct Summary<'a> {
     pub diagnosis: Option<&'a str>,
     /// Warnings.
     pub warnings: &'a [String],
+    /// Subproblems of the sequential convex programming (nonlinear problems).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub scp_iterations: Option<usize>,
+    /// Scaled KKT stationarity residual (nonlinear problems).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub kkt_residual: Option<f64>,
 }
 
 impl Solution {
@@ -185,6 +199,8 @@ impl Solution {
                 force: Vec::with_capacity(points),
                 moment_arm: mesh.moment_arm.clone(),
                 states,
+                normalized_tendon_force: Vec::new(),
+                tendon_force_rate: Vec::new(),
             };
             for (j, moment) in produced_moment.iter_mut().enumerate() {
                 let q = solution.states[stages - 1][j];
@@ -257,6 +273,8 @@ impl Solution {
             size: (program.a.ncols, program.a.nrows),
             diagnosis: None,
             warnings: Vec::new(),
+            scp_iterations: None,
+            kkt_residual: None,
         }
     }
 
@@ -283,6 +301,8 @@ impl Solution {
             max_reserve_moment: self.reserve_moment.iter().fold(0.0, |m, r| m.max(r.abs())),
             diagnosis: self.diagnosis.as_deref(),
             warnings: &self.warnings,
+            scp_iterations: self.scp_iterations,
+            kkt_residual: self.kkt_residual,
         }
     }
 }

@@ -24,7 +24,7 @@
 use crate::error::{Error, Result};
 use crate::ocp::conic::{ConicProgram, LinExpr, ProgramBuilder, Slot};
 use crate::ocp::kinematics::AngleSample;
-use crate::ocp::problem::{Boundary, Objective, PeakQuantity, Problem, RequiredMoment, Scheme};
+use crate::ocp::problem::{Boundary, Objective, PeakQuantity, Problem, Scheme};
 
 /// Known quantities at the collocation points.
 #[derive(Debug, Clone, PartialEq)]
@@ -79,15 +79,7 @@ impl MeshData {
         let required_moment = kinematics
             .iter()
             .zip(&times)
-            .map(|(k, &t)| match &problem.required_moment {
-                RequiredMoment::Segment {
-                    inertia,
-                    gravity_moment,
-                    horizontal_angle,
-                } => inertia * k.acceleration + gravity_moment * (k.angle - horizontal_angle).cos(),
-                // A moment table is a spline too: its value is in the `angle` field.
-                RequiredMoment::Table(spline) => spline.sample(t).angle,
-            })
+            .map(|(k, &t)| problem.required_moment_at(t, k))
             .collect();
         let passive_torque = kinematics
             .iter()

@@ -6,7 +6,9 @@
 pub mod conic;
 pub mod hessian;
 pub mod model;
+mod muscle_terms;
 pub mod predictive;
+pub mod prescribed;
 pub mod problem;
 pub mod solver;
 pub mod transcription;

@@ -17,6 +17,7 @@ use serde::{Deserialize, Serialize};
 use crate::error::{require_positive, Error, Result};
 use crate::muscle::{ActivationDynamics, HillTypeMuscle, TendonCompliance};
 use crate::scp::model::{ContinuousModel, JacobianEntry, PointEvaluation, VariableInfo};
+use crate::scp::muscle_terms::ActivationBlock;
 
 /// Bounds and boundary values of one variable, as written in a problem file.
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
@@ -196,6 +197,17 @@ struct MuscleLayout {
     path: Option<usize>,
 }
 
+impl MuscleLayout {
+    /// The activation block, with `states` states per point.
+    fn activation_block(&self, states: usize) -> ActivationBlock {
+        ActivationBlock {
+            first_state: self.first_activation_state,
+            states: self.activation_states,
+            excitation_column: states + self.excitation,
+        }
+    }
+}
+
 impl PredictiveModel {
     /// Builds and validates the model.
     pub fn new(skeleton: Skeleton, muscles: Vec<PredictiveMuscle>) -> Result<Self> {
@@ -281,15 +293,7 @@ impl PredictiveModel {
                 None => pattern.push(entry(1, l.first_activation_state + l.activation_states - 1)),
                 Some(s) => pattern.push(entry(1, s)),
             }
-            for a in 0..l.activation_states {
-                let row = l.first_activation_state + a;
-                for b in 0..l.activation_states {
-                    pattern.push(entry(row, l.first_activation_state + b));
-                }
-                if a == 0 {
-                    pattern.push(entry(row, nx + l.excitation));
-                }
-            }
+            l.activation_block(nx).pattern(&mut pattern);
             if let (Some(s), Some(rate), Some(p)) = (l.tendon_state, l.tendon_rate, l.path) {
                 pattern.push(entry(s, nx + rate));
                 let row = nx + p;
@@ -440,15 +444,13 @@ impl ContinuousModel for PredictiveModel {
 
     fn switching_functions(&self) -> Vec<Vec<(usize, f64)>> {
         // N_a − ψ for every Winters–Stark activation with τ_a ≠ τ_d (eq. 3.6).
+        let nx = self.state_count();
         self.muscles
             .iter()
             .zip(&self.layout)
-            .filter(|(muscle, _)| muscle.activation.branch(&[0.0, 0.0]).is_some())
-            .map(|(_, l)| {
-                vec![
-                    (l.first_activation_state, 1.0),
-                    (l.first_activation_state + 1, -1.0),
-                ]
+            .filter_map(|(muscle, l)| {
+                l.activation_block(nx)
+                    .switching_function(&muscle.activation)
             })
             .collect()
     }
@@ -489,6 +491,7 @@ impl PredictiveModel {
         out: &mut PointEvaluation,
     ) -> Result<()> {
         let mut mode_index = 0;
+        let nx = self.state_count();
         let (q, v) = (x[0], x[1]);
         // Generalised force Q = Σ_i (dl_i/dq)·(−F_i) and its partials, built up per muscle.
         let (inertia, mut generalized, mut d_q, mut d_v) = match self.skeleton {
@@ -511,14 +514,8 @@ impl PredictiveModel {
         for (muscle, l) in self.muscles.iter().zip(&self.layout) {
             let (length, slope) = muscle.attachment.length(q);
             let velocity = slope * v;
-            let states =
-                &x[l.first_activation_state..l.first_activation_state + l.activation_states];
-            // q = h(ψ) for Winters–Stark (eq. 3.6), the state itself otherwise.
-            let activation = muscle.activation.activation(states);
-            let activation_slope = match muscle.activation {
-                ActivationDynamics::WintersStark(ws) => ws.active_state.derivative(states[1]),
-                _ => 1.0,
-            };
+            let block = l.activation_block(nx);
+            let (activation, activation_slope) = block.activation(&muscle.activation, x);
             // The muscle pulls against its own lengthening: Q_i = −(dl/dq)·F_i.
             match l.tendon_state {
                 None => {
@@ -537,26 +534,15 @@ impl PredictiveModel {
                 }
             }
             // Activation dynamics and their Jacobian.
-            let excitation = u[l.excitation];
-            let branch = match (modes, muscle.activation.branch(states)) {
-                (Some(modes), Some(_)) => {
-                    mode_index += 1;
-                    Some(modes[mode_index - 1])
-                }
-                (_, own) => own,
-            };
-            let (derivatives, partials) =
-                activation_partials(&muscle.activation, excitation, states, branch);
-            out.dynamics[l.first_activation_state..l.first_activation_state + l.activation_states]
-                .copy_from_slice(&derivatives);
-            for a in 0..l.activation_states {
-                for b in 0..l.activation_states {
-                    jacobian.push(partials[a][b]);
-                }
-                if a == 0 {
-                    jacobian.push(partials[a][l.activation_states]);
-                }
-            }
+            let branch = block.branch(&muscle.activation, x, modes, &mut mode_index);
+            block.evaluate(
+                &muscle.activation,
+                x,
+                u[l.excitation],
+                branch,
+                &mut out.dynamics,
+                &mut jacobian,
+            );
             if let (Some(s), Some(rate), Some(p)) = (l.tendon_state, l.tendon_rate, l.path) {
                 out.dynamics[s] = u[rate];
                 jacobian.push(1.0);
@@ -579,43 +565,4 @@ impl PredictiveModel {
         out.jacobian.copy_from_slice(&jacobian);
         Ok(())
     }
-}
-
-/// Time derivatives of the activation states and their partials: `partials[a][b]` is
-/// ∂ẋ_a/∂x_b, `partials[a][n]` is ∂ẋ_a/∂u. For Winters–Stark the branch (τ_a or τ_d) is the one
-/// given, or else the one the states are on: the exact, piecewise-linear dynamics.
-fn activation_partials(
-    dynamics: &ActivationDynamics,
-    u: f64,
-    states: &[f64],
-    branch: Option<bool>,
-) -> (Vec<f64>, Vec<Vec<f64>>) {
-    let n = states.len();
-    let mut derivatives = vec![0.0; n];
-    dynamics.derivatives_on_branch(u, states, branch, &mut derivatives);
-    let mut partials = vec![vec![0.0; n + 1]; n];
-    match dynamics {
-        ActivationDynamics::WintersStark(ws) => {
-            let tau1 = ws.excitation_time_constant;
-            let tau = match branch {
-                Some(true) => ws.activation_time_constant,
-                Some(false) => ws.deactivation_time_constant,
-                None => ws.calcium_time_constant(states[0], states[1]),
-            };
-            partials[0][0] = -1.0 / tau1;
-            partials[0][2] = 1.0 / tau1;
-            partials[1][0] = 1.0 / tau;
-            partials[1][1] = -1.0 / tau;
-        }
-        ActivationDynamics::DeGroote2016(dg) => {
-            let (d_e, d_a) = dg.partials(u, states[0]);
-            partials[0][0] = d_a;
-            partials[0][1] = d_e;
-        }
-        ActivationDynamics::FirstOrder(fo) => {
-            partials[0][0] = -1.0 / fo.time_constant;
-            partials[0][1] = 1.0 / fo.time_constant;
-        }
-    }
-    (derivatives, partials)
 }

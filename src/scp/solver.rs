@@ -23,7 +23,7 @@ use crate::error::{require_positive, Error, Result};
 use crate::scp::conic::{QpData, QpSolution, QpStatus, ReusableQp};
 use crate::scp::hessian::{lagrangian_hessian, HessianBlocks};
 use crate::scp::model::PointEvaluation;
-use crate::scp::transcription::{ConstraintValues, RowKind, Transcription};
+use crate::scp::transcription::{ConstraintValues, RowKind, Transcription, SWITCH_TOLERANCE};
 
 /// Settings of the SCP solver.
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
@@ -310,7 +310,8 @@ impl Subproblem {
     }
 
     /// Right-hand side at the scaled iterate ζ̄ with trust radius r. The sign constraints of
-    /// the branches allow at most the violation ζ̄ already has, so ζ̄ itself satisfies them.
+    /// the branches allow at most the violation ζ̄ already has, so ζ̄ itself satisfies them;
+    /// `strict` (the final phase) allows none, so that every point ends on its own branch.
     fn b(
         &self,
         t: &Transcription,
@@ -318,6 +319,7 @@ impl Subproblem {
         c: &ConstraintValues,
         radius: f64,
         modes: &[Vec<bool>],
+        strict: bool,
     ) -> Vec<f64> {
         let m = t.constraint_count();
         let mut b = vec![0.0; self.rows];
@@ -349,7 +351,13 @@ impl Subproblem {
                             * self.variable_scale[j * width + column]
                     })
                     .sum();
-                b[self.switch_row_start + j * self.switching.len() + k] = (-sign * value).max(0.0);
+                // Strict in the final phase: a point left a hair on the wrong side of a switch
+                // it was flipped at would carry the other branch's dynamics.
+                b[self.switch_row_start + j * self.switching.len() + k] = if strict {
+                    0.0
+                } else {
+                    (-sign * value).max(0.0)
+                };
             }
         }
         b
@@ -391,7 +399,7 @@ fn flip_modes(
                 .map(|&(column, c)| c * at.z[j * width + column])
                 .sum();
             let dual = duals[sub.switch_row_start + j * count + k];
-            if value.abs() > 1e-6 {
+            if value.abs() > SWITCH_TOLERANCE {
                 // Away from the switch: no longer held at a kink.
                 point_crossed[k] = false;
             } else if dual > threshold && !point_crossed[k] {
@@ -402,6 +410,32 @@ fn flip_modes(
         }
     }
     flips
+}
+
+/// Subproblems the strict final phase may take before the iterate that passed the KKT test
+/// with the wrong-side allowance is returned instead.
+const STRICT_PHASE_ITERATIONS: usize = 3;
+
+/// Whether some point lies on the wrong side of the switch its branch is held at (within the
+/// switch tolerance, where it is linearised on the held branch).
+fn off_branch(sub: &Subproblem, t: &Transcription, at: &Evaluated, modes: &[Vec<bool>]) -> bool {
+    let width = t.point_width();
+    modes.iter().enumerate().any(|(j, point_modes)| {
+        sub.switching
+            .iter()
+            .zip(point_modes)
+            .any(|(function, &mode)| {
+                let value: f64 = function
+                    .iter()
+                    .map(|&(column, c)| c * at.z[j * width + column])
+                    .sum();
+                if mode {
+                    value < 0.0
+                } else {
+                    value > 0.0
+                }
+            })
+    })
 }
 
 /// ‖ρ∘(c(z̄) + J(z̄)(z − z̄))‖₁: the scaled violation the linearisation at z̄ predicts at z.
@@ -434,6 +468,7 @@ fn objective(t: &Transcription, z: &[f64]) -> f64 {
 }
 
 /// Everything evaluated at one iterate.
+#[derive(Clone)]
 struct Evaluated {
     z: Vec<f64>,
     constraints: ConstraintValues,
@@ -446,9 +481,10 @@ fn evaluate(
     t: &Transcription,
     sub: &Subproblem,
     z: Vec<f64>,
+    modes: Option<&[Vec<bool>]>,
     points: &mut [PointEvaluation],
 ) -> Result<Evaluated> {
-    t.evaluate_points(&z, points)?;
+    t.evaluate_points(&z, modes, points)?;
     let mut constraints = ConstraintValues {
         values: vec![0.0; t.constraint_count()],
         jacobian: vec![0.0; t.jacobian_pattern().len()],
@@ -552,6 +588,8 @@ struct SubproblemInputs<'a> {
     tolerance: f64,
     /// The branch each point's switching functions are held on.
     modes: &'a [Vec<bool>],
+    /// Whether points must lie on their held branch (no wrong-side allowance).
+    strict: bool,
 }
 
 impl SubproblemSolver {
@@ -591,6 +629,7 @@ impl SubproblemSolver {
             &inputs.current.constraints,
             inputs.radius,
             inputs.modes,
+            inputs.strict,
         );
         let q = self.q(inputs);
         match &mut self.solver {
@@ -638,7 +677,7 @@ pub fn solve(t: &Transcription, z0: Vec<f64>, settings: &ScpSettings) -> Result<
         .enumerate()
         .map(|(i, &v)| v.clamp(sub.lower[i], sub.upper[i]))
         .collect();
-    let mut current = evaluate(t, sub, z0, &mut points)?;
+    let mut current = evaluate(t, sub, z0, None, &mut points)?;
     let mut penalty = settings.penalty;
     let mut radius = settings.initial_trust_radius;
     let scaled =
@@ -658,17 +697,38 @@ pub fn solve(t: &Transcription, z0: Vec<f64>, settings: &ScpSettings) -> Result<
         })
         .collect();
     let mut crossed: Vec<Vec<bool>> = modes.iter().map(|m| vec![false; m.len()]).collect();
+    // Set once the KKT test passes with a point a hair on the wrong side of its switch; the
+    // iterate that passed it is kept, and returned if the strict phase does not pass within
+    // `STRICT_PHASE_ITERATIONS`.
+    let mut strict = false;
+    let mut passed: Option<(Evaluated, f64, usize)> = None;
     let mut history: Vec<ScpIteration> = Vec::new();
     let merit =
         |e: &Evaluated, penalty: f64| objective_scale * e.objective + penalty * e.violation_l1;
 
     for iteration in 0..settings.max_iterations {
+        if let Some((kept, stationarity, at)) = &passed {
+            if history.len() >= at + STRICT_PHASE_ITERATIONS {
+                return Ok(finish(
+                    ScpStatus::Solved,
+                    kept.clone(),
+                    *stationarity,
+                    history,
+                ));
+            }
+        }
         let zeta_bar = scaled(&current.z);
         // Solve subproblems only as accurately as the iterate deserves.
         let progress = history
             .last()
             .map_or(1.0, |h| h.stationarity.max(current.violation_max));
-        let tolerance = (1e-2 * progress).clamp(1e-10, 1e-6);
+        // The first subproblem of a smooth model is solved tightly: for a convex problem it is
+        // the answer. (A switching model's first step flips branches and is redone anyway.)
+        let tolerance = if history.is_empty() && modes.iter().all(|m| m.is_empty()) {
+            1e-10
+        } else {
+            (1e-2 * progress).clamp(1e-10, 1e-6)
+        };
         let inputs = SubproblemInputs {
             objective_diagonal: &objective_diagonal,
             hessian: &hessian,
@@ -678,6 +738,7 @@ pub fn solve(t: &Transcription, z0: Vec<f64>, settings: &ScpSettings) -> Result<
             penalty,
             tolerance,
             modes: &modes,
+            strict,
         };
         let mut solution = hard.solve(t, &inputs)?;
         let mut used = &hard;
@@ -703,7 +764,7 @@ pub fn solve(t: &Transcription, z0: Vec<f64>, settings: &ScpSettings) -> Result<
         let linearized_l1 = linearized_violation(t, sub, &current, &z_new);
         let step: Vec<f64> = zeta_new.iter().zip(&zeta_bar).map(|(a, b)| a - b).collect();
         let curvature = hessian.quadratic_form(&step);
-        let candidate = match evaluate(t, sub, z_new, &mut points) {
+        let candidate = match evaluate(t, sub, z_new, Some(&modes), &mut points) {
             Ok(c) => c,
             Err(_) => {
                 radius *= 0.25;
@@ -776,11 +837,19 @@ pub fn solve(t: &Transcription, z0: Vec<f64>, settings: &ScpSettings) -> Result<
             if settings.verbose && flips > 0 {
                 eprintln!("scp {iteration:3}: {flips} points cross the activation switch");
             }
+            if flips > 0 {
+                // The flipped points sit on the switch: relinearise them on their new branch.
+                current = evaluate(t, sub, current.z, Some(&modes), &mut points)?;
+            }
             if flips == 0
                 && current.violation_max <= settings.feasibility_tolerance
                 && stationarity <= settings.optimality_tolerance
             {
-                return Ok(finish(ScpStatus::Solved, current, stationarity, history));
+                if strict || !off_branch(sub, t, &current, &modes) {
+                    return Ok(finish(ScpStatus::Solved, current, stationarity, history));
+                }
+                strict = true;
+                passed = Some((current.clone(), stationarity, history.len()));
             }
             if settings.second_order {
                 let multipliers: Vec<f64> = solution.z[..m]
@@ -808,6 +877,9 @@ pub fn solve(t: &Transcription, z0: Vec<f64>, settings: &ScpSettings) -> Result<
             radius = 0.25 * radius.min(step_length.max(1e-2 * radius));
         }
         if radius < 1e-12 {
+            if let Some((kept, stationarity, _)) = passed {
+                return Ok(finish(ScpStatus::Solved, kept, stationarity, history));
+            }
             let status = if current.violation_max > settings.feasibility_tolerance {
                 ScpStatus::Infeasible
             } else {
@@ -815,6 +887,9 @@ pub fn solve(t: &Transcription, z0: Vec<f64>, settings: &ScpSettings) -> Result<
             };
             return Ok(finish(status, current, stationarity, history));
         }
+    }
+    if let Some((kept, stationarity, _)) = passed {
+        return Ok(finish(ScpStatus::Solved, kept, stationarity, history));
     }
     let last = history.last().map_or(f64::NAN, |h| h.stationarity);
     Ok(finish(ScpStatus::MaxIterations, current, last, history))

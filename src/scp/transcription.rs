@@ -19,6 +19,9 @@ use serde::{Deserialize, Serialize};
 use crate::error::{Error, Result};
 use crate::scp::model::{ContinuousModel, JacobianEntry, PointEvaluation, VariableInfo};
 
+/// Distance from a switch within which a point counts as on it (as in the solver's flips).
+pub const SWITCH_TOLERANCE: f64 = 1e-6;
+
 /// The collocation scheme, named as in Moco.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize)]
 #[serde(rename_all = "kebab-case")]
@@ -333,20 +336,46 @@ impl<'a> Transcription<'a> {
         self.path_row(j) + p
     }
 
-    /// Evaluates the model at every point of the iterate `z`.
-    pub fn evaluate_points(&self, z: &[f64], out: &mut [PointEvaluation]) -> Result<()> {
+    /// Evaluates the model at every point of the iterate `z`, on the branches the states are
+    /// on; a point on a switch (switching function within 1e-6 of zero, where the branches'
+    /// values agree to that order) takes the branch `modes[j]` its subproblem holds it to,
+    /// where given, so that it is linearised on that branch.
+    pub fn evaluate_points(
+        &self,
+        z: &[f64],
+        modes: Option<&[Vec<bool>]>,
+        out: &mut [PointEvaluation],
+    ) -> Result<()> {
         let times = self.times();
+        let switching = self.model.switching_functions();
+        let width = self.point_width();
         for (j, evaluation) in out.iter_mut().enumerate() {
             let x = &z[self.state_index(j, 0)..self.state_index(j, 0) + self.states];
             let u = &z[self.control_index(j, 0)..self.control_index(j, 0) + self.controls];
-            self.model
-                .evaluate(times[j], x, u, evaluation)
-                .map_err(|e| match e {
-                    Error::NoSolution(message) => {
-                        Error::NoSolution(format!("at t = {} s: {message}", times[j]))
+            let point = &z[j * width..(j + 1) * width];
+            let on_switch = |k: usize| {
+                let value: f64 = switching[k].iter().map(|&(c, a)| a * point[c]).sum();
+                value.abs() <= SWITCH_TOLERANCE
+            };
+            match modes {
+                Some(modes) if (0..switching.len()).any(on_switch) => {
+                    let mut branches = self.model.modes(x);
+                    for (k, branch) in branches.iter_mut().enumerate() {
+                        if on_switch(k) {
+                            *branch = modes[j][k];
+                        }
                     }
-                    other => other,
-                })?;
+                    self.model
+                        .evaluate_in_modes(times[j], x, u, &branches, evaluation)
+                }
+                _ => self.model.evaluate(times[j], x, u, evaluation),
+            }
+            .map_err(|e| match e {
+                Error::NoSolution(message) => {
+                    Error::NoSolution(format!("at t = {} s: {message}", times[j]))
+                }
+                other => other,
+            })?;
         }
         Ok(())
     }

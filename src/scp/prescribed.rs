@@ -1,0 +1,832 @@
+//! The muscle-redundancy problem of `musco solve` with nonlinear muscle dynamics, as a
+//! [`ContinuousModel`] for sequential convex programming: the joint angle θ(t) is prescribed
+//! (an [`ocp::Problem`]'s kinematics), the muscles must produce the required moment.
+//!
+//! * States, per muscle: its activation states (eq. 3.6 Winters–Stark, De Groote et al. 2016,
+//!   first order) and, with an elastic tendon, the normalised tendon force f̃_T.
+//! * Controls, per muscle: the excitation u and, with an elastic tendon, the tendon-force rate
+//!   ḟ_T (weight 0, free at Hermite–Simpson midpoints, as Moco's derivative variables); the
+//!   reserve control a_r if the problem has one (weight w_r).
+//! * Path equalities at every collocation point: the moment balance
+//!   `(Σ_i r_i(θ)·F_i + R·a_r + τ_passive − M_required)/M_scale = 0` (fig. 3.11) with
+//!   `F_i = F_mus(q_i, l_MT, v_MT)` (rigid tendon, eq. 3.5) or `F_max·f̃_T` (elastic), and each
+//!   elastic muscle's implicit tendon equilibrium (De Groote et al. 2016,
+//!   [`HillTypeMuscle::tendon_equilibrium`]).
+//!
+//! The excitation is free at Hermite–Simpson midpoints, as in the convex transcription
+//! (`docs/transcription.md`), so a convex problem posed here is the convex program itself.
+
+use std::time::Instant;
+
+use crate::error::{Error, Result};
+use crate::muscle::{
+    ActivationDynamics, ActiveStateRelation, FirstOrderActivation, HillTypeMuscle,
+    PassiveArrangement, TendonCompliance, WintersStark,
+};
+use crate::ocp::kinematics::AngleSample;
+use crate::ocp::problem::{linear_stages, Boundary, Problem, Scheme};
+use crate::ocp::{MuscleSolution, Solution, SolveStatus};
+use crate::scp::model::{ContinuousModel, JacobianEntry, PointEvaluation, VariableInfo};
+use crate::scp::muscle_terms::ActivationBlock;
+use crate::scp::{solve as scp_solve, CollocationScheme, ScpResult, ScpSettings, ScpStatus};
+use crate::scp::{ScpIteration, Transcription};
+
+/// Bound of the tendon-force rate control \[1/s\] (Moco's default).
+const TENDON_FORCE_RATE_BOUND: f64 = 1000.0;
+/// Bounds of the normalised tendon force (Moco's default).
+const TENDON_FORCE_BOUNDS: [f64; 2] = [0.0, 5.0];
+
+/// Where a muscle's variables sit.
+#[derive(Debug, Clone, Copy, PartialEq)]
+struct MuscleLayout {
+    activation: ActivationBlock,
+    tendon_state: Option<usize>,
+    excitation: usize,
+    tendon_rate: Option<usize>,
+    /// Path row of the tendon equilibrium.
+    tendon_path: Option<usize>,
+}
+
+/// The prescribed-motion muscle-redundancy problem as a continuous model.
+#[derive(Debug, Clone)]
+pub struct PrescribedModel<'a> {
+    problem: &'a Problem,
+    /// Divisor of the moment-balance row \[N·m\]: the largest |M_required| on the mesh (≥ 1).
+    pub moment_scale: f64,
+    layout: Vec<MuscleLayout>,
+    reserve: Option<usize>,
+    states: usize,
+    controls: usize,
+    pattern: Vec<JacobianEntry>,
+}
+
+/// The kinematics of one muscle at one time.
+struct MuscleKinematics {
+    length: f64,
+    velocity: f64,
+    moment_arm: f64,
+}
+
+impl<'a> PrescribedModel<'a> {
+    /// Builds the model of a validated problem.
+    pub fn new(problem: &'a Problem) -> Result<Self> {
+        problem.validate()?;
+        if problem.boundary == Boundary::Periodic {
+            return Err(Error::invalid(
+                "boundary.kind",
+                "periodic boundary conditions are available on the convex path only",
+            ));
+        }
+        for (i, muscle) in problem.muscles.iter().enumerate() {
+            if muscle.model.tendon == TendonCompliance::Elastic
+                && muscle.model.passive_arrangement == PassiveArrangement::AcrossUnit
+            {
+                return Err(Error::invalid(
+                    format!("muscles[{i}].model.passive_arrangement"),
+                    "an elastic tendon needs the passive element parallel to the fibre \
+                     (parallel-to-fiber), as in the implicit formulation of De Groote et al. \
+                     (2016)",
+                ));
+            }
+        }
+        let (mut state, mut control, mut path) = (0, 0, 1);
+        let mut partial = Vec::with_capacity(problem.muscles.len());
+        for muscle in &problem.muscles {
+            let count = muscle.activation.state_count();
+            let elastic = muscle.model.tendon == TendonCompliance::Elastic;
+            partial.push((state, count, elastic, control, path));
+            state += count + usize::from(elastic);
+            control += 1 + usize::from(elastic);
+            path += usize::from(elastic);
+        }
+        let reserve = problem.reserve.map(|_| control);
+        let controls = control + usize::from(reserve.is_some());
+        let layout = partial
+            .into_iter()
+            .map(|(first, count, elastic, control, path)| MuscleLayout {
+                activation: ActivationBlock {
+                    first_state: first,
+                    states: count,
+                    excitation_column: state + control,
+                },
+                tendon_state: elastic.then_some(first + count),
+                excitation: control,
+                tendon_rate: elastic.then_some(control + 1),
+                tendon_path: elastic.then_some(path),
+            })
+            .collect();
+        let duration = problem.final_time - problem.initial_time;
+        let points = 2 * problem.intervals + 1;
+        let moment_scale = (0..points)
+            .map(|j| {
+                let t = problem.initial_time + duration * j as f64 / (points - 1) as f64;
+                problem
+                    .required_moment_at(t, &problem.trajectory.sample(t))
+                    .abs()
+            })
+            .fold(1.0, f64::max);
+        let mut model = Self {
+            problem,
+            moment_scale,
+            layout,
+            reserve,
+            states: state,
+            controls,
+            pattern: Vec::new(),
+        };
+        model.pattern = model.build_pattern();
+        Ok(model)
+    }
+
+    fn build_pattern(&self) -> Vec<JacobianEntry> {
+        let nx = self.states;
+        let entry = |row: usize, column: usize| JacobianEntry { row, column };
+        let mut pattern = Vec::new();
+        for l in &self.layout {
+            l.activation.pattern(&mut pattern);
+            if let (Some(s), Some(rate), Some(p)) = (l.tendon_state, l.tendon_rate, l.tendon_path) {
+                pattern.push(entry(s, nx + rate));
+                for column in [l.activation.last_state(), s, nx + rate] {
+                    pattern.push(entry(nx + p, column));
+                }
+            }
+        }
+        for l in &self.layout {
+            let column = l.tendon_state.unwrap_or(l.activation.last_state());
+            pattern.push(entry(nx, column));
+        }
+        if let Some(r) = self.reserve {
+            pattern.push(entry(nx, nx + r));
+        }
+        pattern
+    }
+
+    /// Absolute time of model time t (the transcription starts at 0).
+    fn absolute_time(&self, t: f64) -> f64 {
+        self.problem.initial_time + t
+    }
+
+    fn kinematics(&self, t: f64) -> AngleSample {
+        self.problem.trajectory.sample(self.absolute_time(t))
+    }
+
+    fn muscle_kinematics(&self, i: usize, sample: &AngleSample) -> MuscleKinematics {
+        let path = &self.problem.muscles[i].path;
+        MuscleKinematics {
+            length: path.length(sample.angle),
+            velocity: path.lengthening_velocity(sample.angle, sample.velocity),
+            moment_arm: path.moment_arm(sample.angle),
+        }
+    }
+
+    /// Moment the reserve's control bounds allow: a hundred times the moment scale.
+    fn reserve_bound(&self) -> f64 {
+        self.problem
+            .reserve
+            .map_or(0.0, |r| 100.0 * self.moment_scale / r.optimal_moment)
+    }
+
+    /// Evaluates the model; `modes` (one per switching activation, in muscle order) holds the
+    /// Winters–Stark branches fixed, `None` takes them from the states.
+    fn evaluate_on_branches(
+        &self,
+        t: f64,
+        x: &[f64],
+        u: &[f64],
+        modes: Option<&[bool]>,
+        out: &mut PointEvaluation,
+    ) -> Result<()> {
+        let sample = self.kinematics(t);
+        let absolute = self.absolute_time(t);
+        let mut jacobian = Vec::with_capacity(self.pattern.len());
+        let mut moment_partials = Vec::with_capacity(self.layout.len() + 1);
+        let mut moment = self
+            .problem
+            .passive_joint_torque(sample.angle, sample.velocity)
+            - self.problem.required_moment_at(absolute, &sample);
+        let mut mode_index = 0;
+        for (i, (muscle, l)) in self.problem.muscles.iter().zip(&self.layout).enumerate() {
+            let k = self.muscle_kinematics(i, &sample);
+            let (activation, activation_slope) = l.activation.activation(&muscle.activation, x);
+            let branch = l
+                .activation
+                .branch(&muscle.activation, x, modes, &mut mode_index);
+            l.activation.evaluate(
+                &muscle.activation,
+                x,
+                u[l.excitation],
+                branch,
+                &mut out.dynamics,
+                &mut jacobian,
+            );
+            let locate = |e: Error| match e {
+                Error::NoSolution(message) => Error::NoSolution(format!(
+                    "muscle `{}` at t = {absolute} s: {message}",
+                    muscle.name
+                )),
+                other => other,
+            };
+            match (l.tendon_state, l.tendon_rate, l.tendon_path) {
+                (Some(s), Some(rate), Some(p)) => {
+                    out.dynamics[s] = u[rate];
+                    jacobian.push(1.0);
+                    let e = muscle
+                        .model
+                        .tendon_equilibrium(activation, x[s], u[rate], k.length, k.velocity)
+                        .map_err(locate)?;
+                    out.path[p] = e.residual;
+                    jacobian.extend([
+                        e.d_activation * activation_slope,
+                        e.d_tendon_force,
+                        e.d_tendon_force_rate,
+                    ]);
+                    let f_max = muscle.model.max_isometric_force;
+                    moment += k.moment_arm * f_max * x[s];
+                    moment_partials.push(k.moment_arm * f_max);
+                }
+                _ => {
+                    let f = muscle
+                        .model
+                        .rigid_tendon_force(activation, k.length, k.velocity)
+                        .map_err(locate)?;
+                    moment += k.moment_arm * f.force;
+                    moment_partials.push(k.moment_arm * f.d_activation * activation_slope);
+                }
+            }
+        }
+        if let (Some(r), Some(reserve)) = (self.reserve, self.problem.reserve) {
+            moment += reserve.optimal_moment * u[r];
+            moment_partials.push(reserve.optimal_moment);
+        }
+        out.path[0] = moment / self.moment_scale;
+        jacobian.extend(moment_partials.iter().map(|d| d / self.moment_scale));
+        out.jacobian.copy_from_slice(&jacobian);
+        Ok(())
+    }
+}
+
+impl ContinuousModel for PrescribedModel<'_> {
+    fn state_names(&self) -> Vec<String> {
+        let mut names = Vec::with_capacity(self.states);
+        for (muscle, l) in self.problem.muscles.iter().zip(&self.layout) {
+            for (a, stage) in muscle.activation.state_names().iter().enumerate() {
+                let label = if a + 1 == l.activation.states {
+                    "activation"
+                } else {
+                    stage
+                };
+                names.push(format!("/forceset/{}/{label}", muscle.name));
+            }
+            if l.tendon_state.is_some() {
+                names.push(format!("/forceset/{}/normalized_tendon_force", muscle.name));
+            }
+        }
+        names
+    }
+
+    fn control_names(&self) -> Vec<String> {
+        let mut names = Vec::with_capacity(self.controls);
+        for (muscle, l) in self.problem.muscles.iter().zip(&self.layout) {
+            names.push(format!("/forceset/{}", muscle.name));
+            if l.tendon_rate.is_some() {
+                names.push(format!(
+                    "/forceset/{}/implicitderiv_normalized_tendon_force",
+                    muscle.name
+                ));
+            }
+        }
+        if self.reserve.is_some() {
+            names.push("/forceset/reserve".into());
+        }
+        names
+    }
+
+    fn path_count(&self) -> usize {
+        1 + self
+            .layout
+            .iter()
+            .filter(|l| l.tendon_path.is_some())
+            .count()
+    }
+
+    fn state_info(&self) -> Vec<VariableInfo> {
+        let initial = match self.problem.boundary {
+            Boundary::Fixed { activation } => Some(activation),
+            Boundary::Free | Boundary::Periodic => None,
+        };
+        let mut info = Vec::with_capacity(self.states);
+        for l in &self.layout {
+            for _ in 0..l.activation.states {
+                let mut i = VariableInfo::bounded(0.0, 1.0);
+                i.initial = initial;
+                info.push(i);
+            }
+            if l.tendon_state.is_some() {
+                info.push(VariableInfo::bounded(
+                    TENDON_FORCE_BOUNDS[0],
+                    TENDON_FORCE_BOUNDS[1],
+                ));
+            }
+        }
+        info
+    }
+
+    fn control_info(&self) -> Vec<VariableInfo> {
+        let mut info = Vec::with_capacity(self.controls);
+        for (muscle, l) in self.problem.muscles.iter().zip(&self.layout) {
+            let [lower, upper] = muscle.excitation_bounds;
+            info.push(VariableInfo::bounded(lower, upper));
+            if l.tendon_rate.is_some() {
+                // The tendon starts at rest, ḟ_T(0) = 0: Moco's initial velocity equilibrium
+                // where the joint starts at rest. A free initial rate lets the optimum hide an
+                // arbitrarily fast tendon transient at t = 0 (the rate runs to its bounds).
+                let mut rate =
+                    VariableInfo::bounded(-TENDON_FORCE_RATE_BOUND, TENDON_FORCE_RATE_BOUND);
+                rate.initial = Some(0.0);
+                info.push(rate);
+            }
+        }
+        if self.reserve.is_some() {
+            let bound = self.reserve_bound();
+            info.push(VariableInfo::bounded(-bound, bound));
+        }
+        info
+    }
+
+    fn control_weights(&self) -> Vec<f64> {
+        let mut weights = Vec::with_capacity(self.controls);
+        for (muscle, l) in self.problem.muscles.iter().zip(&self.layout) {
+            weights.push(muscle.weight);
+            if l.tendon_rate.is_some() {
+                weights.push(0.0);
+            }
+        }
+        if let Some(reserve) = self.problem.reserve {
+            weights.push(reserve.weight);
+        }
+        weights
+    }
+
+    fn interpolated_controls(&self) -> Vec<bool> {
+        // Free midpoint excitations, as in the convex Hermite–Simpson transcription.
+        vec![false; self.controls]
+    }
+
+    fn control_scales(&self) -> Vec<f64> {
+        let mut scales = Vec::with_capacity(self.controls);
+        for l in &self.layout {
+            scales.push(1.0);
+            if l.tendon_rate.is_some() {
+                // Bounded by ±1000/s but near O(1–10)/s.
+                scales.push(10.0);
+            }
+        }
+        if let Some(reserve) = self.problem.reserve {
+            scales.push(self.moment_scale / reserve.optimal_moment);
+        }
+        scales
+    }
+
+    fn jacobian_pattern(&self) -> Vec<JacobianEntry> {
+        self.pattern.clone()
+    }
+
+    fn evaluate(&self, t: f64, x: &[f64], u: &[f64], out: &mut PointEvaluation) -> Result<()> {
+        self.evaluate_on_branches(t, x, u, None, out)
+    }
+
+    fn switching_functions(&self) -> Vec<Vec<(usize, f64)>> {
+        self.problem
+            .muscles
+            .iter()
+            .zip(&self.layout)
+            .filter_map(|(muscle, l)| l.activation.switching_function(&muscle.activation))
+            .collect()
+    }
+
+    fn modes(&self, x: &[f64]) -> Vec<bool> {
+        self.problem
+            .muscles
+            .iter()
+            .zip(&self.layout)
+            .filter_map(|(muscle, l)| muscle.activation.branch(l.activation.state_values(x)))
+            .collect()
+    }
+
+    fn evaluate_in_modes(
+        &self,
+        t: f64,
+        x: &[f64],
+        u: &[f64],
+        modes: &[bool],
+        out: &mut PointEvaluation,
+    ) -> Result<()> {
+        self.evaluate_on_branches(t, x, u, Some(modes), out)
+    }
+}
+
+/// The transcription of a problem's model (Hermite–Simpson on its mesh).
+pub fn transcription<'m>(
+    problem: &Problem,
+    model: &'m PrescribedModel,
+) -> Result<Transcription<'m>> {
+    let scheme = match problem.scheme {
+        Scheme::HermiteSimpson => CollocationScheme::HermiteSimpson,
+        Scheme::Trapezoidal => CollocationScheme::Trapezoidal,
+    };
+    Transcription::new(
+        model,
+        scheme,
+        problem.intervals,
+        problem.final_time - problem.initial_time,
+    )
+}
+
+/// The initial guess. First choice: the solution of the problem made convex — rigid
+/// tendons, Winters–Stark with τ_a = τ_d = √(τ_a·τ_d) and a linear h(ψ), De Groote activation
+/// replaced by a first-order one with τ = √(τ_a·τ_d) — solved exactly by the convex path;
+/// elastic tendons start at the rigid-tendon force and its finite-difference rate. Otherwise
+/// (the convex problem is not solved) the bounds' midpoints (Moco's default), with each elastic
+/// tendon's force in static equilibrium with the fibre at that activation.
+pub fn initial_guess(model: &PrescribedModel, transcription: &Transcription) -> Result<Vec<f64>> {
+    match convex_guess(model, transcription)? {
+        Some(guess) => Ok(guess),
+        None => midpoint_guess(model, transcription),
+    }
+}
+
+/// The bounds' midpoints (Moco's default), with each elastic tendon's force in static
+/// equilibrium with the fibre at that activation.
+pub fn midpoint_guess(model: &PrescribedModel, transcription: &Transcription) -> Result<Vec<f64>> {
+    let mut z = transcription.initial_guess(false);
+    let times = transcription.times();
+    for (i, (muscle, l)) in model.problem.muscles.iter().zip(&model.layout).enumerate() {
+        let Some(s) = l.tendon_state else { continue };
+        for (j, &t) in times.iter().enumerate() {
+            let k = model.muscle_kinematics(i, &model.kinematics(t));
+            let activation = muscle
+                .activation
+                .activation(&muscle.activation.steady_state(0.5));
+            z[transcription.state_index(j, s)] =
+                equilibrium_force(&muscle.model, activation, k.length).map_err(|e| {
+                    Error::invalid(
+                        format!("muscles[{i}].path"),
+                        format!(
+                            "muscle `{}` at t = {} s: {e}",
+                            muscle.name,
+                            model.absolute_time(t)
+                        ),
+                    )
+                })?;
+        }
+    }
+    Ok(z)
+}
+
+/// The problem with every nonlinearity replaced by its nearest convex stand-in.
+fn convexified(problem: &Problem) -> Problem {
+    let mut convex = problem.clone();
+    for muscle in &mut convex.muscles {
+        muscle.model.tendon = TendonCompliance::Rigid;
+        muscle.activation = match muscle.activation {
+            ActivationDynamics::WintersStark(ws) => {
+                let tau = (ws.activation_time_constant * ws.deactivation_time_constant).sqrt();
+                ActivationDynamics::WintersStark(WintersStark {
+                    activation_time_constant: tau,
+                    deactivation_time_constant: tau,
+                    active_state: ActiveStateRelation::Linear,
+                    ..ws
+                })
+            }
+            ActivationDynamics::DeGroote2016(dg) => {
+                ActivationDynamics::FirstOrder(FirstOrderActivation {
+                    time_constant: (dg.activation_time_constant * dg.deactivation_time_constant)
+                        .sqrt(),
+                })
+            }
+            first @ ActivationDynamics::FirstOrder(_) => first,
+        };
+        muscle.stage_time_constants =
+            linear_stages(&muscle.activation, "activation").unwrap_or_default();
+    }
+    convex
+}
+
+/// The guess from the convexified problem, if the convex path solves it on the same points.
+fn convex_guess(model: &PrescribedModel, t: &Transcription) -> Result<Option<Vec<f64>>> {
+    let mut convex = convexified(model.problem);
+    convex.solver.verbose = false;
+    if convex.scheme != Scheme::HermiteSimpson || convex.is_nonlinear() {
+        return Ok(None);
+    }
+    let solution = match crate::ocp::solve(&convex) {
+        Ok(solution) if solution.status == SolveStatus::Solved => solution,
+        _ => return Ok(None),
+    };
+    let mut z = t.initial_guess(false);
+    let points = t.point_count();
+    let h = t.interval();
+    for ((l, muscle), spec) in model
+        .layout
+        .iter()
+        .zip(&solution.muscles)
+        .zip(&model.problem.muscles)
+    {
+        for j in 0..points {
+            for (s, stage) in muscle.states.iter().enumerate() {
+                z[t.state_index(j, l.activation.first_state + s)] = stage[j];
+            }
+            z[t.control_index(j, l.excitation)] = muscle.excitation[j];
+        }
+        if let (Some(s), Some(rate)) = (l.tendon_state, l.tendon_rate) {
+            let f_max = spec.model.max_isometric_force;
+            for j in 0..points {
+                z[t.state_index(j, s)] = muscle.force[j] / f_max;
+                // Central differences on the half-interval spacing of the points.
+                let (a, b) = (j.saturating_sub(1), (j + 1).min(points - 1));
+                z[t.control_index(j, rate)] =
+                    (muscle.force[b] - muscle.force[a]) / f_max / ((b - a) as f64 * 0.5 * h);
+            }
+        }
+    }
+    if let (Some(r), Some(reserve)) = (model.reserve, model.problem.reserve) {
+        for j in 0..points {
+            z[t.control_index(j, r)] = solution.reserve_moment[j] / reserve.optimal_moment;
+        }
+    }
+    Ok(Some(z))
+}
+
+fn equilibrium_force(model: &HillTypeMuscle, activation: f64, length: f64) -> Result<f64> {
+    let force = model.equilibrium_tendon_force(activation, length)?;
+    Ok(force.clamp(TENDON_FORCE_BOUNDS[0], TENDON_FORCE_BOUNDS[1]))
+}
+
+/// What the SCP run of a prescribed-motion problem produced.
+#[derive(Debug, Clone, PartialEq)]
+pub struct PrescribedRun {
+    /// The solution in `musco solve`'s form.
+    pub solution: Solution,
+    /// The raw SCP result (iterate, history, KKT residual).
+    pub result: ScpResult,
+}
+
+/// Solves `problem` (convex or not) by sequential convex programming, from the guess of
+/// [`initial_guess`].
+pub fn solve(problem: &Problem) -> Result<Solution> {
+    let settings = ScpSettings {
+        verbose: problem.solver.verbose,
+        ..ScpSettings::default()
+    };
+    solve_with(problem, &settings, true).map(|run| run.solution)
+}
+
+/// [`solve`] with given SCP settings, from the convex problem's solution (`convex_start`) or
+/// from the bounds' midpoints; also returns the SCP result.
+pub fn solve_with(
+    problem: &Problem,
+    settings: &ScpSettings,
+    convex_start: bool,
+) -> Result<PrescribedRun> {
+    let start = Instant::now();
+    let model = PrescribedModel::new(problem)?;
+    let t = transcription(problem, &model)?;
+    let guess = if convex_start {
+        initial_guess(&model, &t)?
+    } else {
+        midpoint_guess(&model, &t)?
+    };
+    let assembly_time = start.elapsed().as_secs_f64();
+    let result = scp_solve(&t, guess, settings)?;
+    let solve_time = start.elapsed().as_secs_f64() - assembly_time;
+    let solution = extract(problem, &model, &t, &result, assembly_time, solve_time);
+    Ok(PrescribedRun { solution, result })
+}
+
+fn status(status: ScpStatus) -> SolveStatus {
+    match status {
+        ScpStatus::Solved => SolveStatus::Solved,
+        ScpStatus::Infeasible => SolveStatus::Infeasible,
+        ScpStatus::MaxIterations => SolveStatus::MaxIterations,
+        ScpStatus::Stalled => SolveStatus::Stalled,
+        ScpStatus::NumericalError => SolveStatus::NumericalError,
+    }
+}
+
+/// Largest Hermite–Simpson defect of one state series `x` with rates `f` (both per point):
+/// `x_m − (x_k + x_{k+1})/2 − h/8·(f_k − f_{k+1})` and
+/// `x_{k+1} − x_k − h/6·(f_k + 4f_m + f_{k+1})` (Moco's `CasOCHermiteSimpson`); or the
+/// trapezoidal defect `x_{k+1} − x_k − h/2·(f_k + f_{k+1})`.
+fn largest_defect(scheme: Scheme, h: f64, x: &[f64], f: &[f64]) -> f64 {
+    let mut worst: f64 = 0.0;
+    match scheme {
+        Scheme::HermiteSimpson => {
+            for k in 0..(x.len() - 1) / 2 {
+                let (a, m, b) = (2 * k, 2 * k + 1, 2 * k + 2);
+                let midpoint = x[m] - 0.5 * (x[a] + x[b]) - h / 8.0 * (f[a] - f[b]);
+                let simpson = x[b] - x[a] - h / 6.0 * (f[a] + 4.0 * f[m] + f[b]);
+                worst = worst.max(midpoint.abs()).max(simpson.abs());
+            }
+        }
+        Scheme::Trapezoidal => {
+            for k in 0..x.len() - 1 {
+                worst = worst.max((x[k + 1] - x[k] - 0.5 * h * (f[k] + f[k + 1])).abs());
+            }
+        }
+    }
+    worst
+}
+
+/// Builds `musco solve`'s solution from the SCP iterate, re-evaluating the dynamics (exact,
+/// non-smoothed), the forces and the moment balance with the muscle model itself.
+fn extract(
+    problem: &Problem,
+    model: &PrescribedModel,
+    t: &Transcription,
+    result: &ScpResult,
+    assembly_time: f64,
+    solve_time: f64,
+) -> Solution {
+    let z = &result.z;
+    let model_times = t.times();
+    let times: Vec<f64> = model_times
+        .iter()
+        .map(|&s| model.absolute_time(s))
+        .collect();
+    let points = times.len();
+    let samples: Vec<AngleSample> = model_times.iter().map(|&s| model.kinematics(s)).collect();
+    let required_moment: Vec<f64> = samples
+        .iter()
+        .zip(&times)
+        .map(|(k, &time)| problem.required_moment_at(time, k))
+        .collect();
+    let passive_torque: Vec<f64> = samples
+        .iter()
+        .map(|k| problem.passive_joint_torque(k.angle, k.velocity))
+        .collect();
+    let reserve_moment: Vec<f64> = match (model.reserve, problem.reserve) {
+        (Some(r), Some(reserve)) => (0..points)
+            .map(|j| reserve.optimal_moment * z[t.control_index(j, r)])
+            .collect(),
+        _ => vec![0.0; points],
+    };
+    let h = t.interval();
+    let weights = t.quadrature_weights();
+    let mut produced_moment = passive_torque.clone();
+    let mut muscles = Vec::with_capacity(problem.muscles.len());
+    let mut max_defect: f64 = 0.0;
+    let mut max_bound_violation: f64 = 0.0;
+    let mut objective = 0.0;
+    for (i, (muscle, l)) in problem.muscles.iter().zip(&model.layout).enumerate() {
+        let block = l.activation;
+        let excitation: Vec<f64> = (0..points)
+            .map(|j| z[t.control_index(j, l.excitation)])
+            .collect();
+        let states: Vec<Vec<f64>> = (0..block.states)
+            .map(|s| {
+                (0..points)
+                    .map(|j| z[t.state_index(j, block.first_state + s)])
+                    .collect()
+            })
+            .collect();
+        let tendon_force: Vec<f64> = l.tendon_state.map_or_else(Vec::new, |s| {
+            (0..points).map(|j| z[t.state_index(j, s)]).collect()
+        });
+        let tendon_rate: Vec<f64> = l.tendon_rate.map_or_else(Vec::new, |c| {
+            (0..points).map(|j| z[t.control_index(j, c)]).collect()
+        });
+        // The exact activation dynamics at each point, on the branch the states are on.
+        let mut rates = vec![vec![0.0; points]; block.states];
+        let mut derivative = vec![0.0; block.states];
+        for j in 0..points {
+            let x: Vec<f64> = states.iter().map(|s| s[j]).collect();
+            muscle
+                .activation
+                .derivatives_into(excitation[j], &x, &mut derivative);
+            for (s, d) in derivative.iter().enumerate() {
+                rates[s][j] = *d;
+            }
+        }
+        for (x, f) in states.iter().zip(&rates) {
+            max_defect = max_defect.max(largest_defect(problem.scheme, h, x, f));
+        }
+        if !tendon_force.is_empty() {
+            max_defect = max_defect.max(largest_defect(
+                problem.scheme,
+                h,
+                &tendon_force,
+                &tendon_rate,
+            ));
+        }
+        let mut solution = MuscleSolution {
+            name: muscle.name.clone(),
+            state_names: muscle.state_names.clone(),
+            excitation,
+            states,
+            fiber_length: Vec::with_capacity(points),
+            fiber_velocity: Vec::with_capacity(points),
+            force: Vec::with_capacity(points),
+            moment_arm: Vec::with_capacity(points),
+            normalized_tendon_force: tendon_force,
+            tendon_force_rate: tendon_rate,
+        };
+        for (j, sample) in samples.iter().enumerate() {
+            let k = model.muscle_kinematics(i, sample);
+            let x: Vec<f64> = solution.states.iter().map(|s| s[j]).collect();
+            let activation = muscle.activation.activation(&x);
+            let state = if solution.normalized_tendon_force.is_empty() {
+                muscle
+                    .model
+                    .rigid_tendon_state(activation, k.length, k.velocity)
+            } else {
+                muscle
+                    .model
+                    .elastic_tendon_derivative(
+                        activation,
+                        solution.normalized_tendon_force[j],
+                        k.length,
+                        k.velocity,
+                    )
+                    .map(|(_, state)| state)
+            };
+            let (fiber_length, fiber_velocity, force) = match state {
+                Ok(s) => (
+                    s.fiber_length,
+                    s.fiber_velocity,
+                    s.forces.muscle_tendon_force,
+                ),
+                Err(_) => (f64::NAN, f64::NAN, f64::NAN),
+            };
+            // The unit's force is the tendon's: F_max·f̃_T where the tendon is elastic.
+            let force = match solution.normalized_tendon_force.get(j) {
+                Some(f) => muscle.model.max_isometric_force * f,
+                None => force,
+            };
+            solution.fiber_length.push(fiber_length);
+            solution.fiber_velocity.push(fiber_velocity);
+            solution.force.push(force);
+            solution.moment_arm.push(k.moment_arm);
+            produced_moment[j] += k.moment_arm * force;
+        }
+        let [lower, upper] = muscle.excitation_bounds;
+        let u = solution
+            .excitation
+            .iter()
+            .map(|&u| (lower - u).max(u - upper));
+        let bounded = solution.states.iter().flatten().map(|&v| (-v).max(v - 1.0));
+        max_bound_violation = u.chain(bounded).fold(max_bound_violation, f64::max);
+        objective += muscle.weight
+            * weights
+                .iter()
+                .zip(&solution.excitation)
+                .map(|(w, u)| w * u * u)
+                .sum::<f64>();
+        muscles.push(solution);
+    }
+    if let Some(reserve) = problem.reserve {
+        objective += reserve.weight
+            * weights
+                .iter()
+                .zip(&reserve_moment)
+                .map(|(w, m)| w * (m / reserve.optimal_moment).powi(2))
+                .sum::<f64>();
+    }
+    let max_moment_error = (0..points)
+        .map(|j| (produced_moment[j] + reserve_moment[j] - required_moment[j]).abs())
+        .fold(0.0, f64::max);
+    let iterations = result
+        .history
+        .iter()
+        .map(|i: &ScpIteration| i.qp_iterations)
+        .sum();
+    Solution {
+        name: problem.name.clone(),
+        status: status(result.status),
+        scheme: problem.scheme,
+        intervals: problem.intervals,
+        excitation_times: times.clone(),
+        times,
+        angle: samples.iter().map(|k| k.angle).collect(),
+        angular_velocity: samples.iter().map(|k| k.velocity).collect(),
+        required_moment,
+        produced_moment,
+        passive_torque,
+        reserve_moment,
+        muscles,
+        objective,
+        solver_objective: result.objective,
+        iterations,
+        solve_time,
+        assembly_time,
+        primal_residual: result.infeasibility,
+        dual_residual: result.kkt_residual,
+        max_defect,
+        max_moment_error,
+        max_bound_violation,
+        size: (t.variable_count(), t.constraint_count()),
+        diagnosis: None,
+        warnings: Vec::new(),
+        scp_iterations: Some(result.history.len()),
+        kkt_residual: Some(result.kkt_residual),
+    }
+}

@@ -1,0 +1,267 @@
+//! Nonlinear muscle-redundancy problems (prescribed motion) solved by sequential convex
+//! programming through `ocp::solve`: asymmetric Winters–Stark activation, elastic tendons,
+//! De Groote activation.
+
+use std::path::PathBuf;
+
+use musco::muscle::{ActivationDynamics, TendonCompliance, WintersStark};
+use musco::ocp::{self, Boundary, Problem, SolveStatus};
+use musco::scp::prescribed::{self, PrescribedModel};
+use musco::scp::{ContinuousModel, PointEvaluation, ScpSettings, ScpStatus};
+
+fn problem(name: &str) -> Problem {
+    let path = PathBuf::from(env!("CARGO_MANIFEST_DIR"))
+        .join("problems")
+        .join(format!("{name}.toml"));
+    ocp::load(&path).unwrap()
+}
+
+/// Central-difference check of the model's Jacobian at (t, x, u), relative 1e-6.
+fn check_jacobian(model: &dyn ContinuousModel, t: f64, x: &[f64], u: &[f64]) {
+    let pattern = model.jacobian_pattern();
+    let mut at = PointEvaluation::for_model(model);
+    model.evaluate(t, x, u, &mut at).unwrap();
+    let nx = x.len();
+    let mut dense = vec![vec![0.0; nx + u.len()]; nx + model.path_count()];
+    for (entry, value) in pattern.iter().zip(&at.jacobian) {
+        dense[entry.row][entry.column] += value;
+    }
+    let values = |w: &[f64]| {
+        let mut e = PointEvaluation::for_model(model);
+        model.evaluate(t, &w[..nx], &w[nx..], &mut e).unwrap();
+        e.dynamics.into_iter().chain(e.path).collect::<Vec<f64>>()
+    };
+    let w: Vec<f64> = x.iter().chain(u).copied().collect();
+    let mut checked = 0;
+    for column in 0..w.len() {
+        let h = 1e-6 * w[column].abs().max(1e-2);
+        let (mut plus, mut minus) = (w.clone(), w.clone());
+        plus[column] += h;
+        minus[column] -= h;
+        let (fp, fm) = (values(&plus), values(&minus));
+        for row in 0..fp.len() {
+            let fd = (fp[row] - fm[row]) / (2.0 * h);
+            let exact = dense[row][column];
+            let scale = exact.abs().max(fd.abs()).max(1e-3);
+            assert!(
+                (fd - exact).abs() <= 1e-6 * scale,
+                "∂f{row}/∂w{column} at t = {t}: exact {exact}, FD {fd}"
+            );
+            checked += usize::from(exact != 0.0);
+        }
+    }
+    // Only ∂Ṅ_a/∂ψ of Winters–Stark is a structural zero of the pattern.
+    assert!(
+        checked + 4 >= pattern.len(),
+        "{checked} of {}",
+        pattern.len()
+    );
+}
+
+#[test]
+fn prescribed_model_jacobian_matches_finite_differences() {
+    // Six muscles: biceps long asymmetric Winters–Stark (rigid), biceps short curvilinear
+    // Winters–Stark (rigid), the rest De Groote activation with elastic tendons; a reserve.
+    let mut p = problem("elbow_compliant_tendon");
+    p.muscles[0].model.tendon = TendonCompliance::Rigid;
+    p.muscles[0].activation = ActivationDynamics::WintersStark(WintersStark {
+        activation_time_constant: 0.01,
+        deactivation_time_constant: 0.04,
+        ..WintersStark::default()
+    });
+    p.muscles[1].model.tendon = TendonCompliance::Rigid;
+    p.muscles[1].activation = ActivationDynamics::WintersStark(WintersStark {
+        active_state: musco::muscle::ActiveStateRelation::default(),
+        ..WintersStark::default()
+    });
+    p.reserve = Some(ocp::problem::Reserve {
+        optimal_moment: 5.0,
+        weight: 10.0,
+    });
+    let model = PrescribedModel::new(&p).unwrap();
+    assert_eq!(model.path_count(), 1 + 4);
+    // States: [N_a, ψ] ×2, then [a, f̃_T] ×4; controls: e ×2, [e, ḟ_T] ×4, reserve.
+    let x = [
+        0.6, 0.3, 0.2, 0.45, 0.3, 0.35, 0.2, 0.25, 0.4, 0.3, 0.15, 0.2,
+    ];
+    let u = [0.8, 0.1, 0.5, 1.5, 0.05, -2.0, 0.7, 0.5, 0.3, 3.0, 0.4];
+    for t in [0.13, 0.61] {
+        check_jacobian(&model, t, &x, &u);
+    }
+}
+
+/// (a) A convex problem (first-order activation, rigid tendons) posed to the SCP from the
+/// bounds' midpoints: one subproblem, and the convex path's optimum.
+#[test]
+fn convex_problem_through_scp_equals_the_convex_solution_in_one_subproblem() {
+    let mut p = problem("elbow_effort_hermite_simpson");
+    p.boundary = Boundary::Free;
+    assert!(!p.is_nonlinear());
+    let convex = ocp::solve(&p).unwrap();
+    assert_eq!(convex.status, SolveStatus::Solved);
+    let run = prescribed::solve_with(&p, &ScpSettings::default(), false).unwrap();
+    assert_eq!(run.result.status, ScpStatus::Solved);
+    assert_eq!(run.result.history.len(), 1, "SCP subproblems");
+    let relative = (run.solution.objective - convex.objective).abs() / convex.objective;
+    assert!(
+        relative <= 1e-8,
+        "SCP {} vs convex {} (relative {relative:e})",
+        run.solution.objective,
+        convex.objective
+    );
+    // The same trajectories, to the solvers' tolerances.
+    for (a, b) in run.solution.muscles.iter().zip(&convex.muscles) {
+        for (u, v) in a.excitation.iter().zip(&b.excitation) {
+            assert!((u - v).abs() < 1e-5, "{}: {u} vs {v}", a.name);
+        }
+    }
+}
+
+/// The calcium time constant of eq. 3.6 written out: τ_a while N_a > ψ, τ_d otherwise.
+fn calcium_rate(ws: &WintersStark, excitation_state: f64, calcium: f64) -> f64 {
+    let tau = if excitation_state > calcium {
+        ws.activation_time_constant
+    } else {
+        ws.deactivation_time_constant
+    };
+    (excitation_state - calcium) / tau
+}
+
+/// Largest separated Hermite–Simpson defect of a series x with rates f.
+fn hermite_simpson_defect(h: f64, x: &[f64], f: &[f64]) -> f64 {
+    let mut worst: f64 = 0.0;
+    for k in 0..(x.len() - 1) / 2 {
+        let (a, m, b) = (2 * k, 2 * k + 1, 2 * k + 2);
+        let midpoint = x[m] - 0.5 * (x[a] + x[b]) - h / 8.0 * (f[a] - f[b]);
+        let simpson = x[b] - x[a] - h / 6.0 * (f[a] + 4.0 * f[m] + f[b]);
+        worst = worst.max(midpoint.abs()).max(simpson.abs());
+    }
+    worst
+}
+
+/// (b) Asymmetric Winters–Stark activation on the bundled elbow: solved by `musco solve`'s
+/// own entry point, with the exact switching dynamics satisfied at every collocation point.
+#[test]
+fn asymmetric_winters_stark_elbow_satisfies_the_exact_dynamics() {
+    let p = problem("elbow_winters_stark_asymmetric");
+    assert!(p.is_nonlinear());
+    let solution = ocp::solve(&p).unwrap();
+    assert_eq!(solution.status, SolveStatus::Solved);
+    let iterations = solution.scp_iterations.unwrap();
+    assert!(iterations <= 20, "{iterations} SCP iterations");
+    assert!(solution.kkt_residual.unwrap() <= 1e-8);
+    let h = (p.final_time - p.initial_time) / p.intervals as f64;
+    let (mut activating, mut deactivating) = (0, 0);
+    for (muscle, s) in p.muscles.iter().zip(&solution.muscles) {
+        let ActivationDynamics::WintersStark(ws) = muscle.activation else {
+            panic!("{} is not Winters–Stark", muscle.name)
+        };
+        assert!(ws.activation_time_constant < ws.deactivation_time_constant);
+        let (n_a, psi) = (&s.states[0], &s.states[1]);
+        let excitation_rate: Vec<f64> = (0..n_a.len())
+            .map(|j| (s.excitation[j] - n_a[j]) / ws.excitation_time_constant)
+            .collect();
+        let rate: Vec<f64> = (0..n_a.len())
+            .map(|j| calcium_rate(&ws, n_a[j], psi[j]))
+            .collect();
+        let defect = hermite_simpson_defect(h, n_a, &excitation_rate)
+            .max(hermite_simpson_defect(h, psi, &rate));
+        assert!(defect <= 1e-6, "{}: exact defect {defect:e}", muscle.name);
+        for j in 0..n_a.len() {
+            if n_a[j] > psi[j] + 1e-6 {
+                activating += 1;
+            } else if n_a[j] < psi[j] - 1e-6 {
+                deactivating += 1;
+            }
+        }
+    }
+    assert!(
+        activating > 20 && deactivating > 20,
+        "both branches: {activating} / {deactivating}"
+    );
+    // The moment balance, from the reported forces and moment arms.
+    for j in 0..solution.times.len() {
+        let muscles: f64 = solution
+            .muscles
+            .iter()
+            .map(|m| m.moment_arm[j] * m.force[j])
+            .sum();
+        let error = muscles + solution.passive_torque[j] - solution.required_moment[j];
+        assert!(
+            error.abs() <= 1e-6,
+            "t = {}: {error:e} N·m",
+            solution.times[j]
+        );
+    }
+}
+
+/// (c) Elastic tendons (De Groote 2016 tendon curve and activation, MocoInverse-like): solved,
+/// with the implicit tendon equilibrium holding at every collocation point.
+#[test]
+fn compliant_tendon_elbow_satisfies_the_tendon_equilibrium() {
+    let p = problem("elbow_compliant_tendon");
+    assert!(p
+        .muscles
+        .iter()
+        .all(|m| m.model.tendon == TendonCompliance::Elastic));
+    let solution = ocp::solve(&p).unwrap();
+    assert_eq!(solution.status, SolveStatus::Solved);
+    let iterations = solution.scp_iterations.unwrap();
+    assert!(iterations <= 200, "{iterations} SCP iterations");
+    let mut worst: f64 = 0.0;
+    for (muscle, s) in p.muscles.iter().zip(&solution.muscles) {
+        assert_eq!(s.normalized_tendon_force.len(), solution.times.len());
+        for j in 0..solution.times.len() {
+            let angle = solution.angle[j];
+            let length = muscle.path.length(angle);
+            let velocity = muscle
+                .path
+                .lengthening_velocity(angle, solution.angular_velocity[j]);
+            let q = muscle.activation.activation(&[s.states[0][j]]);
+            let e = muscle
+                .model
+                .tendon_equilibrium(
+                    q,
+                    s.normalized_tendon_force[j],
+                    s.tendon_force_rate[j],
+                    length,
+                    velocity,
+                )
+                .unwrap();
+            worst = worst.max(e.residual.abs());
+            // The reported force is the tendon's.
+            let tendon = muscle.model.max_isometric_force * s.normalized_tendon_force[j];
+            assert!((s.force[j] - tendon).abs() <= 1e-9 * tendon.abs().max(1.0));
+        }
+        // The tendon starts at rest.
+        assert!(s.tendon_force_rate[0].abs() <= 1e-12);
+    }
+    assert!(
+        worst <= 1e-8,
+        "largest tendon-equilibrium residual {worst:e}"
+    );
+    assert!(solution.max_moment_error <= 1e-6);
+    assert!(solution.max_defect <= 1e-8);
+}
+
+/// Nonlinear problems outside the SCP path's reach are refused with the key to change.
+#[test]
+fn unsupported_nonlinear_settings_are_refused_with_the_key() {
+    let path = PathBuf::from(env!("CARGO_MANIFEST_DIR"))
+        .join("problems/elbow_winters_stark_asymmetric.toml");
+    for (key, value, expected) in [
+        ("mesh.scheme", "\"trapezoidal\"", "mesh.scheme"),
+        ("boundary.kind", "\"periodic\"", "boundary.kind"),
+        ("objective.exponent", "3.0", "objective.kind"),
+    ] {
+        let set = ocp::problem::Override::parse(&format!("{key}={value}")).unwrap();
+        let error = ocp::problem::load_with_overrides(&path, &[set])
+            .unwrap_err()
+            .to_string();
+        assert!(error.contains(expected), "{key}: {error}");
+        assert!(
+            error.contains("elbow_winters_stark_asymmetric.toml"),
+            "{error}"
+        );
+    }
+}
