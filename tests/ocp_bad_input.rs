@@ -133,7 +133,9 @@ fn duplicate_muscle_name() {
 }
 
 #[test]
-fn asymmetric_winters_stark_is_a_nonlinear_problem() {
+fn asymmetric_winters_stark_needs_hermite_simpson() {
+    // Nonlinear activation goes to sequential convex programming, which needs Hermite–Simpson:
+    // the trapezoidal base file is refused at its `scheme` key.
     let text = base().replacen(
         "kind = \"first-order\"\ntime_constant = 0.040",
         "kind = \"winters-stark\"\nactivation_time_constant = 0.01\ndeactivation_time_constant = 0.05",
@@ -142,13 +144,10 @@ fn asymmetric_winters_stark_is_a_nonlinear_problem() {
     let (code, stderr, left) = run(&text, &[]);
     assert_eq!((code, left), (1, 0));
     assert!(
-        stderr.contains("nonlinear") && stderr.contains("deactivation_time_constant"),
+        stderr.contains("nonlinear") && stderr.contains("hermite-simpson"),
         "{stderr}"
     );
-    assert!(stderr.contains(&format!(
-        "line {}",
-        line_of(&text, "deactivation_time_constant")
-    )));
+    assert!(stderr.contains(&format!("line {}", line_of(&text, "scheme ="))));
 }
 
 fn table_problem() -> String {

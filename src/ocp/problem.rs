@@ -611,7 +611,8 @@ impl Problem {
             return Err(Error::invalid(
                 "mesh.scheme",
                 format!(
-                    "{why}, which musco solves by sequential convex programming with                      scheme = \"hermite-simpson\" only (the trapezoidal rule would need an \
+                    "{why}, which musco solves by sequential convex programming with \
+                     scheme = \"hermite-simpson\" only (the trapezoidal rule would need an \
                      excitation per node, which zig-zags)"
                 ),
             ));
