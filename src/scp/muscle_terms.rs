@@ -146,3 +146,41 @@ fn activation_partials(
     }
     (derivatives, partials)
 }
+
+/// Moco's state labels of one muscle: its activation states (the last one, q of eq. 3.5, as
+/// `activation`) and, with an elastic tendon, `normalized_tendon_force`.
+pub(crate) fn state_labels(
+    name: &str,
+    dynamics: &ActivationDynamics,
+    elastic: bool,
+) -> Vec<String> {
+    let stages = dynamics.state_names();
+    let mut labels: Vec<String> = stages
+        .iter()
+        .enumerate()
+        .map(|(a, stage)| {
+            let label = if a + 1 == stages.len() {
+                "activation"
+            } else {
+                stage
+            };
+            format!("/forceset/{name}/{label}")
+        })
+        .collect();
+    if elastic {
+        labels.push(format!("/forceset/{name}/normalized_tendon_force"));
+    }
+    labels
+}
+
+/// Moco's control labels of one muscle: its excitation and, with an elastic tendon, the
+/// tendon-force derivative.
+pub(crate) fn control_labels(name: &str, elastic: bool) -> Vec<String> {
+    let mut labels = vec![format!("/forceset/{name}")];
+    if elastic {
+        labels.push(format!(
+            "/forceset/{name}/implicitderiv_normalized_tendon_force"
+        ));
+    }
+    labels
+}

@@ -17,7 +17,7 @@ use serde::{Deserialize, Serialize};
 use crate::error::{require_positive, Error, Result};
 use crate::muscle::{ActivationDynamics, HillTypeMuscle, TendonCompliance};
 use crate::scp::model::{ContinuousModel, JacobianEntry, PointEvaluation, VariableInfo};
-use crate::scp::muscle_terms::ActivationBlock;
+use crate::scp::muscle_terms::{control_labels, state_labels, ActivationBlock};
 
 /// Bounds and boundary values of one variable, as written in a problem file.
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
@@ -333,19 +333,11 @@ impl ContinuousModel for PredictiveModel {
         };
         let mut names = vec![q.to_string(), v.to_string()];
         for (muscle, l) in self.muscles.iter().zip(&self.layout) {
-            let stages = muscle.activation.state_names();
-            for (a, stage) in stages.iter().enumerate() {
-                // The last activation state is the activation q of eq. 3.5.
-                let label = if a + 1 == l.activation_states {
-                    "activation"
-                } else {
-                    stage
-                };
-                names.push(format!("/forceset/{}/{label}", muscle.name));
-            }
-            if l.tendon_state.is_some() {
-                names.push(format!("/forceset/{}/normalized_tendon_force", muscle.name));
-            }
+            names.extend(state_labels(
+                &muscle.name,
+                &muscle.activation,
+                l.tendon_state.is_some(),
+            ));
         }
         names
     }
@@ -353,13 +345,7 @@ impl ContinuousModel for PredictiveModel {
     fn control_names(&self) -> Vec<String> {
         let mut names = Vec::new();
         for (muscle, l) in self.muscles.iter().zip(&self.layout) {
-            names.push(format!("/forceset/{}", muscle.name));
-            if l.tendon_rate.is_some() {
-                names.push(format!(
-                    "/forceset/{}/implicitderiv_normalized_tendon_force",
-                    muscle.name
-                ));
-            }
+            names.extend(control_labels(&muscle.name, l.tendon_rate.is_some()));
         }
         names
     }

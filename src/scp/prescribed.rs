@@ -27,7 +27,7 @@ use crate::ocp::kinematics::AngleSample;
 use crate::ocp::problem::{linear_stages, Boundary, Problem, Scheme};
 use crate::ocp::{MuscleSolution, Solution, SolveStatus};
 use crate::scp::model::{ContinuousModel, JacobianEntry, PointEvaluation, VariableInfo};
-use crate::scp::muscle_terms::ActivationBlock;
+use crate::scp::muscle_terms::{control_labels, state_labels, ActivationBlock};
 use crate::scp::{solve as scp_solve, CollocationScheme, ScpResult, ScpSettings, ScpStatus};
 use crate::scp::{ScpIteration, Transcription};
 
@@ -269,17 +269,11 @@ impl ContinuousModel for PrescribedModel<'_> {
     fn state_names(&self) -> Vec<String> {
         let mut names = Vec::with_capacity(self.states);
         for (muscle, l) in self.problem.muscles.iter().zip(&self.layout) {
-            for (a, stage) in muscle.activation.state_names().iter().enumerate() {
-                let label = if a + 1 == l.activation.states {
-                    "activation"
-                } else {
-                    stage
-                };
-                names.push(format!("/forceset/{}/{label}", muscle.name));
-            }
-            if l.tendon_state.is_some() {
-                names.push(format!("/forceset/{}/normalized_tendon_force", muscle.name));
-            }
+            names.extend(state_labels(
+                &muscle.name,
+                &muscle.activation,
+                l.tendon_state.is_some(),
+            ));
         }
         names
     }
@@ -287,13 +281,7 @@ impl ContinuousModel for PrescribedModel<'_> {
     fn control_names(&self) -> Vec<String> {
         let mut names = Vec::with_capacity(self.controls);
         for (muscle, l) in self.problem.muscles.iter().zip(&self.layout) {
-            names.push(format!("/forceset/{}", muscle.name));
-            if l.tendon_rate.is_some() {
-                names.push(format!(
-                    "/forceset/{}/implicitderiv_normalized_tendon_force",
-                    muscle.name
-                ));
-            }
+            names.extend(control_labels(&muscle.name, l.tendon_rate.is_some()));
         }
         if self.reserve.is_some() {
             names.push("/forceset/reserve".into());
