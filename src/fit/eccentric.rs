@@ -121,13 +121,12 @@ pub fn fit_eccentric(
         gradient_tolerance: 1e-13,
         step_tolerance: 1e-15,
     };
-    let outcome = lm::minimise(
-        problem,
-        [excess0.ln(), k0.ln(), 0.0],
-        [true, true, false],
-        settings,
-    )
-    .map_err(|reason| Error::NoSolution(format!("eccentric fit failed: {reason}")))?;
+    let start = [excess0.ln(), k0.ln(), 0.0];
+    let at_start = problem.normal_equations(&start, false).ok_or_else(|| {
+        Error::NoSolution("eccentric fit: the starting point is not finite".into())
+    })?;
+    let outcome = lm::minimise(problem, start, at_start, [true, true, false], settings)
+        .map_err(|reason| Error::NoSolution(format!("eccentric fit failed: {reason}")))?;
     let (excess, k) = (outcome.theta[0].exp(), outcome.theta[1].exp());
     let mut normal = [[0.0; 3]; 3];
     let mut ssr = 0.0;

@@ -138,16 +138,11 @@ impl<O: LeastSquaresProblem> Solver<O, LmState> for LevenbergMarquardt {
 
     fn init(
         &mut self,
-        problem: &mut Problem<O>,
+        _problem: &mut Problem<O>,
         state: LmState,
     ) -> Result<(LmState, Option<KV>), ArgminError> {
-        let theta = *state.get_param().ok_or_else(domain_error)?;
-        let eq = problem
-            .problem(
-                "normal_equations",
-                |p| Ok(p.normal_equations(&theta, false)),
-            )?
-            .ok_or_else(domain_error)?;
+        // The caller has evaluated the start (to check its domain); no second evaluation.
+        let eq = self.current.ok_or_else(domain_error)?;
         // λ is relative to each parameter's own curvature (Marquardt's scaling). Little initial
         // damping: the linearised start is usually close, and a bad step costs one rejection.
         self.lambda = 1e-3;
@@ -263,10 +258,12 @@ impl<O: LeastSquaresProblem> Solver<O, LmState> for LevenbergMarquardt {
     }
 }
 
-/// Minimises `½‖r(θ)‖²` from `start`, varying only the `free` parameters.
+/// Minimises `½‖r(θ)‖²` from `start`, whose normal equations are `at_start`, varying only
+/// the `free` parameters.
 pub(crate) fn minimise<O: LeastSquaresProblem>(
     problem: O,
     start: Vec3,
+    at_start: NormalEquations,
     free: [bool; 3],
     settings: Settings,
 ) -> Result<Outcome, String> {
@@ -275,7 +272,7 @@ pub(crate) fn minimise<O: LeastSquaresProblem>(
         settings,
         lambda: 0.0,
         growth: 2.0,
-        current: None,
+        current: Some(at_start),
         newton: false,
         termination: Termination::IterationLimit,
     };

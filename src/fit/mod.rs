@@ -264,6 +264,7 @@ impl HillProblem<'_> {
         &self,
         p: Vec3,
         hill: &HillConstants,
+        sqrt_weight: impl Fn(usize) -> f64,
         residual: impl Fn(f64, f64) -> Option<(f64, Vec3, f64)>,
     ) -> Option<NormalEquations> {
         // Accumulated in locals (registers), lower triangle only.
@@ -274,17 +275,13 @@ impl HillProblem<'_> {
         for i in 0..self.points.velocity.len() {
             let (v, f) = (self.points.velocity[i], self.points.force[i]);
             let (r, g, measured) = residual(v, f)?;
-            let sw = self.sqrt_weights.as_ref().map_or(1.0, |s| s[i]);
+            let sw = sqrt_weight(i);
             if SECOND_ORDER {
                 let d2 = model::point_second_derivatives(self.kind, hill, v, f);
                 let wr = sw * sw * r;
                 for k in 0..6 {
                     s[k] += wr * d2[k];
                 }
-                // The first-derivative part of the log-constant chain rule, on the diagonal.
-                s[0] += wr * g[0] / p[0];
-                s[3] += wr * g[1] / p[1];
-                s[5] += wr * g[2] / p[2];
             }
             rounding += sw * sw * r.abs() * (measured + r.abs());
             let r = sw * r;
@@ -301,9 +298,16 @@ impl HillProblem<'_> {
             h21 += j2 * j1;
             h22 += j2 * j2;
         }
-        // s holds Σ wr(∂²r/∂pᵢ∂pⱼ + δᵢⱼ (∂r/∂pᵢ)/pᵢ); scale by pᵢpⱼ.
-        let (s00, s01, s02) = (s[0] * p[0] * p[0], s[1] * p[0] * p[1], s[2] * p[0] * p[2]);
-        let (s11, s12, s22) = (s[3] * p[1] * p[1], s[4] * p[1] * p[2], s[5] * p[2] * p[2]);
+        // s holds Σ wr ∂²r/∂pᵢ∂pⱼ; scale by pᵢpⱼ. The first-derivative part of the chain rule,
+        // Σ wr pᵢ ∂r/∂pᵢ on the diagonal, is the gradient Jᵀr itself.
+        let diagonal = if SECOND_ORDER { [g0, g1, g2] } else { [0.0; 3] };
+        let (s00, s01, s02) = (
+            s[0] * p[0] * p[0] + diagonal[0],
+            s[1] * p[0] * p[1],
+            s[2] * p[0] * p[2],
+        );
+        let (s11, s12) = (s[3] * p[1] * p[1] + diagonal[1], s[4] * p[1] * p[2]);
+        let s22 = s[5] * p[2] * p[2] + diagonal[2];
         let eq = NormalEquations {
             half_ssr: 0.5 * ssr,
             half_ssr_rounding: f64::EPSILON * rounding,
@@ -323,23 +327,41 @@ impl LeastSquaresProblem for HillProblem<'_> {
             b: p[1],
             f0: p[2],
         };
+        // Monomorphised on the weighting too: unweighted fits multiply by no weight at all.
+        match &self.sqrt_weights {
+            Some(weights) => self.by_kind(p, &hill, second_order, |i| weights[i]),
+            None => self.by_kind(p, &hill, second_order, |_| 1.0),
+        }
+    }
+}
+
+impl HillProblem<'_> {
+    #[inline(always)]
+    fn by_kind(
+        &self,
+        p: Vec3,
+        hill: &HillConstants,
+        second_order: bool,
+        sqrt_weight: impl Fn(usize) -> f64 + Copy,
+    ) -> Option<NormalEquations> {
         let scales = self.scales;
         let force = |v: f64, f: f64| {
-            model::point_residual(ResidualKind::Force, &hill, &scales, v, f)
+            model::point_residual(ResidualKind::Force, hill, &scales, v, f)
                 .map(|(r, g)| (r, g, f.abs()))
         };
         let velocity = |v: f64, f: f64| {
-            model::point_residual(ResidualKind::Velocity, &hill, &scales, v, f)
+            model::point_residual(ResidualKind::Velocity, hill, &scales, v, f)
                 .map(|(r, g)| (r, g, v.abs()))
         };
+        let w = sqrt_weight;
         match (self.kind, second_order) {
-            (ResidualKind::Force, false) => self.accumulate::<false>(p, &hill, force),
-            (ResidualKind::Force, true) => self.accumulate::<true>(p, &hill, force),
-            (ResidualKind::Velocity, false) => self.accumulate::<false>(p, &hill, velocity),
-            (ResidualKind::Velocity, true) => self.accumulate::<true>(p, &hill, velocity),
+            (ResidualKind::Force, false) => self.accumulate::<false>(p, hill, w, force),
+            (ResidualKind::Force, true) => self.accumulate::<true>(p, hill, w, force),
+            (ResidualKind::Velocity, false) => self.accumulate::<false>(p, hill, w, velocity),
+            (ResidualKind::Velocity, true) => self.accumulate::<true>(p, hill, w, velocity),
             // Orthogonal residuals have no second-order term here.
-            (ResidualKind::Orthogonal, _) => self.accumulate::<false>(p, &hill, |v, f| {
-                model::point_residual(ResidualKind::Orthogonal, &hill, &scales, v, f)
+            (ResidualKind::Orthogonal, _) => self.accumulate::<false>(p, hill, w, |v, f| {
+                model::point_residual(ResidualKind::Orthogonal, hill, &scales, v, f)
                     .map(|(r, g)| (r, g, v.abs() / scales.velocity + f.abs() / scales.force))
             }),
         }
@@ -438,11 +460,26 @@ fn algebraic_fit(
     fixed_f0: Option<f64>,
     extra: impl Fn(f64, f64) -> f64,
 ) -> Option<HillConstants> {
+    // Monomorphised on the weighting: unweighted data multiply by no weight.
+    match points.weights {
+        Some(weights) => {
+            algebraic_fit_weighted(points, fixed_f0, |i, v, f| weights[i] * extra(v, f))
+        }
+        None => algebraic_fit_weighted(points, fixed_f0, |_, v, f| extra(v, f)),
+    }
+}
+
+#[inline(always)]
+fn algebraic_fit_weighted(
+    points: &Points,
+    fixed_f0: Option<f64>,
+    weight: impl Fn(usize, f64, f64) -> f64,
+) -> Option<HillConstants> {
     let mut normal = [[0.0; 3]; 3];
     let mut rhs = [0.0; 3];
     for i in 0..points.velocity.len() {
         let (v, f) = (points.velocity[i], points.force[i]);
-        let w = points.weights.map_or(1.0, |w| w[i]) * extra(v, f);
+        let w = weight(i, v, f);
         // Fixed F0: v·F = −a·v + b·(F0 − F), unknowns (a, b).
         let (row, target) = match fixed_f0 {
             None => ([-v, -f, 1.0], v * f),
@@ -553,15 +590,25 @@ fn estimate(value: f64, gradient: Vec3, covariance: &Mat3, t95: f64) -> Estimate
 /// velocity or one force, no positive force, bad weights, or an iteration that failed.
 pub fn fit_hill(points: &Points, options: &FitOptions) -> Result<HillFit> {
     validate(points, options)?;
-    let scales = options
-        .orthogonal_scales
-        .unwrap_or_else(|| OrthogonalScales::from_ranges(points.velocity, points.force));
+    // Only orthogonal residuals use the scales.
+    let scales = match (options.orthogonal_scales, options.residuals) {
+        (Some(scales), _) => scales,
+        (None, ResidualKind::Orthogonal) => {
+            OrthogonalScales::from_ranges(points.velocity, points.force)
+        }
+        (None, _) => OrthogonalScales {
+            velocity: 1.0,
+            force: 1.0,
+        },
+    };
     let linear = linear_start(points, options.fixed_f0);
     let refined = linear
         .and_then(|l| reweighted_start(points, options.fixed_f0, options.residuals, scales, l))
         .or(linear);
-    let fallback = fallback_start(points, options.fixed_f0);
-    let first = options.start.or(refined).unwrap_or(fallback);
+    let first = options
+        .start
+        .or(refined)
+        .unwrap_or_else(|| fallback_start(points, options.fixed_f0));
     let fit = fit_from(points, options, scales, first)?;
     if !suspicious(&fit, points) {
         return Ok(fit);
@@ -569,6 +616,7 @@ pub fn fit_hill(points: &Points, options: &FitOptions) -> Result<HillFit> {
     // A poor start can end in a degenerate corner (a constant at 0 or ∞): try the other
     // starts and keep the lowest objective.
     let mut best = fit;
+    let fallback = fallback_start(points, options.fixed_f0);
     for start in [refined, linear, Some(fallback)].into_iter().flatten() {
         if start == first {
             continue;
@@ -585,12 +633,13 @@ pub fn fit_hill(points: &Points, options: &FitOptions) -> Result<HillFit> {
 /// A result worth checking from other starts: not converged, at a bound, or with constants
 /// many orders of magnitude away from the data's scales.
 fn suspicious(fit: &HillFit, points: &Points) -> bool {
+    if !fit.termination.converged() || fit.identifiability.at_bound.iter().any(|&b| b) {
+        return true;
+    }
     let f_max = points.force.iter().copied().fold(f64::MIN, f64::max);
     let v_max = points.velocity.iter().copied().fold(f64::MIN, f64::max);
     let outside = |x: f64, scale: f64, span: f64| !(x / scale > 1.0 / span && x / scale < span);
-    !fit.termination.converged()
-        || fit.identifiability.at_bound.iter().any(|&b| b)
-        || outside(fit.constants.a, f_max, 1e6)
+    outside(fit.constants.a, f_max, 1e6)
         || outside(fit.constants.b, v_max, 1e6)
         || outside(fit.constants.f0, f_max, 1e3)
 }
@@ -614,18 +663,22 @@ fn fit_from(
         start.f0 = f0;
     }
     let mut theta0 = [start.a.ln(), start.b.ln(), start.f0.ln()];
-    if problem.normal_equations(&theta0, false).is_none() {
+    let mut at_start = problem.normal_equations(&theta0, false);
+    if at_start.is_none() {
         // The start puts a point outside the domain (e.g. F ≤ −a); the fallback never does
         // for forces > −0.3·F0.
         start = fallback_start(points, options.fixed_f0);
         theta0 = [start.a.ln(), start.b.ln(), start.f0.ln()];
+        at_start = problem.normal_equations(&theta0, false);
     }
+    let at_start = at_start
+        .ok_or_else(|| Error::NoSolution("no starting point inside the model's domain".into()))?;
     let settings = lm::Settings {
         max_iterations: options.max_iterations,
         gradient_tolerance: 1e-11,
         step_tolerance: 1e-15,
     };
-    let outcome = lm::minimise(problem, theta0, free, settings)
+    let outcome = lm::minimise(problem, theta0, at_start, free, settings)
         .map_err(|reason| Error::NoSolution(format!("Levenberg–Marquardt failed: {reason}")))?;
     let p = outcome.theta.map(f64::exp);
     let constants = HillConstants {
