@@ -273,8 +273,10 @@ fn accepted_steps_decrease_the_merit_and_iterations_stay_bounded() {
         let t = Transcription::new(&model, CollocationScheme::HermiteSimpson, 50, 0.5).unwrap();
         let result = solve(&t, t.initial_guess(false), &ScpSettings::default()).unwrap();
         assert_eq!(result.status, ScpStatus::Solved);
+        // Subproblems until the violation and stationarity are below 1e-3, then Newton steps
+        // on the KKT system with the exact Hessian: 5 and 8 iterations here.
         assert!(
-            result.history.len() <= 20,
+            result.history.len() <= 10,
             "{} iterations",
             result.history.len()
         );
@@ -289,6 +291,9 @@ fn accepted_steps_decrease_the_merit_and_iterations_stay_bounded() {
             assert!(pair[1] <= pair[0] * (1.0 + 1e-9), "merit rose: {pair:?}");
         }
         assert!(result.infeasibility <= 1e-8 && result.kkt_residual <= 1e-8);
+        // The quadratic end game overshoots the 1e-8 tolerance by orders of magnitude
+        // (2.5e-13 and 4.2e-11 here); linear convergence would stop just below it.
+        assert!(result.kkt_residual <= 1e-10, "{:e}", result.kkt_residual);
     }
 }
 

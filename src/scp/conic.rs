@@ -60,13 +60,38 @@ pub struct ReusableQp {
 
 fn settings(verbose: bool) -> Result<DefaultSettings<f64>> {
     DefaultSettingsBuilder::default()
-        .verbose(verbose)
+        .verbose(verbose || std::env::var("CV").is_ok())
         .presolve_enable(false)
         .input_sparse_dropzeros(false)
         .tol_gap_abs(1e-10)
         .tol_gap_rel(1e-10)
         .tol_feas(1e-10)
         .max_iter(200)
+        .direct_solve_method(std::env::var("DSM").unwrap_or("qdldl".into()))
+        .static_regularization_constant(
+            std::env::var("SR")
+                .ok()
+                .and_then(|v| v.parse().ok())
+                .unwrap_or(1e-8),
+        )
+        .iterative_refinement_reltol(
+            std::env::var("IRR")
+                .ok()
+                .and_then(|v| v.parse().ok())
+                .unwrap_or(1e-13),
+        )
+        .iterative_refinement_abstol(
+            std::env::var("IRA")
+                .ok()
+                .and_then(|v| v.parse().ok())
+                .unwrap_or(1e-12),
+        )
+        .iterative_refinement_max_iter(
+            std::env::var("IRM")
+                .ok()
+                .and_then(|v| v.parse().ok())
+                .unwrap_or(10),
+        )
         .build()
         .map_err(|e| Error::NoSolution(format!("Clarabel settings: {e}")))
 }

@@ -62,13 +62,15 @@ impl HessianBlocks {
     }
 }
 
-/// Computes the convexified Lagrangian Hessian blocks at z for the row multipliers
-/// `multipliers` (already multiplied by the row scales), into `out`.
+/// Computes the Lagrangian Hessian blocks at z for the row multipliers `multipliers` (already
+/// multiplied by the row scales), into `out`: convexified (negative eigenvalues clipped) for
+/// the convex subproblems, or exact (only symmetrised) for Newton steps on the KKT system.
 pub fn lagrangian_hessian(
     t: &Transcription,
     z: &[f64],
     variable_scale: &[f64],
     multipliers: &[f64],
+    convexify: bool,
     out: &mut HessianBlocks,
 ) -> Result<()> {
     let width = t.point_width();
@@ -132,6 +134,14 @@ pub fn lagrangian_hessian(
                 raw[a * width + k] =
                     sigma_a * (gradient_plus[a] - gradient_minus[a]) / (2.0 * delta) * sigma;
             }
+        }
+        if !convexify {
+            for a in 0..width {
+                for b in 0..width {
+                    block[a * width + b] = 0.5 * (raw[a * width + b] + raw[b * width + a]);
+                }
+            }
+            continue;
         }
         let symmetric = Mat::<f64>::from_fn(width, width, |a, b| {
             0.5 * (raw[a * width + b] + raw[b * width + a])

@@ -7,6 +7,7 @@ pub mod conic;
 pub mod hessian;
 pub mod model;
 mod muscle_terms;
+mod newton;
 pub mod predictive;
 pub mod prescribed;
 pub mod problem;

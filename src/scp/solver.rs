@@ -23,6 +23,7 @@ use crate::error::{require_positive, Error, Result};
 use crate::scp::conic::{QpData, QpSolution, QpStatus, ReusableQp};
 use crate::scp::hessian::{lagrangian_hessian, HessianBlocks};
 use crate::scp::model::PointEvaluation;
+use crate::scp::newton::{newton_step, KktPoint, NewtonStep};
 use crate::scp::transcription::{ConstraintValues, RowKind, Transcription, SWITCH_TOLERANCE};
 
 /// Settings of the SCP solver.
@@ -360,6 +361,18 @@ impl Subproblem {
             }
         }
         b
+    }
+
+    /// A Newton step's multipliers laid out as this subproblem's duals.
+    fn duals_from(&self, step: &NewtonStep, m: usize) -> Vec<f64> {
+        let mut duals = vec![0.0; self.rows];
+        duals[..m].copy_from_slice(&step.multipliers);
+        let base = self.zero_rows;
+        for (k, &i) in self.free.iter().enumerate() {
+            duals[base + k] = step.bound_multipliers[i][0];
+            duals[base + self.free.len() + k] = step.bound_multipliers[i][1];
+        }
+        duals
     }
 
     fn csc(&self, values: Vec<f64>) -> CscMatrix<f64> {
@@ -706,6 +719,11 @@ pub fn solve(t: &Transcription, z0: Vec<f64>, settings: &ScpSettings) -> Result<
     let mut history: Vec<ScpIteration> = Vec::new();
     let merit =
         |e: &Evaluated, penalty: f64| objective_scale * e.objective + penalty * e.violation_l1;
+    // Whether the next iteration first tries a Newton step, and the (row-scaled) multipliers
+    // of the last Hessian.
+    let mut newton_ready = false;
+    let mut hessian_multipliers = vec![0.0; m];
+    let mut last_duals = vec![0.0; hard.form.rows];
 
     for iteration in 0..settings.max_iterations {
         if let Some((kept, stationarity, at)) = &passed {
@@ -719,6 +737,90 @@ pub fn solve(t: &Transcription, z0: Vec<f64>, settings: &ScpSettings) -> Result<
             }
         }
         let zeta_bar = scaled(&current.z);
+        if newton_ready {
+            newton_ready = false;
+            let proposal = try_newton(
+                t,
+                &hard.form,
+                &current,
+                &zeta_bar,
+                &objective_diagonal,
+                radius,
+                &hessian_multipliers,
+                &last_duals,
+                &mut points,
+            )?;
+            if let Some((candidate, step)) = proposal {
+                let old_merit = merit(&current, penalty);
+                let largest_multiplier =
+                    step.multipliers.iter().fold(0.0f64, |a, y| a.max(y.abs()));
+                let new_penalty = if largest_multiplier > 0.5 * penalty {
+                    4.0 * largest_multiplier
+                } else {
+                    penalty
+                };
+                // The same merit as every other step, at the penalty of both ends.
+                let decreased = merit(&candidate, penalty) <= old_merit + 1e-12 * old_merit.abs()
+                    && merit(&candidate, new_penalty)
+                        <= merit(&current, new_penalty) * (1.0 + 1e-12);
+                if decreased {
+                    let duals = hard.form.duals_from(&step, m);
+                    let zeta_new = scaled(&candidate.z);
+                    let stationarity = stationarity(
+                        t,
+                        &hard.form,
+                        &candidate,
+                        &duals,
+                        &objective_diagonal,
+                        &zeta_new,
+                        radius,
+                        &modes,
+                    );
+                    if settings.verbose {
+                        eprintln!(
+                            "scp {iteration:3}: J = {:.10e}  |c| = {:.2e}  kkt = {:.2e}  Newton step",
+                            candidate.objective, candidate.violation_max, stationarity,
+                        );
+                    }
+                    penalty = new_penalty;
+                    current = candidate;
+                    last_duals = duals;
+                    history.push(ScpIteration {
+                        merit: merit(&current, penalty),
+                        objective: current.objective,
+                        infeasibility: current.violation_max,
+                        stationarity,
+                        trust_radius: radius,
+                        accepted: true,
+                        qp_iterations: 0,
+                    });
+                    if current.violation_max <= settings.feasibility_tolerance
+                        && stationarity <= settings.optimality_tolerance
+                    {
+                        return Ok(finish(ScpStatus::Solved, current, stationarity, history));
+                    }
+                    if settings.second_order {
+                        let multipliers: Vec<f64> = step
+                            .multipliers
+                            .iter()
+                            .zip(&hard.form.row_scale)
+                            .map(|(y, r)| y * r)
+                            .collect();
+                        lagrangian_hessian(
+                            t,
+                            &current.z,
+                            &variable_scale,
+                            &multipliers,
+                            true,
+                            &mut hessian,
+                        )?;
+                        hessian_multipliers = multipliers;
+                    }
+                    newton_ready = true;
+                    continue;
+                }
+            }
+        }
         // Solve subproblems only as accurately as the iterate deserves.
         let progress = history
             .last()
@@ -814,6 +916,8 @@ pub fn solve(t: &Transcription, z0: Vec<f64>, settings: &ScpSettings) -> Result<
         let row_scale = &sub.row_scale;
         if accepted {
             current = candidate;
+            // The hard form's rows come first in the elastic form too.
+            last_duals.copy_from_slice(&solution.z[..hard.form.rows]);
             history.push(ScpIteration {
                 merit: merit(&current, penalty),
                 objective: current.objective,
@@ -858,8 +962,21 @@ pub fn solve(t: &Transcription, z0: Vec<f64>, settings: &ScpSettings) -> Result<
                     .zip(row_scale)
                     .map(|(y, r)| y * r)
                     .collect();
-                lagrangian_hessian(t, &current.z, &variable_scale, &multipliers, &mut hessian)?;
+                lagrangian_hessian(
+                    t,
+                    &current.z,
+                    &variable_scale,
+                    &multipliers,
+                    true,
+                    &mut hessian,
+                )?;
+                hessian_multipliers = multipliers;
             }
+            // Close to a smooth solution, with the model in agreement and the trust region
+            // not binding, Newton steps on the KKT system take over (see `newton`).
+            newton_ready = settings.second_order
+                && modes.iter().all(|m| m.is_empty())
+                && current.violation_max.max(stationarity) <= NEWTON_START;
             if ratio > 0.75 && step_length > 0.5 * radius {
                 radius = (2.0 * radius).min(10.0);
             } else if ratio < 0.25 {
@@ -894,6 +1011,84 @@ pub fn solve(t: &Transcription, z0: Vec<f64>, settings: &ScpSettings) -> Result<
     }
     let last = history.last().map_or(f64::NAN, |h| h.stationarity);
     Ok(finish(ScpStatus::MaxIterations, current, last, history))
+}
+
+/// Below this scaled violation and stationarity (and with a smooth model) the solver tries
+/// Newton steps on the KKT system before each subproblem.
+const NEWTON_START: f64 = 1e-3;
+
+/// A Newton step from `current` with the exact Lagrangian Hessian at the multipliers of the
+/// KKT system itself, evaluated; `None` when no step is proposed (see `newton::newton_step`).
+#[allow(clippy::too_many_arguments)]
+fn try_newton(
+    t: &Transcription,
+    sub: &Subproblem,
+    current: &Evaluated,
+    zeta_bar: &[f64],
+    objective_diagonal: &[f64],
+    radius: f64,
+    multipliers: &[f64],
+    duals: &[f64],
+    points: &mut [PointEvaluation],
+) -> Result<Option<(Evaluated, NewtonStep)>> {
+    let n = t.variable_count();
+    let mut exact = HessianBlocks::zeros(t.point_width(), t.point_count());
+    lagrangian_hessian(
+        t,
+        &current.z,
+        &sub.variable_scale,
+        multipliers,
+        false,
+        &mut exact,
+    )?;
+    let jacobian: Vec<f64> = t
+        .jacobian_pattern()
+        .iter()
+        .zip(&current.constraints.jacobian)
+        .map(|(&(row, col), v)| sub.row_scale[row] * v * sub.variable_scale[col])
+        .collect();
+    let residuals: Vec<f64> = current
+        .constraints
+        .values
+        .iter()
+        .zip(&sub.row_scale)
+        .map(|(c, s)| c * s)
+        .collect();
+    let mut bound_duals = vec![[0.0; 2]; n];
+    for (k, &i) in sub.free.iter().enumerate() {
+        bound_duals[i] = [
+            duals[sub.zero_rows + k],
+            duals[sub.zero_rows + sub.free.len() + k],
+        ];
+    }
+    let lower: Vec<f64> = (0..n)
+        .map(|i| sub.lower[i] / sub.variable_scale[i])
+        .collect();
+    let upper: Vec<f64> = (0..n)
+        .map(|i| sub.upper[i] / sub.variable_scale[i])
+        .collect();
+    let point = KktPoint {
+        zeta: zeta_bar,
+        lower: &lower,
+        upper: &upper,
+        objective_diagonal,
+        hessian: &exact,
+        jacobian_pattern: t.jacobian_pattern(),
+        jacobian: &jacobian,
+        residuals: &residuals,
+        bound_duals: &bound_duals,
+        largest_step: radius,
+    };
+    let Some(step) = newton_step(&point) else {
+        return Ok(None);
+    };
+    let z: Vec<f64> = step
+        .zeta
+        .iter()
+        .zip(&sub.variable_scale)
+        .map(|(v, s)| v * s)
+        .collect();
+    Ok(evaluate(t, sub, z, None, points).ok().map(|e| (e, step)))
 }
 
 /// The scaled stationarity residual of the nonlinear problem at the candidate, with the
