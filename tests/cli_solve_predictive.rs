@@ -148,3 +148,46 @@ fn solve_plot_writes_one_svg_per_solved_problem() {
         assert!(svg.contains(text), "missing {text}");
     }
 }
+
+#[test]
+fn set_overrides_apply_to_predictive_problems() {
+    let dir = tempfile::tempdir().unwrap();
+    let output = musco()
+        .args([
+            "solve",
+            bundled("hanging-mass.toml").to_str().unwrap(),
+            "--json",
+            "--set",
+            "solver.mesh_intervals=20",
+            "--set",
+            "solver.initial_guess=forward-simulation",
+            "--out",
+        ])
+        .arg(dir.path())
+        .output()
+        .unwrap();
+    assert!(
+        output.status.success(),
+        "{}",
+        String::from_utf8_lossy(&output.stderr)
+    );
+    let summary: serde_json::Value = serde_json::from_slice(&output.stdout).unwrap();
+    assert_eq!(summary["mesh_intervals"], 20);
+    assert_eq!(summary["status"], "solved");
+    // An unknown key is named, and nothing is solved.
+    let output = musco()
+        .args([
+            "solve",
+            bundled("hanging-mass.toml").to_str().unwrap(),
+            "--set",
+            "solver.mesh_intervalz=20",
+            "--out",
+        ])
+        .arg(dir.path().join("bad"))
+        .output()
+        .unwrap();
+    assert_eq!(output.status.code(), Some(1));
+    let stderr = String::from_utf8_lossy(&output.stderr);
+    assert!(stderr.contains("mesh_intervalz"), "{stderr}");
+    assert!(!dir.path().join("bad").exists());
+}

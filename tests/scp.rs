@@ -452,3 +452,50 @@ fn asymmetric_winters_stark_solution_satisfies_the_exact_switching_dynamics() {
         "both branches: {activating} / {deactivating}"
     );
 }
+
+#[test]
+fn forward_simulation_guess_follows_the_dynamics_and_leads_to_the_same_optimum() {
+    let dir = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("problems");
+    for (name, reference) in [
+        ("hanging-mass.toml", 0.016124396254765243),
+        ("elbow-point-to-point.toml", 4.5850327974e-4),
+    ] {
+        let mut problem = musco::scp::problem::PredictiveProblem::load(&dir.join(name)).unwrap();
+        let model = problem.model().unwrap();
+        let t = Transcription::new(
+            &model,
+            CollocationScheme::HermiteSimpson,
+            problem.solver.mesh_intervals,
+            problem.final_time,
+        )
+        .unwrap();
+        let guess = musco::scp::guess::forward_simulation(&t).unwrap();
+        // RK4 with 4 steps per point spacing: the guess satisfies the Hermite–Simpson defects
+        // to their truncation error, far better than the bounds-midpoint guess does.
+        let defect = |z: &[f64]| {
+            let mut points: Vec<PointEvaluation> = (0..t.point_count())
+                .map(|_| PointEvaluation::for_model(&model))
+                .collect();
+            t.evaluate_points(z, None, &mut points).unwrap();
+            let mut c = musco::scp::transcription::ConstraintValues {
+                values: vec![0.0; t.constraint_count()],
+                jacobian: vec![0.0; t.jacobian_pattern().len()],
+            };
+            t.constraints(z, &points, &mut c);
+            c.values.iter().fold(0.0f64, |a, v| a.max(v.abs()))
+        };
+        let (simulated, midpoint) = (defect(&guess), defect(&t.initial_guess(false)));
+        assert!(
+            simulated < 1e-5 * midpoint,
+            "{name}: defects {simulated:e} vs {midpoint:e}"
+        );
+        problem.solver.initial_guess = musco::scp::problem::InitialGuess::ForwardSimulation;
+        let solution = problem.solve().unwrap();
+        assert_eq!(solution.status, ScpStatus::Solved, "{name}");
+        assert!(
+            (solution.objective - reference).abs() < 1e-7 * reference,
+            "{name}: J = {:e}",
+            solution.objective
+        );
+    }
+}

@@ -218,16 +218,7 @@ fn is_predictive(file: &Path) -> Result<bool> {
 
 fn solve_predictive(file: &Path, overrides: &[Override], args: &Args, batch: bool) -> Outcome {
     let run = || -> Result<(PredictiveProblem, PredictiveSolution)> {
-        if !overrides.is_empty() {
-            return Err(Error::invalid(
-                "--set",
-                format!(
-                    "{}: overrides apply to muscle-redundancy problems, not to predictive ones",
-                    file.display()
-                ),
-            ));
-        }
-        let mut problem = PredictiveProblem::load(file)?;
+        let mut problem = PredictiveProblem::load_with_overrides(file, overrides)?;
         problem.solver.scp.verbose |= args.verbose;
         let solution = problem.solve()?;
         let directory = if batch {

@@ -750,7 +750,7 @@ impl Override {
     }
 
     /// Sets the value in a parsed problem file.
-    fn apply(&self, root: &mut toml::Table) -> Result<()> {
+    pub fn apply(&self, root: &mut toml::Table) -> Result<()> {
         let fail = |reason: String| Error::invalid(format!("--set {}", self.key), reason);
         let segments: Vec<&str> = self.key.split('.').collect();
         let mut table = root;

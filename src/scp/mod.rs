@@ -4,6 +4,7 @@
 //! optimum.
 
 pub mod conic;
+pub mod guess;
 pub mod hessian;
 pub mod model;
 mod muscle_terms;

@@ -8,6 +8,8 @@ use serde::{Deserialize, Serialize};
 
 use crate::error::{require_positive, Error, Result};
 use crate::io::problem_file;
+use crate::ocp::problem::Override;
+use crate::scp::guess;
 use crate::scp::predictive::{PredictiveModel, PredictiveMuscle, Skeleton};
 use crate::scp::{
     solve, CollocationScheme, ContinuousModel, ScpIteration, ScpSettings, ScpStatus, Transcription,
@@ -22,6 +24,9 @@ pub enum InitialGuess {
     BoundsMidpoint,
     /// Straight lines between initial and final values where both are given, else midpoints.
     Linear,
+    /// The bounds-midpoint controls applied in a forward simulation from the initial state
+    /// (see `scp::guess`).
+    ForwardSimulation,
 }
 
 /// Transcription and solver settings of a predictive problem.
@@ -118,6 +123,35 @@ impl PredictiveProblem {
         problem_file::load_validated(path, |problem: &mut Self| problem.validate())
     }
 
+    /// Reads a problem file, applies `--set key=value` overrides to it, and validates it.
+    pub fn load_with_overrides(path: &Path, overrides: &[Override]) -> Result<Self> {
+        if overrides.is_empty() {
+            return Self::load(path);
+        }
+        let text = std::fs::read_to_string(path).map_err(|source| Error::Io {
+            path: path.to_path_buf(),
+            source,
+        })?;
+        let mut table: toml::Table = problem_file::parse(&text, path)?;
+        for item in overrides {
+            item.apply(&mut table).map_err(|error| Error::ProblemFile {
+                path: path.to_path_buf(),
+                message: error.to_string(),
+            })?;
+        }
+        let problem: Self =
+            toml::Value::Table(table)
+                .try_into()
+                .map_err(|e: toml::de::Error| Error::ProblemFile {
+                    path: path.to_path_buf(),
+                    message: format!("with the --set overrides: {}", e.message().trim()),
+                })?;
+        problem
+            .validate()
+            .map_err(|e| problem_file::locate_error(e, &text, path))?;
+        Ok(problem)
+    }
+
     /// Checks every part.
     pub fn validate(&self) -> Result<()> {
         problem_file::check_format_and_name(self.format, &self.name)?;
@@ -147,7 +181,11 @@ impl PredictiveProblem {
             self.solver.mesh_intervals,
             self.final_time,
         )?;
-        let guess = transcription.initial_guess(self.solver.initial_guess == InitialGuess::Linear);
+        let guess = match self.solver.initial_guess {
+            InitialGuess::BoundsMidpoint => transcription.initial_guess(false),
+            InitialGuess::Linear => transcription.initial_guess(true),
+            InitialGuess::ForwardSimulation => guess::forward_simulation(&transcription)?,
+        };
         let result = solve(&transcription, guess, &self.solver.scp)?;
         let (nx, nu) = (model.state_names().len(), model.control_names().len());
         let width = nx + nu;
