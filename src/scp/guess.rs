@@ -147,7 +147,7 @@ impl Simulator<'_, '_> {
                 largest = largest.max((next - u[c]).abs());
                 u[c] = next;
             }
-            if !(largest > 1e-12) {
+            if largest <= 1e-12 || largest.is_nan() {
                 break;
             }
         }
