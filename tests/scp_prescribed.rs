@@ -207,7 +207,8 @@ fn compliant_tendon_elbow_satisfies_the_tendon_equilibrium() {
     let solution = ocp::solve(&p).unwrap();
     assert_eq!(solution.status, SolveStatus::Solved);
     let iterations = solution.scp_iterations.unwrap();
-    assert!(iterations <= 200, "{iterations} SCP iterations");
+    // 13 with the second-order correction against the Maratos effect (181 without it).
+    assert!(iterations <= 30, "{iterations} SCP iterations");
     let mut worst: f64 = 0.0;
     for (muscle, s) in p.muscles.iter().zip(&solution.muscles) {
         assert_eq!(s.normalized_tendon_force.len(), solution.times.len());

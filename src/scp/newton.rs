@@ -40,6 +40,15 @@ pub(crate) struct KktPoint<'a> {
     pub upper: &'a [f64],
     /// Diagonal of the scaled effort objective's Hessian P.
     pub objective_diagonal: &'a [f64],
+    /// Gradient of the objective at ζ̄ (P ζ̄ for a Newton step; zero for a least-norm
+    /// correction).
+    pub gradient: &'a [f64],
+    /// Refuse the step when a held bound's multiplier has the wrong sign (Newton steps; a
+    /// correction's multipliers mean nothing).
+    pub require_bound_signs: bool,
+    /// Hold a variable the step carries across a bound on it and solve again (Newton steps);
+    /// otherwise the step may leave the bounds and the caller projects it back.
+    pub hold_crossed: bool,
     /// Exact Lagrangian curvature, one block per point.
     pub hessian: &'a HessianBlocks,
     /// (row, column) of every Jacobian nonzero, and its scaled value.
@@ -139,7 +148,7 @@ fn solve_held(point: &KktPoint, hold: &[Hold]) -> Option<Result<NewtonStep, Vec<
     let mut rhs = vec![0.0; size];
     for i in 0..n {
         if hold[i] == Hold::Free {
-            rhs[index[i]] = -point.objective_diagonal[i] * point.zeta[i];
+            rhs[index[i]] = -point.gradient[i];
         }
     }
     // (P + H) on the free variables; the held ones' known steps go to the right-hand side.
@@ -241,16 +250,16 @@ fn solve_held(point: &KktPoint, hold: &[Hold]) -> Option<Result<NewtonStep, Vec<
             }
         })
         .collect();
-    if !crossed.is_empty() {
+    if point.hold_crossed && !crossed.is_empty() {
         return Some(Err(crossed));
     }
     if step.iter().any(|d| d.abs() > point.largest_step) {
         return None;
     }
     // Bound multipliers from the stationarity rows of the held variables:
-    // g_i = (P ζ̄ + (P + H) d + J̃ᵀy)_i = λ_lower − λ_upper.
+    // g_i = (∇J(ζ̄) + (P + H) d + J̃ᵀy)_i = λ_lower − λ_upper.
     let mut gradient: Vec<f64> = (0..n)
-        .map(|i| point.objective_diagonal[i] * zeta[i])
+        .map(|i| point.gradient[i] + point.objective_diagonal[i] * step[i])
         .collect();
     for (j, block) in point.hessian.blocks.iter().enumerate() {
         for a in 0..width {
@@ -272,7 +281,7 @@ fn solve_held(point: &KktPoint, hold: &[Hold]) -> Option<Result<NewtonStep, Vec<
             Hold::Free | Hold::Fixed => {}
         }
         // A held bound that pulls instead of pushes: the active set has not settled.
-        if bound_multipliers[i].iter().any(|&l| l < -1e-8 * scale) {
+        if point.require_bound_signs && bound_multipliers[i].iter().any(|&l| l < -1e-8 * scale) {
             return None;
         }
     }
@@ -292,6 +301,7 @@ mod tests {
     /// any point is exact, and the indefinite Hessian is used as it is.
     fn problem<'a>(
         zeta: &'a [f64],
+        gradient: &'a [f64],
         upper: &'a [f64],
         hessian: &'a HessianBlocks,
         residuals: &'a [f64],
@@ -301,6 +311,9 @@ mod tests {
             lower: &[-10.0, -10.0],
             upper,
             objective_diagonal: &[2.0, 0.0],
+            gradient,
+            require_bound_signs: true,
+            hold_crossed: true,
             hessian,
             jacobian_pattern: &[(0, 0), (0, 1)],
             jacobian: &[1.0, 1.0],
@@ -320,7 +333,14 @@ mod tests {
     #[test]
     fn one_step_solves_an_indefinite_equality_constrained_quadratic() {
         let h = hessian();
-        let step = newton_step(&problem(&[0.0, 0.0], &[10.0, 10.0], &h, &[-1.0])).unwrap();
+        let step = newton_step(&problem(
+            &[0.0, 0.0],
+            &[0.0, 0.0],
+            &[10.0, 10.0],
+            &h,
+            &[-1.0],
+        ))
+        .unwrap();
         assert!((step.zeta[0] + 1.0).abs() < 1e-8, "{:?}", step.zeta);
         assert!((step.zeta[1] - 2.0).abs() < 1e-8, "{:?}", step.zeta);
         assert!((step.multipliers[0] - 2.0).abs() < 1e-8);
@@ -331,7 +351,14 @@ mod tests {
         // With y ≤ 1.5 the minimum is (−0.5, 1.5): 2x + λ = 0 gives λ = 1, and
         // −y + λ + λ_upper = 0 gives λ_upper = 0.5.
         let h = hessian();
-        let step = newton_step(&problem(&[0.0, 0.0], &[10.0, 1.5], &h, &[-1.0])).unwrap();
+        let step = newton_step(&problem(
+            &[0.0, 0.0],
+            &[0.0, 0.0],
+            &[10.0, 1.5],
+            &h,
+            &[-1.0],
+        ))
+        .unwrap();
         assert!((step.zeta[0] + 0.5).abs() < 1e-8, "{:?}", step.zeta);
         assert_eq!(step.zeta[1], 1.5);
         assert!((step.multipliers[0] - 1.0).abs() < 1e-8);
@@ -346,6 +373,8 @@ mod tests {
         let h = hessian();
         let at_bound = [0.0, 3.0];
         let residual = [at_bound[0] + at_bound[1] - 1.0];
-        assert!(newton_step(&problem(&at_bound, &[10.0, 3.0], &h, &residual)).is_none());
+        // ∇J = P ζ̄ = (0, 0) since P = diag(2, 0) and x = 0.
+        let gradient = [0.0, 0.0];
+        assert!(newton_step(&problem(&at_bound, &gradient, &[10.0, 3.0], &h, &residual)).is_none());
     }
 }

@@ -858,7 +858,7 @@ pub fn solve(t: &Transcription, z0: Vec<f64>, settings: &ScpSettings) -> Result<
             ));
         }
         let sub = &used.form;
-        let zeta_new = &solution.x[..n];
+        let mut zeta_new = solution.x[..n].to_vec();
         let z_new: Vec<f64> = zeta_new
             .iter()
             .zip(&variable_scale)
@@ -867,7 +867,7 @@ pub fn solve(t: &Transcription, z0: Vec<f64>, settings: &ScpSettings) -> Result<
         let linearized_l1 = linearized_violation(t, sub, &current, &z_new);
         let step: Vec<f64> = zeta_new.iter().zip(&zeta_bar).map(|(a, b)| a - b).collect();
         let curvature = hessian.quadratic_form(&step);
-        let candidate = match evaluate(t, sub, z_new, Some(&modes), &mut points) {
+        let mut candidate = match evaluate(t, sub, z_new, Some(&modes), &mut points) {
             Ok(c) => c,
             Err(_) => {
                 radius *= 0.25;
@@ -881,19 +881,42 @@ pub fn solve(t: &Transcription, z0: Vec<f64>, settings: &ScpSettings) -> Result<
         // Below this the predicted and actual reductions are at the level of the subproblem's
         // tolerances: the model is exact to working precision and the step is taken.
         let noise = 1e-9 * old_merit.abs().max(f64::MIN_POSITIVE);
-        let ratio = if predicted.abs() <= noise {
-            1.0
-        } else {
-            actual / predicted
+        let ratio_of = |actual: f64| {
+            if predicted.abs() <= noise {
+                1.0
+            } else {
+                actual / predicted
+            }
         };
-        let accepted = ratio >= 0.1 || (predicted <= 0.0 && actual >= 0.0);
+        let mut ratio = ratio_of(actual);
+        let mut accepted = ratio >= 0.1 || (predicted <= 0.0 && actual >= 0.0);
+        // The constraints' curvature spoiled a step the model liked (the Maratos effect):
+        // a second-order correction pulls the trial point back onto the constraints.
+        if !accepted && settings.second_order && candidate.violation_l1 > linearized_l1 {
+            if let Some(z) = second_order_correction(t, sub, &current, &candidate, radius) {
+                if let Ok(corrected) = evaluate(t, sub, z, Some(&modes), &mut points) {
+                    let corrected_ratio = ratio_of(old_merit - merit(&corrected, penalty));
+                    if corrected_ratio >= 0.1 && predicted > 0.0 {
+                        if settings.verbose {
+                            eprintln!(
+                                "scp {iteration:3}: second-order correction: ratio {ratio:.3} → {corrected_ratio:.3}"
+                            );
+                        }
+                        zeta_new = scaled(&corrected.z);
+                        candidate = corrected;
+                        ratio = corrected_ratio;
+                        accepted = true;
+                    }
+                }
+            }
+        }
         let stationarity = stationarity(
             t,
             sub,
             &candidate,
             &solution.z,
             &objective_diagonal,
-            zeta_new,
+            &zeta_new,
             radius,
             &modes,
         );
@@ -907,10 +930,15 @@ pub fn solve(t: &Transcription, z0: Vec<f64>, settings: &ScpSettings) -> Result<
                 if sub.virtual_count > 0 { " (elastic)" } else { "" }
             );
         }
-        // Multipliers larger than the penalty mean the exact penalty is too weak.
+        // Multipliers larger than the penalty mean the exact penalty is too weak. One far
+        // smaller (after an elastic phase with huge multipliers) would leave the objective
+        // negligible in the merit and the steps crawling: the penalty follows it back down,
+        // after an accepted step, never below the setting (lowering λ cannot raise φ).
         let largest_multiplier = solution.z[..m].iter().fold(0.0f64, |a, &y| a.max(y.abs()));
         if largest_multiplier > 0.5 * penalty {
             penalty = 4.0 * largest_multiplier;
+        } else if accepted && 4.0 * largest_multiplier < 0.01 * penalty {
+            penalty = (4.0 * largest_multiplier).max(settings.penalty);
         }
         let step_length = step.iter().fold(0.0f64, |a, d| a.max(d.abs()));
         let row_scale = &sub.row_scale;
@@ -1067,11 +1095,19 @@ fn try_newton(
     let upper: Vec<f64> = (0..n)
         .map(|i| sub.upper[i] / sub.variable_scale[i])
         .collect();
+    let gradient: Vec<f64> = objective_diagonal
+        .iter()
+        .zip(zeta_bar)
+        .map(|(p, z)| p * z)
+        .collect();
     let point = KktPoint {
         zeta: zeta_bar,
         lower: &lower,
         upper: &upper,
         objective_diagonal,
+        gradient: &gradient,
+        require_bound_signs: true,
+        hold_crossed: true,
         hessian: &exact,
         jacobian_pattern: t.jacobian_pattern(),
         jacobian: &jacobian,
@@ -1089,6 +1125,65 @@ fn try_newton(
         .map(|(v, s)| v * s)
         .collect();
     Ok(evaluate(t, sub, z, None, points).ok().map(|e| (e, step)))
+}
+
+/// The second-order correction of a trial point (Fletcher 1982; Nocedal & Wright 2006,
+/// §15.6): the least-norm step d with `J(z̄) d = −c(z_trial)` in scaled variables, the bounds
+/// the trial point sits on held, within the trust region; the corrected point in physical
+/// units, or `None`.
+fn second_order_correction(
+    t: &Transcription,
+    sub: &Subproblem,
+    current: &Evaluated,
+    trial: &Evaluated,
+    radius: f64,
+) -> Option<Vec<f64>> {
+    let n = t.variable_count();
+    let zeta: Vec<f64> = (0..n).map(|i| trial.z[i] / sub.variable_scale[i]).collect();
+    let jacobian: Vec<f64> = t
+        .jacobian_pattern()
+        .iter()
+        .zip(&current.constraints.jacobian)
+        .map(|(&(row, col), v)| sub.row_scale[row] * v * sub.variable_scale[col])
+        .collect();
+    let residuals: Vec<f64> = trial
+        .constraints
+        .values
+        .iter()
+        .zip(&sub.row_scale)
+        .map(|(c, s)| c * s)
+        .collect();
+    let lower: Vec<f64> = (0..n)
+        .map(|i| sub.lower[i] / sub.variable_scale[i])
+        .collect();
+    let upper: Vec<f64> = (0..n)
+        .map(|i| sub.upper[i] / sub.variable_scale[i])
+        .collect();
+    let no_curvature = HessianBlocks::zeros(t.point_width(), t.point_count());
+    let unit = vec![1.0; n];
+    let zero = vec![0.0; n];
+    let no_duals = vec![[0.0; 2]; n];
+    let point = KktPoint {
+        zeta: &zeta,
+        lower: &lower,
+        upper: &upper,
+        objective_diagonal: &unit,
+        gradient: &zero,
+        require_bound_signs: false,
+        hold_crossed: false,
+        hessian: &no_curvature,
+        jacobian_pattern: t.jacobian_pattern(),
+        jacobian: &jacobian,
+        residuals: &residuals,
+        bound_duals: &no_duals,
+        largest_step: radius,
+    };
+    let step = newton_step(&point)?;
+    Some(
+        (0..n)
+            .map(|i| step.zeta[i].clamp(lower[i], upper[i]) * sub.variable_scale[i])
+            .collect(),
+    )
 }
 
 /// The scaled stationarity residual of the nonlinear problem at the candidate, with the
