@@ -14,6 +14,7 @@ pub mod cli;
 pub mod error;
 pub mod fit;
 pub mod io;
+pub mod minimize;
 pub mod muscle;
 pub mod ocp;
 pub mod plot;

@@ -191,3 +191,40 @@ fn set_overrides_apply_to_predictive_problems() {
     assert!(stderr.contains("mesh_intervalz"), "{stderr}");
     assert!(!dir.path().join("bad").exists());
 }
+
+#[test]
+fn bad_free_final_time_is_named() {
+    let dir = tempfile::tempdir().unwrap();
+    let text = std::fs::read_to_string(bundled("hanging-mass-free-time.toml")).unwrap();
+    for (bad, named) in [
+        (
+            "free_final_time = { lower = 0.6, upper = 0.1 }",
+            "free_final_time.upper",
+        ),
+        (
+            "free_final_time = { lower = 0.1, upper = 0.2 }",
+            "final_time",
+        ),
+        (
+            "free_final_time = { lower = 0.1, upper = 0.6, weigth = 1.0 }",
+            "weigth",
+        ),
+    ] {
+        let edited = text.replace("free_final_time = { lower = 0.1, upper = 0.6 }", bad);
+        assert_ne!(edited, text);
+        let file = dir.path().join("free.toml");
+        std::fs::write(&file, edited).unwrap();
+        let output = musco()
+            .args(["solve", file.to_str().unwrap(), "--out"])
+            .arg(dir.path().join("out"))
+            .output()
+            .unwrap();
+        assert_eq!(output.status.code(), Some(1), "{bad}");
+        let stderr = String::from_utf8_lossy(&output.stderr);
+        assert!(
+            stderr.contains(named) && stderr.contains("line"),
+            "{bad}: {stderr}"
+        );
+        assert!(!dir.path().join("out").exists());
+    }
+}

@@ -499,3 +499,42 @@ fn forward_simulation_guess_follows_the_dynamics_and_leads_to_the_same_optimum()
         );
     }
 }
+
+#[test]
+fn free_final_time_minimises_the_effort_over_t() {
+    // The hanging mass with T free in [0.1, 0.6] s: holding the mass costs effort per second,
+    // moving fast costs effort too, so J*(T) has an interior minimum. At the chosen T* the
+    // envelope condition of a free final time holds: dJ*/dT = −weight = 0 (central
+    // differences of J* from fixed-T solves), and T* beats its neighbours.
+    let dir = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("problems");
+    let problem =
+        musco::scp::problem::PredictiveProblem::load(&dir.join("hanging-mass-free-time.toml"))
+            .unwrap();
+    let solution = problem.solve().unwrap();
+    assert_eq!(solution.status, ScpStatus::Solved);
+    let best = solution.final_time;
+    assert!(best > 0.12 && best < 0.3, "T* = {best}");
+    assert!(solution.final_time_evaluations <= 40);
+    let effort_at = |final_time: f64| {
+        let mut fixed = problem.clone();
+        fixed.free_final_time = None;
+        fixed.final_time = final_time;
+        let s = fixed.solve().unwrap();
+        assert_eq!(s.status, ScpStatus::Solved);
+        s.objective
+    };
+    let h = 1e-3;
+    let (below, above) = (effort_at(best - h), effort_at(best + h));
+    let derivative = (above - below) / (2.0 * h);
+    // J*/T* ≈ 0.057 per second sets the scale; J*'' ≈ 0.16 s⁻² times a T* error of 1e-5 s
+    // would give 1.6e-6.
+    assert!(derivative.abs() < 1e-4, "dJ*/dT = {derivative:e}");
+    assert!(solution.objective <= below && solution.objective <= above);
+    // The same optimum as a fixed-T solve at T* from the naive guess, to the KKT tolerance.
+    let again = effort_at(best);
+    assert!(
+        (again - solution.objective).abs() < 1e-7 * solution.objective,
+        "{again} vs {}",
+        solution.objective
+    );
+}

@@ -296,6 +296,15 @@ fn describe(solution: &Solution) {
 
 /// One line on stderr for a predictive problem.
 fn describe_predictive(problem: &PredictiveProblem, solution: &PredictiveSolution) {
+    if problem.free_final_time.is_some() {
+        eprintln!(
+            "{}: free final time T = {:.6} s chosen from {} problems (total objective {:.10e})",
+            problem.name,
+            solution.final_time,
+            solution.final_time_evaluations,
+            solution.total_objective
+        );
+    }
     eprintln!(
         "{}: {} (objective {:.10e}, {} SCP iterations, {:.3} s; max defect {:.1e}, KKT residual \
          {:.1e})",

@@ -137,7 +137,12 @@ pub fn line_of_key(text: &str, field: &str) -> Option<usize> {
 pub fn locate_error(error: Error, text: &str, path: &Path) -> Error {
     match error {
         Error::InvalidParameter { field, reason } => {
-            let at = line_of_key(text, &field)
+            // A key inside an inline table (`a = { b = 1 }`) is located by its table's line.
+            let mut candidates = std::iter::successors(Some(field.as_str()), |key| {
+                key.rsplit_once('.').map(|(table, _)| table)
+            });
+            let at = candidates
+                .find_map(|key| line_of_key(text, key))
                 .map(|line| format!("line {line} (key `{field}`)"))
                 .unwrap_or_else(|| format!("key `{field}`"));
             Error::ProblemFile {

@@ -29,6 +29,33 @@ pub enum InitialGuess {
     ForwardSimulation,
 }
 
+/// A free final time: T is chosen in [lower, upper] to minimise ∫ Σ w e² dt + weight·T, by
+/// Brent's method over T with the SCP solving the problem at each trial T from the best
+/// solution so far (a nested, not simultaneous, treatment: the same optimum where the
+/// outer function is unimodal on the interval).
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct FreeFinalTime {
+    /// Shortest final time [s].
+    pub lower: f64,
+    /// Longest final time [s].
+    pub upper: f64,
+    /// Cost per second of movement time, added to the effort (default 0: the effort alone,
+    /// which usually falls with T, so that T ends at its upper bound).
+    #[serde(default)]
+    pub weight: f64,
+    /// Tolerance on T [s] (default 1e-6).
+    #[serde(default = "default_time_tolerance")]
+    pub tolerance: f64,
+}
+
+fn default_time_tolerance() -> f64 {
+    1e-6
+}
+
+/// Trial final times allowed in the search for a free final time.
+const MAX_FINAL_TIME_EVALUATIONS: usize = 60;
+
 /// Transcription and solver settings of a predictive problem.
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
@@ -75,8 +102,12 @@ pub struct PredictiveProblem {
     /// Free text.
     #[serde(default)]
     pub description: String,
-    /// Final time T [s] (fixed; the motion starts at t = 0).
+    /// Final time T [s] (the motion starts at t = 0); with `free_final_time`, the first T
+    /// solved, whose solution starts the search.
     pub final_time: f64,
+    /// Makes the final time free within bounds.
+    #[serde(default)]
+    pub free_final_time: Option<FreeFinalTime>,
     /// The skeleton.
     pub skeleton: Skeleton,
     /// The muscles.
@@ -115,6 +146,12 @@ pub struct PredictiveSolution {
     pub history: Vec<ScpIteration>,
     /// Wall time of the solve [s].
     pub solve_time: f64,
+    /// The final time T of this solution [s].
+    pub final_time: f64,
+    /// Problems solved to find T (1 for a fixed final time).
+    pub final_time_evaluations: usize,
+    /// The objective the final time was chosen by: ∫ Σ w e² dt + weight·T.
+    pub total_objective: f64,
 }
 
 impl PredictiveProblem {
@@ -156,6 +193,31 @@ impl PredictiveProblem {
     pub fn validate(&self) -> Result<()> {
         problem_file::check_format_and_name(self.format, &self.name)?;
         require_positive("final_time", self.final_time)?;
+        if let Some(free) = &self.free_final_time {
+            require_positive("free_final_time.lower", free.lower)?;
+            require_positive("free_final_time.tolerance", free.tolerance)?;
+            if !(free.upper > free.lower && free.upper.is_finite()) {
+                return Err(Error::invalid(
+                    "free_final_time.upper",
+                    format!("must be finite and above lower = {}", free.lower),
+                ));
+            }
+            if !(free.weight >= 0.0 && free.weight.is_finite()) {
+                return Err(Error::invalid(
+                    "free_final_time.weight",
+                    format!("must be finite and ≥ 0, not {}", free.weight),
+                ));
+            }
+            if !(free.lower..=free.upper).contains(&self.final_time) {
+                return Err(Error::invalid(
+                    "final_time",
+                    format!(
+                        "{} s lies outside free_final_time [{}, {}] s",
+                        self.final_time, free.lower, free.upper
+                    ),
+                ));
+            }
+        }
         if self.solver.mesh_intervals == 0 {
             return Err(Error::invalid(
                 "solver.mesh_intervals",
@@ -171,26 +233,82 @@ impl PredictiveProblem {
         PredictiveModel::new(self.skeleton, self.muscles.clone())
     }
 
-    /// Transcribes and solves the problem.
+    /// Transcribes and solves the problem (with a free final time, one problem per trial T).
     pub fn solve(&self) -> Result<PredictiveSolution> {
         let start = Instant::now();
         let model = self.model()?;
+        let first = self.solve_at(&model, self.final_time, None)?;
+        let Some(free) = self.free_final_time else {
+            let mut solution = first.0;
+            solution.solve_time = start.elapsed().as_secs_f64();
+            return Ok(solution);
+        };
+        if first.0.status != ScpStatus::Solved {
+            return Err(Error::NoSolution(format!(
+                "free final time: the problem at the first T = {} s ended {}",
+                self.final_time,
+                first.0.status.name()
+            )));
+        }
+        let weight = free.weight;
+        let mut best = first;
+        best.0.total_objective = best.0.objective + weight * self.final_time;
+        let mut evaluations = 1;
+        let found = crate::minimize::minimize_on_interval(
+            |final_time| {
+                let (solution, z) = self.solve_at(&model, final_time, Some(&best.1))?;
+                evaluations += 1;
+                if solution.status != ScpStatus::Solved {
+                    return Err(Error::NoSolution(format!(
+                        "free final time: the problem at T = {final_time} s ended {}",
+                        solution.status.name()
+                    )));
+                }
+                let total = solution.objective + weight * final_time;
+                if total < best.0.total_objective {
+                    best = (solution, z);
+                    best.0.total_objective = total;
+                }
+                Ok(total)
+            },
+            free.lower,
+            free.upper,
+            free.tolerance,
+            MAX_FINAL_TIME_EVALUATIONS,
+        )?;
+        let mut solution = best.0;
+        debug_assert!(solution.total_objective <= found.value);
+        solution.final_time_evaluations = evaluations;
+        solution.solve_time = start.elapsed().as_secs_f64();
+        Ok(solution)
+    }
+
+    /// Solves at the final time `final_time`, from `guess` (a solution at another T, reused
+    /// point for point on the normalised time) or the configured initial guess; the solution
+    /// and its variable vector.
+    fn solve_at(
+        &self,
+        model: &PredictiveModel,
+        final_time: f64,
+        guess: Option<&[f64]>,
+    ) -> Result<(PredictiveSolution, Vec<f64>)> {
         let transcription = Transcription::new(
-            &model,
+            model,
             self.solver.scheme,
             self.solver.mesh_intervals,
-            self.final_time,
+            final_time,
         )?;
-        let guess = match self.solver.initial_guess {
-            InitialGuess::BoundsMidpoint => transcription.initial_guess(false),
-            InitialGuess::Linear => transcription.initial_guess(true),
-            InitialGuess::ForwardSimulation => guess::forward_simulation(&transcription)?,
+        let guess = match (guess, self.solver.initial_guess) {
+            (Some(z), _) => z.to_vec(),
+            (None, InitialGuess::BoundsMidpoint) => transcription.initial_guess(false),
+            (None, InitialGuess::Linear) => transcription.initial_guess(true),
+            (None, InitialGuess::ForwardSimulation) => guess::forward_simulation(&transcription)?,
         };
         let result = solve(&transcription, guess, &self.solver.scp)?;
         let (nx, nu) = (model.state_names().len(), model.control_names().len());
         let width = nx + nu;
         let points = transcription.point_count();
-        Ok(PredictiveSolution {
+        let solution = PredictiveSolution {
             status: result.status,
             objective: result.objective,
             times: transcription.times(),
@@ -205,7 +323,11 @@ impl PredictiveProblem {
             max_defect: result.infeasibility,
             kkt_residual: result.kkt_residual,
             history: result.history,
-            solve_time: start.elapsed().as_secs_f64(),
-        })
+            solve_time: 0.0,
+            final_time,
+            final_time_evaluations: 1,
+            total_objective: result.objective,
+        };
+        Ok((solution, result.z))
     }
 }

@@ -40,6 +40,14 @@ pub struct PredictiveSummary<'a> {
     pub mesh_intervals: usize,
     /// Muscle names.
     pub muscles: Vec<&'a str>,
+    /// Final time T of the solution [s].
+    pub final_time_s: f64,
+    /// Whether T was free (chosen by the solver).
+    pub free_final_time: bool,
+    /// Problems solved to choose T (1 for a fixed T).
+    pub final_time_evaluations: usize,
+    /// ∫ Σ w e² dt + weight·T, the objective T was chosen by (= `objective` for a fixed T).
+    pub total_objective: f64,
 }
 
 /// The summary of `solution`.
@@ -63,6 +71,10 @@ pub fn summary<'a>(
         },
         mesh_intervals: problem.solver.mesh_intervals,
         muscles: problem.muscles.iter().map(|m| m.name.as_str()).collect(),
+        final_time_s: solution.final_time,
+        free_final_time: problem.free_final_time.is_some(),
+        final_time_evaluations: solution.final_time_evaluations,
+        total_objective: solution.total_objective,
     }
 }
 
