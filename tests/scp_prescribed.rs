@@ -91,28 +91,31 @@ fn prescribed_model_jacobian_matches_finite_differences() {
 }
 
 /// (a) A convex problem (first-order activation, rigid tendons) posed to the SCP from the
-/// bounds' midpoints: one subproblem, and the convex path's optimum.
+/// bounds' midpoints, with free and with periodic boundaries: one subproblem, and the convex
+/// path's optimum.
 #[test]
 fn convex_problem_through_scp_equals_the_convex_solution_in_one_subproblem() {
-    let mut p = problem("elbow_effort_hermite_simpson");
-    p.boundary = Boundary::Free;
-    assert!(!p.is_nonlinear());
-    let convex = ocp::solve(&p).unwrap();
-    assert_eq!(convex.status, SolveStatus::Solved);
-    let run = prescribed::solve_with(&p, &ScpSettings::default(), false).unwrap();
-    assert_eq!(run.result.status, ScpStatus::Solved);
-    assert_eq!(run.result.history.len(), 1, "SCP subproblems");
-    let relative = (run.solution.objective - convex.objective).abs() / convex.objective;
-    assert!(
-        relative <= 1e-8,
-        "SCP {} vs convex {} (relative {relative:e})",
-        run.solution.objective,
-        convex.objective
-    );
-    // The same trajectories, to the solvers' tolerances.
-    for (a, b) in run.solution.muscles.iter().zip(&convex.muscles) {
-        for (u, v) in a.excitation.iter().zip(&b.excitation) {
-            assert!((u - v).abs() < 1e-5, "{}: {u} vs {v}", a.name);
+    for boundary in [Boundary::Free, Boundary::Periodic] {
+        let mut p = problem("elbow_effort_hermite_simpson");
+        p.boundary = boundary;
+        assert!(!p.is_nonlinear());
+        let convex = ocp::solve(&p).unwrap();
+        assert_eq!(convex.status, SolveStatus::Solved);
+        let run = prescribed::solve_with(&p, &ScpSettings::default(), false).unwrap();
+        assert_eq!(run.result.status, ScpStatus::Solved);
+        assert_eq!(run.result.history.len(), 1, "{boundary:?}: SCP subproblems");
+        let relative = (run.solution.objective - convex.objective).abs() / convex.objective;
+        assert!(
+            relative <= 1e-8,
+            "{boundary:?}: SCP {} vs convex {} (relative {relative:e})",
+            run.solution.objective,
+            convex.objective
+        );
+        // The same trajectories, to the solvers' tolerances.
+        for (a, b) in run.solution.muscles.iter().zip(&convex.muscles) {
+            for (u, v) in a.excitation.iter().zip(&b.excitation) {
+                assert!((u - v).abs() < 1e-5, "{boundary:?} {}: {u} vs {v}", a.name);
+            }
         }
     }
 }
@@ -252,7 +255,6 @@ fn unsupported_nonlinear_settings_are_refused_with_the_key() {
         .join("problems/elbow_winters_stark_asymmetric.toml");
     for (key, value, expected) in [
         ("mesh.scheme", "\"trapezoidal\"", "mesh.scheme"),
-        ("boundary.kind", "\"periodic\"", "boundary.kind"),
         ("objective.exponent", "3.0", "objective.kind"),
     ] {
         let set = ocp::problem::Override::parse(&format!("{key}={value}")).unwrap();
@@ -265,4 +267,51 @@ fn unsupported_nonlinear_settings_are_refused_with_the_key() {
             "{error}"
         );
     }
+}
+
+/// (d) The bundled asymmetric Winters–Stark elbow is a periodic movement (its kinematics
+/// repeat every second): every state ends where it starts, the exact switching dynamics hold,
+/// and periodicity costs effort compared with free initial activations.
+#[test]
+fn periodic_asymmetric_winters_stark_elbow() {
+    let p = problem("elbow_winters_stark_asymmetric");
+    assert_eq!(p.boundary, Boundary::Periodic);
+    let mut free = p.clone();
+    free.boundary = Boundary::Free;
+    let solution = ocp::solve(&p).unwrap();
+    assert_eq!(solution.status, SolveStatus::Solved);
+    assert!(solution.kkt_residual.unwrap() <= 1e-8);
+    let iterations = solution.scp_iterations.unwrap();
+    assert!(iterations <= 30, "{iterations} SCP iterations");
+    let h = (p.final_time - p.initial_time) / p.intervals as f64;
+    for (muscle, s) in p.muscles.iter().zip(&solution.muscles) {
+        let ActivationDynamics::WintersStark(ws) = muscle.activation else {
+            panic!("{} is not Winters–Stark", muscle.name)
+        };
+        for state in &s.states {
+            let (first, last) = (state[0], state[state.len() - 1]);
+            assert!(
+                (first - last).abs() <= 1e-8,
+                "{}: {first} vs {last}",
+                muscle.name
+            );
+        }
+        let (n_a, psi) = (&s.states[0], &s.states[1]);
+        let excitation_rate: Vec<f64> = (0..n_a.len())
+            .map(|j| (s.excitation[j] - n_a[j]) / ws.excitation_time_constant)
+            .collect();
+        let rate: Vec<f64> = (0..n_a.len())
+            .map(|j| calcium_rate(&ws, n_a[j], psi[j]))
+            .collect();
+        let defect = hermite_simpson_defect(h, n_a, &excitation_rate)
+            .max(hermite_simpson_defect(h, psi, &rate));
+        assert!(defect <= 1e-6, "{}: exact defect {defect:e}", muscle.name);
+    }
+    let unconstrained = ocp::solve(&free).unwrap();
+    assert!(
+        solution.objective >= unconstrained.objective * (1.0 - 1e-9),
+        "periodic {} < free {}",
+        solution.objective,
+        unconstrained.objective
+    );
 }

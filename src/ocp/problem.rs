@@ -626,15 +626,6 @@ impl Problem {
                 ),
             ));
         }
-        if self.boundary == Boundary::Periodic {
-            return Err(Error::invalid(
-                "boundary.kind",
-                format!(
-                    "{why}; periodic boundary conditions are available for convex problems \
-                     only: use kind = \"free\" or \"fixed\""
-                ),
-            ));
-        }
         Ok(())
     }
 

@@ -71,12 +71,6 @@ impl<'a> PrescribedModel<'a> {
     /// Builds the model of a validated problem.
     pub fn new(problem: &'a Problem) -> Result<Self> {
         problem.validate()?;
-        if problem.boundary == Boundary::Periodic {
-            return Err(Error::invalid(
-                "boundary.kind",
-                "periodic boundary conditions are available on the convex path only",
-            ));
-        }
         for (i, muscle) in problem.muscles.iter().enumerate() {
             if muscle.model.tendon == TendonCompliance::Elastic
                 && muscle.model.passive_arrangement == PassiveArrangement::AcrossUnit
@@ -413,7 +407,7 @@ impl ContinuousModel for PrescribedModel<'_> {
     }
 }
 
-/// The transcription of a problem's model (Hermite–Simpson on its mesh).
+/// The transcription of a problem's model on its mesh, periodic where the problem is.
 pub fn transcription<'m>(
     problem: &Problem,
     model: &'m PrescribedModel,
@@ -422,12 +416,18 @@ pub fn transcription<'m>(
         Scheme::HermiteSimpson => CollocationScheme::HermiteSimpson,
         Scheme::Trapezoidal => CollocationScheme::Trapezoidal,
     };
-    Transcription::new(
+    let transcription = Transcription::new(
         model,
         scheme,
         problem.intervals,
         problem.final_time - problem.initial_time,
-    )
+    )?;
+    // A periodic movement repeats its activation (and tendon) states: x(T) = x(0).
+    if problem.boundary == Boundary::Periodic {
+        transcription.with_periodic_states((0..model.states).collect())
+    } else {
+        Ok(transcription)
+    }
 }
 
 /// The initial guess. First choice: the solution of the problem made convex — rigid

@@ -49,6 +49,8 @@ pub struct Transcription<'a> {
     model_pattern: Vec<JacobianEntry>,
     entries_of_state: Vec<Vec<usize>>,
     interpolated: Vec<usize>,
+    /// States with x(T) = x(0) (periodic boundary rows after the path rows).
+    periodic: Vec<usize>,
     pattern: Vec<(usize, usize)>,
 }
 
@@ -120,10 +122,28 @@ impl<'a> Transcription<'a> {
                 .enumerate()
                 .filter_map(|(c, &tied)| tied.then_some(c))
                 .collect(),
+            periodic: Vec::new(),
             pattern: Vec::new(),
         };
         transcription.pattern = transcription.build_pattern();
         Ok(transcription)
+    }
+
+    /// Adds the periodic boundary condition x_s(T) = x_s(0) for each state in `states` (one
+    /// linear row each, after the path constraints).
+    pub fn with_periodic_states(mut self, states: Vec<usize>) -> Result<Self> {
+        if let Some(&bad) = states.iter().find(|&&s| s >= self.states) {
+            return Err(Error::invalid(
+                "boundary",
+                format!(
+                    "periodic state {bad} of a model with {} states",
+                    self.states
+                ),
+            ));
+        }
+        self.periodic = states;
+        self.pattern = self.build_pattern();
+        Ok(self)
     }
 
     /// Number of collocation points (N + 1 or 2N + 1).
@@ -177,7 +197,12 @@ impl<'a> Transcription<'a> {
 
     /// Number of equality constraints.
     pub fn constraint_count(&self) -> usize {
-        self.intervals * self.interval_rows() + self.point_count() * self.paths
+        self.periodic_row(0) + self.periodic.len()
+    }
+
+    /// Row of the k-th periodic boundary condition.
+    fn periodic_row(&self, k: usize) -> usize {
+        self.intervals * self.interval_rows() + self.point_count() * self.paths + k
     }
 
     /// Row of the first path constraint at point `j`.
@@ -189,6 +214,9 @@ impl<'a> Transcription<'a> {
     /// interpolation of control `c`, or a path constraint.
     pub fn row_kind(&self, row: usize) -> RowKind {
         let defect_rows = self.intervals * self.interval_rows();
+        if row >= self.periodic_row(0) {
+            return RowKind::Periodic(self.periodic[row - self.periodic_row(0)]);
+        }
         if row >= defect_rows {
             return RowKind::Path((row - defect_rows) % self.paths.max(1));
         }
@@ -210,7 +238,7 @@ impl<'a> Transcription<'a> {
         &self.pattern
     }
 
-    /// Enumerates the terms of the defect and control-interpolation rows: each row is
+    /// Enumerates the terms of the defect, control-interpolation and periodic rows: each row is
     /// `Σ coefficient·z[column] + Σ coefficient·f_state(point)`.
     fn defect_terms(&self, mut term: impl FnMut(DefectTerm)) {
         let h = self.interval();
@@ -263,6 +291,12 @@ impl<'a> Transcription<'a> {
                     }
                 }
             }
+        }
+        let last = self.point_count() - 1;
+        for (k, &s) in self.periodic.iter().enumerate() {
+            let row = self.periodic_row(k);
+            term(linear(row, self.state_index(last, s), 1.0));
+            term(linear(row, self.state_index(0, s), -1.0));
         }
     }
 
@@ -489,6 +523,8 @@ pub enum RowKind {
     ControlInterpolation(usize),
     /// Path constraint p.
     Path(usize),
+    /// The periodic boundary condition x_s(T) = x_s(0) of state s.
+    Periodic(usize),
 }
 
 fn midpoint(lower: f64, upper: f64) -> f64 {
