@@ -315,3 +315,30 @@ fn periodic_asymmetric_winters_stark_elbow() {
         unconstrained.objective
     );
 }
+
+/// (e) A nonlinear problem beyond the muscles' reach (the bundled 8 kg load, with asymmetric
+/// Winters–Stark activation): reported infeasible, saying when and which muscle group falls
+/// short — the same static capacities as the convex path's diagnosis.
+#[test]
+fn infeasible_nonlinear_problem_says_when_and_which_group() {
+    let mut p = problem("elbow_infeasible_heavy_load");
+    let convex = ocp::solve(&p).unwrap();
+    assert_eq!(convex.status, SolveStatus::Infeasible);
+    p.scheme = ocp::problem::Scheme::HermiteSimpson;
+    for muscle in &mut p.muscles {
+        muscle.activation = ActivationDynamics::WintersStark(WintersStark {
+            activation_time_constant: 0.010,
+            deactivation_time_constant: 0.040,
+            ..WintersStark::default()
+        });
+    }
+    assert!(p.is_nonlinear());
+    let solution = ocp::solve(&p).unwrap();
+    assert_eq!(solution.status, SolveStatus::Infeasible);
+    let diagnosis = solution.diagnosis.unwrap();
+    assert!(
+        diagnosis.contains("flexors (biceps_long) can deliver at most")
+            && diagnosis.contains("from t = 0.000 s"),
+        "{diagnosis}"
+    );
+}

@@ -125,18 +125,28 @@ fn describe(
     }
 }
 
-/// A sentence explaining the infeasibility, with a suggestion.
-pub fn diagnose(problem: &Problem, data: &MeshData) -> String {
+const ADVICE: &str = "; add a reserve actuator ([reserve] optimal_moment = …, weight = …) or \
+                      make the muscles stronger";
+
+/// The instants where the required moment is beyond what the muscles can deliver at any
+/// activation within their excitation bounds, in words with a suggestion; `None` when every
+/// instant is within reach.
+pub fn static_shortfall(problem: &Problem, data: &MeshData) -> Option<String> {
     let points = data.times.len();
     let static_ranges: Vec<Vec<[f64; 2]>> = problem
         .muscles
         .iter()
         .map(|m| vec![m.excitation_bounds; points])
         .collect();
-    let advice = "; add a reserve actuator ([reserve] optimal_moment = …, weight = …) or make \
-                  the muscles stronger";
-    if let Some(text) = describe(problem, data, &capacity(data, &static_ranges), "") {
-        return format!("{text}{advice}");
+    describe(problem, data, &capacity(data, &static_ranges), "").map(|text| text + ADVICE)
+}
+
+/// A sentence explaining the infeasibility, with a suggestion.
+pub fn diagnose(problem: &Problem, data: &MeshData) -> String {
+    let points = data.times.len();
+    let advice = ADVICE;
+    if let Some(text) = static_shortfall(problem, data) {
+        return text;
     }
     if problem.boundary == Boundary::Periodic {
         let last = points - 1;

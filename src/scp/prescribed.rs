@@ -587,8 +587,35 @@ pub fn solve_with(
     let assembly_time = start.elapsed().as_secs_f64();
     let result = scp_solve(&t, guess, settings)?;
     let solve_time = start.elapsed().as_secs_f64() - assembly_time;
-    let solution = extract(problem, &model, &t, &result, assembly_time, solve_time);
+    let mut solution = extract(problem, &model, &t, &result, assembly_time, solve_time);
+    if solution.status != SolveStatus::Solved {
+        if let Some(text) = static_shortfall(problem) {
+            // With rigid tendons the static capacity bounds the force at every activation, so
+            // a shortfall proves the problem infeasible; with elastic ones it is an estimate.
+            if problem
+                .muscles
+                .iter()
+                .all(|m| m.model.tendon == TendonCompliance::Rigid)
+            {
+                solution.status = SolveStatus::Infeasible;
+                solution.diagnosis = Some(text);
+            } else {
+                solution.diagnosis = Some(format!(
+                    "{text} (capacities with rigid tendons; the tendons are elastic)"
+                ));
+            }
+        }
+    }
     Ok(PrescribedRun { solution, result })
+}
+
+/// The convex path's static-capacity diagnosis of the nearest convex problem (rigid tendons,
+/// the same excitation bounds and kinematics): the instants no activation within the bounds
+/// can serve.
+fn static_shortfall(problem: &Problem) -> Option<String> {
+    let convex = convexified(problem);
+    let data = crate::ocp::transcription::MeshData::new(&convex).ok()?;
+    crate::ocp::diagnosis::static_shortfall(&convex, &data)
 }
 
 fn status(status: ScpStatus) -> SolveStatus {
