@@ -538,3 +538,60 @@ fn free_final_time_minimises_the_effort_over_t() {
         solution.objective
     );
 }
+
+#[test]
+fn predictive_elbow_with_asymmetric_winters_stark_satisfies_the_exact_dynamics() {
+    // The bundled three-muscle elbow flexion with Winters–Stark activation (τ1 = 30 ms,
+    // τa = 10 ms ≠ τd = 40 ms, eq. 3.6) instead of De Groote's: points that end beyond the
+    // switch on the wrong side of their held branch take their own branch before the solver
+    // may stop, so the non-smoothed calcium dynamics hold at every collocation point.
+    let dir = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("problems");
+    let mut problem =
+        musco::scp::problem::PredictiveProblem::load(&dir.join("elbow-point-to-point.toml"))
+            .unwrap();
+    let ws = musco::muscle::WintersStark {
+        excitation_time_constant: 0.030,
+        activation_time_constant: 0.010,
+        deactivation_time_constant: 0.040,
+        ..musco::muscle::WintersStark::default()
+    };
+    for muscle in &mut problem.muscles {
+        muscle.activation = ActivationDynamics::WintersStark(ws);
+    }
+    let solution = problem.solve().unwrap();
+    assert_eq!(solution.status, ScpStatus::Solved);
+    assert!(
+        solution.history.len() <= 80,
+        "{} iterations",
+        solution.history.len()
+    );
+    let h = problem.final_time / problem.solver.mesh_intervals as f64;
+    let (mut activating, mut deactivating) = (0, 0);
+    for m in 0..problem.muscles.len() {
+        let (n_a, psi) = (2 + 2 * m, 3 + 2 * m);
+        let x = |j: usize| solution.states[j][psi];
+        let rate = |j: usize| {
+            let (na, p) = (solution.states[j][n_a], solution.states[j][psi]);
+            (na - p) / ws.calcium_time_constant(na, p)
+        };
+        let mut worst: f64 = 0.0;
+        for k in 0..problem.solver.mesh_intervals {
+            let (a, mid, b) = (2 * k, 2 * k + 1, 2 * k + 2);
+            let simpson = x(b) - x(a) - h / 6.0 * (rate(a) + 4.0 * rate(mid) + rate(b));
+            let midpoint = x(mid) - 0.5 * (x(a) + x(b)) - h / 8.0 * (rate(a) - rate(b));
+            worst = worst.max(simpson.abs()).max(midpoint.abs());
+        }
+        assert!(worst < 1e-6, "muscle {m}: largest calcium defect {worst:e}");
+        for state in &solution.states {
+            if state[n_a] > state[psi] + 1e-6 {
+                activating += 1;
+            } else if state[n_a] < state[psi] - 1e-6 {
+                deactivating += 1;
+            }
+        }
+    }
+    assert!(
+        activating > 20 && deactivating > 20,
+        "both branches: {activating} / {deactivating}"
+    );
+}

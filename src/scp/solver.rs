@@ -424,6 +424,33 @@ fn flip_modes(
     flips
 }
 
+/// Sets the branch of every point that lies beyond the switch tolerance on the wrong side of
+/// its held branch to the branch it is on; returns how many.
+fn adopt_own_branches(
+    sub: &Subproblem,
+    t: &Transcription,
+    at: &Evaluated,
+    modes: &mut [Vec<bool>],
+    crossed: &mut [Vec<bool>],
+) -> usize {
+    let width = t.point_width();
+    let mut adopted = 0;
+    for (j, (point_modes, point_crossed)) in modes.iter_mut().zip(crossed.iter_mut()).enumerate() {
+        for (k, function) in sub.switching.iter().enumerate() {
+            let value: f64 = function
+                .iter()
+                .map(|&(column, c)| c * at.z[j * width + column])
+                .sum();
+            if value.abs() > SWITCH_TOLERANCE && (value > 0.0) != point_modes[k] {
+                point_modes[k] = value > 0.0;
+                point_crossed[k] = false;
+                adopted += 1;
+            }
+        }
+    }
+    adopted
+}
+
 /// Subproblems the strict final phase may take before the iterate that passed the KKT test
 /// with the wrong-side allowance is returned instead.
 const STRICT_PHASE_ITERATIONS: usize = 3;
@@ -974,7 +1001,26 @@ pub fn solve(t: &Transcription, z0: Vec<f64>, settings: &ScpSettings) -> Result<
                 // The flipped points sit on the switch: relinearise them on their new branch.
                 current = evaluate(t, sub, current.z, Some(&modes), &mut points)?;
             }
+            // Points beyond the switch tolerance on the wrong side of their held branch are
+            // evaluated on that branch (so that the constraints stay continuous), which is
+            // not their own dynamics: at a candidate solution they take the branch their
+            // states are on, and the iteration goes on.
+            let adopted = if flips == 0
+                && current.violation_max <= settings.feasibility_tolerance
+                && stationarity <= settings.optimality_tolerance
+            {
+                adopt_own_branches(sub, t, &current, &mut modes, &mut crossed)
+            } else {
+                0
+            };
+            if adopted > 0 {
+                if settings.verbose {
+                    eprintln!("scp {iteration:3}: {adopted} points take the branch they are on");
+                }
+                current = evaluate(t, sub, current.z, Some(&modes), &mut points)?;
+            }
             if flips == 0
+                && adopted == 0
                 && current.violation_max <= settings.feasibility_tolerance
                 && stationarity <= settings.optimality_tolerance
             {

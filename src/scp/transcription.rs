@@ -391,11 +391,18 @@ impl<'a> Transcription<'a> {
                 let value: f64 = switching[k].iter().map(|&(c, a)| a * point[c]).sum();
                 value.abs() <= SWITCH_TOLERANCE
             };
+            // A point on the wrong side of the switch its branch is held at (which the sign
+            // constraints allow only as far as it already was) also keeps the held branch:
+            // the constraints stay continuous in z for fixed modes.
+            let held = |k: usize, modes: &[Vec<bool>]| {
+                let value: f64 = switching[k].iter().map(|&(c, a)| a * point[c]).sum();
+                on_switch(k) || (value > 0.0) != modes[j][k]
+            };
             match modes {
-                Some(modes) if (0..switching.len()).any(on_switch) => {
+                Some(modes) if (0..switching.len()).any(|k| held(k, modes)) => {
                     let mut branches = self.model.modes(x);
                     for (k, branch) in branches.iter_mut().enumerate() {
-                        if on_switch(k) {
+                        if held(k, modes) {
                             *branch = modes[j][k];
                         }
                     }
