@@ -595,3 +595,44 @@ fn predictive_elbow_with_asymmetric_winters_stark_satisfies_the_exact_dynamics()
         "both branches: {activating} / {deactivating}"
     );
 }
+
+#[test]
+fn elbow_point_to_point_matches_an_independent_ipopt_solution() {
+    // tests/data/elbow_point_to_point_casadi.py: the same transcription of the bundled
+    // three-muscle elbow written independently in CasADi, solved by IPOPT (tol 1e-12).
+    let dir = std::path::Path::new(env!("CARGO_MANIFEST_DIR"));
+    let text = std::fs::read_to_string(dir.join("tests/data/elbow_point_to_point_casadi_hs50.csv"))
+        .unwrap();
+    let reference: Vec<Vec<f64>> = text
+        .lines()
+        .filter(|l| !l.starts_with('#') && !l.starts_with("time"))
+        .map(|l| l.split(',').skip(1).map(|v| v.parse().unwrap()).collect())
+        .collect();
+    let problem = musco::scp::problem::PredictiveProblem::load(
+        &dir.join("problems/elbow-point-to-point.toml"),
+    )
+    .unwrap();
+    let solution = problem.solve().unwrap();
+    assert_eq!(solution.status, ScpStatus::Solved);
+    let ipopt = 0.0004585032928417091;
+    assert!(
+        (solution.objective - ipopt).abs() < 1e-6 * ipopt,
+        "J = {:e} vs IPOPT {ipopt:e}",
+        solution.objective
+    );
+    let model = problem.model().unwrap();
+    let t = Transcription::new(&model, CollocationScheme::HermiteSimpson, 50, 0.6).unwrap();
+    let weights = t.quadrature_weights();
+    assert_eq!(solution.controls.len(), reference.len());
+    for m in 0..3 {
+        let squared: f64 = solution
+            .controls
+            .iter()
+            .zip(&reference)
+            .zip(&weights)
+            .map(|((u, r), w)| w * (u[m] - r[m]).powi(2))
+            .sum();
+        let rms = (squared / 0.6).sqrt();
+        assert!(rms < 1e-4, "muscle {m}: integrated RMS difference {rms:e}");
+    }
+}
