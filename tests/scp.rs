@@ -616,7 +616,7 @@ fn elbow_point_to_point_matches_an_independent_ipopt_solution() {
     assert_eq!(solution.status, ScpStatus::Solved);
     let ipopt = 0.0004585032928417091;
     assert!(
-        (solution.objective - ipopt).abs() < 1e-6 * ipopt,
+        (solution.objective - ipopt).abs() < 1e-7 * ipopt,
         "J = {:e} vs IPOPT {ipopt:e}",
         solution.objective
     );
@@ -633,6 +633,7 @@ fn elbow_point_to_point_matches_an_independent_ipopt_solution() {
             .map(|((u, r), w)| w * (u[m] - r[m]).powi(2))
             .sum();
         let rms = (squared / 0.6).sqrt();
-        assert!(rms < 1e-4, "muscle {m}: integrated RMS difference {rms:e}");
+        // 6e-8 to 8e-8 here.
+        assert!(rms < 1e-6, "muscle {m}: integrated RMS difference {rms:e}");
     }
 }
