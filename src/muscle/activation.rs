@@ -54,13 +54,13 @@ impl ActiveStateRelation {
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct WintersStark {
-    /// τ1, excitation time constant [s] (chapter: about 30 ms).
+    /// τ1, excitation time constant \[s\] (chapter: about 30 ms).
     #[serde(default = "WintersStark::default_tau1")]
     pub excitation_time_constant: f64,
-    /// τ_a, activation time constant [s] (chapter: about 10 ms).
+    /// τ_a, activation time constant \[s\] (chapter: about 10 ms).
     #[serde(default = "WintersStark::default_tau_a")]
     pub activation_time_constant: f64,
-    /// τ_d, deactivation time constant [s] (chapter: about 50 ms).
+    /// τ_d, deactivation time constant \[s\] (chapter: about 50 ms).
     #[serde(default = "WintersStark::default_tau_d")]
     pub deactivation_time_constant: f64,
     /// h(ψ).
@@ -110,10 +110,10 @@ impl Default for WintersStark {
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct DeGrooteActivation {
-    /// τ_a [s] (OpenSim default 0.015).
+    /// τ_a \[s\] (OpenSim default 0.015).
     #[serde(default = "DeGrooteActivation::default_tau_a")]
     pub activation_time_constant: f64,
-    /// τ_d [s] (OpenSim default 0.060).
+    /// τ_d \[s\] (OpenSim default 0.060).
     #[serde(default = "DeGrooteActivation::default_tau_d")]
     pub deactivation_time_constant: f64,
     /// b, OpenSim's `activation_dynamics_smoothing` (default 0.1; OpenSim recommends 10).
@@ -175,7 +175,7 @@ impl Default for DeGrooteActivation {
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct FirstOrderActivation {
-    /// τ [s].
+    /// τ \[s\].
     #[serde(default = "FirstOrderActivation::default_tau")]
     pub time_constant: f64,
 }

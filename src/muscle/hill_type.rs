@@ -55,13 +55,13 @@ pub enum TendonCompliance {
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct HillTypeMuscle {
-    /// F_max, maximal isometric force at the optimal fibre length [N] (eq. 3.3).
+    /// F_max, maximal isometric force at the optimal fibre length \[N\] (eq. 3.3).
     pub max_isometric_force: f64,
-    /// l_opt, optimal fibre length [m].
+    /// l_opt, optimal fibre length \[m\].
     pub optimal_fiber_length: f64,
-    /// l_ts, tendon slack length [m].
+    /// l_ts, tendon slack length \[m\].
     pub tendon_slack_length: f64,
-    /// α_opt, pennation angle at the optimal fibre length [rad], in [0, π/2).
+    /// α_opt, pennation angle at the optimal fibre length \[rad\], in [0, π/2).
     #[serde(default)]
     pub pennation_angle_at_optimal: f64,
     /// v_max, maximal contraction velocity [optimal fibre lengths per second].
@@ -93,13 +93,13 @@ pub struct HillTypeMuscle {
 /// Fibre geometry at one instant.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct FiberGeometry {
-    /// l_M [m].
+    /// l_M \[m\].
     pub fiber_length: f64,
     /// cos α.
     pub cos_pennation: f64,
 }
 
-/// Every force of the unit at one instant [N].
+/// Every force of the unit at one instant \[N\].
 #[derive(Debug, Clone, Copy, PartialEq, Default)]
 pub struct MuscleForces {
     /// F_CE = F_max·q·f(l)·g(v), along the fibre (eq. 3.5).
@@ -141,9 +141,9 @@ pub struct TendonEquilibrium {
 /// A rigid-tendon muscle-tendon force and its exact partial derivatives.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct RigidTendonForce {
-    /// F_mus [N].
+    /// F_mus \[N\].
     pub force: f64,
-    /// ∂F_mus/∂q [N].
+    /// ∂F_mus/∂q \[N\].
     pub d_activation: f64,
     /// ∂F_mus/∂l_MT [N/m].
     pub d_muscle_tendon_length: f64,
@@ -154,15 +154,15 @@ pub struct RigidTendonForce {
 /// The full state of the unit at one instant, as written to output files.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct MuscleState {
-    /// l_MT [m].
+    /// l_MT \[m\].
     pub muscle_tendon_length: f64,
-    /// l_M [m].
+    /// l_M \[m\].
     pub fiber_length: f64,
     /// dl_M/dt [m/s], positive when lengthening.
     pub fiber_velocity: f64,
-    /// l_T [m].
+    /// l_T \[m\].
     pub tendon_length: f64,
-    /// α [rad].
+    /// α \[rad\].
     pub pennation_angle: f64,
     /// The forces.
     pub forces: MuscleForces,
@@ -231,19 +231,19 @@ impl HillTypeMuscle {
             .validate(&format!("{prefix}.tendon_curve"))
     }
 
-    /// The constant fibre width `w = l_opt·sin α_opt` [m] (planimetric model).
+    /// The constant fibre width `w = l_opt·sin α_opt` \[m\] (planimetric model).
     pub fn fiber_width(&self) -> f64 {
         self.optimal_fiber_length * self.pennation_angle_at_optimal.sin()
     }
 
     /// Muscle-tendon length at which the unit is slack with the fibre at its optimal length:
-    /// `l_opt·cos α_opt + l_ts` [m].
+    /// `l_opt·cos α_opt + l_ts` \[m\].
     pub fn slack_muscle_tendon_length(&self) -> f64 {
         self.optimal_fiber_length * self.pennation_angle_at_optimal.cos() + self.tendon_slack_length
     }
 
     /// Fibre length and pennation from the fibre's projection on the line of pull,
-    /// `l_MT − l_T` [m], which must be positive.
+    /// `l_MT − l_T` \[m\], which must be positive.
     pub fn fiber_geometry(&self, projected_length: f64) -> Result<FiberGeometry> {
         if !(projected_length.is_finite() && projected_length > 0.0) {
             return Err(Error::NoSolution(format!(
@@ -523,7 +523,7 @@ impl HillTypeMuscle {
 
     /// The implicit elastic-tendon residual (De Groote et al. 2016) and its exact partials at
     /// activation q, normalised tendon force f̃_T and its rate ḟ_T [1/s], muscle-tendon length
-    /// l_MT [m] and lengthening rate v_MT [m/s]. See [`TendonEquilibrium`].
+    /// l_MT \[m\] and lengthening rate v_MT [m/s]. See [`TendonEquilibrium`].
     pub fn tendon_equilibrium(
         &self,
         activation: f64,

@@ -76,12 +76,12 @@ impl Bounds {
 pub enum Skeleton {
     /// A point mass on a line.
     Slider {
-        /// m [kg].
+        /// m \[kg\].
         mass: f64,
         /// Gravity along +x [m/s²] (9.81 for a vertical slider with x downward).
         #[serde(default)]
         gravity: f64,
-        /// Position x [m].
+        /// Position x \[m\].
         position: Bounds,
         /// Velocity ẋ [m/s].
         velocity: Bounds,
@@ -96,7 +96,7 @@ pub enum Skeleton {
         /// Viscous joint damping k [N·m·s/rad].
         #[serde(default)]
         damping: f64,
-        /// Angle θ [rad].
+        /// Angle θ \[rad\].
         angle: Bounds,
         /// Angular velocity θ̇ [rad/s].
         angular_velocity: Bounds,
@@ -109,7 +109,7 @@ pub enum Skeleton {
 pub enum MuscleAttachment {
     /// Slider: `l_MT = offset + direction·x`.
     Linear {
-        /// Length at x = 0 [m].
+        /// Length at x = 0 \[m\].
         #[serde(default)]
         offset: f64,
         /// ±1: the muscle lengthens (+1) or shortens (−1) as x grows.
@@ -118,11 +118,11 @@ pub enum MuscleAttachment {
     },
     /// Hinge: constant moment arm r, `l_MT = reference_length − r·(θ − reference_angle)`.
     MomentArm {
-        /// r [m] (positive: the muscle flexes, θ grows as it shortens).
+        /// r \[m\] (positive: the muscle flexes, θ grows as it shortens).
         moment_arm: f64,
-        /// l_MT at the reference angle [m].
+        /// l_MT at the reference angle \[m\].
         reference_length: f64,
-        /// The reference angle [rad].
+        /// The reference angle \[rad\].
         #[serde(default)]
         reference_angle: f64,
     },

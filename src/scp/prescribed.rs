@@ -1,6 +1,6 @@
 //! The muscle-redundancy problem of `musco solve` with nonlinear muscle dynamics, as a
 //! [`ContinuousModel`] for sequential convex programming: the joint angle θ(t) is prescribed
-//! (an [`ocp::Problem`]'s kinematics), the muscles must produce the required moment.
+//! (an [`crate::ocp::Problem`]'s kinematics), the muscles must produce the required moment.
 //!
 //! * States, per muscle: its activation states (eq. 3.6 Winters–Stark, De Groote et al. 2016,
 //!   first order) and, with an elastic tendon, the normalised tendon force f̃_T.

@@ -36,15 +36,15 @@ pub enum InitialGuess {
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct FreeFinalTime {
-    /// Shortest final time [s].
+    /// Shortest final time \[s\].
     pub lower: f64,
-    /// Longest final time [s].
+    /// Longest final time \[s\].
     pub upper: f64,
     /// Cost per second of movement time, added to the effort (default 0: the effort alone,
     /// which usually falls with T, so that T ends at its upper bound).
     #[serde(default)]
     pub weight: f64,
-    /// Tolerance on T [s] (default 1e-6).
+    /// Tolerance on T \[s\] (default 1e-6).
     #[serde(default = "default_time_tolerance")]
     pub tolerance: f64,
 }
@@ -102,7 +102,7 @@ pub struct PredictiveProblem {
     /// Free text.
     #[serde(default)]
     pub description: String,
-    /// Final time T [s] (the motion starts at t = 0); with `free_final_time`, the first T
+    /// Final time T \[s\] (the motion starts at t = 0); with `free_final_time`, the first T
     /// solved, whose solution starts the search.
     pub final_time: f64,
     /// Makes the final time free within bounds.
@@ -128,13 +128,13 @@ pub struct PredictiveSolution {
     pub status: ScpStatus,
     /// ∫ Σ w e² dt.
     pub objective: f64,
-    /// Collocation times [s].
+    /// Collocation times \[s\].
     pub times: Vec<f64>,
     /// State names (Moco labels).
     pub state_names: Vec<String>,
     /// Control names (Moco labels).
     pub control_names: Vec<String>,
-    /// `states[j][s]` at point j.
+    /// `states[j]\[s\]` at point j.
     pub states: Vec<Vec<f64>>,
     /// `controls[j][c]` at point j.
     pub controls: Vec<Vec<f64>>,
@@ -144,9 +144,9 @@ pub struct PredictiveSolution {
     pub kkt_residual: f64,
     /// SCP iterations.
     pub history: Vec<ScpIteration>,
-    /// Wall time of the solve [s].
+    /// Wall time of the solve \[s\].
     pub solve_time: f64,
-    /// The final time T of this solution [s].
+    /// The final time T of this solution \[s\].
     pub final_time: f64,
     /// Problems solved to find T (1 for a fixed final time).
     pub final_time_evaluations: usize,

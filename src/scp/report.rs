@@ -32,7 +32,7 @@ pub struct PredictiveSummary<'a> {
     pub kkt_residual: f64,
     /// Largest scaled constraint violation (defects, path constraints).
     pub max_defect: f64,
-    /// Wall time [s].
+    /// Wall time \[s\].
     pub solve_time_s: f64,
     /// Scheme.
     pub scheme: &'static str,
@@ -40,7 +40,7 @@ pub struct PredictiveSummary<'a> {
     pub mesh_intervals: usize,
     /// Muscle names.
     pub muscles: Vec<&'a str>,
-    /// Final time T of the solution [s].
+    /// Final time T of the solution \[s\].
     pub final_time_s: f64,
     /// Whether T was free (chosen by the solver).
     pub free_final_time: bool,

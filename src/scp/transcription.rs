@@ -41,7 +41,7 @@ pub struct Transcription<'a> {
     pub scheme: CollocationScheme,
     /// Number of mesh intervals N.
     pub intervals: usize,
-    /// Final time T [s] (the initial time is 0).
+    /// Final time T \[s\] (the initial time is 0).
     pub duration: f64,
     states: usize,
     controls: usize,
@@ -154,12 +154,12 @@ impl<'a> Transcription<'a> {
         }
     }
 
-    /// Mesh interval h [s].
+    /// Mesh interval h \[s\].
     pub fn interval(&self) -> f64 {
         self.duration / self.intervals as f64
     }
 
-    /// Times of the collocation points [s].
+    /// Times of the collocation points \[s\].
     pub fn times(&self) -> Vec<f64> {
         let count = self.point_count();
         (0..count)

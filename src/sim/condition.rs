@@ -5,33 +5,33 @@ use serde::{Deserialize, Serialize};
 
 use crate::error::{require_non_negative, require_positive, Error, Result};
 
-/// A prescribed muscle-tendon length history l_MT(t) [m], with its exact rate.
+/// A prescribed muscle-tendon length history l_MT(t) \[m\], with its exact rate.
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
 #[serde(tag = "kind", rename_all = "kebab-case", deny_unknown_fields)]
 pub enum LengthHistory {
     /// l_MT(t) = mean + amplitude·sin(2π·frequency·t + phase).
     Sine {
-        /// Mean length [m].
+        /// Mean length \[m\].
         mean: f64,
-        /// Amplitude [m].
+        /// Amplitude \[m\].
         amplitude: f64,
-        /// Frequency [Hz].
+        /// Frequency \[Hz\].
         frequency: f64,
-        /// Phase [rad].
+        /// Phase \[rad\].
         #[serde(default)]
         phase: f64,
     },
     /// l_MT = initial until `start`, then changing at `velocity` [m/s] (lengthening positive)
     /// for `duration` seconds, then constant.
     Ramp {
-        /// Length before the ramp [m].
+        /// Length before the ramp \[m\].
         initial: f64,
         /// Rate of change during the ramp [m/s] (positive: stretch).
         velocity: f64,
-        /// Ramp onset [s].
+        /// Ramp onset \[s\].
         #[serde(default)]
         start: f64,
-        /// Ramp duration [s].
+        /// Ramp duration \[s\].
         duration: f64,
     },
 }
@@ -127,22 +127,22 @@ impl LengthHistory {
 pub enum LoadingCondition {
     /// Both ends fixed: l_MT constant (the slack length l_opt·cos α_opt + l_ts when omitted).
     Isometric {
-        /// l_MT [m].
+        /// l_MT \[m\].
         #[serde(default)]
         muscle_tendon_length: Option<f64>,
     },
     /// Held isometric at `muscle_tendon_length` until `release_time`, then the unit carries a
-    /// constant `load` [N] and shortens (or lengthens) freely: a quick release to an isotonic
+    /// constant `load` \[N\] and shortens (or lengthens) freely: a quick release to an isotonic
     /// contraction.
     Isotonic {
-        /// l_MT before the release [m] (the slack length when omitted).
+        /// l_MT before the release \[m\] (the slack length when omitted).
         #[serde(default)]
         muscle_tendon_length: Option<f64>,
-        /// The load after the release [N].
+        /// The load after the release \[N\].
         load: f64,
-        /// Time of the release [s].
+        /// Time of the release \[s\].
         release_time: f64,
-        /// Delay after the release at which the shortening velocity is reported [s].
+        /// Delay after the release at which the shortening velocity is reported \[s\].
         #[serde(default = "default_measure_delay")]
         measure_delay: f64,
     },

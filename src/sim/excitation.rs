@@ -24,15 +24,15 @@ pub enum Excitation {
         /// Excitation after the step.
         #[serde(rename = "final")]
         final_value: f64,
-        /// Time of the step [s].
+        /// Time of the step \[s\].
         time: f64,
     },
     /// One rectangular pulse of height `amplitude` on [start, start + width): a twitch.
     Pulse {
-        /// Pulse onset [s].
+        /// Pulse onset \[s\].
         #[serde(default)]
         start: f64,
-        /// Pulse width [s].
+        /// Pulse width \[s\].
         width: f64,
         /// Pulse height.
         #[serde(default = "one")]
@@ -41,17 +41,17 @@ pub enum Excitation {
     /// Rectangular pulses of height `amplitude` and width `pulse_width` every 1/`frequency`
     /// seconds from `start` for `duration` seconds (until the end when omitted).
     PulseTrain {
-        /// Stimulation frequency [Hz].
+        /// Stimulation frequency \[Hz\].
         frequency: f64,
-        /// Width of each pulse [s]; less than the period.
+        /// Width of each pulse \[s\]; less than the period.
         pulse_width: f64,
         /// Pulse height.
         #[serde(default = "one")]
         amplitude: f64,
-        /// First pulse onset [s].
+        /// First pulse onset \[s\].
         #[serde(default)]
         start: f64,
-        /// Length of the train [s].
+        /// Length of the train \[s\].
         #[serde(default)]
         duration: Option<f64>,
     },
@@ -59,7 +59,7 @@ pub enum Excitation {
     Table {
         /// CSV file, relative to the problem file.
         file: PathBuf,
-        /// Name of the time column [s].
+        /// Name of the time column \[s\].
         #[serde(default = "time_column")]
         time_column: String,
         /// Name of the excitation column.

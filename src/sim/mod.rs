@@ -34,12 +34,12 @@ pub use summary::Summary;
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct SimulationSettings {
-    /// Simulated time [s], from t = 0.
+    /// Simulated time \[s\], from t = 0.
     pub duration: f64,
-    /// Largest integration step [s] (default 1e-4).
+    /// Largest integration step \[s\] (default 1e-4).
     #[serde(default = "SimulationSettings::default_step")]
     pub step: f64,
-    /// Interval between output samples [s] (default 1e-3).
+    /// Interval between output samples \[s\] (default 1e-3).
     #[serde(default = "SimulationSettings::default_output_interval")]
     pub output_interval: f64,
 }
@@ -94,7 +94,7 @@ pub struct Simulation {
 /// The recorded state at one output time.
 #[derive(Debug, Clone, PartialEq)]
 pub struct Sample {
-    /// t [s].
+    /// t \[s\].
     pub time: f64,
     /// u(t).
     pub excitation: f64,
@@ -135,7 +135,7 @@ enum Phase {
     LengthDriven,
     /// Constant load after an isotonic release; the fibre length is the contraction state.
     LoadClamped {
-        /// The load carried after the release [N].
+        /// The load carried after the release \[N\].
         load: f64,
     },
 }

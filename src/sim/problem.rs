@@ -57,16 +57,16 @@ pub struct Sweep {
 /// Parameters that can be swept, named by their place in the problem file.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
 pub enum SweepParameter {
-    /// `excitation.frequency` of a pulse train [Hz].
+    /// `excitation.frequency` of a pulse train \[Hz\].
     #[serde(rename = "excitation.frequency")]
     ExcitationFrequency,
     /// `excitation.amplitude` (pulse, pulse train) or `excitation.value` (constant).
     #[serde(rename = "excitation.amplitude")]
     ExcitationAmplitude,
-    /// `condition.load` of an isotonic condition [N].
+    /// `condition.load` of an isotonic condition \[N\].
     #[serde(rename = "condition.load")]
     Load,
-    /// `condition.muscle_tendon_length` of an isometric or isotonic condition [m].
+    /// `condition.muscle_tendon_length` of an isometric or isotonic condition \[m\].
     #[serde(rename = "condition.muscle_tendon_length")]
     MuscleTendonLength,
 }

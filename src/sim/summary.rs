@@ -6,20 +6,20 @@ use serde::Serialize;
 
 use crate::sim::{Excitation, LoadingCondition, Sample, Simulation, Trajectory};
 
-/// Summary of one simulation (forces are muscle-tendon forces F_mus [N]).
+/// Summary of one simulation (forces are muscle-tendon forces F_mus \[N\]).
 #[derive(Debug, Clone, PartialEq, Serialize)]
 pub struct Summary {
-    /// Largest F_mus [N].
+    /// Largest F_mus \[N\].
     pub peak_force: f64,
-    /// Time from the stimulation onset to the peak [s].
+    /// Time from the stimulation onset to the peak \[s\].
     pub time_to_peak: f64,
-    /// F_mus at the end [N].
+    /// F_mus at the end \[N\].
     pub final_force: f64,
-    /// Active fibre force F_CE at the end [N].
+    /// Active fibre force F_CE at the end \[N\].
     pub final_active_fiber_force: f64,
-    /// Passive force F_PE at the end [N].
+    /// Passive force F_PE at the end \[N\].
     pub final_passive_force: f64,
-    /// Fibre length at the end [m].
+    /// Fibre length at the end \[m\].
     pub final_fiber_length: f64,
     /// Ripple over the last full period of a pulse train.
     #[serde(skip_serializing_if = "Option::is_none")]
@@ -32,11 +32,11 @@ pub struct Summary {
 /// Force fluctuation over one stimulation period.
 #[derive(Debug, Clone, Copy, PartialEq, Serialize)]
 pub struct Ripple {
-    /// Start of the period [s].
+    /// Start of the period \[s\].
     pub period_start: f64,
-    /// Peak-to-trough force over the period [N].
+    /// Peak-to-trough force over the period \[N\].
     pub peak_to_trough: f64,
-    /// Time-averaged force over the period [N].
+    /// Time-averaged force over the period \[N\].
     pub mean_force: f64,
     /// peak_to_trough / mean_force.
     pub fraction: f64,
@@ -45,15 +45,15 @@ pub struct Ripple {
 /// The contraction `measure_delay` after an isotonic release.
 #[derive(Debug, Clone, Copy, PartialEq, Serialize)]
 pub struct IsotonicMeasurement {
-    /// The load [N].
+    /// The load \[N\].
     pub load: f64,
-    /// Time of the measurement [s].
+    /// Time of the measurement \[s\].
     pub time: f64,
     /// Fibre shortening velocity −dl_M/dt [m/s].
     pub fiber_shortening_velocity: f64,
     /// Fibre shortening velocity in optimal fibre lengths per second.
     pub normalized_shortening_velocity: f64,
-    /// Fibre length [m].
+    /// Fibre length \[m\].
     pub fiber_length: f64,
     /// Active state q.
     pub activation: f64,

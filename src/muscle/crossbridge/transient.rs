@@ -17,7 +17,7 @@ use super::energy::EnergyRates;
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct VelocitySegment {
-    /// Start of the segment [s].
+    /// Start of the segment \[s\].
     pub start_time: f64,
     /// Shortening velocity v_s (length unit of x per second; negative lengthens).
     #[serde(default)]
@@ -39,7 +39,7 @@ pub enum Loading {
     /// Isometric until `release_time`, then the force is held at `normalized_load`·F0 (a quick
     /// release to that load, then the velocity follows from the force balance).
     Isotonic {
-        /// Time of the release [s].
+        /// Time of the release \[s\].
         release_time: f64,
         /// The load in units of the full-activation isometric force F0.
         normalized_load: f64,
@@ -104,9 +104,9 @@ pub enum InitialState {
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct TransientSpec {
-    /// Simulated time [s].
+    /// Simulated time \[s\].
     pub duration: f64,
-    /// Time step [s]; steps are shortened to land on segment starts, excitation steps and
+    /// Time step \[s\]; steps are shortened to land on segment starts, excitation steps and
     /// snapshot times.
     pub time_step: f64,
     /// The initial distribution (default: isometric).
@@ -117,7 +117,7 @@ pub struct TransientSpec {
     /// Activation coupling; without it q = 1 throughout.
     #[serde(default)]
     pub activation: Option<ActivationCoupling>,
-    /// Times [s] at which n(x) is recorded.
+    /// Times \[s\] at which n(x) is recorded.
     #[serde(default)]
     pub snapshot_times: Vec<f64>,
 }
@@ -194,7 +194,7 @@ impl TransientSpec {
 /// One recorded time.
 #[derive(Debug, Clone, Copy, PartialEq, Serialize)]
 pub struct TransientSample {
-    /// Time [s].
+    /// Time \[s\].
     pub time: f64,
     /// Mean sliding (shortening) velocity over the step that ended here; length steps are
     /// not included (they appear in `shortening`).
@@ -214,7 +214,7 @@ pub struct TransientSample {
 /// n(x) at one time.
 #[derive(Debug, Clone, PartialEq, Serialize)]
 pub struct Snapshot {
-    /// Time [s].
+    /// Time \[s\].
     pub time: f64,
     /// Cell centres.
     pub stretch: Vec<f64>,

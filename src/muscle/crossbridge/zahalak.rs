@@ -285,7 +285,7 @@ pub fn isometric_guess(model: &CrossBridgeModel) -> DistributionMoments {
 /// One recorded time of [`simulate`].
 #[derive(Debug, Clone, Copy, PartialEq, Serialize)]
 pub struct MomentSample {
-    /// Time [s].
+    /// Time \[s\].
     pub time: f64,
     /// Mean shortening velocity over the step that ended here.
     pub shortening_velocity: f64,
