@@ -542,22 +542,22 @@ fn free_final_time_minimises_the_effort_over_t() {
 #[test]
 fn predictive_elbow_with_asymmetric_winters_stark_satisfies_the_exact_dynamics() {
     // The bundled three-muscle elbow flexion with Winters–Stark activation (τ1 = 30 ms,
-    // τa = 10 ms ≠ τd = 40 ms, eq. 3.6) instead of De Groote's: points that end beyond the
-    // switch on the wrong side of their held branch take their own branch before the solver
-    // may stop, so the non-smoothed calcium dynamics hold at every collocation point.
+    // τa = 10 ms ≠ τd = 40 ms, eq. 3.6): points that end beyond the switch on the wrong side
+    // of their held branch take their own branch before the solver may stop, so the
+    // non-smoothed calcium dynamics hold at every collocation point.
     let dir = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("problems");
-    let mut problem =
-        musco::scp::problem::PredictiveProblem::load(&dir.join("elbow-point-to-point.toml"))
-            .unwrap();
-    let ws = musco::muscle::WintersStark {
-        excitation_time_constant: 0.030,
-        activation_time_constant: 0.010,
-        deactivation_time_constant: 0.040,
-        ..musco::muscle::WintersStark::default()
+    let problem = musco::scp::problem::PredictiveProblem::load(
+        &dir.join("elbow-point-to-point-winters-stark.toml"),
+    )
+    .unwrap();
+    let ActivationDynamics::WintersStark(ws) = problem.muscles[0].activation else {
+        panic!("not Winters–Stark")
     };
-    for muscle in &mut problem.muscles {
-        muscle.activation = ActivationDynamics::WintersStark(ws);
-    }
+    assert!(ws.activation_time_constant < ws.deactivation_time_constant);
+    assert!(problem
+        .muscles
+        .iter()
+        .all(|m| m.activation == problem.muscles[0].activation));
     let solution = problem.solve().unwrap();
     assert_eq!(solution.status, ScpStatus::Solved);
     assert!(
