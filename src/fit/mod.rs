@@ -317,25 +317,8 @@ impl HillProblem<'_> {
         };
         eq.half_ssr.is_finite().then_some(eq)
     }
-}
 
-impl LeastSquaresProblem for HillProblem<'_> {
-    fn normal_equations(&self, theta: &Vec3, second_order: bool) -> Option<NormalEquations> {
-        let p = theta.map(f64::exp);
-        let hill = HillConstants {
-            a: p[0],
-            b: p[1],
-            f0: p[2],
-        };
-        // Monomorphised on the weighting too: unweighted fits multiply by no weight at all.
-        match &self.sqrt_weights {
-            Some(weights) => self.by_kind(p, &hill, second_order, |i| weights[i]),
-            None => self.by_kind(p, &hill, second_order, |_| 1.0),
-        }
-    }
-}
-
-impl HillProblem<'_> {
+    /// Dispatches to [`Self::accumulate`] monomorphised on the residual kind and order.
     #[inline(always)]
     fn by_kind(
         &self,
@@ -364,6 +347,22 @@ impl HillProblem<'_> {
                 model::point_residual(ResidualKind::Orthogonal, hill, &scales, v, f)
                     .map(|(r, g)| (r, g, v.abs() / scales.velocity + f.abs() / scales.force))
             }),
+        }
+    }
+}
+
+impl LeastSquaresProblem for HillProblem<'_> {
+    fn normal_equations(&self, theta: &Vec3, second_order: bool) -> Option<NormalEquations> {
+        let p = theta.map(f64::exp);
+        let hill = HillConstants {
+            a: p[0],
+            b: p[1],
+            f0: p[2],
+        };
+        // Monomorphised on the weighting too: unweighted fits multiply by no weight at all.
+        match &self.sqrt_weights {
+            Some(weights) => self.by_kind(p, &hill, second_order, |i| weights[i]),
+            None => self.by_kind(p, &hill, second_order, |_| 1.0),
         }
     }
 }

@@ -144,7 +144,6 @@ pub fn static_shortfall(problem: &Problem, data: &MeshData) -> Option<String> {
 /// A sentence explaining the infeasibility, with a suggestion.
 pub fn diagnose(problem: &Problem, data: &MeshData) -> String {
     let points = data.times.len();
-    let advice = ADVICE;
     if let Some(text) = static_shortfall(problem, data) {
         return text;
     }
@@ -172,7 +171,7 @@ pub fn diagnose(problem: &Problem, data: &MeshData) -> String {
             &capacity(data, &reachable),
             &format!(" with activations starting at {activation}"),
         ) {
-            return format!("{text}{advice}, or free the initial activation");
+            return format!("{text}{ADVICE}, or free the initial activation");
         }
     }
     "no single instant is beyond the muscles' reach: the excitation bounds, the boundary \

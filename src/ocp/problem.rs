@@ -741,7 +741,7 @@ impl Override {
     }
 
     /// Sets the value in a parsed problem file.
-    pub fn apply(&self, root: &mut toml::Table) -> Result<()> {
+    fn apply(&self, root: &mut toml::Table) -> Result<()> {
         let fail = |reason: String| Error::invalid(format!("--set {}", self.key), reason);
         let segments: Vec<&str> = self.key.split('.').collect();
         let mut table = root;
@@ -806,29 +806,38 @@ fn split_index(segment: &str) -> (&str, Option<usize>) {
     }
 }
 
+/// Parses the problem file `text` (read from `path`) into `T`, with the `--set` overrides
+/// applied to its table first.
+pub fn parse_with_overrides<T: serde::de::DeserializeOwned>(
+    text: &str,
+    path: &Path,
+    overrides: &[Override],
+) -> Result<T> {
+    if overrides.is_empty() {
+        return problem_file::parse(text, path);
+    }
+    let mut table: toml::Table = problem_file::parse(text, path)?;
+    for item in overrides {
+        item.apply(&mut table).map_err(|error| Error::ProblemFile {
+            path: path.to_path_buf(),
+            message: error.to_string(),
+        })?;
+    }
+    toml::Value::Table(table)
+        .try_into()
+        .map_err(|e: toml::de::Error| Error::ProblemFile {
+            path: path.to_path_buf(),
+            message: format!("with the --set overrides: {}", e.message().trim()),
+        })
+}
+
 /// [`load`] with `--set` overrides applied before the file is interpreted.
 pub fn load_with_overrides(path: &Path, overrides: &[Override]) -> Result<Problem> {
     let text = std::fs::read_to_string(path).map_err(|source| Error::Io {
         path: path.to_path_buf(),
         source,
     })?;
-    let file: ProblemFile = if overrides.is_empty() {
-        problem_file::parse(&text, path)?
-    } else {
-        let mut table: toml::Table = problem_file::parse(&text, path)?;
-        for item in overrides {
-            item.apply(&mut table).map_err(|error| Error::ProblemFile {
-                path: path.to_path_buf(),
-                message: error.to_string(),
-            })?;
-        }
-        toml::Value::Table(table)
-            .try_into()
-            .map_err(|e: toml::de::Error| Error::ProblemFile {
-                path: path.to_path_buf(),
-                message: format!("with the --set overrides: {}", e.message().trim()),
-            })?
-    };
+    let file: ProblemFile = parse_with_overrides(&text, path, overrides)?;
     resolve(file, path).map_err(|error| {
         let overridden = match &error {
             Error::InvalidParameter { field, .. } => overrides

@@ -1,7 +1,7 @@
 //! The forward-simulation initial guess (as Moco's time-stepping guess): constant controls
 //! are applied and the states integrated from their initial values with the classical
-//! fourth-order Runge–Kutta method, so that the guess satisfies the dynamics instead of only
-//! the bounds. The controls are the ones that best hold the initial state at rest —
+//! fourth-order Runge–Kutta method (Kutta 1901), so that the guess satisfies the dynamics
+//! instead of only the bounds. The controls are the ones that best hold the initial state at rest —
 //! least-squares ẋ(0, x₀, u) → 0 within the control bounds, by Gauss–Newton with the exact
 //! Jacobian (e.g. an excitation equal to the initial activation) — rather than the midpoints
 //! of their bounds, which would throw a skeleton against its bounds.
@@ -15,7 +15,7 @@ use faer::linalg::solvers::Solve;
 use faer::Mat;
 
 use crate::error::{Error, Result};
-use crate::scp::model::PointEvaluation;
+use crate::scp::model::{JacobianEntry, PointEvaluation};
 use crate::scp::Transcription;
 
 /// Runge–Kutta steps between consecutive collocation points.
@@ -60,6 +60,7 @@ pub fn forward_simulation(t: &Transcription) -> Result<Vec<f64>> {
     let mut simulator = Simulator {
         t,
         auxiliary: &auxiliary,
+        pattern: model.jacobian_pattern(),
         evaluation: &mut evaluation,
     };
     simulator.hold_initial_state(times[0], &x, &mut u)?;
@@ -91,6 +92,8 @@ fn shifted(x: &[f64], k: &[f64], h: f64) -> Vec<f64> {
 struct Simulator<'a, 'b> {
     t: &'a Transcription<'b>,
     auxiliary: &'a [usize],
+    /// The model's Jacobian pattern, fetched once.
+    pattern: Vec<JacobianEntry>,
     evaluation: &'a mut PointEvaluation,
 }
 
@@ -114,7 +117,6 @@ impl Simulator<'_, '_> {
             .collect();
         let info = model.control_info();
         let scales = model.state_scales();
-        let pattern = model.jacobian_pattern();
         for _ in 0..HOLD_ITERATIONS {
             self.solve_auxiliary(time, x, u)?;
             model.evaluate(time, x, u, self.evaluation)?;
@@ -122,7 +124,7 @@ impl Simulator<'_, '_> {
                 .map(|s| self.evaluation.dynamics[s] / scales[s])
                 .collect();
             let mut jacobian = Mat::<f64>::zeros(states, free.len());
-            for (entry, &value) in pattern.iter().zip(&self.evaluation.jacobian) {
+            for (entry, &value) in self.pattern.iter().zip(&self.evaluation.jacobian) {
                 if entry.row >= states || entry.column < states {
                     continue;
                 }
@@ -162,7 +164,6 @@ impl Simulator<'_, '_> {
         }
         let model = self.t.model;
         let states = x.len();
-        let pattern = model.jacobian_pattern();
         for _ in 0..NEWTON_ITERATIONS {
             model.evaluate(time, x, u, self.evaluation)?;
             let residual = self
@@ -174,7 +175,7 @@ impl Simulator<'_, '_> {
                 return Ok(());
             }
             let mut jacobian = Mat::<f64>::zeros(count, count);
-            for (entry, &value) in pattern.iter().zip(&self.evaluation.jacobian) {
+            for (entry, &value) in self.pattern.iter().zip(&self.evaluation.jacobian) {
                 if entry.row < states || entry.column < states {
                     continue;
                 }

@@ -35,8 +35,9 @@ const ACTIVE_DISTANCE: f64 = 1e-7;
 pub(crate) struct KktPoint<'a> {
     /// Scaled iterate ζ̄.
     pub zeta: &'a [f64],
-    /// Scaled lower and upper bounds (equal for fixed variables).
+    /// Scaled lower bounds (equal to the upper ones for fixed variables).
     pub lower: &'a [f64],
+    /// Scaled upper bounds.
     pub upper: &'a [f64],
     /// Diagonal of the scaled effort objective's Hessian P.
     pub objective_diagonal: &'a [f64],
@@ -51,8 +52,9 @@ pub(crate) struct KktPoint<'a> {
     pub hold_crossed: bool,
     /// Exact Lagrangian curvature, one block per point.
     pub hessian: &'a HessianBlocks,
-    /// (row, column) of every Jacobian nonzero, and its scaled value.
+    /// (row, column) of every Jacobian nonzero.
     pub jacobian_pattern: &'a [(usize, usize)],
+    /// Its scaled values, in pattern order.
     pub jacobian: &'a [f64],
     /// Scaled constraint values c̃(ζ̄).
     pub residuals: &'a [f64],

@@ -8,7 +8,7 @@ use serde::{Deserialize, Serialize};
 
 use crate::error::{require_positive, Error, Result};
 use crate::io::problem_file;
-use crate::ocp::problem::Override;
+use crate::ocp::problem::{parse_with_overrides, Override};
 use crate::scp::guess;
 use crate::scp::predictive::{PredictiveModel, PredictiveMuscle, Skeleton};
 use crate::scp::{
@@ -162,27 +162,11 @@ impl PredictiveProblem {
 
     /// Reads a problem file, applies `--set key=value` overrides to it, and validates it.
     pub fn load_with_overrides(path: &Path, overrides: &[Override]) -> Result<Self> {
-        if overrides.is_empty() {
-            return Self::load(path);
-        }
         let text = std::fs::read_to_string(path).map_err(|source| Error::Io {
             path: path.to_path_buf(),
             source,
         })?;
-        let mut table: toml::Table = problem_file::parse(&text, path)?;
-        for item in overrides {
-            item.apply(&mut table).map_err(|error| Error::ProblemFile {
-                path: path.to_path_buf(),
-                message: error.to_string(),
-            })?;
-        }
-        let problem: Self =
-            toml::Value::Table(table)
-                .try_into()
-                .map_err(|e: toml::de::Error| Error::ProblemFile {
-                    path: path.to_path_buf(),
-                    message: format!("with the --set overrides: {}", e.message().trim()),
-                })?;
+        let problem: Self = parse_with_overrides(&text, path, overrides)?;
         problem
             .validate()
             .map_err(|e| problem_file::locate_error(e, &text, path))?;

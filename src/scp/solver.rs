@@ -160,13 +160,15 @@ struct Subproblem {
     row_scale: Vec<f64>,
     lower: Vec<f64>,
     upper: Vec<f64>,
+    /// The bounds in scaled variables ζ = z/σ.
+    scaled_lower: Vec<f64>,
+    scaled_upper: Vec<f64>,
     free: Vec<usize>,
     fixed: Vec<usize>,
     objective_diagonal: Vec<f64>,
     symbolic: SymbolicSparseColMat<usize>,
     argsort: faer::sparse::Argsort<usize>,
     constant_values: Vec<f64>,
-    jacobian_len: usize,
     zero_rows: usize,
     rows: usize,
     /// Number of virtual-control columns (2m for the elastic subproblem, 0 for the hard one).
@@ -215,7 +217,6 @@ impl Subproblem {
             .iter()
             .map(|&(row, col)| Pair { row, col })
             .collect();
-        let jacobian_len = pairs.len();
         let switching = t.model.switching_functions();
         let switch_row_start = m + fixed.len() + 2 * free.len();
         for j in 0..t.point_count() {
@@ -258,24 +259,78 @@ impl Subproblem {
         let (symbolic, argsort) =
             SymbolicSparseColMat::try_new_from_indices(rows, n + virtual_count, &pairs)
                 .map_err(|e| Error::NoSolution(format!("subproblem pattern: {e:?}")))?;
+        let scaled_lower = lower
+            .iter()
+            .zip(&variable_scale)
+            .map(|(l, s)| l / s)
+            .collect();
+        let scaled_upper = upper
+            .iter()
+            .zip(&variable_scale)
+            .map(|(u, s)| u / s)
+            .collect();
         Ok(Self {
             variable_scale,
             row_scale,
             lower,
             upper,
+            scaled_lower,
+            scaled_upper,
             free,
             fixed,
             objective_diagonal,
             symbolic,
             argsort,
             constant_values,
-            jacobian_len,
             zero_rows,
             rows,
             virtual_count,
             switching,
             switch_row_start,
         })
+    }
+
+    /// ζ = z/σ.
+    fn scaled(&self, z: &[f64]) -> Vec<f64> {
+        z.iter()
+            .zip(&self.variable_scale)
+            .map(|(v, s)| v / s)
+            .collect()
+    }
+
+    /// z = σ·ζ.
+    fn physical(&self, zeta: &[f64]) -> Vec<f64> {
+        zeta.iter()
+            .zip(&self.variable_scale)
+            .map(|(v, s)| v * s)
+            .collect()
+    }
+
+    /// The constraint Jacobian values (pattern order) in scaled rows and variables.
+    fn scaled_jacobian(&self, t: &Transcription, jacobian: &[f64]) -> Vec<f64> {
+        t.jacobian_pattern()
+            .iter()
+            .zip(jacobian)
+            .map(|(&(row, col), v)| self.row_scale[row] * v * self.variable_scale[col])
+            .collect()
+    }
+
+    /// Constraint values in scaled rows.
+    fn scaled_residuals(&self, values: &[f64]) -> Vec<f64> {
+        values
+            .iter()
+            .zip(&self.row_scale)
+            .map(|(c, s)| c * s)
+            .collect()
+    }
+
+    /// Multipliers of the scaled rows as multipliers of the physical constraints.
+    fn physical_multipliers(&self, duals: &[f64]) -> Vec<f64> {
+        duals
+            .iter()
+            .zip(&self.row_scale)
+            .map(|(y, r)| y * r)
+            .collect()
     }
 
     /// Nonzeros of A (CSC order) with the Jacobian values of `c` and the sign constraints that
@@ -286,10 +341,8 @@ impl Subproblem {
         c: &ConstraintValues,
         modes: &[Vec<bool>],
     ) -> Result<Vec<f64>> {
-        let mut values = Vec::with_capacity(self.jacobian_len + self.constant_values.len());
-        for (&(row, col), &v) in t.jacobian_pattern().iter().zip(&c.jacobian) {
-            values.push(self.row_scale[row] * v * self.variable_scale[col]);
-        }
+        let mut values = self.scaled_jacobian(t, &c.jacobian);
+        values.reserve(self.constant_values.len());
         let width = t.point_width();
         for (j, point_modes) in modes.iter().enumerate() {
             for (function, &mode) in self.switching.iter().zip(point_modes) {
@@ -331,13 +384,12 @@ impl Subproblem {
             *value = scale * (*value - residual);
         }
         for (k, &i) in self.fixed.iter().enumerate() {
-            b[m + k] = self.lower[i] / self.variable_scale[i];
+            b[m + k] = self.scaled_lower[i];
         }
         let base = self.zero_rows;
         for (k, &i) in self.free.iter().enumerate() {
-            let s = self.variable_scale[i];
-            b[base + k] = -(self.lower[i] / s).max(zeta[i] - radius);
-            b[base + self.free.len() + k] = (self.upper[i] / s).min(zeta[i] + radius);
+            b[base + k] = -self.scaled_lower[i].max(zeta[i] - radius);
+            b[base + self.free.len() + k] = self.scaled_upper[i].min(zeta[i] + radius);
         }
         let width = t.point_width();
         for (j, point_modes) in modes.iter().enumerate() {
@@ -386,6 +438,28 @@ impl Subproblem {
     }
 }
 
+/// max |vᵢ|.
+fn largest_magnitude(v: &[f64]) -> f64 {
+    v.iter().fold(0.0f64, |a, x| a.max(x.abs()))
+}
+
+/// The exact penalty λ for multipliers of largest magnitude `largest`: raised to 4·largest
+/// when a multiplier exceeds λ/2 (the penalty must dominate the multipliers for the merit to
+/// be exact; Han 1977), else kept.
+fn raised_penalty(penalty: f64, largest: f64) -> f64 {
+    if largest > 0.5 * penalty {
+        4.0 * largest
+    } else {
+        penalty
+    }
+}
+
+/// A switching function (linear in the point's variables) at the point whose variables start
+/// `point`.
+fn switching_value(function: &[(usize, f64)], point: &[f64]) -> f64 {
+    function.iter().map(|&(column, c)| c * point[column]).sum()
+}
+
 /// Flips the branch of every point whose sign constraint is active (switching function within
 /// 1e-6 of zero) with a multiplier above `threshold`; returns how many were flipped.
 ///
@@ -406,10 +480,7 @@ fn flip_modes(
     let mut flips = 0;
     for (j, (point_modes, point_crossed)) in modes.iter_mut().zip(crossed.iter_mut()).enumerate() {
         for (k, function) in sub.switching.iter().enumerate() {
-            let value: f64 = function
-                .iter()
-                .map(|&(column, c)| c * at.z[j * width + column])
-                .sum();
+            let value = switching_value(function, &at.z[j * width..]);
             let dual = duals[sub.switch_row_start + j * count + k];
             if value.abs() > SWITCH_TOLERANCE {
                 // Away from the switch: no longer held at a kink.
@@ -437,10 +508,7 @@ fn adopt_own_branches(
     let mut adopted = 0;
     for (j, (point_modes, point_crossed)) in modes.iter_mut().zip(crossed.iter_mut()).enumerate() {
         for (k, function) in sub.switching.iter().enumerate() {
-            let value: f64 = function
-                .iter()
-                .map(|&(column, c)| c * at.z[j * width + column])
-                .sum();
+            let value = switching_value(function, &at.z[j * width..]);
             if value.abs() > SWITCH_TOLERANCE && (value > 0.0) != point_modes[k] {
                 point_modes[k] = value > 0.0;
                 point_crossed[k] = false;
@@ -464,10 +532,7 @@ fn off_branch(sub: &Subproblem, t: &Transcription, at: &Evaluated, modes: &[Vec<
             .iter()
             .zip(point_modes)
             .any(|(function, &mode)| {
-                let value: f64 = function
-                    .iter()
-                    .map(|&(column, c)| c * at.z[j * width + column])
-                    .sum();
+                let value = switching_value(function, &at.z[j * width..]);
                 if mode {
                     value < 0.0
                 } else {
@@ -779,13 +844,7 @@ pub fn solve(t: &Transcription, z0: Vec<f64>, settings: &ScpSettings) -> Result<
             )?;
             if let Some((candidate, step)) = proposal {
                 let old_merit = merit(&current, penalty);
-                let largest_multiplier =
-                    step.multipliers.iter().fold(0.0f64, |a, y| a.max(y.abs()));
-                let new_penalty = if largest_multiplier > 0.5 * penalty {
-                    4.0 * largest_multiplier
-                } else {
-                    penalty
-                };
+                let new_penalty = raised_penalty(penalty, largest_magnitude(&step.multipliers));
                 // The same merit as every other step, at the penalty of both ends.
                 let decreased = merit(&candidate, penalty) <= old_merit + 1e-12 * old_merit.abs()
                     && merit(&candidate, new_penalty)
@@ -827,12 +886,7 @@ pub fn solve(t: &Transcription, z0: Vec<f64>, settings: &ScpSettings) -> Result<
                         return Ok(finish(ScpStatus::Solved, current, stationarity, history));
                     }
                     if settings.second_order {
-                        let multipliers: Vec<f64> = step
-                            .multipliers
-                            .iter()
-                            .zip(&hard.form.row_scale)
-                            .map(|(y, r)| y * r)
-                            .collect();
+                        let multipliers = hard.form.physical_multipliers(&step.multipliers);
                         lagrangian_hessian(
                             t,
                             &current.z,
@@ -886,11 +940,7 @@ pub fn solve(t: &Transcription, z0: Vec<f64>, settings: &ScpSettings) -> Result<
         }
         let sub = &used.form;
         let mut zeta_new = solution.x[..n].to_vec();
-        let z_new: Vec<f64> = zeta_new
-            .iter()
-            .zip(&variable_scale)
-            .map(|(v, s)| v * s)
-            .collect();
+        let z_new = sub.physical(&zeta_new);
         let linearized_l1 = linearized_violation(t, sub, &current, &z_new);
         let step: Vec<f64> = zeta_new.iter().zip(&zeta_bar).map(|(a, b)| a - b).collect();
         let curvature = hessian.quadratic_form(&step);
@@ -961,14 +1011,13 @@ pub fn solve(t: &Transcription, z0: Vec<f64>, settings: &ScpSettings) -> Result<
         // smaller (after an elastic phase with huge multipliers) would leave the objective
         // negligible in the merit and the steps crawling: the penalty follows it back down,
         // after an accepted step, never below the setting (lowering λ cannot raise φ).
-        let largest_multiplier = solution.z[..m].iter().fold(0.0f64, |a, &y| a.max(y.abs()));
-        if largest_multiplier > 0.5 * penalty {
-            penalty = 4.0 * largest_multiplier;
-        } else if accepted && 4.0 * largest_multiplier < 0.01 * penalty {
-            penalty = (4.0 * largest_multiplier).max(settings.penalty);
-        }
-        let step_length = step.iter().fold(0.0f64, |a, d| a.max(d.abs()));
-        let row_scale = &sub.row_scale;
+        let largest_multiplier = largest_magnitude(&solution.z[..m]);
+        penalty = if accepted && 4.0 * largest_multiplier < 0.01 * penalty {
+            (4.0 * largest_multiplier).max(settings.penalty)
+        } else {
+            raised_penalty(penalty, largest_multiplier)
+        };
+        let step_length = largest_magnitude(&step);
         if accepted {
             current = candidate;
             // The hard form's rows come first in the elastic form too.
@@ -1031,11 +1080,7 @@ pub fn solve(t: &Transcription, z0: Vec<f64>, settings: &ScpSettings) -> Result<
                 passed = Some((current.clone(), stationarity, history.len()));
             }
             if settings.second_order {
-                let multipliers: Vec<f64> = solution.z[..m]
-                    .iter()
-                    .zip(row_scale)
-                    .map(|(y, r)| y * r)
-                    .collect();
+                let multipliers = sub.physical_multipliers(&solution.z[..m]);
                 lagrangian_hessian(
                     t,
                     &current.z,
@@ -1115,19 +1160,8 @@ fn try_newton(
         false,
         &mut exact,
     )?;
-    let jacobian: Vec<f64> = t
-        .jacobian_pattern()
-        .iter()
-        .zip(&current.constraints.jacobian)
-        .map(|(&(row, col), v)| sub.row_scale[row] * v * sub.variable_scale[col])
-        .collect();
-    let residuals: Vec<f64> = current
-        .constraints
-        .values
-        .iter()
-        .zip(&sub.row_scale)
-        .map(|(c, s)| c * s)
-        .collect();
+    let jacobian = sub.scaled_jacobian(t, &current.constraints.jacobian);
+    let residuals = sub.scaled_residuals(&current.constraints.values);
     let mut bound_duals = vec![[0.0; 2]; n];
     for (k, &i) in sub.free.iter().enumerate() {
         bound_duals[i] = [
@@ -1135,12 +1169,6 @@ fn try_newton(
             duals[sub.zero_rows + sub.free.len() + k],
         ];
     }
-    let lower: Vec<f64> = (0..n)
-        .map(|i| sub.lower[i] / sub.variable_scale[i])
-        .collect();
-    let upper: Vec<f64> = (0..n)
-        .map(|i| sub.upper[i] / sub.variable_scale[i])
-        .collect();
     let gradient: Vec<f64> = objective_diagonal
         .iter()
         .zip(zeta_bar)
@@ -1148,8 +1176,8 @@ fn try_newton(
         .collect();
     let point = KktPoint {
         zeta: zeta_bar,
-        lower: &lower,
-        upper: &upper,
+        lower: &sub.scaled_lower,
+        upper: &sub.scaled_upper,
         objective_diagonal,
         gradient: &gradient,
         require_bound_signs: true,
@@ -1164,12 +1192,7 @@ fn try_newton(
     let Some(step) = newton_step(&point) else {
         return Ok(None);
     };
-    let z: Vec<f64> = step
-        .zeta
-        .iter()
-        .zip(&sub.variable_scale)
-        .map(|(v, s)| v * s)
-        .collect();
+    let z = sub.physical(&step.zeta);
     Ok(evaluate(t, sub, z, None, points).ok().map(|e| (e, step)))
 }
 
@@ -1185,34 +1208,17 @@ fn second_order_correction(
     radius: f64,
 ) -> Option<Vec<f64>> {
     let n = t.variable_count();
-    let zeta: Vec<f64> = (0..n).map(|i| trial.z[i] / sub.variable_scale[i]).collect();
-    let jacobian: Vec<f64> = t
-        .jacobian_pattern()
-        .iter()
-        .zip(&current.constraints.jacobian)
-        .map(|(&(row, col), v)| sub.row_scale[row] * v * sub.variable_scale[col])
-        .collect();
-    let residuals: Vec<f64> = trial
-        .constraints
-        .values
-        .iter()
-        .zip(&sub.row_scale)
-        .map(|(c, s)| c * s)
-        .collect();
-    let lower: Vec<f64> = (0..n)
-        .map(|i| sub.lower[i] / sub.variable_scale[i])
-        .collect();
-    let upper: Vec<f64> = (0..n)
-        .map(|i| sub.upper[i] / sub.variable_scale[i])
-        .collect();
+    let zeta = sub.scaled(&trial.z);
+    let jacobian = sub.scaled_jacobian(t, &current.constraints.jacobian);
+    let residuals = sub.scaled_residuals(&trial.constraints.values);
     let no_curvature = HessianBlocks::zeros(t.point_width(), t.point_count());
     let unit = vec![1.0; n];
     let zero = vec![0.0; n];
     let no_duals = vec![[0.0; 2]; n];
     let point = KktPoint {
         zeta: &zeta,
-        lower: &lower,
-        upper: &upper,
+        lower: &sub.scaled_lower,
+        upper: &sub.scaled_upper,
         objective_diagonal: &unit,
         gradient: &zero,
         require_bound_signs: false,
@@ -1227,7 +1233,9 @@ fn second_order_correction(
     let step = newton_step(&point)?;
     Some(
         (0..n)
-            .map(|i| step.zeta[i].clamp(lower[i], upper[i]) * sub.variable_scale[i])
+            .map(|i| {
+                step.zeta[i].clamp(sub.scaled_lower[i], sub.scaled_upper[i]) * sub.variable_scale[i]
+            })
             .collect(),
     )
 }
@@ -1274,12 +1282,11 @@ fn stationarity(
     let count = sub.free.len();
     let mut worst = 0.0f64;
     for (k, &i) in sub.free.iter().enumerate() {
-        let s = sub.variable_scale[i];
         let (lower_dual, upper_dual) = (duals[base + k], duals[base + count + k]);
         // A bound row only counts as the variable's own bound where the trust region is not
         // the tighter limit; a trust-region multiplier is not an NLP multiplier.
-        let lower_is_bound = sub.lower[i] / s >= zeta[i] - radius - 1e-12;
-        let upper_is_bound = sub.upper[i] / s <= zeta[i] + radius + 1e-12;
+        let lower_is_bound = sub.scaled_lower[i] >= zeta[i] - radius - 1e-12;
+        let upper_is_bound = sub.scaled_upper[i] <= zeta[i] + radius + 1e-12;
         // Trust-region rows are left out: a binding trust region leaves the residual unbalanced,
         // as it should, and the interior-point duals of inactive rows (≈ μ/slack) are noise.
         let mut residual = gradient[i];

@@ -370,10 +370,12 @@ impl<'a> Transcription<'a> {
         self.path_row(j) + p
     }
 
-    /// Evaluates the model at every point of the iterate `z`, on the branches the states are
-    /// on; a point on a switch (switching function within 1e-6 of zero, where the branches'
-    /// values agree to that order) takes the branch `modes[j]` its subproblem holds it to,
-    /// where given, so that it is linearised on that branch.
+    /// Evaluates the model at every point of the iterate `z`: on the branches the states are
+    /// on, or, with `modes`, on the branches `modes[j]` the subproblems hold each point to.
+    /// Points held at a branch are on its side, on the switch (within 1e-6, where the
+    /// branches' values agree to that order) or a little beyond it on the wrong side (which
+    /// the sign constraints allow only as far as a point already was); evaluating them on the
+    /// held branch keeps the constraints continuous in z for fixed modes.
     pub fn evaluate_points(
         &self,
         z: &[f64],
@@ -381,34 +383,14 @@ impl<'a> Transcription<'a> {
         out: &mut [PointEvaluation],
     ) -> Result<()> {
         let times = self.times();
-        let switching = self.model.switching_functions();
-        let width = self.point_width();
+        let switching = !self.model.switching_functions().is_empty();
         for (j, evaluation) in out.iter_mut().enumerate() {
             let x = &z[self.state_index(j, 0)..self.state_index(j, 0) + self.states];
             let u = &z[self.control_index(j, 0)..self.control_index(j, 0) + self.controls];
-            let point = &z[j * width..(j + 1) * width];
-            let on_switch = |k: usize| {
-                let value: f64 = switching[k].iter().map(|&(c, a)| a * point[c]).sum();
-                value.abs() <= SWITCH_TOLERANCE
-            };
-            // A point on the wrong side of the switch its branch is held at (which the sign
-            // constraints allow only as far as it already was) also keeps the held branch:
-            // the constraints stay continuous in z for fixed modes.
-            let held = |k: usize, modes: &[Vec<bool>]| {
-                let value: f64 = switching[k].iter().map(|&(c, a)| a * point[c]).sum();
-                on_switch(k) || (value > 0.0) != modes[j][k]
-            };
             match modes {
-                Some(modes) if (0..switching.len()).any(|k| held(k, modes)) => {
-                    let mut branches = self.model.modes(x);
-                    for (k, branch) in branches.iter_mut().enumerate() {
-                        if held(k, modes) {
-                            *branch = modes[j][k];
-                        }
-                    }
-                    self.model
-                        .evaluate_in_modes(times[j], x, u, &branches, evaluation)
-                }
+                Some(modes) if switching => self
+                    .model
+                    .evaluate_in_modes(times[j], x, u, &modes[j], evaluation),
                 _ => self.model.evaluate(times[j], x, u, evaluation),
             }
             .map_err(|e| match e {
