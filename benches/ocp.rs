@@ -13,10 +13,11 @@ use musco::muscle::{
     ActiveForceLengthCurve, EccentricBranch, ForceVelocityCurve, GaussianForceLength,
     HillForceVelocity, HillTypeMuscle, MusclePath,
 };
-use musco::ocp::kinematics::Trajectory;
+use musco::ocp::backend::clarabel as clarabel_adapter;
+use musco::ocp::problem::kinematics::Trajectory;
 use musco::ocp::problem::{RequiredMoment, SolverOptions};
-use musco::ocp::transcription::{transcribe, MeshData};
-use musco::ocp::{clarabel_adapter, Boundary, Muscle, Objective, Problem, Scheme};
+use musco::ocp::transcription::convex::{transcribe, MeshData};
+use musco::ocp::{Boundary, Muscle, Objective, Problem, Scheme};
 
 const GOLDEN: f64 = 0.618_033_988_749_894_9;
 

@@ -7,7 +7,7 @@
 use std::path::Path;
 
 use criterion::{criterion_group, criterion_main, BenchmarkId, Criterion};
-use musco::scp::problem::PredictiveProblem;
+use musco::ocp::problem::predictive::PredictiveProblem;
 
 fn problem(name: &str) -> PredictiveProblem {
     PredictiveProblem::load(

@@ -19,7 +19,7 @@ pub mod muscle;
 pub mod ocp;
 pub mod plot;
 pub mod roots;
-pub mod scp;
+
 pub mod sim;
 
 pub use error::{Error, Result};

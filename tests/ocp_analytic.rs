@@ -3,7 +3,7 @@
 mod ocp_support;
 
 use musco::muscle::{HillTypeMuscle, MusclePath};
-use musco::ocp::kinematics::Trajectory;
+use musco::ocp::problem::kinematics::Trajectory;
 use musco::ocp::problem::RequiredMoment;
 use musco::ocp::{solve, Boundary, Muscle, Objective, PeakQuantity, Problem, Scheme, SolveStatus};
 use ocp_support::*;

@@ -239,7 +239,7 @@ fn infeasible_problem_is_diagnosed_with_exit_status_2() {
     // The claimed capacity is the muscle's own: biceps at full activation, triceps silent.
     let problem =
         musco::ocp::load(&problems_dir().join("elbow_infeasible_heavy_load.toml")).unwrap();
-    let data = musco::ocp::transcription::MeshData::new(&problem).unwrap();
+    let data = musco::ocp::transcription::convex::MeshData::new(&problem).unwrap();
     let j = 7; // t = 0.07 s, the worst point of the first stretch
     let capacity: f64 = data.passive_torque[j]
         + data

@@ -7,13 +7,12 @@ use musco::muscle::{
     DeGrooteForceVelocity, DeGrootePassive, ForceVelocityCurve, HillTypeMuscle,
     PassiveForceLengthCurve,
 };
-use musco::scp::predictive::{
+use musco::ocp::backend::scp::{solve, ScpSettings, ScpStatus};
+use musco::ocp::model::predictive::{
     Bounds, MuscleAttachment, PredictiveModel, PredictiveMuscle, Skeleton,
 };
-use musco::scp::{
-    solve, CollocationScheme, ContinuousModel, JacobianEntry, PointEvaluation, ScpSettings,
-    ScpStatus, Transcription, VariableInfo,
-};
+use musco::ocp::model::{ContinuousModel, JacobianEntry, PointEvaluation, VariableInfo};
+use musco::ocp::transcription::collocation::{CollocationScheme, Transcription};
 
 /// ẍ = u from rest at 0 to rest at 1 in 1 s, minimising ∫u²: u = 6 − 12t, J = 12.
 struct DoubleIntegrator;
@@ -323,7 +322,8 @@ fn mesh_refinement_shows_the_schemes_orders() {
 fn bundled_problem_files_solve() {
     let dir = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("problems");
     let rigid =
-        musco::scp::problem::PredictiveProblem::load(&dir.join("hanging-mass.toml")).unwrap();
+        musco::ocp::problem::predictive::PredictiveProblem::load(&dir.join("hanging-mass.toml"))
+            .unwrap();
     let solution = rigid.solve().unwrap();
     assert_eq!(solution.status, ScpStatus::Solved);
     assert!((solution.objective - 0.0161243963).abs() < 1e-6 * 0.0161243963);
@@ -332,9 +332,10 @@ fn bundled_problem_files_solve() {
     let t = Transcription::new(&model, CollocationScheme::HermiteSimpson, 50, 0.5).unwrap();
     let direct = solve(&t, t.initial_guess(false), &ScpSettings::default()).unwrap();
     assert_eq!(direct.objective, solution.objective);
-    let compliant =
-        musco::scp::problem::PredictiveProblem::load(&dir.join("hanging-mass-compliant.toml"))
-            .unwrap();
+    let compliant = musco::ocp::problem::predictive::PredictiveProblem::load(
+        &dir.join("hanging-mass-compliant.toml"),
+    )
+    .unwrap();
     let solution = compliant.solve().unwrap();
     assert_eq!(solution.status, ScpStatus::Solved);
     let tendon_force = solution
@@ -355,9 +356,10 @@ fn hanging_mass_trajectory_matches_an_independent_ipopt_solution() {
         .filter(|l| !l.starts_with('#') && !l.starts_with("time"))
         .map(|l| l.split(',').nth(1).unwrap().parse().unwrap())
         .collect();
-    let problem =
-        musco::scp::problem::PredictiveProblem::load(&dir.join("problems/hanging-mass.toml"))
-            .unwrap();
+    let problem = musco::ocp::problem::predictive::PredictiveProblem::load(
+        &dir.join("problems/hanging-mass.toml"),
+    )
+    .unwrap();
     let solution = problem.solve().unwrap();
     assert_eq!(solution.controls.len(), reference.len());
     // Integrated RMS difference with the Simpson weights of the mesh.
@@ -380,9 +382,10 @@ fn hanging_mass_trajectory_matches_an_independent_ipopt_solution() {
 #[test]
 fn elbow_point_to_point_converges() {
     let dir = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("problems");
-    let problem =
-        musco::scp::problem::PredictiveProblem::load(&dir.join("elbow-point-to-point.toml"))
-            .unwrap();
+    let problem = musco::ocp::problem::predictive::PredictiveProblem::load(
+        &dir.join("elbow-point-to-point.toml"),
+    )
+    .unwrap();
     let solution = problem.solve().unwrap();
     assert_eq!(solution.status, ScpStatus::Solved);
     assert!(
@@ -460,7 +463,8 @@ fn forward_simulation_guess_follows_the_dynamics_and_leads_to_the_same_optimum()
         ("hanging-mass.toml", 0.016124396254765243),
         ("elbow-point-to-point.toml", 4.5850327974e-4),
     ] {
-        let mut problem = musco::scp::problem::PredictiveProblem::load(&dir.join(name)).unwrap();
+        let mut problem =
+            musco::ocp::problem::predictive::PredictiveProblem::load(&dir.join(name)).unwrap();
         let model = problem.model().unwrap();
         let t = Transcription::new(
             &model,
@@ -469,7 +473,7 @@ fn forward_simulation_guess_follows_the_dynamics_and_leads_to_the_same_optimum()
             problem.final_time,
         )
         .unwrap();
-        let guess = musco::scp::guess::forward_simulation(&t).unwrap();
+        let guess = musco::ocp::backend::scp::guess::forward_simulation(&t).unwrap();
         // RK4 with 4 steps per point spacing: the guess satisfies the Hermite–Simpson defects
         // to their truncation error, far better than the bounds-midpoint guess does.
         let defect = |z: &[f64]| {
@@ -477,7 +481,7 @@ fn forward_simulation_guess_follows_the_dynamics_and_leads_to_the_same_optimum()
                 .map(|_| PointEvaluation::for_model(&model))
                 .collect();
             t.evaluate_points(z, None, &mut points).unwrap();
-            let mut c = musco::scp::transcription::ConstraintValues {
+            let mut c = musco::ocp::transcription::collocation::ConstraintValues {
                 values: vec![0.0; t.constraint_count()],
                 jacobian: vec![0.0; t.jacobian_pattern().len()],
             };
@@ -489,7 +493,8 @@ fn forward_simulation_guess_follows_the_dynamics_and_leads_to_the_same_optimum()
             simulated < 1e-5 * midpoint,
             "{name}: defects {simulated:e} vs {midpoint:e}"
         );
-        problem.solver.initial_guess = musco::scp::problem::InitialGuess::ForwardSimulation;
+        problem.solver.initial_guess =
+            musco::ocp::problem::predictive::InitialGuess::ForwardSimulation;
         let solution = problem.solve().unwrap();
         assert_eq!(solution.status, ScpStatus::Solved, "{name}");
         assert!(
@@ -507,9 +512,10 @@ fn free_final_time_minimises_the_effort_over_t() {
     // envelope condition of a free final time holds: dJ*/dT = −weight = 0 (central
     // differences of J* from fixed-T solves), and T* beats its neighbours.
     let dir = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("problems");
-    let problem =
-        musco::scp::problem::PredictiveProblem::load(&dir.join("hanging-mass-free-time.toml"))
-            .unwrap();
+    let problem = musco::ocp::problem::predictive::PredictiveProblem::load(
+        &dir.join("hanging-mass-free-time.toml"),
+    )
+    .unwrap();
     let solution = problem.solve().unwrap();
     assert_eq!(solution.status, ScpStatus::Solved);
     let best = solution.final_time;
@@ -546,7 +552,7 @@ fn predictive_elbow_with_asymmetric_winters_stark_satisfies_the_exact_dynamics()
     // of their held branch take their own branch before the solver may stop, so the
     // non-smoothed calcium dynamics hold at every collocation point.
     let dir = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("problems");
-    let problem = musco::scp::problem::PredictiveProblem::load(
+    let problem = musco::ocp::problem::predictive::PredictiveProblem::load(
         &dir.join("elbow-point-to-point-winters-stark.toml"),
     )
     .unwrap();
@@ -608,7 +614,7 @@ fn elbow_point_to_point_matches_an_independent_ipopt_solution() {
         .filter(|l| !l.starts_with('#') && !l.starts_with("time"))
         .map(|l| l.split(',').skip(1).map(|v| v.parse().unwrap()).collect())
         .collect();
-    let problem = musco::scp::problem::PredictiveProblem::load(
+    let problem = musco::ocp::problem::predictive::PredictiveProblem::load(
         &dir.join("problems/elbow-point-to-point.toml"),
     )
     .unwrap();

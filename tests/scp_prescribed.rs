@@ -5,9 +5,10 @@
 use std::path::PathBuf;
 
 use musco::muscle::{ActivationDynamics, TendonCompliance, WintersStark};
+use musco::ocp::backend::scp::{ScpSettings, ScpStatus};
+use musco::ocp::model::prescribed::{self, PrescribedModel};
+use musco::ocp::model::{ContinuousModel, PointEvaluation};
 use musco::ocp::{self, Boundary, Problem, SolveStatus};
-use musco::scp::prescribed::{self, PrescribedModel};
-use musco::scp::{ContinuousModel, PointEvaluation, ScpSettings, ScpStatus};
 
 fn problem(name: &str) -> Problem {
     let path = PathBuf::from(env!("CARGO_MANIFEST_DIR"))

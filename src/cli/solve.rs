@@ -1,7 +1,7 @@
 //! `musco solve`: minimal-effort excitations by direct collocation on Clarabel, for one problem
 //! file or a batch (files and directories of `*.toml`), solved in parallel. A problem file with
 //! a `[skeleton]` table is a predictive problem (the motion is unknown) and is solved by
-//! sequential convex programming (`musco::scp`); the others are muscle-redundancy problems
+//! sequential convex programming (`musco::ocp::backend::scp`); the others are muscle-redundancy problems
 //! with prescribed kinematics (`musco::ocp`).
 use std::io::Write;
 use std::path::{Path, PathBuf};
@@ -12,10 +12,10 @@ use std::sync::Mutex;
 use crate::cli::{report_error, EXIT_BAD_INPUT, EXIT_NOT_SOLVED};
 use crate::error::{Error, Result};
 use crate::io::output::OutputSet;
+use crate::ocp::backend::scp::ScpStatus;
+use crate::ocp::problem::predictive::{PredictiveProblem, PredictiveSolution};
 use crate::ocp::problem::{load_with_overrides, Override};
 use crate::ocp::{self, report, Solution, SolveStatus};
-use crate::scp::problem::{PredictiveProblem, PredictiveSolution};
-use crate::scp::ScpStatus;
 
 /// Arguments of `musco solve`.
 #[derive(Debug, clap::Args)]
@@ -112,7 +112,7 @@ pub fn run(args: Args) -> ExitCode {
                 let (problem, solution) = predicted.as_ref();
                 describe_predictive(problem, solution);
                 not_solved |= solution.status != ScpStatus::Solved;
-                let summary = crate::scp::report::summary(problem, solution);
+                let summary = crate::ocp::report::predictive::summary(problem, solution);
                 values.push(serde_json::to_value(&summary).unwrap_or_default());
                 rows.push(predictive_summary_row(file, problem, solution));
             }
@@ -226,7 +226,7 @@ fn solve_predictive(file: &Path, overrides: &[Override], args: &Args, batch: boo
         } else {
             args.out.clone()
         };
-        crate::scp::report::write(&problem, &solution, &directory, args.force)?;
+        crate::ocp::report::predictive::write(&problem, &solution, &directory, args.force)?;
         Ok((problem, solution))
     };
     match run() {
@@ -342,7 +342,7 @@ fn predictive_summary_row(
     problem: &PredictiveProblem,
     s: &PredictiveSolution,
 ) -> [String; 12] {
-    let summary = crate::scp::report::summary(problem, s);
+    let summary = crate::ocp::report::predictive::summary(problem, s);
     [
         file.display().to_string(),
         problem.name.clone(),

@@ -3,10 +3,10 @@
 //!
 //! Two checks, in order: the static capacity (every activation anywhere in its range), then
 //! the capacity reachable from a fixed initial activation through the activation dynamics
-//! (each stage driven at its bound, the trapezoidal recursion of [`super::transcription`]).
+//! (each stage driven at its bound, the trapezoidal recursion of [`crate::ocp::transcription::convex`]).
 
 use crate::ocp::problem::{Boundary, Problem};
-use crate::ocp::transcription::MeshData;
+use crate::ocp::transcription::convex::MeshData;
 
 /// Moment range \[N·m\] at each point when activation i lies in `range[i][j]`.
 fn capacity(data: &MeshData, ranges: &[Vec<[f64; 2]>]) -> Vec<[f64; 2]> {

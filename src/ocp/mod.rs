@@ -5,25 +5,24 @@
 //! activation, and with linear activation dynamics the muscle-redundancy problem is convex:
 //! a QP for ∫Σ w u², an LP for min–max or p = 1, a power-cone program for other p
 //! (`docs/transcription.md`). [`solve`] runs the whole pipeline:
-//! [`transcription::MeshData`] → [`transcription::transcribe`] → [`clarabel_adapter::solve`]
+//! [`transcription::convex::MeshData`] → [`transcription::convex::transcribe`] → [`backend::clarabel::solve`]
 //! → [`solution::Solution`] (with musco's own check of defects and moment balance) →
 //! [`diagnosis::diagnose`] when the problem is infeasible. Nonlinear problems (elastic
 //! tendons, asymmetric Winters–Stark or De Groote activation, curvilinear h(ψ)) go to
-//! sequential convex programming ([`crate::scp::prescribed`]) and come back as the same
+//! sequential convex programming ([`crate::ocp::model::prescribed`]) and come back as the same
 //! [`solution::Solution`].
 
 use std::time::Instant;
 
-pub mod clarabel_adapter;
-pub mod conic;
+pub mod backend;
 pub mod diagnosis;
-pub mod kinematics;
+pub mod model;
 pub mod problem;
 pub mod report;
 pub mod solution;
 pub mod transcription;
 
-pub use clarabel_adapter::SolveStatus;
+pub use backend::clarabel::SolveStatus;
 pub use problem::{load, Boundary, Muscle, Objective, PeakQuantity, Problem, Scheme};
 pub use solution::{MuscleSolution, Solution};
 
@@ -43,16 +42,16 @@ fn accurate(solution: &Solution, tolerance: f64) -> bool {
 pub fn solve(problem: &Problem) -> Result<Solution> {
     problem.validate()?;
     if problem.is_nonlinear() {
-        return crate::scp::prescribed::solve(problem);
+        return crate::ocp::model::prescribed::solve(problem);
     }
     let start = Instant::now();
-    let data = transcription::MeshData::new(problem)?;
-    let (program, layout) = transcription::transcribe(problem, &data);
+    let data = transcription::convex::MeshData::new(problem)?;
+    let (program, layout) = transcription::convex::transcribe(problem, &data);
     let assembly_time = start.elapsed().as_secs_f64();
-    let result = clarabel_adapter::solve(&program, &problem.solver)?;
+    let result = backend::clarabel::solve(&program, &problem.solver)?;
     let mut solution = Solution::new(problem, &data, &layout, &program, &result, assembly_time);
     if solution.status == SolveStatus::Solved && !accurate(&solution, problem.solver.tolerance) {
-        let careful = clarabel_adapter::solve_carefully(&program, &problem.solver)?;
+        let careful = backend::clarabel::solve_carefully(&program, &problem.solver)?;
         let retry = Solution::new(problem, &data, &layout, &program, &careful, assembly_time);
         if retry.status == SolveStatus::Solved
             && retry.max_moment_error + retry.max_defect

@@ -4,10 +4,10 @@
 
 use serde::Serialize;
 
-use crate::ocp::clarabel_adapter::{ConicSolution, SolveStatus};
-use crate::ocp::conic::ConicProgram;
+use crate::ocp::backend::clarabel::{ConicSolution, SolveStatus};
 use crate::ocp::problem::{Objective, PeakQuantity, Problem, Scheme};
-use crate::ocp::transcription::{Layout, MeshData};
+use crate::ocp::transcription::convex::{Layout, MeshData};
+use crate::ocp::transcription::program::ConicProgram;
 
 /// One muscle's trajectories.
 #[derive(Debug, Clone, PartialEq)]

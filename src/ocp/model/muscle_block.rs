@@ -1,10 +1,10 @@
-//! Per-muscle terms shared by the SCP models ([`crate::scp::predictive`],
-//! [`crate::scp::prescribed`]): a muscle's block of activation states with its exact
+//! Per-muscle terms shared by the SCP models ([`crate::ocp::model::predictive`],
+//! [`crate::ocp::model::prescribed`]): a muscle's block of activation states with its exact
 //! partials — Winters & Stark (1985) (eq. 3.6, with the switch of τ_a ≠ τ_d), De Groote et
 //! al. (2016), first order — and the Winters–Stark switching function.
 
 use crate::muscle::ActivationDynamics;
-use crate::scp::model::JacobianEntry;
+use crate::ocp::model::JacobianEntry;
 
 /// Where one muscle's activation states and excitation sit in a point's `[x; u]`.
 #[derive(Debug, Clone, Copy, PartialEq)]

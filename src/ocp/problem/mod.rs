@@ -10,7 +10,7 @@ use crate::io::problem_file;
 use crate::muscle::{
     ActivationDynamics, ActiveStateRelation, HillTypeMuscle, MusclePath, TendonCompliance,
 };
-use crate::ocp::kinematics::{read_table, AngleSample, CubicSpline, Trajectory};
+use crate::ocp::problem::kinematics::{read_table, AngleSample, CubicSpline, Trajectory};
 
 /// Unit of every angle written in a problem file.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize)]
@@ -1073,3 +1073,6 @@ pub fn resolve(file: ProblemFile, path: &Path) -> Result<Problem> {
     problem.validate()?;
     Ok(problem)
 }
+
+pub mod kinematics;
+pub mod predictive;

@@ -15,8 +15,8 @@ use faer::linalg::solvers::Solve;
 use faer::Mat;
 
 use crate::error::{Error, Result};
-use crate::scp::model::{JacobianEntry, PointEvaluation};
-use crate::scp::Transcription;
+use crate::ocp::model::{JacobianEntry, PointEvaluation};
+use crate::ocp::transcription::collocation::Transcription;
 
 /// Runge–Kutta steps between consecutive collocation points.
 const SUBSTEPS: usize = 4;

@@ -16,8 +16,8 @@ use serde::{Deserialize, Serialize};
 
 use crate::error::{require_positive, Error, Result};
 use crate::muscle::{ActivationDynamics, HillTypeMuscle, TendonCompliance};
-use crate::scp::model::{ContinuousModel, JacobianEntry, PointEvaluation, VariableInfo};
-use crate::scp::muscle_terms::{control_labels, state_labels, ActivationBlock};
+use crate::ocp::model::muscle_block::{control_labels, state_labels, ActivationBlock};
+use crate::ocp::model::{ContinuousModel, JacobianEntry, PointEvaluation, VariableInfo};
 
 /// Bounds and boundary values of one variable, as written in a problem file.
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]

@@ -137,3 +137,7 @@ impl PointEvaluation {
         }
     }
 }
+
+pub mod muscle_block;
+pub mod predictive;
+pub mod prescribed;

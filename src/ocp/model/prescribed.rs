@@ -23,13 +23,15 @@ use crate::muscle::{
     ActivationDynamics, ActiveStateRelation, FirstOrderActivation, HillTypeMuscle,
     PassiveArrangement, TendonCompliance, WintersStark,
 };
-use crate::ocp::kinematics::AngleSample;
+use crate::ocp::backend::scp::{
+    solve as scp_solve, ScpIteration, ScpResult, ScpSettings, ScpStatus,
+};
+use crate::ocp::model::muscle_block::{control_labels, state_labels, ActivationBlock};
+use crate::ocp::model::{ContinuousModel, JacobianEntry, PointEvaluation, VariableInfo};
+use crate::ocp::problem::kinematics::AngleSample;
 use crate::ocp::problem::{linear_stages, Boundary, Problem, Scheme};
+use crate::ocp::transcription::collocation::{CollocationScheme, Transcription};
 use crate::ocp::{MuscleSolution, Solution, SolveStatus};
-use crate::scp::model::{ContinuousModel, JacobianEntry, PointEvaluation, VariableInfo};
-use crate::scp::muscle_terms::{control_labels, state_labels, ActivationBlock};
-use crate::scp::{solve as scp_solve, CollocationScheme, ScpResult, ScpSettings, ScpStatus};
-use crate::scp::{ScpIteration, Transcription};
 
 /// Bound of the tendon-force rate control \[1/s\] (Moco's default).
 const TENDON_FORCE_RATE_BOUND: f64 = 1000.0;
@@ -614,7 +616,7 @@ pub fn solve_with(
 /// can serve.
 fn static_shortfall(problem: &Problem) -> Option<String> {
     let convex = convexified(problem);
-    let data = crate::ocp::transcription::MeshData::new(&convex).ok()?;
+    let data = crate::ocp::transcription::convex::MeshData::new(&convex).ok()?;
     crate::ocp::diagnosis::static_shortfall(&convex, &data)
 }
 

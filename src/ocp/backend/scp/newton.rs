@@ -23,7 +23,7 @@ use faer::linalg::solvers::Solve;
 use faer::sparse::{SparseColMat, Triplet};
 use faer::Col;
 
-use crate::scp::hessian::HessianBlocks;
+use crate::ocp::backend::scp::hessian::HessianBlocks;
 
 /// The regularisation δ of the KKT system (scaled units).
 const REGULARIZATION: f64 = 1e-10;

@@ -17,7 +17,7 @@
 use serde::{Deserialize, Serialize};
 
 use crate::error::{Error, Result};
-use crate::scp::model::{ContinuousModel, JacobianEntry, PointEvaluation, VariableInfo};
+use crate::ocp::model::{ContinuousModel, JacobianEntry, PointEvaluation, VariableInfo};
 
 /// Distance from a switch within which a point counts as on it (as in the solver's flips).
 pub const SWITCH_TOLERANCE: f64 = 1e-6;

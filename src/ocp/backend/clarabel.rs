@@ -8,8 +8,8 @@ use clarabel::algebra::CscMatrix;
 use clarabel::solver::{DefaultSettings, DefaultSolver, IPSolver, SolverStatus, SupportedConeT};
 
 use crate::error::{Error, Result};
-use crate::ocp::conic::{Cone, ConicProgram, SparseColumns};
 use crate::ocp::problem::SolverOptions;
+use crate::ocp::transcription::program::{Cone, ConicProgram, SparseColumns};
 
 /// How a solve ended.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize)]

@@ -20,11 +20,13 @@ use faer::sparse::{Pair, SparseColMat, SymbolicSparseColMat};
 use serde::{Deserialize, Serialize};
 
 use crate::error::{require_positive, Error, Result};
-use crate::scp::conic::{QpData, QpSolution, QpStatus, ReusableQp};
-use crate::scp::hessian::{lagrangian_hessian, HessianBlocks};
-use crate::scp::model::PointEvaluation;
-use crate::scp::newton::{newton_step, KktPoint, NewtonStep};
-use crate::scp::transcription::{ConstraintValues, RowKind, Transcription, SWITCH_TOLERANCE};
+use crate::ocp::backend::clarabel_qp::{QpData, QpSolution, QpStatus, ReusableQp};
+use crate::ocp::backend::scp::hessian::{lagrangian_hessian, HessianBlocks};
+use crate::ocp::backend::scp::newton::{newton_step, KktPoint, NewtonStep};
+use crate::ocp::model::PointEvaluation;
+use crate::ocp::transcription::collocation::{
+    ConstraintValues, RowKind, Transcription, SWITCH_TOLERANCE,
+};
 
 /// Settings of the SCP solver.
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]

@@ -8,12 +8,12 @@ use serde::{Deserialize, Serialize};
 
 use crate::error::{require_positive, Error, Result};
 use crate::io::problem_file;
+use crate::ocp::backend::scp::guess;
+use crate::ocp::backend::scp::{solve, ScpIteration, ScpSettings, ScpStatus};
+use crate::ocp::model::predictive::{PredictiveModel, PredictiveMuscle, Skeleton};
+use crate::ocp::model::ContinuousModel;
 use crate::ocp::problem::{parse_with_overrides, Override};
-use crate::scp::guess;
-use crate::scp::predictive::{PredictiveModel, PredictiveMuscle, Skeleton};
-use crate::scp::{
-    solve, CollocationScheme, ContinuousModel, ScpIteration, ScpSettings, ScpStatus, Transcription,
-};
+use crate::ocp::transcription::collocation::{CollocationScheme, Transcription};
 
 /// The initial guess of the SCP iteration.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize)]
@@ -25,7 +25,7 @@ pub enum InitialGuess {
     /// Straight lines between initial and final values where both are given, else midpoints.
     Linear,
     /// The bounds-midpoint controls applied in a forward simulation from the initial state
-    /// (see `scp::guess`).
+    /// (see `ocp::backend::scp::guess`).
     ForwardSimulation,
 }
 

@@ -9,9 +9,9 @@ use serde::Serialize;
 use crate::error::{Error, Result};
 use crate::io::output::OutputSet;
 use crate::io::sto::StoTable;
+use crate::ocp::problem::predictive::{PredictiveProblem, PredictiveSolution};
 use crate::ocp::report::format_csv;
-use crate::scp::problem::{PredictiveProblem, PredictiveSolution};
-use crate::scp::transcription::CollocationScheme;
+use crate::ocp::transcription::collocation::CollocationScheme;
 
 /// The summary written as JSON (and printed by `--json`).
 #[derive(Debug, Clone, Serialize)]

@@ -12,8 +12,8 @@
 use faer::{Mat, Side};
 
 use crate::error::{Error, Result};
-use crate::scp::model::PointEvaluation;
-use crate::scp::transcription::Transcription;
+use crate::ocp::model::PointEvaluation;
+use crate::ocp::transcription::collocation::Transcription;
 
 /// Positive semidefinite Hessian blocks, one dense `width × width` block per point, in the
 /// scaled variables ζ = z/σ (row-major).

@@ -251,3 +251,5 @@ pub fn solution_svg(solution: &Solution) -> String {
     };
     stack(&[excitation, activation, force, balance], 800.0, 260.0)
 }
+
+pub mod predictive;

@@ -22,9 +22,9 @@
 //!   constraints.
 
 use crate::error::{Error, Result};
-use crate::ocp::conic::{ConicProgram, LinExpr, ProgramBuilder, Slot};
-use crate::ocp::kinematics::AngleSample;
+use crate::ocp::problem::kinematics::AngleSample;
 use crate::ocp::problem::{Boundary, Objective, PeakQuantity, Problem, Scheme};
+use crate::ocp::transcription::program::{ConicProgram, LinExpr, ProgramBuilder, Slot};
 
 /// Known quantities at the collocation points.
 #[derive(Debug, Clone, PartialEq)]
