@@ -15,7 +15,7 @@ use musco::muscle::{
 };
 use musco::ocp::backend::clarabel as clarabel_adapter;
 use musco::ocp::problem::kinematics::Trajectory;
-use musco::ocp::problem::{RequiredMoment, SolverOptions};
+use musco::ocp::problem::{Motion, PrescribedMotion, RequiredMoment, SolverOptions};
 use musco::ocp::transcription::convex::{transcribe, MeshData};
 use musco::ocp::{Boundary, Muscle, Objective, Problem, Scheme};
 
@@ -53,19 +53,23 @@ fn peer_problem(muscle_count: usize, intervals: usize) -> Problem {
         .collect();
     Problem {
         name: "peer".into(),
+        description: String::new(),
         muscles,
-        trajectory: Trajectory::Fourier {
-            period: 1.0,
-            mean: theta_mid,
-            cosine: vec![-35f64.to_radians()],
-            sine: vec![],
-        },
-        required_moment: RequiredMoment::Segment {
-            inertia: 0.065 + 2.0 * 0.33 * 0.33,
-            gravity_moment: (1.6 * 0.16 + 2.0 * 0.33) * 9.81,
-            horizontal_angle: std::f64::consts::FRAC_PI_2,
-        },
-        passive_torque: None,
+        motion: Motion::Prescribed(PrescribedMotion {
+            trajectory: Trajectory::Fourier {
+                period: 1.0,
+                mean: theta_mid,
+                cosine: vec![-35f64.to_radians()],
+                sine: vec![],
+            },
+            required_moment: RequiredMoment::Segment {
+                inertia: 0.065 + 2.0 * 0.33 * 0.33,
+                gravity_moment: (1.6 * 0.16 + 2.0 * 0.33) * 9.81,
+                horizontal_angle: std::f64::consts::FRAC_PI_2,
+            },
+            passive_torque: None,
+            groups: ["flexors".into(), "extensors".into()],
+        }),
         initial_time: 0.0,
         final_time: 1.0,
         intervals,
@@ -73,7 +77,6 @@ fn peer_problem(muscle_count: usize, intervals: usize) -> Problem {
         objective: Objective::Effort { exponent: 2.0 },
         boundary: Boundary::Free,
         reserve: None,
-        groups: ["flexors".into(), "extensors".into()],
         solver: SolverOptions::default(),
     }
 }

@@ -158,7 +158,7 @@ fn set_overrides_apply_to_predictive_problems() {
             bundled("hanging-mass.toml").to_str().unwrap(),
             "--json",
             "--set",
-            "solver.mesh_intervals=20",
+            "mesh.intervals=20",
             "--set",
             "solver.initial_guess=forward-simulation",
             "--out",

@@ -4,7 +4,7 @@ mod ocp_support;
 
 use musco::muscle::{HillTypeMuscle, MusclePath};
 use musco::ocp::problem::kinematics::Trajectory;
-use musco::ocp::problem::RequiredMoment;
+use musco::ocp::problem::{Motion, RequiredMoment};
 use musco::ocp::{solve, Boundary, Muscle, Objective, PeakQuantity, Problem, Scheme, SolveStatus};
 use ocp_support::*;
 
@@ -35,7 +35,10 @@ fn elbow_problem(muscles: Vec<Muscle>, intervals: usize, scheme: Scheme) -> Prob
         Objective::Effort { exponent: 2.0 },
         Boundary::Free,
     );
-    problem.trajectory = Trajectory::Fourier {
+    let Motion::Prescribed(motion) = &mut problem.motion else {
+        panic!("an isometric problem is prescribed")
+    };
+    motion.trajectory = Trajectory::Fourier {
         period: 1.0,
         mean: 1.1,
         cosine: vec![-0.6],

@@ -4,14 +4,13 @@
 use musco::error::Result;
 use musco::muscle::{
     ActivationDynamics, ActiveForceLengthCurve, DeGrooteActivation, DeGrooteForceLength,
-    DeGrooteForceVelocity, DeGrootePassive, ForceVelocityCurve, HillTypeMuscle,
+    DeGrooteForceVelocity, DeGrootePassive, ForceVelocityCurve, HillTypeMuscle, MusclePath,
     PassiveForceLengthCurve,
 };
 use musco::ocp::backend::scp::{solve, ScpSettings, ScpStatus};
-use musco::ocp::model::predictive::{
-    Bounds, MuscleAttachment, PredictiveModel, PredictiveMuscle, Skeleton,
-};
+use musco::ocp::model::predictive::{Bounds, PredictiveModel, Skeleton};
 use musco::ocp::model::{ContinuousModel, JacobianEntry, PointEvaluation, VariableInfo};
+use musco::ocp::problem::Muscle;
 use musco::ocp::transcription::collocation::{CollocationScheme, Transcription};
 
 /// ẍ = u from rest at 0 to rest at 1 in 1 s, minimising ∫u²: u = 6 − 12t, J = 12.
@@ -115,18 +114,19 @@ fn hanging_mass() -> PredictiveModel {
             final_value: Some(0.0),
         },
     };
-    let muscle = PredictiveMuscle {
-        name: "muscle".into(),
-        model: hanging_mass_muscle(),
-        activation: ActivationDynamics::DeGroote2016(DeGrooteActivation::default()),
-        attachment: MuscleAttachment::Linear {
+    let mut muscle = Muscle::first_order(
+        "muscle",
+        hanging_mass_muscle(),
+        MusclePath::Linear {
             offset: 0.0,
             direction: 1.0,
         },
-        initial_activation: Some(0.14527117617992852),
-        initial_tendon_force: None,
-        weight: 1.0,
-    };
+        0.015,
+    );
+    muscle.activation = ActivationDynamics::DeGroote2016(DeGrooteActivation::default());
+    muscle.stage_time_constants = Vec::new();
+    muscle.state_names = vec!["activation".into()];
+    muscle.initial_activation = Some(0.14527117617992852);
     PredictiveModel::new(skeleton, vec![muscle]).unwrap()
 }
 
@@ -230,17 +230,17 @@ fn predictive_model_jacobians_match_finite_differences() {
     // switch, one elastic tendon.
     let mut flexor = hanging_mass().muscles.remove(0);
     flexor.name = "flexor".into();
-    flexor.attachment = MuscleAttachment::MomentArm {
+    flexor.path = MusclePath::ConstantMomentArm {
         moment_arm: 0.03,
-        reference_length: 0.16,
+        length_at_reference: 0.16,
         reference_angle: 0.5,
     };
     flexor.activation = ActivationDynamics::WintersStark(musco::muscle::WintersStark::default());
     let mut extensor = compliant_hanging_mass().muscles.remove(0);
     extensor.name = "extensor".into();
-    extensor.attachment = MuscleAttachment::MomentArm {
+    extensor.path = MusclePath::ConstantMomentArm {
         moment_arm: -0.025,
-        reference_length: 0.155,
+        length_at_reference: 0.155,
         reference_angle: 0.5,
     };
     let hinge = Skeleton::Hinge {
@@ -321,10 +321,8 @@ fn mesh_refinement_shows_the_schemes_orders() {
 #[test]
 fn bundled_problem_files_solve() {
     let dir = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("problems");
-    let rigid =
-        musco::ocp::problem::predictive::PredictiveProblem::load(&dir.join("hanging-mass.toml"))
-            .unwrap();
-    let solution = rigid.solve().unwrap();
+    let rigid = musco::ocp::problem::load(&dir.join("hanging-mass.toml")).unwrap();
+    let solution = musco::ocp::predictive::solve_skeleton(&rigid).unwrap();
     assert_eq!(solution.status, ScpStatus::Solved);
     assert!((solution.objective - 0.0161243963).abs() < 1e-6 * 0.0161243963);
     // The file and the hand-built model are the same problem.
@@ -332,11 +330,8 @@ fn bundled_problem_files_solve() {
     let t = Transcription::new(&model, CollocationScheme::HermiteSimpson, 50, 0.5).unwrap();
     let direct = solve(&t, t.initial_guess(false), &ScpSettings::default()).unwrap();
     assert_eq!(direct.objective, solution.objective);
-    let compliant = musco::ocp::problem::predictive::PredictiveProblem::load(
-        &dir.join("hanging-mass-compliant.toml"),
-    )
-    .unwrap();
-    let solution = compliant.solve().unwrap();
+    let compliant = musco::ocp::problem::load(&dir.join("hanging-mass-compliant.toml")).unwrap();
+    let solution = musco::ocp::predictive::solve_skeleton(&compliant).unwrap();
     assert_eq!(solution.status, ScpStatus::Solved);
     let tendon_force = solution
         .state_names
@@ -356,14 +351,11 @@ fn hanging_mass_trajectory_matches_an_independent_ipopt_solution() {
         .filter(|l| !l.starts_with('#') && !l.starts_with("time"))
         .map(|l| l.split(',').nth(1).unwrap().parse().unwrap())
         .collect();
-    let problem = musco::ocp::problem::predictive::PredictiveProblem::load(
-        &dir.join("problems/hanging-mass.toml"),
-    )
-    .unwrap();
-    let solution = problem.solve().unwrap();
+    let problem = musco::ocp::problem::load(&dir.join("problems/hanging-mass.toml")).unwrap();
+    let solution = musco::ocp::predictive::solve_skeleton(&problem).unwrap();
     assert_eq!(solution.controls.len(), reference.len());
     // Integrated RMS difference with the Simpson weights of the mesh.
-    let model = problem.model().unwrap();
+    let model = musco::ocp::predictive::model(&problem).unwrap();
     let t = Transcription::new(&model, CollocationScheme::HermiteSimpson, 50, 0.5).unwrap();
     let weights = t.quadrature_weights();
     let squared: f64 = solution
@@ -382,11 +374,8 @@ fn hanging_mass_trajectory_matches_an_independent_ipopt_solution() {
 #[test]
 fn elbow_point_to_point_converges() {
     let dir = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("problems");
-    let problem = musco::ocp::problem::predictive::PredictiveProblem::load(
-        &dir.join("elbow-point-to-point.toml"),
-    )
-    .unwrap();
-    let solution = problem.solve().unwrap();
+    let problem = musco::ocp::problem::load(&dir.join("elbow-point-to-point.toml")).unwrap();
+    let solution = musco::ocp::predictive::solve_skeleton(&problem).unwrap();
     assert_eq!(solution.status, ScpStatus::Solved);
     assert!(
         solution.history.len() <= 15,
@@ -463,13 +452,12 @@ fn forward_simulation_guess_follows_the_dynamics_and_leads_to_the_same_optimum()
         ("hanging-mass.toml", 0.016124396254765243),
         ("elbow-point-to-point.toml", 4.5850327974e-4),
     ] {
-        let mut problem =
-            musco::ocp::problem::predictive::PredictiveProblem::load(&dir.join(name)).unwrap();
-        let model = problem.model().unwrap();
+        let mut problem = musco::ocp::problem::load(&dir.join(name)).unwrap();
+        let model = musco::ocp::predictive::model(&problem).unwrap();
         let t = Transcription::new(
             &model,
             CollocationScheme::HermiteSimpson,
-            problem.solver.mesh_intervals,
+            problem.intervals,
             problem.final_time,
         )
         .unwrap();
@@ -493,9 +481,8 @@ fn forward_simulation_guess_follows_the_dynamics_and_leads_to_the_same_optimum()
             simulated < 1e-5 * midpoint,
             "{name}: defects {simulated:e} vs {midpoint:e}"
         );
-        problem.solver.initial_guess =
-            musco::ocp::problem::predictive::InitialGuess::ForwardSimulation;
-        let solution = problem.solve().unwrap();
+        problem.solver.initial_guess = Some(musco::ocp::problem::InitialGuess::ForwardSimulation);
+        let solution = musco::ocp::predictive::solve_skeleton(&problem).unwrap();
         assert_eq!(solution.status, ScpStatus::Solved, "{name}");
         assert!(
             (solution.objective - reference).abs() < 1e-7 * reference,
@@ -512,20 +499,22 @@ fn free_final_time_minimises_the_effort_over_t() {
     // envelope condition of a free final time holds: dJ*/dT = −weight = 0 (central
     // differences of J* from fixed-T solves), and T* beats its neighbours.
     let dir = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("problems");
-    let problem = musco::ocp::problem::predictive::PredictiveProblem::load(
-        &dir.join("hanging-mass-free-time.toml"),
-    )
-    .unwrap();
-    let solution = problem.solve().unwrap();
+    let problem = musco::ocp::problem::load(&dir.join("hanging-mass-free-time.toml")).unwrap();
+    let solution = musco::ocp::predictive::solve_skeleton(&problem).unwrap();
     assert_eq!(solution.status, ScpStatus::Solved);
     let best = solution.final_time;
     assert!(best > 0.12 && best < 0.3, "T* = {best}");
     assert!(solution.final_time_evaluations <= 40);
     let effort_at = |final_time: f64| {
         let mut fixed = problem.clone();
-        fixed.free_final_time = None;
+        if let musco::ocp::problem::Motion::Skeleton {
+            free_final_time, ..
+        } = &mut fixed.motion
+        {
+            *free_final_time = None;
+        }
         fixed.final_time = final_time;
-        let s = fixed.solve().unwrap();
+        let s = musco::ocp::predictive::solve_skeleton(&fixed).unwrap();
         assert_eq!(s.status, ScpStatus::Solved);
         s.objective
     };
@@ -552,10 +541,8 @@ fn predictive_elbow_with_asymmetric_winters_stark_satisfies_the_exact_dynamics()
     // of their held branch take their own branch before the solver may stop, so the
     // non-smoothed calcium dynamics hold at every collocation point.
     let dir = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("problems");
-    let problem = musco::ocp::problem::predictive::PredictiveProblem::load(
-        &dir.join("elbow-point-to-point-winters-stark.toml"),
-    )
-    .unwrap();
+    let problem =
+        musco::ocp::problem::load(&dir.join("elbow-point-to-point-winters-stark.toml")).unwrap();
     let ActivationDynamics::WintersStark(ws) = problem.muscles[0].activation else {
         panic!("not Winters–Stark")
     };
@@ -564,14 +551,14 @@ fn predictive_elbow_with_asymmetric_winters_stark_satisfies_the_exact_dynamics()
         .muscles
         .iter()
         .all(|m| m.activation == problem.muscles[0].activation));
-    let solution = problem.solve().unwrap();
+    let solution = musco::ocp::predictive::solve_skeleton(&problem).unwrap();
     assert_eq!(solution.status, ScpStatus::Solved);
     assert!(
         solution.history.len() <= 80,
         "{} iterations",
         solution.history.len()
     );
-    let h = problem.final_time / problem.solver.mesh_intervals as f64;
+    let h = problem.final_time / problem.intervals as f64;
     let (mut activating, mut deactivating) = (0, 0);
     for m in 0..problem.muscles.len() {
         let (n_a, psi) = (2 + 2 * m, 3 + 2 * m);
@@ -581,7 +568,7 @@ fn predictive_elbow_with_asymmetric_winters_stark_satisfies_the_exact_dynamics()
             (na - p) / ws.calcium_time_constant(na, p)
         };
         let mut worst: f64 = 0.0;
-        for k in 0..problem.solver.mesh_intervals {
+        for k in 0..problem.intervals {
             let (a, mid, b) = (2 * k, 2 * k + 1, 2 * k + 2);
             let simpson = x(b) - x(a) - h / 6.0 * (rate(a) + 4.0 * rate(mid) + rate(b));
             let midpoint = x(mid) - 0.5 * (x(a) + x(b)) - h / 8.0 * (rate(a) - rate(b));
@@ -614,11 +601,9 @@ fn elbow_point_to_point_matches_an_independent_ipopt_solution() {
         .filter(|l| !l.starts_with('#') && !l.starts_with("time"))
         .map(|l| l.split(',').skip(1).map(|v| v.parse().unwrap()).collect())
         .collect();
-    let problem = musco::ocp::problem::predictive::PredictiveProblem::load(
-        &dir.join("problems/elbow-point-to-point.toml"),
-    )
-    .unwrap();
-    let solution = problem.solve().unwrap();
+    let problem =
+        musco::ocp::problem::load(&dir.join("problems/elbow-point-to-point.toml")).unwrap();
+    let solution = musco::ocp::predictive::solve_skeleton(&problem).unwrap();
     assert_eq!(solution.status, ScpStatus::Solved);
     let ipopt = 0.0004585032928417091;
     assert!(
@@ -626,7 +611,7 @@ fn elbow_point_to_point_matches_an_independent_ipopt_solution() {
         "J = {:e} vs IPOPT {ipopt:e}",
         solution.objective
     );
-    let model = problem.model().unwrap();
+    let model = musco::ocp::predictive::model(&problem).unwrap();
     let t = Transcription::new(&model, CollocationScheme::HermiteSimpson, 50, 0.6).unwrap();
     let weights = t.quadrature_weights();
     assert_eq!(solution.controls.len(), reference.len());

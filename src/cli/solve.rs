@@ -13,8 +13,8 @@ use crate::cli::{report_error, EXIT_BAD_INPUT, EXIT_NOT_SOLVED};
 use crate::error::{Error, Result};
 use crate::io::output::OutputSet;
 use crate::ocp::backend::scp::ScpStatus;
-use crate::ocp::problem::predictive::{PredictiveProblem, PredictiveSolution};
-use crate::ocp::problem::{load_with_overrides, Override};
+use crate::ocp::predictive::PredictiveSolution;
+use crate::ocp::problem::{load_with_overrides, Motion, Override, Problem};
 use crate::ocp::{self, report, Solution, SolveStatus};
 
 /// Arguments of `musco solve`.
@@ -53,7 +53,7 @@ pub struct Args {
 enum Outcome {
     BadInput(Error),
     Ran(Box<Solution>),
-    Predicted(Box<(PredictiveProblem, PredictiveSolution)>),
+    Predicted(Box<(Problem, PredictiveSolution)>),
 }
 
 /// One row of the `--summary` CSV.
@@ -203,54 +203,35 @@ fn solve_all(files: &[PathBuf], overrides: &[Override], args: &Args, batch: bool
         .collect()
 }
 
-/// Whether a problem file is a predictive problem (it has a `[skeleton]` table).
-fn is_predictive(file: &Path) -> Result<bool> {
-    let text = std::fs::read_to_string(file).map_err(|source| Error::Io {
-        path: file.to_path_buf(),
-        source,
-    })?;
-    // A file that does not parse is left to the loader, which reports where.
-    Ok(text
-        .parse::<toml::Table>()
-        .map(|table| table.contains_key("skeleton"))
-        .unwrap_or(false))
-}
-
-fn solve_predictive(file: &Path, overrides: &[Override], args: &Args, batch: bool) -> Outcome {
-    let run = || -> Result<(PredictiveProblem, PredictiveSolution)> {
-        let mut problem = PredictiveProblem::load_with_overrides(file, overrides)?;
-        problem.solver.scp.verbose |= args.verbose;
-        let solution = problem.solve()?;
-        let directory = if batch {
-            args.out.join(&problem.name)
+fn solve_one(file: &Path, overrides: &[Override], args: &Args, batch: bool) -> Outcome {
+    let mut problem = match load_with_overrides(file, overrides) {
+        Ok(problem) => problem,
+        Err(error) => return Outcome::BadInput(error),
+    };
+    problem.solver.verbose |= args.verbose;
+    problem.solver.scp.verbose |= args.verbose;
+    let directory = |name: &str| {
+        if batch {
+            args.out.join(name)
         } else {
             args.out.clone()
-        };
-        crate::ocp::report::predictive::write(&problem, &solution, &directory, args.force)?;
-        Ok((problem, solution))
+        }
     };
-    match run() {
-        Ok(result) => Outcome::Predicted(Box::new(result)),
-        Err(error) => Outcome::BadInput(error),
-    }
-}
-
-fn solve_one(file: &Path, overrides: &[Override], args: &Args, batch: bool) -> Outcome {
-    match is_predictive(file) {
-        Ok(true) => return solve_predictive(file, overrides, args, batch),
-        Ok(false) => {}
-        Err(error) => return Outcome::BadInput(error),
+    if let Motion::Skeleton { .. } = problem.motion {
+        let run = || -> Result<PredictiveSolution> {
+            let solution = crate::ocp::predictive::solve_skeleton(&problem)?;
+            let out = directory(&problem.name);
+            crate::ocp::report::predictive::write(&problem, &solution, &out, args.force)?;
+            Ok(solution)
+        };
+        return match run() {
+            Ok(solution) => Outcome::Predicted(Box::new((problem, solution))),
+            Err(error) => Outcome::BadInput(error),
+        };
     }
     let run = || -> Result<Solution> {
-        let mut problem = load_with_overrides(file, overrides)?;
-        problem.solver.verbose |= args.verbose;
         let solution = ocp::solve(&problem)?;
-        let directory = if batch {
-            args.out.join(&solution.name)
-        } else {
-            args.out.clone()
-        };
-        report::write(&solution, &directory, args.force)?;
+        report::write(&solution, &directory(&solution.name), args.force)?;
         if let (Some(plots), SolveStatus::Solved) = (&args.plot, solution.status) {
             let mut outputs = OutputSet::new(plots, args.force)?;
             let svg = report::solution_svg(&solution);
@@ -295,8 +276,8 @@ fn describe(solution: &Solution) {
 }
 
 /// One line on stderr for a predictive problem.
-fn describe_predictive(problem: &PredictiveProblem, solution: &PredictiveSolution) {
-    if problem.free_final_time.is_some() {
+fn describe_predictive(problem: &Problem, solution: &PredictiveSolution) {
+    if solution.final_time_evaluations > 1 {
         eprintln!(
             "{}: free final time T = {:.6} s chosen from {} problems (total objective {:.10e})",
             problem.name,
@@ -337,11 +318,7 @@ fn summary_row(file: &Path, s: &Solution) -> [String; 12] {
 }
 
 /// The `--summary` row of a predictive problem (no moment error or diagnosis).
-fn predictive_summary_row(
-    file: &Path,
-    problem: &PredictiveProblem,
-    s: &PredictiveSolution,
-) -> [String; 12] {
+fn predictive_summary_row(file: &Path, problem: &Problem, s: &PredictiveSolution) -> [String; 12] {
     let summary = crate::ocp::report::predictive::summary(problem, s);
     [
         file.display().to_string(),

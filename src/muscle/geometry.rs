@@ -8,6 +8,8 @@
 //!   `P(θ) = R(θ)·P₀`, `l_MT = |P(θ) − O|`, and `r = (P(θ) × O)/l_MT` (the perpendicular distance of
 //!   the joint centre from the line of action).
 //! * [`MusclePath::Polynomial`]: `l_MT = Σ a_n θⁿ`, `r = −Σ n·a_n θⁿ⁻¹`.
+//! * [`MusclePath::Linear`]: a translational coordinate x (a slider), `l_MT = offset + d·x`,
+//!   `r = −d` (OpenSim's generalised moment arm −∂l_MT/∂q about a translational coordinate).
 //!
 //! The joint moment of several muscles is `M = Σ r_i F_i + τ_passive` ([`joint_moment`]).
 
@@ -43,6 +45,19 @@ pub enum MusclePath {
         /// a_0, a_1, … \[m/radⁿ\].
         coefficients: Vec<f64>,
     },
+    /// A translational coordinate x \[m\] (a slider): `l_MT(x) = offset + direction·x`.
+    Linear {
+        /// l_MT at x = 0 \[m\].
+        #[serde(default)]
+        offset: f64,
+        /// dl_MT/dx: +1 when the unit lengthens as x grows, −1 when it shortens.
+        #[serde(default = "unit_direction")]
+        direction: f64,
+    },
+}
+
+fn unit_direction() -> f64 {
+    1.0
 }
 
 impl MusclePath {
@@ -62,7 +77,13 @@ impl MusclePath {
                 .iter()
                 .rev()
                 .fold(0.0, |acc, &a| acc * angle + a),
+            Self::Linear { offset, direction } => offset + direction * angle,
         }
+    }
+
+    /// Whether r does not depend on the coordinate (so that d²l_MT/dq² = 0).
+    pub fn has_constant_moment_arm(&self) -> bool {
+        matches!(self, Self::ConstantMomentArm { .. } | Self::Linear { .. })
     }
 
     /// r(θ) = −dl_MT/dθ \[m\].
@@ -83,6 +104,7 @@ impl MusclePath {
                     .fold(0.0, |acc, (n, &a)| acc * angle + n as f64 * a);
                 -derivative
             }
+            Self::Linear { direction, .. } => -direction,
         }
     }
 
@@ -136,6 +158,18 @@ impl MusclePath {
                 }
                 Ok(())
             }
+            Self::Linear { offset, direction } => {
+                if !(offset.is_finite() && direction.is_finite() && *direction != 0.0) {
+                    return Err(Error::invalid(
+                        format!("{prefix}.direction"),
+                        format!(
+                            "offset and direction must be finite and direction ≠ 0, got \
+                             offset = {offset}, direction = {direction}"
+                        ),
+                    ));
+                }
+                Ok(())
+            }
         }
     }
 
@@ -153,7 +187,8 @@ impl MusclePath {
                 length_at_reference: *length_at_reference,
                 reference_angle: reference_angle * scale,
             },
-            Self::StraightLine { .. } => self.clone(),
+            // A translational coordinate has no angle.
+            Self::StraightLine { .. } | Self::Linear { .. } => self.clone(),
             // l = Σ a_n θ_fileⁿ with θ_file = θ/scale, so a_n(rad) = a_n/scaleⁿ.
             Self::Polynomial { coefficients } => Self::Polynomial {
                 coefficients: coefficients
@@ -209,6 +244,10 @@ mod tests {
             },
             MusclePath::Polynomial {
                 coefficients: vec![0.35, -0.02, 0.004, -0.001],
+            },
+            MusclePath::Linear {
+                offset: 0.05,
+                direction: -1.0,
             },
         ];
         for path in &paths {

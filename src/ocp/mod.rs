@@ -17,6 +17,7 @@ use std::time::Instant;
 pub mod backend;
 pub mod diagnosis;
 pub mod model;
+pub mod predictive;
 pub mod problem;
 pub mod report;
 pub mod solution;

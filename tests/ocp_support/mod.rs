@@ -3,7 +3,7 @@
 
 use musco::muscle::{HillTypeMuscle, MusclePath};
 use musco::ocp::problem::kinematics::{CubicSpline, Trajectory};
-use musco::ocp::problem::{RequiredMoment, SolverOptions};
+use musco::ocp::problem::{Motion, PrescribedMotion, RequiredMoment, SolverOptions};
 use musco::ocp::{Boundary, Muscle, Objective, Problem, Scheme};
 
 /// Joint angle of the isometric problems [rad].
@@ -53,12 +53,16 @@ pub fn isometric_problem(
 ) -> Problem {
     Problem {
         name: "isometric".into(),
+        description: String::new(),
         muscles,
-        trajectory: Trajectory::Polynomial {
-            coefficients: vec![ANGLE],
-        },
-        required_moment: moment,
-        passive_torque: None,
+        motion: Motion::Prescribed(PrescribedMotion {
+            trajectory: Trajectory::Polynomial {
+                coefficients: vec![ANGLE],
+            },
+            required_moment: moment,
+            passive_torque: None,
+            groups: ["flexors".into(), "extensors".into()],
+        }),
         initial_time: 0.0,
         final_time: 1.0,
         intervals,
@@ -66,7 +70,6 @@ pub fn isometric_problem(
         objective,
         boundary,
         reserve: None,
-        groups: ["flexors".into(), "extensors".into()],
         solver: SolverOptions::default(),
     }
 }

@@ -15,9 +15,10 @@
 use serde::{Deserialize, Serialize};
 
 use crate::error::{require_positive, Error, Result};
-use crate::muscle::{ActivationDynamics, HillTypeMuscle, TendonCompliance};
+use crate::muscle::TendonCompliance;
 use crate::ocp::model::muscle_block::{control_labels, state_labels, ActivationBlock};
 use crate::ocp::model::{ContinuousModel, JacobianEntry, PointEvaluation, VariableInfo};
+use crate::ocp::problem::Muscle;
 
 /// Bounds and boundary values of one variable, as written in a problem file.
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
@@ -103,74 +104,33 @@ pub enum Skeleton {
     },
 }
 
-/// How a muscle's length depends on the coordinate.
-#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
-#[serde(tag = "kind", rename_all = "kebab-case", deny_unknown_fields)]
-pub enum MuscleAttachment {
-    /// Slider: `l_MT = offset + direction·x`.
-    Linear {
-        /// Length at x = 0 \[m\].
-        #[serde(default)]
-        offset: f64,
-        /// ±1: the muscle lengthens (+1) or shortens (−1) as x grows.
-        #[serde(default = "one")]
-        direction: f64,
-    },
-    /// Hinge: constant moment arm r, `l_MT = reference_length − r·(θ − reference_angle)`.
-    MomentArm {
-        /// r \[m\] (positive: the muscle flexes, θ grows as it shortens).
-        moment_arm: f64,
-        /// l_MT at the reference angle \[m\].
-        reference_length: f64,
-        /// The reference angle \[rad\].
-        #[serde(default)]
-        reference_angle: f64,
-    },
-}
-
-fn one() -> f64 {
-    1.0
-}
-
-impl MuscleAttachment {
-    /// (l_MT, dl_MT/dq) at coordinate q.
-    fn length(&self, q: f64) -> (f64, f64) {
+impl Skeleton {
+    /// The same skeleton with a hinge's angles and angular velocities given in the file's unit
+    /// converted to radians (`scale` = π/180 for degrees, 1 for radians).
+    pub fn with_angle_scale(&self, scale: f64) -> Self {
+        let scaled = |b: Bounds| Bounds {
+            lower: b.lower * scale,
+            upper: b.upper * scale,
+            initial: b.initial.map(|v| v * scale),
+            final_value: b.final_value.map(|v| v * scale),
+        };
         match *self {
-            Self::Linear { offset, direction } => (offset + direction * q, direction),
-            Self::MomentArm {
-                moment_arm,
-                reference_length,
-                reference_angle,
-            } => (
-                reference_length - moment_arm * (q - reference_angle),
-                -moment_arm,
-            ),
+            Self::Hinge {
+                inertia,
+                gravity_moment,
+                damping,
+                angle,
+                angular_velocity,
+            } if scale != 1.0 => Self::Hinge {
+                inertia,
+                gravity_moment,
+                damping,
+                angle: scaled(angle),
+                angular_velocity: scaled(angular_velocity),
+            },
+            other => other,
         }
     }
-}
-
-/// One actuator of a predictive model.
-#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
-#[serde(deny_unknown_fields)]
-pub struct PredictiveMuscle {
-    /// Name (output labels `/forceset/<name>`).
-    pub name: String,
-    /// The Hill-type unit.
-    pub model: HillTypeMuscle,
-    /// Its activation dynamics.
-    pub activation: ActivationDynamics,
-    /// How its length follows the coordinate.
-    pub attachment: MuscleAttachment,
-    /// Activation at t = 0, if fixed (every activation state starts there: at rest with the
-    /// excitation that would hold it).
-    #[serde(default)]
-    pub initial_activation: Option<f64>,
-    /// Normalised tendon force at t = 0, if fixed (elastic tendon).
-    #[serde(default)]
-    pub initial_tendon_force: Option<f64>,
-    /// Effort weight of the excitation.
-    #[serde(default = "one")]
-    pub weight: f64,
 }
 
 /// A one-degree-of-freedom predictive model.
@@ -179,7 +139,7 @@ pub struct PredictiveModel {
     /// The skeleton.
     pub skeleton: Skeleton,
     /// The muscles.
-    pub muscles: Vec<PredictiveMuscle>,
+    pub muscles: Vec<Muscle>,
     /// Bounds of the tendon-force rate control (Moco: ±1000 /s).
     pub tendon_force_rate_bound: f64,
     layout: Vec<MuscleLayout>,
@@ -210,7 +170,7 @@ impl MuscleLayout {
 
 impl PredictiveModel {
     /// Builds and validates the model.
-    pub fn new(skeleton: Skeleton, muscles: Vec<PredictiveMuscle>) -> Result<Self> {
+    pub fn new(skeleton: Skeleton, muscles: Vec<Muscle>) -> Result<Self> {
         match &skeleton {
             Skeleton::Slider {
                 mass,
@@ -374,8 +334,9 @@ impl ContinuousModel for PredictiveModel {
 
     fn control_info(&self) -> Vec<VariableInfo> {
         let mut info = Vec::new();
-        for l in &self.layout {
-            info.push(VariableInfo::bounded(0.0, 1.0));
+        for (muscle, l) in self.muscles.iter().zip(&self.layout) {
+            let [lower, upper] = muscle.excitation_bounds;
+            info.push(VariableInfo::bounded(lower, upper));
             if l.tendon_rate.is_some() {
                 info.push(VariableInfo::bounded(
                     -self.tendon_force_rate_bound,
@@ -498,7 +459,8 @@ impl PredictiveModel {
         jacobian.extend([1.0, 0.0, 0.0]); // placeholders for (0,1), (1,0), (1,1)
         out.dynamics[0] = v;
         for (muscle, l) in self.muscles.iter().zip(&self.layout) {
-            let (length, slope) = muscle.attachment.length(q);
+            // Constant moment arms (validated): l_MT(q) and dl_MT/dq = −r.
+            let (length, slope) = (muscle.path.length(q), -muscle.path.moment_arm(q));
             let velocity = slope * v;
             let block = l.activation_block(nx);
             let (activation, activation_slope) = block.activation(&muscle.activation, x);

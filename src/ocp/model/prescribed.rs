@@ -29,7 +29,7 @@ use crate::ocp::backend::scp::{
 use crate::ocp::model::muscle_block::{control_labels, state_labels, ActivationBlock};
 use crate::ocp::model::{ContinuousModel, JacobianEntry, PointEvaluation, VariableInfo};
 use crate::ocp::problem::kinematics::AngleSample;
-use crate::ocp::problem::{linear_stages, Boundary, Problem, Scheme};
+use crate::ocp::problem::{linear_stages, Boundary, PrescribedMotion, Problem, Scheme};
 use crate::ocp::transcription::collocation::{CollocationScheme, Transcription};
 use crate::ocp::{MuscleSolution, Solution, SolveStatus};
 
@@ -53,6 +53,7 @@ struct MuscleLayout {
 #[derive(Debug, Clone)]
 pub struct PrescribedModel<'a> {
     problem: &'a Problem,
+    motion: &'a PrescribedMotion,
     /// Divisor of the moment-balance row \[N·m\]: the largest |M_required| on the mesh (≥ 1).
     pub moment_scale: f64,
     layout: Vec<MuscleLayout>,
@@ -111,18 +112,20 @@ impl<'a> PrescribedModel<'a> {
                 tendon_path: elastic.then_some(path),
             })
             .collect();
+        let motion = problem.prescribed()?;
         let duration = problem.final_time - problem.initial_time;
         let points = 2 * problem.intervals + 1;
         let moment_scale = (0..points)
             .map(|j| {
                 let t = problem.initial_time + duration * j as f64 / (points - 1) as f64;
-                problem
-                    .required_moment_at(t, &problem.trajectory.sample(t))
+                motion
+                    .required_moment_at(t, &motion.trajectory.sample(t))
                     .abs()
             })
             .fold(1.0, f64::max);
         let mut model = Self {
             problem,
+            motion,
             moment_scale,
             layout,
             reserve,
@@ -163,7 +166,7 @@ impl<'a> PrescribedModel<'a> {
     }
 
     fn kinematics(&self, t: f64) -> AngleSample {
-        self.problem.trajectory.sample(self.absolute_time(t))
+        self.motion.trajectory.sample(self.absolute_time(t))
     }
 
     fn muscle_kinematics(&self, i: usize, sample: &AngleSample) -> MuscleKinematics {
@@ -197,9 +200,9 @@ impl<'a> PrescribedModel<'a> {
         let mut jacobian = Vec::with_capacity(self.pattern.len());
         let mut moment_partials = Vec::with_capacity(self.layout.len() + 1);
         let mut moment = self
-            .problem
+            .motion
             .passive_joint_torque(sample.angle, sample.velocity)
-            - self.problem.required_moment_at(absolute, &sample);
+            - self.motion.required_moment_at(absolute, &sample);
         let mut mode_index = 0;
         for (i, (muscle, l)) in self.problem.muscles.iter().zip(&self.layout).enumerate() {
             let k = self.muscle_kinematics(i, &sample);
@@ -675,11 +678,11 @@ fn extract(
     let required_moment: Vec<f64> = samples
         .iter()
         .zip(&times)
-        .map(|(k, &time)| problem.required_moment_at(time, k))
+        .map(|(k, &time)| model.motion.required_moment_at(time, k))
         .collect();
     let passive_torque: Vec<f64> = samples
         .iter()
-        .map(|k| problem.passive_joint_torque(k.angle, k.velocity))
+        .map(|k| model.motion.passive_joint_torque(k.angle, k.velocity))
         .collect();
     let reserve_moment: Vec<f64> = match (model.reserve, problem.reserve) {
         (Some(r), Some(reserve)) => (0..points)

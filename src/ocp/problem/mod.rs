@@ -1,7 +1,9 @@
-//! The optimal-control problem: its TOML form (see `docs/problem-format.md`) and the resolved,
-//! validated [`Problem`] that the transcription reads (SI units, angles in radians).
+//! The optimal-control problem: one description for every kind — prescribed kinematics
+//! (muscle redundancy) or a skeleton whose motion is unknown (predictive) — read from the one
+//! TOML schema of [`file`] (`docs/problem-format.md`), resolved to SI units and radians, and
+//! validated.
 
-use std::path::{Path, PathBuf};
+use std::path::Path;
 
 use serde::{Deserialize, Serialize};
 
@@ -10,199 +12,19 @@ use crate::io::problem_file;
 use crate::muscle::{
     ActivationDynamics, ActiveStateRelation, HillTypeMuscle, MusclePath, TendonCompliance,
 };
+use crate::ocp::model::predictive::Skeleton;
 use crate::ocp::problem::kinematics::{read_table, AngleSample, CubicSpline, Trajectory};
 
-/// Unit of every angle written in a problem file.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize)]
-#[serde(rename_all = "kebab-case")]
-pub enum AngleUnit {
-    /// Radians.
-    #[default]
-    Rad,
-    /// Degrees.
-    Deg,
-}
+pub mod file;
+pub mod kinematics;
+pub mod overrides;
 
-impl AngleUnit {
-    /// Radians per unit.
-    pub fn to_radians(self) -> f64 {
-        match self {
-            Self::Rad => 1.0,
-            Self::Deg => std::f64::consts::PI / 180.0,
-        }
-    }
-}
-
-/// The problem file, as written.
-#[derive(Debug, Clone, Deserialize)]
-#[serde(deny_unknown_fields)]
-pub struct ProblemFile {
-    /// Name used for output files (default: the file's stem).
-    pub name: Option<String>,
-    /// Free text.
-    #[serde(default)]
-    pub description: String,
-    /// Unit of every angle in the file (default `rad`).
-    #[serde(default)]
-    pub angle_unit: AngleUnit,
-    /// The joint.
-    #[serde(default)]
-    pub joint: JointSpec,
-    /// The prescribed θ(t).
-    pub kinematics: KinematicsSpec,
-    /// The joint moment the muscles must produce.
-    pub moment: MomentSpec,
-    /// Time grid and scheme.
-    pub mesh: MeshSpec,
-    /// What to minimise.
-    #[serde(default)]
-    pub objective: Objective,
-    /// Boundary conditions on the activation states.
-    #[serde(default)]
-    pub boundary: Boundary,
-    /// Optional reserve actuator.
-    pub reserve: Option<Reserve>,
-    /// Solver settings.
-    #[serde(default)]
-    pub solver: SolverOptions,
-    /// The muscles.
-    pub muscles: Vec<MuscleSpec>,
-}
-
-/// The joint's passive torque and names of its muscle groups.
-#[derive(Debug, Clone, Deserialize)]
-#[serde(deny_unknown_fields)]
-pub struct JointSpec {
-    /// Name of the muscles turning the joint towards larger θ (used in diagnoses).
-    #[serde(default = "JointSpec::default_positive")]
-    pub positive_group: String,
-    /// Name of the muscles turning it towards smaller θ.
-    #[serde(default = "JointSpec::default_negative")]
-    pub negative_group: String,
-    /// Passive joint torque (ligaments, capsule), if any.
-    pub passive_torque: Option<PassiveTorqueSpec>,
-}
-
-impl JointSpec {
-    fn default_positive() -> String {
-        "flexors".into()
-    }
-    fn default_negative() -> String {
-        "extensors".into()
-    }
-}
-
-impl Default for JointSpec {
-    fn default() -> Self {
-        Self {
-            positive_group: Self::default_positive(),
-            negative_group: Self::default_negative(),
-            passive_torque: None,
-        }
-    }
-}
-
-/// A linear spring-damper at the joint: `τ = −k(θ − θ_rest) − b·θ̇`.
-#[derive(Debug, Clone, Copy, PartialEq, Deserialize)]
-#[serde(deny_unknown_fields)]
-pub struct PassiveTorqueSpec {
-    /// k \[N·m/rad\].
-    pub stiffness: f64,
-    /// θ_rest \[angle unit\].
-    pub rest_angle: f64,
-    /// b \[N·m·s/rad\].
-    #[serde(default)]
-    pub damping: f64,
-}
-
-/// The prescribed kinematics, as written.
-#[derive(Debug, Clone, Deserialize)]
-#[serde(tag = "kind", rename_all = "kebab-case", deny_unknown_fields)]
-pub enum KinematicsSpec {
-    /// `θ = mean + Σ cosine_n cos(2πnt/period) + sine_n sin(2πnt/period)`.
-    Fourier {
-        /// Period \[s\].
-        period: f64,
-        /// Mean \[angle unit\].
-        mean: f64,
-        /// Cosine coefficients \[angle unit\].
-        #[serde(default)]
-        cosine: Vec<f64>,
-        /// Sine coefficients \[angle unit\].
-        #[serde(default)]
-        sine: Vec<f64>,
-    },
-    /// `θ = Σ a_n tⁿ` \[angle unit/sⁿ\].
-    Polynomial {
-        /// a_0, a_1, ….
-        coefficients: Vec<f64>,
-    },
-    /// A column of a CSV or `.sto`/`.mot` file, fitted by a cubic smoothing spline.
-    Table {
-        /// The file, relative to the problem file.
-        file: PathBuf,
-        /// The angle column.
-        column: String,
-        /// The time column.
-        #[serde(default = "default_time_column")]
-        time_column: String,
-        /// Smoothing parameter λ of the spline (0 interpolates).
-        #[serde(default)]
-        smoothing: f64,
-    },
-}
-
-fn default_time_column() -> String {
-    "time".into()
-}
-
-/// The required joint moment, as written.
-#[derive(Debug, Clone, Deserialize)]
-#[serde(tag = "kind", rename_all = "kebab-case", deny_unknown_fields)]
-pub enum MomentSpec {
-    /// Inverse dynamics of one segment: `M = I·θ̈ + g·(Σ m·d)·cos(θ − θ_h)`.
-    Segment {
-        /// Moment of inertia of the segment about the joint \[kg·m²\].
-        inertia: f64,
-        /// Segment mass \[kg\].
-        mass: f64,
-        /// Distance of its centre of mass from the joint \[m\].
-        center_of_mass_distance: f64,
-        /// Joint angle at which the segment is horizontal \[angle unit\].
-        #[serde(default)]
-        horizontal_angle: f64,
-        /// Gravitational acceleration \[m/s²\].
-        #[serde(default = "default_gravity")]
-        gravity: f64,
-        /// Point masses carried by the segment (e.g. a hand-held load).
-        #[serde(default)]
-        point_masses: Vec<PointMass>,
-    },
-    /// A column of a CSV or `.sto` file \[N·m\], interpolated by a cubic spline.
-    Table {
-        /// The file, relative to the problem file.
-        file: PathBuf,
-        /// The moment column.
-        column: String,
-        /// The time column.
-        #[serde(default = "default_time_column")]
-        time_column: String,
-    },
-}
-
-fn default_gravity() -> f64 {
-    9.81
-}
-
-/// A point mass on the segment.
-#[derive(Debug, Clone, Copy, PartialEq, Deserialize)]
-#[serde(deny_unknown_fields)]
-pub struct PointMass {
-    /// Mass \[kg\].
-    pub mass: f64,
-    /// Distance from the joint \[m\].
-    pub distance: f64,
-}
+pub use file::{
+    AngleUnit, Boundary, FreeFinalTime, InitialGuess, Objective, PeakQuantity, Reserve,
+    SolverOptions,
+};
+use file::{JointSpec, KinematicsSpec, MomentSpec, ProblemFile};
+pub use overrides::{parse_with_overrides, Override};
 
 /// Collocation scheme.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize)]
@@ -223,156 +45,6 @@ impl Scheme {
             Self::HermiteSimpson => "hermite-simpson",
         }
     }
-}
-
-/// The time grid, as written.
-#[derive(Debug, Clone, Copy, PartialEq, Deserialize)]
-#[serde(deny_unknown_fields)]
-pub struct MeshSpec {
-    /// Start time \[s\].
-    #[serde(default)]
-    pub initial_time: f64,
-    /// End time \[s\].
-    pub final_time: f64,
-    /// Number of mesh intervals N.
-    pub intervals: usize,
-    /// Collocation scheme.
-    #[serde(default)]
-    pub scheme: Scheme,
-}
-
-/// Which quantity a min–max objective bounds.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize)]
-#[serde(rename_all = "kebab-case")]
-pub enum PeakQuantity {
-    /// The activations q.
-    #[default]
-    Activation,
-    /// The excitations u.
-    Excitation,
-}
-
-/// What to minimise.
-#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
-#[serde(tag = "kind", rename_all = "kebab-case", deny_unknown_fields)]
-pub enum Objective {
-    /// `∫ Σ w_i u_i^p dt` (p = 2: a QP; p = 1: an LP; otherwise power cones).
-    Effort {
-        /// p ≥ 1.
-        #[serde(default = "default_exponent")]
-        exponent: f64,
-    },
-    /// `∫ Σ w_i q_i² dt`.
-    ActivationSquared,
-    /// `max_{i,t} w_i·x_i(t)` with x the activation or the excitation (an LP).
-    MinMax {
-        /// Activation or excitation.
-        #[serde(default)]
-        quantity: PeakQuantity,
-    },
-}
-
-fn default_exponent() -> f64 {
-    2.0
-}
-
-impl Default for Objective {
-    fn default() -> Self {
-        Self::Effort { exponent: 2.0 }
-    }
-}
-
-/// Boundary conditions on the activation states.
-#[derive(Debug, Clone, Copy, PartialEq, Default, Serialize, Deserialize)]
-#[serde(tag = "kind", rename_all = "kebab-case", deny_unknown_fields)]
-pub enum Boundary {
-    /// No condition.
-    #[default]
-    Free,
-    /// Every state starts in equilibrium with the given activation.
-    Fixed {
-        /// Initial activation in \[0, 1\].
-        activation: f64,
-    },
-    /// Every activation state ends where it started.
-    Periodic,
-}
-
-/// A reserve actuator: an ideal joint torque `R·a` with a dimensionless control a, penalised by
-/// `w·∫ a² dt` (as OpenSim's `CoordinateActuator` with optimal force R).
-#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
-#[serde(deny_unknown_fields)]
-pub struct Reserve {
-    /// R \[N·m\].
-    pub optimal_moment: f64,
-    /// w > 0.
-    pub weight: f64,
-}
-
-/// Settings passed to the conic solver.
-#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
-#[serde(deny_unknown_fields)]
-pub struct SolverOptions {
-    /// Iteration limit.
-    #[serde(default = "SolverOptions::default_max_iterations")]
-    pub max_iterations: u32,
-    /// Feasibility and duality-gap tolerance.
-    #[serde(default = "SolverOptions::default_tolerance")]
-    pub tolerance: f64,
-    /// Print the solver's progress.
-    #[serde(default)]
-    pub verbose: bool,
-}
-
-impl SolverOptions {
-    fn default_max_iterations() -> u32 {
-        200
-    }
-    fn default_tolerance() -> f64 {
-        1e-9
-    }
-}
-
-impl Default for SolverOptions {
-    fn default() -> Self {
-        Self {
-            max_iterations: Self::default_max_iterations(),
-            tolerance: Self::default_tolerance(),
-            verbose: false,
-        }
-    }
-}
-
-/// One muscle, as written.
-#[derive(Debug, Clone, Deserialize)]
-#[serde(deny_unknown_fields)]
-pub struct MuscleSpec {
-    /// Name (unique; `.sto` labels are `/forceset/<name>`).
-    pub name: String,
-    /// Weight w_i of the objective.
-    #[serde(default = "default_weight")]
-    pub weight: f64,
-    /// Bounds on the excitation, within \[0, 1\].
-    #[serde(default = "default_bounds")]
-    pub excitation_bounds: [f64; 2],
-    /// The Hill-type unit.
-    pub model: HillTypeMuscle,
-    /// Its path across the joint (angles in the file's unit; moment arms in m).
-    pub path: MusclePath,
-    /// Activation dynamics (linear ones give a convex program; the others are solved by
-    /// sequential convex programming).
-    #[serde(default = "default_activation")]
-    pub activation: ActivationDynamics,
-}
-
-fn default_weight() -> f64 {
-    1.0
-}
-fn default_bounds() -> [f64; 2] {
-    [0.0, 1.0]
-}
-fn default_activation() -> ActivationDynamics {
-    ActivationDynamics::FirstOrder(crate::muscle::FirstOrderActivation::default())
 }
 
 /// A muscle of the resolved problem.
@@ -396,6 +68,10 @@ pub struct Muscle {
     pub stage_time_constants: Vec<f64>,
     /// Names of the states (as in [`ActivationDynamics::state_names`]).
     pub state_names: Vec<String>,
+    /// Activation at t = 0, if fixed (a skeleton: every activation state starts there).
+    pub initial_activation: Option<f64>,
+    /// Normalised tendon force at t = 0, if fixed (a skeleton, elastic tendon).
+    pub initial_tendon_force: Option<f64>,
 }
 
 impl Muscle {
@@ -412,11 +88,13 @@ impl Muscle {
             }),
             stage_time_constants: vec![tau],
             state_names: vec!["activation".into()],
+            initial_activation: None,
+            initial_tendon_force: None,
         }
     }
 
-    /// Whether the muscle keeps the problem convex: a rigid tendon and linear activation
-    /// dynamics (a chain of linear stages).
+    /// Whether the muscle keeps a prescribed-kinematics problem convex: a rigid tendon and
+    /// linear activation dynamics (a chain of linear stages).
     pub fn is_convex(&self) -> bool {
         self.model.tendon == TendonCompliance::Rigid
             && linear_stages(&self.activation, "activation").is_ok()
@@ -439,19 +117,72 @@ pub enum RequiredMoment {
     Table(CubicSpline),
 }
 
-/// The resolved, validated problem (SI units, radians).
+/// A prescribed motion: the joint angle θ(t) is known and the muscles must produce the moment
+/// it requires (muscle redundancy).
 #[derive(Debug, Clone, PartialEq)]
-pub struct Problem {
-    /// Name used for output files.
-    pub name: String,
-    /// The muscles.
-    pub muscles: Vec<Muscle>,
+pub struct PrescribedMotion {
     /// θ(t).
     pub trajectory: Trajectory,
     /// The moment to produce.
     pub required_moment: RequiredMoment,
     /// Passive joint torque `τ = −k(θ − θ_rest) − b·θ̇`: (k, θ_rest \[rad\], b).
     pub passive_torque: Option<(f64, f64, f64)>,
+    /// Names of the positive and negative muscle groups.
+    pub groups: [String; 2],
+}
+
+impl PrescribedMotion {
+    /// The required joint moment at time t with the kinematics `sample` there \[N·m\]:
+    /// inverse dynamics of the segment, or the table's spline.
+    pub fn required_moment_at(&self, t: f64, sample: &AngleSample) -> f64 {
+        match &self.required_moment {
+            RequiredMoment::Segment {
+                inertia,
+                gravity_moment,
+                horizontal_angle,
+            } => {
+                inertia * sample.acceleration
+                    + gravity_moment * (sample.angle - horizontal_angle).cos()
+            }
+            // A moment table is a spline too: its value is in the `angle` field.
+            RequiredMoment::Table(spline) => spline.sample(t).angle,
+        }
+    }
+
+    /// Passive joint torque at (θ, θ̇) \[N·m\].
+    pub fn passive_joint_torque(&self, angle: f64, velocity: f64) -> f64 {
+        match self.passive_torque {
+            Some((k, rest, b)) => -k * (angle - rest) - b * velocity,
+            None => 0.0,
+        }
+    }
+}
+
+/// How the body moves: prescribed, or predicted with the muscles' excitations.
+#[derive(Debug, Clone, PartialEq)]
+pub enum Motion {
+    /// Prescribed kinematics (muscle redundancy).
+    Prescribed(PrescribedMotion),
+    /// A skeleton whose motion is unknown (predictive), with an optional free final time.
+    Skeleton {
+        /// The skeleton.
+        skeleton: Skeleton,
+        /// Makes the final time free within bounds.
+        free_final_time: Option<FreeFinalTime>,
+    },
+}
+
+/// The resolved, validated problem (SI units, radians).
+#[derive(Debug, Clone, PartialEq)]
+pub struct Problem {
+    /// Name used for output files.
+    pub name: String,
+    /// Free text.
+    pub description: String,
+    /// The muscles.
+    pub muscles: Vec<Muscle>,
+    /// Prescribed kinematics or a skeleton.
+    pub motion: Motion,
     /// Start time \[s\].
     pub initial_time: f64,
     /// End time \[s\].
@@ -466,8 +197,6 @@ pub struct Problem {
     pub boundary: Boundary,
     /// Reserve actuator.
     pub reserve: Option<Reserve>,
-    /// Names of the positive and negative muscle groups.
-    pub groups: [String; 2],
     /// Solver settings.
     pub solver: SolverOptions,
 }
@@ -515,9 +244,6 @@ impl Problem {
                 require_positive(&format!("{prefix}.activation.time_constant[{s}]"), tau)?;
             }
         }
-        if let Some(i) = self.muscles.iter().position(|m| !m.is_convex()) {
-            self.validate_nonlinear(i)?;
-        }
         if !(self.initial_time.is_finite() && self.final_time.is_finite())
             || self.final_time <= self.initial_time
         {
@@ -549,11 +275,57 @@ impl Problem {
         if let Boundary::Fixed { activation } = self.boundary {
             crate::error::require_in_range("boundary.activation", activation, 0.0, 1.0)?;
         }
+        match &self.motion {
+            Motion::Prescribed(motion) => self.validate_prescribed(motion)?,
+            Motion::Skeleton {
+                skeleton,
+                free_final_time,
+            } => self.validate_skeleton(skeleton, free_final_time.as_ref())?,
+        }
+        require_positive("solver.tolerance", self.solver.tolerance)?;
+        if self.solver.max_iterations == 0 {
+            return Err(Error::invalid(
+                "solver.max_iterations",
+                "must be at least 1",
+            ));
+        }
+        self.solver.scp.validate("solver.scp")
+    }
+
+    /// What only prescribed kinematics need.
+    fn validate_prescribed(&self, motion: &PrescribedMotion) -> Result<()> {
+        for (i, muscle) in self.muscles.iter().enumerate() {
+            for (key, value) in [
+                ("initial_activation", muscle.initial_activation),
+                ("initial_tendon_force", muscle.initial_tendon_force),
+            ] {
+                if value.is_some() {
+                    return Err(Error::invalid(
+                        format!("muscles[{i}].{key}"),
+                        "per-muscle initial values belong to problems with a [skeleton]; with \
+                         prescribed kinematics use [boundary] kind = \"fixed\", activation = …",
+                    ));
+                }
+            }
+        }
+        if let Some(i) = self.muscles.iter().position(|m| !m.is_convex()) {
+            self.validate_nonlinear(i)?;
+        }
+        if matches!(
+            self.solver.initial_guess,
+            Some(InitialGuess::Linear | InitialGuess::ForwardSimulation)
+        ) {
+            return Err(Error::invalid(
+                "solver.initial_guess",
+                "with prescribed kinematics the initial guess is \"convex\" (the default) or \
+                 \"bounds-midpoint\"",
+            ));
+        }
         if let Some(reserve) = self.reserve {
             require_positive("reserve.optimal_moment", reserve.optimal_moment)?;
             require_positive("reserve.weight", reserve.weight)?;
         }
-        if let Some((k, rest, b)) = self.passive_torque {
+        if let Some((k, rest, b)) = motion.passive_torque {
             for (key, v) in [("stiffness", k), ("rest_angle", rest), ("damping", b)] {
                 if !v.is_finite() {
                     return Err(Error::invalid(
@@ -567,34 +339,103 @@ impl Problem {
             inertia,
             gravity_moment,
             horizontal_angle,
-        } = self.required_moment
+        } = motion.required_moment
         {
             crate::error::require_non_negative("moment.inertia", inertia)?;
             if !(gravity_moment.is_finite() && horizontal_angle.is_finite()) {
                 return Err(Error::invalid("moment", "gravity terms must be finite"));
             }
         }
-        if let Trajectory::Spline(spline) = &self.trajectory {
+        if let Trajectory::Spline(spline) = &motion.trajectory {
             check_covers(spline, self, "kinematics.file")?;
         }
-        if let RequiredMoment::Table(spline) = &self.required_moment {
+        if let RequiredMoment::Table(spline) = &motion.required_moment {
             check_covers(spline, self, "moment.file")?;
         }
-        require_positive("solver.tolerance", self.solver.tolerance)?;
-        if self.solver.max_iterations == 0 {
-            return Err(Error::invalid(
-                "solver.max_iterations",
-                "must be at least 1",
-            ));
-        }
         Ok(())
+    }
+
+    /// What only a skeleton needs (the skeleton's own values are checked by its model).
+    fn validate_skeleton(&self, skeleton: &Skeleton, free: Option<&FreeFinalTime>) -> Result<()> {
+        let unsupported = |key: &str, what: &str| {
+            Err(Error::invalid(
+                key,
+                format!("{what} is not available for a problem with a [skeleton]"),
+            ))
+        };
+        if self.initial_time != 0.0 {
+            return unsupported("mesh.initial_time", "a start other than t = 0");
+        }
+        if self.reserve.is_some() {
+            return unsupported("reserve", "a reserve actuator");
+        }
+        if self.boundary == Boundary::Periodic {
+            return unsupported("boundary.kind", "a periodic boundary");
+        }
+        if self.objective != (Objective::Effort { exponent: 2.0 }) {
+            return unsupported(
+                "objective.kind",
+                "an objective other than kind = \"effort\" with exponent = 2",
+            );
+        }
+        if self.solver.initial_guess == Some(InitialGuess::Convex) {
+            return unsupported("solver.initial_guess", "the convex initial guess");
+        }
+        for (i, muscle) in self.muscles.iter().enumerate() {
+            if !muscle.path.has_constant_moment_arm() {
+                return Err(Error::invalid(
+                    format!("muscles[{i}].path.kind"),
+                    "a problem with a [skeleton] needs a path with a constant moment arm \
+                     (kind = \"constant-moment-arm\" or \"linear\")",
+                ));
+            }
+        }
+        if let Some(free) = free {
+            require_positive("free_final_time.lower", free.lower)?;
+            require_positive("free_final_time.tolerance", free.tolerance)?;
+            if !(free.upper > free.lower && free.upper.is_finite()) {
+                return Err(Error::invalid(
+                    "free_final_time.upper",
+                    format!("must be finite and above lower = {}", free.lower),
+                ));
+            }
+            if !(free.weight >= 0.0 && free.weight.is_finite()) {
+                return Err(Error::invalid(
+                    "free_final_time.weight",
+                    format!("must be finite and ≥ 0, not {}", free.weight),
+                ));
+            }
+            if !(free.lower..=free.upper).contains(&self.final_time) {
+                return Err(Error::invalid(
+                    "mesh.final_time",
+                    format!(
+                        "{} s lies outside free_final_time [{}, {}] s",
+                        self.final_time, free.lower, free.upper
+                    ),
+                ));
+            }
+        }
+        crate::ocp::model::predictive::PredictiveModel::new(*skeleton, self.muscles.clone())
+            .map(|_| ())
+    }
+
+    /// The prescribed motion, or an error naming what is missing.
+    pub fn prescribed(&self) -> Result<&PrescribedMotion> {
+        match &self.motion {
+            Motion::Prescribed(motion) => Ok(motion),
+            Motion::Skeleton { .. } => Err(Error::invalid(
+                "kinematics",
+                "this problem has a [skeleton], not prescribed kinematics",
+            )),
+        }
     }
 
     /// Whether some muscle makes the problem nonlinear (elastic tendon, asymmetric or
     /// De Groote activation, curvilinear h(ψ)): it is then solved by sequential convex
     /// programming (`docs/scp.md`).
     pub fn is_nonlinear(&self) -> bool {
-        self.muscles.iter().any(|m| !m.is_convex())
+        matches!(self.motion, Motion::Skeleton { .. })
+            || self.muscles.iter().any(|m| !m.is_convex())
     }
 
     /// What the sequential-convex-programming path supports; `first` is a nonlinear muscle.
@@ -627,31 +468,6 @@ impl Problem {
             ));
         }
         Ok(())
-    }
-
-    /// The required joint moment at time t with the kinematics `sample` there \[N·m\]:
-    /// inverse dynamics of the segment, or the table's spline.
-    pub fn required_moment_at(&self, t: f64, sample: &AngleSample) -> f64 {
-        match &self.required_moment {
-            RequiredMoment::Segment {
-                inertia,
-                gravity_moment,
-                horizontal_angle,
-            } => {
-                inertia * sample.acceleration
-                    + gravity_moment * (sample.angle - horizontal_angle).cos()
-            }
-            // A moment table is a spline too: its value is in the `angle` field.
-            RequiredMoment::Table(spline) => spline.sample(t).angle,
-        }
-    }
-
-    /// Passive joint torque at (θ, θ̇) \[N·m\].
-    pub fn passive_joint_torque(&self, angle: f64, velocity: f64) -> f64 {
-        match self.passive_torque {
-            Some((k, rest, b)) => -k * (angle - rest) - b * velocity,
-            None => 0.0,
-        }
     }
 }
 
@@ -711,132 +527,21 @@ pub fn load(path: &Path) -> Result<Problem> {
     load_with_overrides(path, &[])
 }
 
-/// One `--set key.path=value` override of a problem file's value.
-#[derive(Debug, Clone, PartialEq)]
-pub struct Override {
-    /// Dotted key: `mesh.intervals`, `muscles[2].weight`, or a muscle by name,
-    /// `muscles.biceps_long.model.max_isometric_force`.
-    pub key: String,
-    /// The new value.
-    pub value: toml::Value,
-}
-
-impl Override {
-    /// Parses `key=value`; the value is read as TOML (`200`, `1.5`, `"hermite-simpson"`,
-    /// `[0, 0.5]`), and as a plain string if it is not valid TOML.
-    pub fn parse(text: &str) -> Result<Self> {
-        let (key, value) = text
-            .split_once('=')
-            .ok_or_else(|| Error::invalid(format!("--set {text}"), "expected key.path=value"))?;
-        let key = key.trim().to_string();
-        if key.is_empty() {
-            return Err(Error::invalid(format!("--set {text}"), "the key is empty"));
-        }
-        let value = value.trim();
-        let value = toml::from_str::<toml::Table>(&format!("value = {value}"))
-            .ok()
-            .and_then(|mut table| table.remove("value"))
-            .unwrap_or_else(|| toml::Value::String(value.to_string()));
-        Ok(Self { key, value })
-    }
-
-    /// Sets the value in a parsed problem file.
-    fn apply(&self, root: &mut toml::Table) -> Result<()> {
-        let fail = |reason: String| Error::invalid(format!("--set {}", self.key), reason);
-        let segments: Vec<&str> = self.key.split('.').collect();
-        let mut table = root;
-        let mut i = 0;
-        while i + 1 < segments.len() {
-            let (name, index) = split_index(segments[i]);
-            let entry = table
-                .entry(name.to_string())
-                .or_insert_with(|| toml::Value::Table(toml::Table::new()));
-            table = match (entry, index) {
-                (toml::Value::Array(items), Some(index)) => {
-                    let count = items.len();
-                    match items.get_mut(index).and_then(|v| v.as_table_mut()) {
-                        Some(t) => t,
-                        None => {
-                            return Err(fail(format!(
-                                "`{name}` has {count} entries, not {}",
-                                index + 1
-                            )))
-                        }
-                    }
-                }
-                (toml::Value::Array(items), None) => {
-                    // `muscles.<name>`: the entry whose `name` is the next segment.
-                    i += 1;
-                    let wanted = segments[i];
-                    let names: Vec<String> = items
-                        .iter()
-                        .filter_map(|v| v.get("name").and_then(|n| n.as_str()).map(String::from))
-                        .collect();
-                    match items
-                        .iter_mut()
-                        .find(|v| v.get("name").and_then(|n| n.as_str()) == Some(wanted))
-                        .and_then(|v| v.as_table_mut())
-                    {
-                        Some(t) => t,
-                        None => {
-                            return Err(fail(format!(
-                                "no entry of `{name}` is named `{wanted}`; the names are {}",
-                                names.join(", ")
-                            )))
-                        }
-                    }
-                }
-                (toml::Value::Table(t), None) => t,
-                _ => return Err(fail(format!("`{name}` is not a table"))),
-            };
-            i += 1;
-        }
-        let Some(last) = segments.get(i) else {
-            return Err(fail("the key names a muscle, not one of its values".into()));
-        };
-        table.insert(last.to_string(), self.value.clone());
-        Ok(())
-    }
-}
-
-fn split_index(segment: &str) -> (&str, Option<usize>) {
-    match segment.split_once('[') {
-        Some((name, rest)) => (name, rest.trim_end_matches(']').parse().ok()),
-        None => (segment, None),
-    }
-}
-
-/// Parses the problem file `text` (read from `path`) into `T`, with the `--set` overrides
-/// applied to its table first.
-pub fn parse_with_overrides<T: serde::de::DeserializeOwned>(
-    text: &str,
-    path: &Path,
-    overrides: &[Override],
-) -> Result<T> {
-    if overrides.is_empty() {
-        return problem_file::parse(text, path);
-    }
-    let mut table: toml::Table = problem_file::parse(text, path)?;
-    for item in overrides {
-        item.apply(&mut table).map_err(|error| Error::ProblemFile {
-            path: path.to_path_buf(),
-            message: error.to_string(),
-        })?;
-    }
-    toml::Value::Table(table)
-        .try_into()
-        .map_err(|e: toml::de::Error| Error::ProblemFile {
-            path: path.to_path_buf(),
-            message: format!("with the --set overrides: {}", e.message().trim()),
-        })
-}
-
-/// [`load`] with `--set` overrides applied before the file is interpreted.
+/// [`load`] with `--set` overrides applied before the file is interpreted. A file in an older
+/// dialect is refused with the renames that bring it to this one.
 pub fn load_with_overrides(path: &Path, overrides: &[Override]) -> Result<Problem> {
     let text = std::fs::read_to_string(path).map_err(|source| Error::Io {
         path: path.to_path_buf(),
         source,
     })?;
+    let table: toml::Table = problem_file::parse(&text, path)?;
+    if let Some(hint) = file::old_dialect(&table) {
+        let at = overrides::locate_key(&text, "format").map_or(1, |(line, _)| line);
+        return Err(Error::ProblemFile {
+            path: path.to_path_buf(),
+            message: format!("line {at}: {hint}"),
+        });
+    }
     let file: ProblemFile = parse_with_overrides(&text, path, overrides)?;
     resolve(file, path).map_err(|error| {
         let overridden = match &error {
@@ -845,7 +550,7 @@ pub fn load_with_overrides(path: &Path, overrides: &[Override]) -> Result<Proble
                 .any(|o| field.ends_with(o.key.rsplit('.').next().unwrap_or_default())),
             _ => false,
         };
-        let located = locate_error(error, &text, path);
+        let located = overrides::locate_error(error, &text, path);
         match located {
             Error::ProblemFile { path, message } if overridden => Error::ProblemFile {
                 path,
@@ -856,74 +561,15 @@ pub fn load_with_overrides(path: &Path, overrides: &[Override]) -> Result<Proble
     })
 }
 
-/// Turns an [`Error::InvalidParameter`] into an [`Error::ProblemFile`] with the line of its key.
-fn locate_error(error: Error, text: &str, path: &Path) -> Error {
-    match error {
-        Error::InvalidParameter { field, reason } => {
-            let place = match locate_key(text, &field) {
-                Some((line, column)) => format!("line {line}, column {column} (key `{field}`)"),
-                None => format!("key `{field}`"),
-            };
-            Error::ProblemFile {
-                path: path.to_path_buf(),
-                message: format!("{place}: {reason}"),
-            }
-        }
-        other => other,
-    }
-}
-
-/// 1-based line and column of the dotted key `field` (e.g. `muscles[1].model.max_isometric_force`)
-/// in TOML `text`; falls back to the deepest enclosing key that exists.
-pub fn locate_key(text: &str, field: &str) -> Option<(usize, usize)> {
-    use toml::de::{DeTable, DeValue};
-    let root = DeTable::parse(text).ok()?;
-    let mut table = root.get_ref();
-    let mut found = None;
-    for segment in field.split('.') {
-        let (key, index) = match segment.split_once('[') {
-            Some((key, rest)) => (key, rest.trim_end_matches(']').parse::<usize>().ok()),
-            None => (segment, None),
-        };
-        let Some((name, value)) = table.iter().find(|(k, _)| k.get_ref().as_ref() == key) else {
-            break;
-        };
-        found = Some(name.span().start);
-        let mut value = value;
-        if let (Some(i), DeValue::Array(items)) = (index, value.get_ref()) {
-            match items.get(i) {
-                Some(item) => {
-                    found = Some(item.span().start);
-                    value = item;
-                }
-                None => break,
-            }
-        }
-        match value.get_ref() {
-            DeValue::Table(inner) => table = inner,
-            _ => break,
-        }
-    }
-    found.map(|offset| problem_file::line_and_column(text, offset))
-}
-
-/// Resolves a parsed file (read from `path`, which anchors relative data paths).
-pub fn resolve(file: ProblemFile, path: &Path) -> Result<Problem> {
-    let scale = file.angle_unit.to_radians();
-    let name = match &file.name {
-        Some(name) => name.clone(),
-        None => path
-            .file_stem()
-            .map(|s| s.to_string_lossy().into_owned())
-            .unwrap_or_else(|| "problem".into()),
-    };
-    if name.is_empty() || name.contains(['/', '\\']) {
-        return Err(Error::invalid(
-            "name",
-            format!("must be a non-empty file-name stem, got `{name}`"),
-        ));
-    }
-    let trajectory = match &file.kinematics {
+/// The prescribed motion of a file with `[kinematics]` and `[moment]`.
+fn resolve_prescribed(
+    kinematics: &KinematicsSpec,
+    moment: &MomentSpec,
+    joint: JointSpec,
+    path: &Path,
+    scale: f64,
+) -> Result<PrescribedMotion> {
+    let trajectory = match kinematics {
         KinematicsSpec::Fourier {
             period,
             mean,
@@ -977,7 +623,7 @@ pub fn resolve(file: ProblemFile, path: &Path) -> Result<Problem> {
             Trajectory::Spline(CubicSpline::smoothing(&table.times, &values, *smoothing))
         }
     };
-    let required_moment = match &file.moment {
+    let required_moment = match moment {
         MomentSpec::Segment {
             inertia,
             mass,
@@ -1027,6 +673,93 @@ pub fn resolve(file: ProblemFile, path: &Path) -> Result<Problem> {
             RequiredMoment::Table(CubicSpline::smoothing(&table.times, &table.values, 0.0))
         }
     };
+    Ok(PrescribedMotion {
+        trajectory,
+        required_moment,
+        passive_torque: joint
+            .passive_torque
+            .map(|p| (p.stiffness, p.rest_angle * scale, p.damping)),
+        groups: [joint.positive_group, joint.negative_group],
+    })
+}
+
+/// The motion a file poses: prescribed kinematics or a skeleton, never both.
+fn resolve_motion(file: &ProblemFile, path: &Path, scale: f64) -> Result<Motion> {
+    match (&file.skeleton, &file.kinematics, &file.moment) {
+        (Some(skeleton), None, None) => {
+            for (key, given) in [
+                ("joint", file.joint.is_some()),
+                ("reserve", file.reserve.is_some()),
+            ] {
+                if given {
+                    return Err(Error::invalid(
+                        key,
+                        format!(
+                            "[{key}] belongs to prescribed kinematics; a [skeleton] has its own"
+                        ),
+                    ));
+                }
+            }
+            Ok(Motion::Skeleton {
+                skeleton: skeleton.with_angle_scale(scale),
+                free_final_time: file.free_final_time,
+            })
+        }
+        (Some(_), _, _) => Err(Error::invalid(
+            "skeleton",
+            "a problem has either a [skeleton] (predictive) or [kinematics] and [moment] \
+             (prescribed), not both",
+        )),
+        (None, Some(kinematics), Some(moment)) => {
+            if file.free_final_time.is_some() {
+                return Err(Error::invalid(
+                    "free_final_time",
+                    "a free final time needs a [skeleton]; prescribed kinematics fix the duration",
+                ));
+            }
+            resolve_prescribed(
+                kinematics,
+                moment,
+                file.joint.clone().unwrap_or_default(),
+                path,
+                scale,
+            )
+            .map(Motion::Prescribed)
+        }
+        (None, None, _) => Err(Error::invalid(
+            "kinematics",
+            "missing: give [kinematics] and [moment] (prescribed motion) or a [skeleton] \
+             (predictive)",
+        )),
+        (None, Some(_), None) => Err(Error::invalid(
+            "moment",
+            "missing: prescribed [kinematics] need the [moment] the muscles must produce",
+        )),
+    }
+}
+
+/// Resolves a parsed file (read from `path`, which anchors relative data paths).
+pub fn resolve(file: ProblemFile, path: &Path) -> Result<Problem> {
+    let scale = file.angle_unit.to_radians();
+    let name = match &file.name {
+        Some(name) => name.clone(),
+        None => path
+            .file_stem()
+            .map(|s| s.to_string_lossy().into_owned())
+            .unwrap_or_else(|| "problem".into()),
+    };
+    if name.is_empty() || name.contains(['/', '\\']) {
+        return Err(Error::invalid(
+            "name",
+            format!("must be a non-empty file-name stem, got `{name}`"),
+        ));
+    }
+    let motion = resolve_motion(&file, path, scale)?;
+    // A skeleton's muscles start where [boundary] fixes them unless they say otherwise.
+    let fixed_start = match (&motion, file.boundary) {
+        (Motion::Skeleton { .. }, Boundary::Fixed { activation }) => Some(activation),
+        _ => None,
+    };
     let mut muscles = Vec::with_capacity(file.muscles.len());
     for (i, spec) in file.muscles.iter().enumerate() {
         let prefix = format!("muscles[{i}]");
@@ -1049,17 +782,15 @@ pub fn resolve(file: ProblemFile, path: &Path) -> Result<Problem> {
                 .iter()
                 .map(|s| s.to_string())
                 .collect(),
+            initial_activation: spec.initial_activation.or(fixed_start),
+            initial_tendon_force: spec.initial_tendon_force,
         });
     }
     let problem = Problem {
         name,
+        description: file.description,
         muscles,
-        trajectory,
-        required_moment,
-        passive_torque: file
-            .joint
-            .passive_torque
-            .map(|p| (p.stiffness, p.rest_angle * scale, p.damping)),
+        motion,
         initial_time: file.mesh.initial_time,
         final_time: file.mesh.final_time,
         intervals: file.mesh.intervals,
@@ -1067,12 +798,8 @@ pub fn resolve(file: ProblemFile, path: &Path) -> Result<Problem> {
         objective: file.objective,
         boundary: file.boundary,
         reserve: file.reserve,
-        groups: [file.joint.positive_group, file.joint.negative_group],
         solver: file.solver,
     };
     problem.validate()?;
     Ok(problem)
 }
-
-pub mod kinematics;
-pub mod predictive;

@@ -9,9 +9,9 @@ use serde::Serialize;
 use crate::error::{Error, Result};
 use crate::io::output::OutputSet;
 use crate::io::sto::StoTable;
-use crate::ocp::problem::predictive::{PredictiveProblem, PredictiveSolution};
+use crate::ocp::predictive::PredictiveSolution;
+use crate::ocp::problem::{Motion, Problem};
 use crate::ocp::report::format_csv;
-use crate::ocp::transcription::collocation::CollocationScheme;
 
 /// The summary written as JSON (and printed by `--json`).
 #[derive(Debug, Clone, Serialize)]
@@ -51,10 +51,7 @@ pub struct PredictiveSummary<'a> {
 }
 
 /// The summary of `solution`.
-pub fn summary<'a>(
-    problem: &'a PredictiveProblem,
-    solution: &PredictiveSolution,
-) -> PredictiveSummary<'a> {
+pub fn summary<'a>(problem: &'a Problem, solution: &PredictiveSolution) -> PredictiveSummary<'a> {
     PredictiveSummary {
         name: &problem.name,
         status: solution.status.name(),
@@ -65,14 +62,17 @@ pub fn summary<'a>(
         kkt_residual: solution.kkt_residual,
         max_defect: solution.max_defect,
         solve_time_s: solution.solve_time,
-        scheme: match problem.solver.scheme {
-            CollocationScheme::Trapezoidal => "trapezoidal",
-            CollocationScheme::HermiteSimpson => "hermite-simpson",
-        },
-        mesh_intervals: problem.solver.mesh_intervals,
+        scheme: problem.scheme.name(),
+        mesh_intervals: problem.intervals,
         muscles: problem.muscles.iter().map(|m| m.name.as_str()).collect(),
         final_time_s: solution.final_time,
-        free_final_time: problem.free_final_time.is_some(),
+        free_final_time: matches!(
+            problem.motion,
+            Motion::Skeleton {
+                free_final_time: Some(_),
+                ..
+            }
+        ),
         final_time_evaluations: solution.final_time_evaluations,
         total_objective: solution.total_objective,
     }
@@ -144,7 +144,7 @@ pub fn sto_table(solution: &PredictiveSolution) -> StoTable {
 /// Writes the files into `directory`: all three for a solved problem, only the summary
 /// otherwise; nothing if any file fails or exists without `overwrite`.
 pub fn write(
-    problem: &PredictiveProblem,
+    problem: &Problem,
     solution: &PredictiveSolution,
     directory: &Path,
     overwrite: bool,

@@ -61,6 +61,7 @@ pub struct MuscleMesh {
 impl MeshData {
     /// Evaluates kinematics, required moment and muscle coefficients on the problem's grid.
     pub fn new(problem: &Problem) -> Result<Self> {
+        let motion = problem.prescribed()?;
         let n = problem.intervals;
         let duration = problem.final_time - problem.initial_time;
         let interval = duration / n as f64;
@@ -72,18 +73,16 @@ impl MeshData {
         let times: Vec<f64> = (0..points)
             .map(|j| problem.initial_time + j as f64 * spacing)
             .collect();
-        let kinematics: Vec<AngleSample> = times
-            .iter()
-            .map(|&t| problem.trajectory.sample(t))
-            .collect();
+        let kinematics: Vec<AngleSample> =
+            times.iter().map(|&t| motion.trajectory.sample(t)).collect();
         let required_moment = kinematics
             .iter()
             .zip(&times)
-            .map(|(k, &t)| problem.required_moment_at(t, k))
+            .map(|(k, &t)| motion.required_moment_at(t, k))
             .collect();
         let passive_torque = kinematics
             .iter()
-            .map(|k| problem.passive_joint_torque(k.angle, k.velocity))
+            .map(|k| motion.passive_joint_torque(k.angle, k.velocity))
             .collect();
         let mut muscles = Vec::with_capacity(problem.muscles.len());
         for (i, muscle) in problem.muscles.iter().enumerate() {

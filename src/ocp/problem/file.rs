@@ -1,0 +1,464 @@
+//! The one TOML schema of optimal-control problem files (`format = 2`, `docs/problem-format.md`):
+//! a mesh, muscles, an objective, boundary conditions and solver settings, and the motion —
+//! prescribed (`[kinematics]` with the `[moment]` to produce: muscle redundancy) or a
+//! `[skeleton]` whose motion is unknown (predictive). Files in the two older dialects are
+//! refused with the exact renames that bring them to this one ([`old_dialect`]).
+
+use std::path::PathBuf;
+
+use serde::{Deserialize, Serialize};
+
+use crate::muscle::{ActivationDynamics, FirstOrderActivation, HillTypeMuscle, MusclePath};
+use crate::ocp::backend::scp::ScpSettings;
+use crate::ocp::model::predictive::Skeleton;
+use crate::ocp::problem::Scheme;
+
+/// The format version this schema reads.
+pub const FORMAT: u32 = 2;
+
+/// The problem file, as written.
+#[derive(Debug, Clone, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct ProblemFile {
+    /// File format version ([`FORMAT`]).
+    pub format: u32,
+    /// Name used for output files (default: the file's stem).
+    pub name: Option<String>,
+    /// Free text.
+    #[serde(default)]
+    pub description: String,
+    /// Unit of every angle in the file (default `rad`).
+    #[serde(default)]
+    pub angle_unit: AngleUnit,
+    /// Time grid and scheme.
+    pub mesh: MeshSpec,
+    /// The prescribed θ(t) (muscle redundancy).
+    pub kinematics: Option<KinematicsSpec>,
+    /// The joint moment the muscles must produce (with `kinematics`).
+    pub moment: Option<MomentSpec>,
+    /// The joint's passive torque and muscle-group names (with `kinematics`).
+    pub joint: Option<JointSpec>,
+    /// The skeleton whose motion is unknown (predictive).
+    pub skeleton: Option<Skeleton>,
+    /// Makes the final time free within bounds (predictive).
+    pub free_final_time: Option<FreeFinalTime>,
+    /// What to minimise.
+    #[serde(default)]
+    pub objective: Objective,
+    /// Boundary conditions on the muscles' states.
+    #[serde(default)]
+    pub boundary: Boundary,
+    /// Optional reserve actuator (with `kinematics`).
+    pub reserve: Option<Reserve>,
+    /// Solver settings.
+    #[serde(default)]
+    pub solver: SolverOptions,
+    /// The muscles.
+    pub muscles: Vec<MuscleSpec>,
+}
+
+/// Unit of every angle written in a problem file.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize)]
+#[serde(rename_all = "kebab-case")]
+pub enum AngleUnit {
+    /// Radians.
+    #[default]
+    Rad,
+    /// Degrees.
+    Deg,
+}
+
+impl AngleUnit {
+    /// Radians per unit.
+    pub fn to_radians(self) -> f64 {
+        match self {
+            Self::Rad => 1.0,
+            Self::Deg => std::f64::consts::PI / 180.0,
+        }
+    }
+}
+
+/// The time grid, as written.
+#[derive(Debug, Clone, Copy, PartialEq, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct MeshSpec {
+    /// Start time \[s\] (prescribed kinematics; a predictive motion starts at 0).
+    #[serde(default)]
+    pub initial_time: f64,
+    /// End time \[s\]; with `free_final_time`, the first T solved.
+    pub final_time: f64,
+    /// Number of mesh intervals N.
+    pub intervals: usize,
+    /// Collocation scheme (default Hermite–Simpson, as in Moco).
+    #[serde(default = "default_scheme")]
+    pub scheme: Scheme,
+}
+
+fn default_scheme() -> Scheme {
+    Scheme::HermiteSimpson
+}
+
+/// The joint's passive torque and names of its muscle groups.
+#[derive(Debug, Clone, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct JointSpec {
+    /// Name of the muscles turning the joint towards larger θ (used in diagnoses).
+    #[serde(default = "JointSpec::default_positive")]
+    pub positive_group: String,
+    /// Name of the muscles turning it towards smaller θ.
+    #[serde(default = "JointSpec::default_negative")]
+    pub negative_group: String,
+    /// Passive joint torque (ligaments, capsule), if any.
+    pub passive_torque: Option<PassiveTorqueSpec>,
+}
+
+impl JointSpec {
+    fn default_positive() -> String {
+        "flexors".into()
+    }
+    fn default_negative() -> String {
+        "extensors".into()
+    }
+}
+
+impl Default for JointSpec {
+    fn default() -> Self {
+        Self {
+            positive_group: Self::default_positive(),
+            negative_group: Self::default_negative(),
+            passive_torque: None,
+        }
+    }
+}
+
+/// A linear spring-damper at the joint: `τ = −k(θ − θ_rest) − b·θ̇`.
+#[derive(Debug, Clone, Copy, PartialEq, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct PassiveTorqueSpec {
+    /// k \[N·m/rad\].
+    pub stiffness: f64,
+    /// θ_rest \[angle unit\].
+    pub rest_angle: f64,
+    /// b \[N·m·s/rad\].
+    #[serde(default)]
+    pub damping: f64,
+}
+
+/// The prescribed kinematics, as written.
+#[derive(Debug, Clone, Deserialize)]
+#[serde(tag = "kind", rename_all = "kebab-case", deny_unknown_fields)]
+pub enum KinematicsSpec {
+    /// `θ = mean + Σ cosine_n cos(2πnt/period) + sine_n sin(2πnt/period)`.
+    Fourier {
+        /// Period \[s\].
+        period: f64,
+        /// Mean \[angle unit\].
+        mean: f64,
+        /// Cosine coefficients \[angle unit\].
+        #[serde(default)]
+        cosine: Vec<f64>,
+        /// Sine coefficients \[angle unit\].
+        #[serde(default)]
+        sine: Vec<f64>,
+    },
+    /// `θ = Σ a_n tⁿ` \[angle unit/sⁿ\].
+    Polynomial {
+        /// a_0, a_1, ….
+        coefficients: Vec<f64>,
+    },
+    /// A column of a CSV or `.sto`/`.mot` file, fitted by a cubic smoothing spline.
+    Table {
+        /// The file, relative to the problem file.
+        file: PathBuf,
+        /// The angle column.
+        column: String,
+        /// The time column.
+        #[serde(default = "default_time_column")]
+        time_column: String,
+        /// Smoothing parameter λ of the spline (0 interpolates).
+        #[serde(default)]
+        smoothing: f64,
+    },
+}
+
+fn default_time_column() -> String {
+    "time".into()
+}
+
+/// The required joint moment, as written.
+#[derive(Debug, Clone, Deserialize)]
+#[serde(tag = "kind", rename_all = "kebab-case", deny_unknown_fields)]
+pub enum MomentSpec {
+    /// Inverse dynamics of one segment: `M = I·θ̈ + g·(Σ m·d)·cos(θ − θ_h)`.
+    Segment {
+        /// Moment of inertia of the segment about the joint \[kg·m²\].
+        inertia: f64,
+        /// Segment mass \[kg\].
+        mass: f64,
+        /// Distance of its centre of mass from the joint \[m\].
+        center_of_mass_distance: f64,
+        /// Joint angle at which the segment is horizontal \[angle unit\].
+        #[serde(default)]
+        horizontal_angle: f64,
+        /// Gravitational acceleration \[m/s²\].
+        #[serde(default = "default_gravity")]
+        gravity: f64,
+        /// Point masses carried by the segment (e.g. a hand-held load).
+        #[serde(default)]
+        point_masses: Vec<PointMass>,
+    },
+    /// A column of a CSV or `.sto` file \[N·m\], interpolated by a cubic spline.
+    Table {
+        /// The file, relative to the problem file.
+        file: PathBuf,
+        /// The moment column.
+        column: String,
+        /// The time column.
+        #[serde(default = "default_time_column")]
+        time_column: String,
+    },
+}
+
+fn default_gravity() -> f64 {
+    9.81
+}
+
+/// A point mass on the segment.
+#[derive(Debug, Clone, Copy, PartialEq, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct PointMass {
+    /// Mass \[kg\].
+    pub mass: f64,
+    /// Distance from the joint \[m\].
+    pub distance: f64,
+}
+
+/// A free final time: T is chosen in [lower, upper] to minimise ∫ Σ w e² dt + weight·T, by
+/// Brent's method over T with the SCP solving the problem at each trial T from the best
+/// solution so far (a nested, not simultaneous, treatment: the same optimum where the
+/// outer function is unimodal on the interval).
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct FreeFinalTime {
+    /// Shortest final time \[s\].
+    pub lower: f64,
+    /// Longest final time \[s\].
+    pub upper: f64,
+    /// Cost per second of movement time, added to the effort (default 0: the effort alone,
+    /// which usually falls with T, so that T ends at its upper bound).
+    #[serde(default)]
+    pub weight: f64,
+    /// Tolerance on T \[s\] (default 1e-6).
+    #[serde(default = "default_time_tolerance")]
+    pub tolerance: f64,
+}
+
+fn default_time_tolerance() -> f64 {
+    1e-6
+}
+
+/// Which quantity a min–max objective bounds.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize)]
+#[serde(rename_all = "kebab-case")]
+pub enum PeakQuantity {
+    /// The activations q.
+    #[default]
+    Activation,
+    /// The excitations u.
+    Excitation,
+}
+
+/// What to minimise.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[serde(tag = "kind", rename_all = "kebab-case", deny_unknown_fields)]
+pub enum Objective {
+    /// `∫ Σ w_i u_i^p dt` (p = 2: a QP; p = 1: an LP; otherwise power cones).
+    Effort {
+        /// p ≥ 1.
+        #[serde(default = "default_exponent")]
+        exponent: f64,
+    },
+    /// `∫ Σ w_i q_i² dt`.
+    ActivationSquared,
+    /// `max_{i,t} w_i·x_i(t)` with x the activation or the excitation (an LP).
+    MinMax {
+        /// Activation or excitation.
+        #[serde(default)]
+        quantity: PeakQuantity,
+    },
+}
+
+fn default_exponent() -> f64 {
+    2.0
+}
+
+impl Default for Objective {
+    fn default() -> Self {
+        Self::Effort { exponent: 2.0 }
+    }
+}
+
+/// Boundary conditions on the muscles' activation states.
+#[derive(Debug, Clone, Copy, PartialEq, Default, Serialize, Deserialize)]
+#[serde(tag = "kind", rename_all = "kebab-case", deny_unknown_fields)]
+pub enum Boundary {
+    /// No condition.
+    #[default]
+    Free,
+    /// Every state starts in equilibrium with the given activation.
+    Fixed {
+        /// Initial activation in \[0, 1\].
+        activation: f64,
+    },
+    /// Every activation state ends where it started.
+    Periodic,
+}
+
+/// A reserve actuator: an ideal joint torque `R·a` with a dimensionless control a, penalised by
+/// `w·∫ a² dt` (as OpenSim's `CoordinateActuator` with optimal force R).
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct Reserve {
+    /// R \[N·m\].
+    pub optimal_moment: f64,
+    /// w > 0.
+    pub weight: f64,
+}
+
+/// Where sequential convex programming starts.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "kebab-case")]
+pub enum InitialGuess {
+    /// The midpoint of every variable's bounds, boundary values at the ends (Moco's default;
+    /// musco's default for a skeleton).
+    BoundsMidpoint,
+    /// Straight lines between initial and final values where both are given, else midpoints
+    /// (a skeleton).
+    Linear,
+    /// The bounds-midpoint controls applied in a forward simulation from the initial state
+    /// (a skeleton; see `ocp::backend::scp::guess`).
+    ForwardSimulation,
+    /// The solution of the nearest convex problem (prescribed kinematics; the default there).
+    Convex,
+}
+
+/// Solver settings, as written and as [`crate::ocp::solve`] uses them.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct SolverOptions {
+    /// Interior-point iteration limit of a conic program (default 200).
+    #[serde(default = "SolverOptions::default_max_iterations")]
+    pub max_iterations: u32,
+    /// Feasibility and duality-gap tolerance of a conic program (default 1e-9).
+    #[serde(default = "SolverOptions::default_tolerance")]
+    pub tolerance: f64,
+    /// Print Clarabel's own progress.
+    #[serde(default)]
+    pub verbose: bool,
+    /// Where sequential convex programming starts (default: `convex` for prescribed
+    /// kinematics, `bounds-midpoint` for a skeleton).
+    #[serde(default)]
+    pub initial_guess: Option<InitialGuess>,
+    /// Sequential convex programming (nonlinear problems).
+    #[serde(default)]
+    pub scp: ScpSettings,
+}
+
+impl SolverOptions {
+    fn default_max_iterations() -> u32 {
+        200
+    }
+    fn default_tolerance() -> f64 {
+        1e-9
+    }
+}
+
+impl Default for SolverOptions {
+    fn default() -> Self {
+        Self {
+            max_iterations: Self::default_max_iterations(),
+            tolerance: Self::default_tolerance(),
+            verbose: false,
+            initial_guess: None,
+            scp: ScpSettings::default(),
+        }
+    }
+}
+
+/// One muscle, as written.
+#[derive(Debug, Clone, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct MuscleSpec {
+    /// Name (unique; `.sto` labels are `/forceset/<name>`).
+    pub name: String,
+    /// Weight w_i of the objective.
+    #[serde(default = "default_weight")]
+    pub weight: f64,
+    /// Bounds on the excitation, within \[0, 1\].
+    #[serde(default = "default_bounds")]
+    pub excitation_bounds: [f64; 2],
+    /// The Hill-type unit.
+    pub model: HillTypeMuscle,
+    /// Its path across the joint (angles in the file's unit; moment arms in m).
+    pub path: MusclePath,
+    /// Activation dynamics (linear ones keep a prescribed-kinematics problem convex).
+    #[serde(default = "default_activation")]
+    pub activation: ActivationDynamics,
+    /// Activation at t = 0, if fixed for this muscle (a skeleton; every activation state
+    /// starts there, at rest).
+    #[serde(default)]
+    pub initial_activation: Option<f64>,
+    /// Normalised tendon force at t = 0, if fixed (a skeleton, elastic tendon).
+    #[serde(default)]
+    pub initial_tendon_force: Option<f64>,
+}
+
+fn default_weight() -> f64 {
+    1.0
+}
+fn default_bounds() -> [f64; 2] {
+    [0.0, 1.0]
+}
+fn default_activation() -> ActivationDynamics {
+    ActivationDynamics::FirstOrder(FirstOrderActivation::default())
+}
+
+/// If `table` (a parsed problem file) is in one of the older dialects, what to change.
+pub fn old_dialect(table: &toml::Table) -> Option<String> {
+    let format = table.get("format").and_then(toml::Value::as_integer);
+    if format == Some(i64::from(FORMAT)) {
+        return None;
+    }
+    let mut steps = vec![format!("write `format = {FORMAT}` at the top")];
+    if table.contains_key("skeleton") || format == Some(1) {
+        steps.push(
+            "move `final_time` and `[solver] mesh_intervals` / `scheme` into a `[mesh]` table \
+             as `final_time`, `intervals`, `scheme`"
+                .into(),
+        );
+        steps.push(
+            "rename each muscle's `attachment` to `path`: `kind = \"moment-arm\"` becomes \
+             `kind = \"constant-moment-arm\"` with `reference_length` renamed \
+             `length_at_reference`; `kind = \"linear\"` keeps its keys"
+                .into(),
+        );
+    } else {
+        let scheme = table.get("mesh").and_then(|m| m.get("scheme")).is_none();
+        if scheme {
+            steps.push(
+                "the default `[mesh] scheme` is now \"hermite-simpson\": write \
+                 `scheme = \"trapezoidal\"` in `[mesh]` to keep the old default"
+                    .into(),
+            );
+        }
+    }
+    let found = match format {
+        Some(v) => format!("format {v}"),
+        None => "no `format` key".into(),
+    };
+    Some(format!(
+        "this problem file is in an older dialect ({found}); to read it as format {FORMAT}: {} \
+         (docs/problem-format.md)",
+        steps.join("; ")
+    ))
+}

@@ -1,0 +1,93 @@
+//! The one problem-file schema (format 2): files in the older dialects are refused with the
+//! renames that bring them to it, and a file poses prescribed kinematics or a skeleton.
+
+use std::path::Path;
+
+fn bundled(name: &str) -> String {
+    std::fs::read_to_string(
+        Path::new(env!("CARGO_MANIFEST_DIR"))
+            .join("problems")
+            .join(name),
+    )
+    .unwrap()
+}
+
+fn load_text(text: &str) -> Result<musco::ocp::Problem, String> {
+    let dir = tempfile::tempdir().unwrap();
+    let path = dir.path().join("problem.toml");
+    std::fs::write(&path, text).unwrap();
+    musco::ocp::problem::load(&path).map_err(|e| e.to_string())
+}
+
+#[test]
+fn old_muscle_redundancy_dialect_says_what_to_add() {
+    let old = bundled("elbow_effort.toml").replace("format = 2\n", "");
+    let message = load_text(&old).unwrap_err();
+    assert!(message.contains("no `format` key"), "{message}");
+    assert!(message.contains("write `format = 2`"), "{message}");
+    // The old default scheme is named only where the file relied on it.
+    assert!(!message.contains("scheme"), "{message}");
+    let relied = old.replace("scheme = \"trapezoidal\"\n", "");
+    let message = load_text(&relied).unwrap_err();
+    assert!(message.contains("scheme = \"trapezoidal\""), "{message}");
+}
+
+#[test]
+fn old_predictive_dialect_names_every_rename() {
+    let old = bundled("hanging-mass.toml").replace("format = 2", "format = 1");
+    let message = load_text(&old).unwrap_err();
+    for expected in [
+        "format 1",
+        "[mesh]",
+        "mesh_intervals",
+        "attachment",
+        "length_at_reference",
+    ] {
+        assert!(message.contains(expected), "missing {expected}: {message}");
+    }
+    // The message points at the line of the `format` key.
+    let line = old.lines().position(|l| l.starts_with("format")).unwrap() + 1;
+    assert!(message.contains(&format!("line {line}:")), "{message}");
+}
+
+#[test]
+fn a_problem_is_prescribed_or_predictive_not_both() {
+    let both = bundled("hanging-mass.toml")
+        + "\n[kinematics]\nkind = \"polynomial\"\ncoefficients = [0.0]\n\
+           [moment]\nkind = \"segment\"\ninertia = 0.1\nmass = 1.0\ncenter_of_mass_distance = 0.1\n";
+    let message = load_text(&both).unwrap_err();
+    assert!(message.contains("not both"), "{message}");
+    let hanging = bundled("hanging-mass.toml");
+    let start = hanging.find("[skeleton]").unwrap();
+    let end = start + hanging[start..].find("\n\n").unwrap();
+    let neither = format!("{}{}", &hanging[..start], &hanging[end..]);
+    let message = load_text(&neither).unwrap_err();
+    assert!(message.contains("kinematics"), "{message}");
+}
+
+#[test]
+fn the_same_vocabulary_reads_both_kinds() {
+    // One mesh table, one muscle spec and one path type: the hanging mass with its path
+    // written as a constant moment arm (r = −1 about the slider) is the same problem.
+    let written = "path = { kind = \"linear\", offset = 0.0, direction = 1.0 }";
+    let linear = load_text(&bundled("hanging-mass.toml").replace(
+        written,
+        "path = { kind = \"linear\", offset = 0.05, direction = 1.0 }",
+    ))
+    .unwrap();
+    let text = bundled("hanging-mass.toml").replace(
+        written,
+        "path = { kind = \"constant-moment-arm\", moment_arm = -1.0, length_at_reference = 0.05 }",
+    );
+    let arm = load_text(&text).unwrap();
+    let (a, b) = (&linear.muscles[0].path, &arm.muscles[0].path);
+    assert_ne!(a, b);
+    for x in [0.1, 0.13, 0.2] {
+        assert_eq!(a.length(x), b.length(x));
+        assert_eq!(a.moment_arm(x), b.moment_arm(x));
+    }
+    // A skeleton refuses what only prescribed kinematics have.
+    let text = bundled("hanging-mass.toml") + "\n[reserve]\noptimal_moment = 1.0\nweight = 1.0\n";
+    let message = load_text(&text).unwrap_err();
+    assert!(message.contains("reserve"), "{message}");
+}
