@@ -14,11 +14,10 @@ pub mod cli;
 pub mod error;
 pub mod fit;
 pub mod io;
-pub mod minimize;
 pub mod muscle;
+pub mod numerics;
 pub mod ocp;
 pub mod plot;
-pub mod roots;
 pub mod scp;
 pub mod sim;
 

@@ -11,9 +11,10 @@ use serde::Serialize;
 use crate::error::{require_positive, Error, Result};
 use crate::muscle::{EccentricBranch, HillConstants};
 
-use super::linalg::{inverse_spd, Vec3};
+use super::linalg::inverse_spd;
 use super::lm::{self, LeastSquaresProblem, NormalEquations, Termination};
 use super::{stats, Estimate};
+use crate::numerics::dense::Vec3;
 
 /// The fitted eccentric branch.
 #[derive(Debug, Clone, Copy, PartialEq, Serialize)]

@@ -9,7 +9,8 @@
 use argmin::core::{Error as ArgminError, Executor, IterState, Problem, Solver, State, KV};
 use serde::Serialize;
 
-use super::linalg::{solve_spd, Mat3, Vec3};
+use super::linalg::solve_spd;
+use crate::numerics::dense::{Mat3, Vec3};
 
 /// `½‖r‖²`, `Jᵀr` and `JᵀJ` of a least-squares problem at one parameter vector.
 #[derive(Debug, Clone, Copy)]

@@ -32,7 +32,8 @@ pub use bootstrap::{bootstrap, BootstrapIntervals};
 pub use lm::Termination;
 pub use model::{OrthogonalScales, ResidualKind};
 
-use linalg::{inverse_spd, solve_spd, symmetric_eigenvalues, Mat3, Vec3};
+use crate::numerics::dense::{symmetric_eigenvalues, Mat3, Vec3};
+use linalg::{inverse_spd, solve_spd};
 use lm::{LeastSquaresProblem, NormalEquations};
 
 /// Names of the three constants in the order of every array of this module.

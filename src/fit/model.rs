@@ -5,9 +5,9 @@
 use serde::Serialize;
 
 use crate::muscle::HillConstants;
-use crate::roots::solve_bracketed;
+use crate::numerics::roots::solve_bracketed;
 
-use super::linalg::Vec3;
+use crate::numerics::dense::Vec3;
 
 /// Which variable carries the measurement error.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Default, clap::ValueEnum)]

@@ -1,8 +1,8 @@
 //! Student's t quantile for confidence intervals: the t distribution function through the
 //! regularised incomplete beta function (continued fraction, Press et al. 2007, "Numerical
-//! Recipes", 3rd ed., §6.4), inverted with the bracketed Newton iteration of [`crate::roots`].
+//! Recipes", 3rd ed., §6.4), inverted with the bracketed Newton iteration of [`crate::numerics::roots`].
 
-use crate::roots::solve_bracketed;
+use crate::numerics::roots::solve_bracketed;
 
 /// ln Γ(x) for x > 0 (Lanczos approximation, g = 7, n = 9; relative error < 1e-15).
 fn ln_gamma(x: f64) -> f64 {

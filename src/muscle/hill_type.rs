@@ -25,7 +25,7 @@ use crate::error::{require_non_negative, require_positive, Error, Result};
 use crate::muscle::{
     ActiveForceLengthCurve, ForceVelocityCurve, PassiveForceLengthCurve, TendonForceLengthCurve,
 };
-use crate::roots::{solve_bracketed, solve_monotone};
+use crate::numerics::roots::{solve_bracketed, solve_monotone};
 
 /// Where the passive parallel element sits (fig. 3.12).
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize)]

@@ -10,7 +10,8 @@ use crate::io::problem_file;
 use crate::muscle::{
     ActivationDynamics, ActiveStateRelation, HillTypeMuscle, MusclePath, TendonCompliance,
 };
-use crate::ocp::kinematics::{read_table, AngleSample, CubicSpline, Trajectory};
+use crate::numerics::spline::CubicSpline;
+use crate::ocp::kinematics::{read_table, AngleSample, Trajectory};
 
 /// Unit of every angle written in a problem file.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize)]
@@ -641,8 +642,7 @@ impl Problem {
                 inertia * sample.acceleration
                     + gravity_moment * (sample.angle - horizontal_angle).cos()
             }
-            // A moment table is a spline too: its value is in the `angle` field.
-            RequiredMoment::Table(spline) => spline.sample(t).angle,
+            RequiredMoment::Table(spline) => spline.sample(t).value,
         }
     }
 

@@ -238,7 +238,7 @@ impl PredictiveProblem {
         let mut best = first;
         best.0.total_objective = best.0.objective + weight * self.final_time;
         let mut evaluations = 1;
-        let found = crate::minimize::minimize_on_interval(
+        let found = crate::numerics::minimize::minimize_on_interval(
             |final_time| {
                 let (solution, z) = self.solve_at(&model, final_time, Some(&best.1))?;
                 evaluations += 1;

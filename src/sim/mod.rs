@@ -23,7 +23,7 @@ use crate::error::{require_positive, Error, Result};
 use crate::muscle::{
     ActivationDynamics, HillTypeMuscle, MuscleState, PassiveArrangement, TendonCompliance,
 };
-use crate::roots::solve_bracketed;
+use crate::numerics::roots::solve_bracketed;
 
 pub use condition::{LengthHistory, LoadingCondition};
 pub use excitation::Excitation;

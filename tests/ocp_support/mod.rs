@@ -2,7 +2,8 @@
 #![allow(dead_code)]
 
 use musco::muscle::{HillTypeMuscle, MusclePath};
-use musco::ocp::kinematics::{CubicSpline, Trajectory};
+use musco::numerics::spline::CubicSpline;
+use musco::ocp::kinematics::Trajectory;
 use musco::ocp::problem::{RequiredMoment, SolverOptions};
 use musco::ocp::{Boundary, Muscle, Objective, Problem, Scheme};
 

@@ -4,7 +4,7 @@
 use serde::{Deserialize, Serialize};
 
 use crate::error::{Error, Result};
-use crate::roots::solve_bracketed;
+use crate::numerics::roots::solve_bracketed;
 
 use super::distribution::{CrossBridgeModel, DecayCache, Distribution, Grid};
 use super::energy::EnergyRates;

@@ -7,7 +7,7 @@ use serde::{Deserialize, Serialize};
 
 use crate::error::{require_in_range, require_non_negative, require_positive, Error, Result};
 use crate::muscle::ActivationDynamics;
-use crate::roots::solve_monotone;
+use crate::numerics::roots::solve_monotone;
 
 use super::distribution::{CrossBridgeModel, Distribution, Grid};
 use super::energy::EnergyRates;

@@ -12,7 +12,7 @@
 use serde::Serialize;
 
 use crate::error::{Error, Result};
-use crate::fit::linalg::solve_general;
+use crate::numerics::dense::solve_general;
 
 use super::distribution::CrossBridgeModel;
 use super::transient::{step_times, ActivationState, InitialState, Loading, TransientSpec};

@@ -1,0 +1,13 @@
+//! General numerical building blocks below the models: nothing here knows about muscles,
+//! problem files or optimal control (it depends on [`crate::error`] only).
+//!
+//! * [`roots`]: safeguarded Newton iteration with bisection for scalar monotone equations.
+//! * [`minimize`]: Brent's derivative-free minimisation on an interval.
+//! * [`dense`]: fixed-size 3×3 dense algebra (pivoted Gaussian elimination, symmetric
+//!   eigenvalues).
+//! * [`spline`]: the natural cubic smoothing spline and its pentadiagonal solve.
+
+pub mod dense;
+pub mod minimize;
+pub mod roots;
+pub mod spline;
