@@ -13,6 +13,7 @@
 pub mod cli;
 pub mod error;
 pub mod fit;
+pub mod huxley;
 pub mod io;
 pub mod muscle;
 pub mod numerics;

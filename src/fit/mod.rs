@@ -20,6 +20,7 @@ pub mod eccentric;
 pub(crate) mod linalg;
 mod lm;
 mod model;
+pub mod report;
 pub mod series;
 pub mod stats;
 

@@ -3,16 +3,19 @@
 //! including the Hill constants (eq. 3.1) that the rates imply, fitted by the project's fitter
 //! [`crate::fit::fit_hill`] exactly as `musco fit` fits the written `force_velocity.csv`.
 
+use std::path::Path;
+
 use serde::{Deserialize, Serialize};
 
-use crate::error::Result;
+use crate::error::{Error, Result};
 use crate::fit::{fit_hill, FitOptions, HillFit, Points};
-
-use super::distribution::{CrossBridgeModel, GridSpec};
-use super::rates::RateFunctions;
-use super::steady::{force_velocity_curve, steady_distribution, SteadyCurve, SteadyCurveSpec};
-use super::transient::{simulate, Transient, TransientSpec};
-use super::zahalak::{steady_moments, DistributionMoments};
+use crate::muscle::crossbridge::distribution::{CrossBridgeModel, Distribution, GridSpec};
+use crate::muscle::crossbridge::rates::RateFunctions;
+use crate::muscle::crossbridge::steady::{
+    force_velocity_curve, steady_distribution, SteadyCurve, SteadyCurveSpec,
+};
+use crate::muscle::crossbridge::transient::{simulate, Transient, TransientSpec};
+use crate::muscle::crossbridge::zahalak::{self, steady_moments, DistributionMoments};
 
 /// The problem file.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
@@ -143,7 +146,7 @@ pub fn run(problem: &HuxleyProblem) -> Result<HuxleyReport> {
         other => other,
     })?;
     // The distribution-moment model, started from the full model's isometric moments.
-    let isometric = super::distribution::Distribution::isometric(&model, &grid, 1.0);
+    let isometric = Distribution::isometric(&model, &grid, 1.0);
     let start = DistributionMoments {
         amount: isometric.attached_amount(),
         first: isometric.stretch_moment(),
@@ -182,7 +185,7 @@ pub fn run(problem: &HuxleyProblem) -> Result<HuxleyReport> {
         .map(|spec| simulate(&model, &grid, spec))
         .transpose()?;
     let zahalak_transient_force = match &problem.transient {
-        Some(spec) => super::zahalak::simulate(&model, spec)?
+        Some(spec) => zahalak::simulate(&model, spec)?
             .iter()
             .map(|s| s.normalized_force)
             .collect(),
@@ -198,4 +201,41 @@ pub fn run(problem: &HuxleyProblem) -> Result<HuxleyReport> {
         transient,
         zahalak_transient_force,
     })
+}
+
+/// Names the problem file `path`, and the line of the key where it can be found, in a
+/// parameter error of [`run`]; other errors are returned as they are.
+pub fn locate(error: Error, path: &Path) -> Error {
+    match error {
+        Error::InvalidParameter { field, reason } => {
+            let text = std::fs::read_to_string(path).unwrap_or_default();
+            let key = field
+                .rsplit('.')
+                .next()
+                .unwrap_or(&field)
+                .split(['[', ' '])
+                .next()
+                .unwrap_or_default()
+                .to_string();
+            let lines: Vec<usize> = text
+                .lines()
+                .enumerate()
+                .filter(|(_, line)| {
+                    let line = line.trim_start().trim_start_matches('{').trim_start();
+                    line.strip_prefix(key.as_str())
+                        .is_some_and(|rest| rest.trim_start().starts_with('='))
+                })
+                .map(|(i, _)| i + 1)
+                .collect();
+            let location = match lines.as_slice() {
+                [line] => format!("line {line} (key `{key}`): "),
+                _ => String::new(),
+            };
+            Error::ProblemFile {
+                path: path.to_path_buf(),
+                message: format!("{location}`{field}`: {reason}"),
+            }
+        }
+        other => other,
+    }
 }

@@ -8,15 +8,14 @@
 //! * [`transient`]: velocity histories, isotonic loads, activation coupling (N scaled by q(t)).
 //! * [`steady`]: Huxley's closed-form steady state, the numerical steady state, F-V curves.
 //! * [`energy`]: ATP turnover, mechanical power, work per cycle.
-//! * [`problem`]: the `musco huxley` problem file and its report, with the Hill constants the
-//!   rates imply (fitted by [`crate::fit::fit_hill`]).
 //! * [`zahalak`]: Zahalak's (1981) distribution-moment approximation (three moments).
 //!
-//! See `docs/crossbridge.md` for the discretisation and its convergence.
+//! The model only: the `musco huxley` study (problem file, report, the Hill constants the rates
+//! imply) is the top-level `huxley` module, which uses this one and the fitter. See
+//! `docs/crossbridge.md` for the discretisation and its convergence.
 
 pub mod distribution;
 pub mod energy;
-pub mod problem;
 pub mod rates;
 pub mod steady;
 pub mod transient;
@@ -24,7 +23,6 @@ pub mod zahalak;
 
 pub use distribution::{CrossBridgeModel, Distribution, Grid, GridSpec, Integrals};
 pub use energy::EnergyRates;
-pub use problem::{HuxleyProblem, HuxleyReport, SteadySnapshot};
 pub use rates::{HuxleyRates, PiecewiseLinearRate, PiecewiseLinearRates, RateFunctions};
 pub use steady::{
     force_velocity_curve, max_shortening_velocity, steady_distribution, SteadyCurve,
