@@ -69,6 +69,12 @@ pub enum Error {
 pub type Result<T, E = Error> = std::result::Result<T, E>;
 
 impl Error {
+    /// Whether this is bad input (command-line status 1) rather than a computation that ran and
+    /// failed ([`Error::NoSolution`], [`Error::NonFinite`]: status 2).
+    pub fn is_bad_input(&self) -> bool {
+        !matches!(self, Error::NoSolution(_) | Error::NonFinite { .. })
+    }
+
     /// Shorthand for [`Error::InvalidParameter`].
     pub fn invalid(field: impl Into<String>, reason: impl Into<String>) -> Self {
         Error::InvalidParameter {

@@ -144,7 +144,7 @@ pub fn run(args: Args) -> ExitCode {
         Ok(o) => o,
         Err(e) => {
             super::report_error(&e);
-            return ExitCode::from(super::EXIT_BAD_INPUT);
+            return super::exit_code(&e);
         }
     };
     let selection = ColumnSelection {
@@ -174,7 +174,7 @@ pub fn run(args: Args) -> ExitCode {
     }
 
     let mut bad_input = false;
-    let mut not_converged = false;
+    let mut not_solved = false;
     let stdout = std::io::stdout();
     let mut out = stdout.lock();
     let mut reports = Vec::new();
@@ -182,7 +182,8 @@ pub fn run(args: Args) -> ExitCode {
         match result {
             Err(e) => {
                 super::report_error(&e);
-                bad_input = true;
+                bad_input |= e.is_bad_input();
+                not_solved |= !e.is_bad_input();
             }
             Ok(series) => reports.extend(series),
         }
@@ -198,7 +199,7 @@ pub fn run(args: Args) -> ExitCode {
             }
         }
         if let Ok(fit) = &report.fit {
-            not_converged |= !fit.termination.converged();
+            not_solved |= !fit.termination.converged();
         }
         let text = if args.json {
             format!("{}\n", to_json(report))
@@ -213,11 +214,11 @@ pub fn run(args: Args) -> ExitCode {
 
     if let Err(e) = write_outputs(&args, &reports) {
         super::report_error(&e);
-        return ExitCode::from(super::EXIT_BAD_INPUT);
+        return super::exit_code(&e);
     }
     if bad_input {
         ExitCode::from(super::EXIT_BAD_INPUT)
-    } else if not_converged {
+    } else if not_solved {
         ExitCode::from(super::EXIT_NOT_SOLVED)
     } else {
         ExitCode::SUCCESS

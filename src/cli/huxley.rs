@@ -5,8 +5,8 @@
 use std::path::PathBuf;
 use std::process::ExitCode;
 
-use crate::cli::{report_error, EXIT_BAD_INPUT, EXIT_NOT_SOLVED};
-use crate::error::{Error, Result};
+use crate::cli::{exit_code, report_error};
+use crate::error::Result;
 use crate::huxley::output::{
     force_velocity_csv, snapshots_csv, steady_distributions_csv, steady_state_csv, summary,
     transient_csv,
@@ -37,10 +37,7 @@ pub fn run(args: Args) -> ExitCode {
         Ok(()) => ExitCode::SUCCESS,
         Err(error) => {
             report_error(&error);
-            match error {
-                Error::NoSolution(_) | Error::NonFinite { .. } => ExitCode::from(EXIT_NOT_SOLVED),
-                _ => ExitCode::from(EXIT_BAD_INPUT),
-            }
+            exit_code(&error)
         }
     }
 }

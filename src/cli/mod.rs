@@ -6,6 +6,8 @@ use std::process::ExitCode;
 
 use clap::{Parser, Subcommand};
 
+use crate::error::Error;
+
 pub mod fit;
 pub mod huxley;
 pub mod simulate;
@@ -37,6 +39,16 @@ pub enum Command {
 pub const EXIT_BAD_INPUT: u8 = 1;
 /// Exit status for a computation that ran but did not succeed.
 pub const EXIT_NOT_SOLVED: u8 = 2;
+
+/// The exit status for `error`: [`EXIT_BAD_INPUT`] for bad input, [`EXIT_NOT_SOLVED`] for a
+/// computation that ran but did not succeed (see [`Error::is_bad_input`]).
+pub fn exit_code(error: &Error) -> ExitCode {
+    ExitCode::from(if error.is_bad_input() {
+        EXIT_BAD_INPUT
+    } else {
+        EXIT_NOT_SOLVED
+    })
+}
 
 /// Parses the command line and runs the subcommand.
 pub fn main() -> ExitCode {

@@ -7,7 +7,7 @@ use std::process::ExitCode;
 
 use serde::Serialize;
 
-use crate::cli::{report_error, EXIT_BAD_INPUT, EXIT_NOT_SOLVED};
+use crate::cli::{exit_code, report_error};
 use crate::error::{Error, Result};
 use crate::io::output::OutputSet;
 use crate::sim::{output, SimulationProblem, SimulationResult, Summary};
@@ -50,13 +50,9 @@ struct RunSummary<'a> {
 pub fn run(args: Args) -> ExitCode {
     match simulate(&args) {
         Ok(()) => ExitCode::SUCCESS,
-        Err(error @ (Error::NoSolution(_) | Error::NonFinite { .. })) => {
-            report_error(&error);
-            ExitCode::from(EXIT_NOT_SOLVED)
-        }
         Err(error) => {
             report_error(&error);
-            ExitCode::from(EXIT_BAD_INPUT)
+            exit_code(&error)
         }
     }
 }
