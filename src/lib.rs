@@ -13,13 +13,12 @@
 pub mod cli;
 pub mod error;
 pub mod fit;
+pub mod huxley;
 pub mod io;
-pub mod minimize;
 pub mod muscle;
+pub mod numerics;
 pub mod ocp;
 pub mod plot;
-pub mod roots;
-
 pub mod sim;
 
 pub use error::{Error, Result};

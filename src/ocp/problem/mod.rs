@@ -12,8 +12,9 @@ use crate::io::problem_file;
 use crate::muscle::{
     ActivationDynamics, ActiveStateRelation, HillTypeMuscle, MusclePath, TendonCompliance,
 };
+use crate::numerics::spline::CubicSpline;
 use crate::ocp::model::predictive::Skeleton;
-use crate::ocp::problem::kinematics::{read_table, AngleSample, CubicSpline, Trajectory};
+use crate::ocp::problem::kinematics::{read_table, AngleSample, Trajectory};
 
 pub mod file;
 pub mod kinematics;
@@ -144,8 +145,7 @@ impl PrescribedMotion {
                 inertia * sample.acceleration
                     + gravity_moment * (sample.angle - horizontal_angle).cos()
             }
-            // A moment table is a spline too: its value is in the `angle` field.
-            RequiredMoment::Table(spline) => spline.sample(t).angle,
+            RequiredMoment::Table(spline) => spline.sample(t).value,
         }
     }
 
