@@ -12,7 +12,8 @@ use musco::ocp::model::predictive::{
     Bounds, MuscleAttachment, PredictiveModel, PredictiveMuscle, Skeleton,
 };
 use musco::ocp::model::{ContinuousModel, JacobianEntry, PointEvaluation, VariableInfo};
-use musco::ocp::transcription::collocation::{CollocationScheme, Transcription};
+use musco::ocp::transcription::collocation::Transcription;
+use musco::ocp::Scheme;
 
 /// ẍ = u from rest at 0 to rest at 1 in 1 s, minimising ∫u²: u = 6 − 12t, J = 12.
 struct DoubleIntegrator;
@@ -58,10 +59,7 @@ impl ContinuousModel for DoubleIntegrator {
 
 #[test]
 fn convex_problem_is_solved_in_one_subproblem() {
-    for scheme in [
-        CollocationScheme::Trapezoidal,
-        CollocationScheme::HermiteSimpson,
-    ] {
+    for scheme in [Scheme::Trapezoidal, Scheme::HermiteSimpson] {
         let model = DoubleIntegrator;
         let t = Transcription::new(&model, scheme, 20, 1.0).unwrap();
         let settings = ScpSettings {
@@ -73,7 +71,7 @@ fn convex_problem_is_solved_in_one_subproblem() {
         assert_eq!(result.history.len(), 1, "{scheme:?}: {:?}", result.history);
         // Both schemes integrate the cubic x(t) exactly; the effort is exact for HS.
         let expected = 12.0;
-        let tolerance = if scheme == CollocationScheme::HermiteSimpson {
+        let tolerance = if scheme == Scheme::HermiteSimpson {
             1e-8
         } else {
             0.2
@@ -133,7 +131,7 @@ fn hanging_mass() -> PredictiveModel {
 #[test]
 fn hanging_mass_matches_moco() {
     let model = hanging_mass();
-    let t = Transcription::new(&model, CollocationScheme::HermiteSimpson, 50, 0.5).unwrap();
+    let t = Transcription::new(&model, Scheme::HermiteSimpson, 50, 0.5).unwrap();
     let settings = ScpSettings {
         verbose: true,
         ..ScpSettings::default()
@@ -169,7 +167,7 @@ fn compliant_hanging_mass() -> PredictiveModel {
 #[test]
 fn compliant_hanging_mass_converges() {
     let model = compliant_hanging_mass();
-    let t = Transcription::new(&model, CollocationScheme::HermiteSimpson, 50, 0.5).unwrap();
+    let t = Transcription::new(&model, Scheme::HermiteSimpson, 50, 0.5).unwrap();
     let settings = ScpSettings {
         verbose: true,
         ..ScpSettings::default()
@@ -269,7 +267,7 @@ fn predictive_model_jacobians_match_finite_differences() {
 #[test]
 fn accepted_steps_decrease_the_merit_and_iterations_stay_bounded() {
     for model in [hanging_mass(), compliant_hanging_mass()] {
-        let t = Transcription::new(&model, CollocationScheme::HermiteSimpson, 50, 0.5).unwrap();
+        let t = Transcription::new(&model, Scheme::HermiteSimpson, 50, 0.5).unwrap();
         let result = solve(&t, t.initial_guess(false), &ScpSettings::default()).unwrap();
         assert_eq!(result.status, ScpStatus::Solved);
         // Subproblems until the violation and stationarity are below 1e-3, then Newton steps
@@ -302,8 +300,8 @@ fn mesh_refinement_shows_the_schemes_orders() {
     // p = log2((J_N − J_2N)/(J_2N − J_4N)).
     let model = hanging_mass();
     for (scheme, band) in [
-        (CollocationScheme::Trapezoidal, 1.6..2.4),
-        (CollocationScheme::HermiteSimpson, 3.3..4.7),
+        (Scheme::Trapezoidal, 1.6..2.4),
+        (Scheme::HermiteSimpson, 3.3..4.7),
     ] {
         let objective = |n: usize| {
             let t = Transcription::new(&model, scheme, n, 0.5).unwrap();
@@ -329,7 +327,7 @@ fn bundled_problem_files_solve() {
     assert!((solution.objective - 0.0161243963).abs() < 1e-6 * 0.0161243963);
     // The file and the hand-built model are the same problem.
     let model = hanging_mass();
-    let t = Transcription::new(&model, CollocationScheme::HermiteSimpson, 50, 0.5).unwrap();
+    let t = Transcription::new(&model, Scheme::HermiteSimpson, 50, 0.5).unwrap();
     let direct = solve(&t, t.initial_guess(false), &ScpSettings::default()).unwrap();
     assert_eq!(direct.objective, solution.objective);
     let compliant = musco::ocp::problem::predictive::PredictiveProblem::load(
@@ -364,7 +362,7 @@ fn hanging_mass_trajectory_matches_an_independent_ipopt_solution() {
     assert_eq!(solution.controls.len(), reference.len());
     // Integrated RMS difference with the Simpson weights of the mesh.
     let model = problem.model().unwrap();
-    let t = Transcription::new(&model, CollocationScheme::HermiteSimpson, 50, 0.5).unwrap();
+    let t = Transcription::new(&model, Scheme::HermiteSimpson, 50, 0.5).unwrap();
     let weights = t.quadrature_weights();
     let squared: f64 = solution
         .controls
@@ -415,7 +413,7 @@ fn asymmetric_winters_stark_solution_satisfies_the_exact_switching_dynamics() {
     let ws = musco::muscle::WintersStark::default();
     model.muscles[0].activation = ActivationDynamics::WintersStark(ws);
     let model = PredictiveModel::new(model.skeleton, model.muscles).unwrap();
-    let t = Transcription::new(&model, CollocationScheme::HermiteSimpson, 50, 0.5).unwrap();
+    let t = Transcription::new(&model, Scheme::HermiteSimpson, 50, 0.5).unwrap();
     let result = solve(&t, t.initial_guess(false), &ScpSettings::default()).unwrap();
     assert_eq!(result.status, ScpStatus::Solved);
     assert!(
@@ -468,7 +466,7 @@ fn forward_simulation_guess_follows_the_dynamics_and_leads_to_the_same_optimum()
         let model = problem.model().unwrap();
         let t = Transcription::new(
             &model,
-            CollocationScheme::HermiteSimpson,
+            Scheme::HermiteSimpson,
             problem.solver.mesh_intervals,
             problem.final_time,
         )
@@ -627,7 +625,7 @@ fn elbow_point_to_point_matches_an_independent_ipopt_solution() {
         solution.objective
     );
     let model = problem.model().unwrap();
-    let t = Transcription::new(&model, CollocationScheme::HermiteSimpson, 50, 0.6).unwrap();
+    let t = Transcription::new(&model, Scheme::HermiteSimpson, 50, 0.6).unwrap();
     let weights = t.quadrature_weights();
     assert_eq!(solution.controls.len(), reference.len());
     for m in 0..3 {

@@ -325,7 +325,7 @@ fn infeasible_nonlinear_problem_says_when_and_which_group() {
     let mut p = problem("elbow_infeasible_heavy_load");
     let convex = ocp::solve(&p).unwrap();
     assert_eq!(convex.status, SolveStatus::Infeasible);
-    p.scheme = ocp::problem::Scheme::HermiteSimpson;
+    p.scheme = ocp::Scheme::HermiteSimpson;
     for muscle in &mut p.muscles {
         muscle.activation = ActivationDynamics::WintersStark(WintersStark {
             activation_time_constant: 0.010,

@@ -23,8 +23,9 @@ pub mod solution;
 pub mod transcription;
 
 pub use backend::clarabel::SolveStatus;
-pub use problem::{load, Boundary, Muscle, Objective, PeakQuantity, Problem, Scheme};
+pub use problem::{load, Boundary, Muscle, Objective, PeakQuantity, Problem};
 pub use solution::{MuscleSolution, Solution};
+pub use transcription::Scheme;
 
 use crate::error::Result;
 

@@ -5,9 +5,10 @@
 use serde::Serialize;
 
 use crate::ocp::backend::clarabel::{ConicSolution, SolveStatus};
-use crate::ocp::problem::{Objective, PeakQuantity, Problem, Scheme};
+use crate::ocp::problem::{Objective, PeakQuantity, Problem};
 use crate::ocp::transcription::convex::{Layout, MeshData};
 use crate::ocp::transcription::program::ConicProgram;
+use crate::ocp::transcription::Scheme;
 
 /// One muscle's trajectories.
 #[derive(Debug, Clone, PartialEq)]
@@ -308,42 +309,18 @@ impl Solution {
 }
 
 /// The largest defect of the activation dynamics `τ_s·dx_s/dt = x_{s−1} − x_s` (x_0 = u),
-/// evaluated from the trajectories with the scheme's own formulas (Moco's `CasOCTrapezoidal`
-/// and `CasOCHermiteSimpson` defects).
+/// evaluated from the trajectories with the scheme's own defects ([`Scheme::max_defect`]).
+/// The trapezoidal excitation is one value per interval, held over it.
 fn max_defect(scheme: Scheme, h: f64, taus: &[f64], muscle: &MuscleSolution) -> f64 {
     let mut worst: f64 = 0.0;
     for (s, &tau) in taus.iter().enumerate() {
         let x = &muscle.states[s];
-        match scheme {
-            Scheme::Trapezoidal => {
-                for k in 0..x.len() - 1 {
-                    let (input_k, input_k1) = if s == 0 {
-                        (muscle.excitation[k], muscle.excitation[k])
-                    } else {
-                        (muscle.states[s - 1][k], muscle.states[s - 1][k + 1])
-                    };
-                    let f_k = (input_k - x[k]) / tau;
-                    let f_k1 = (input_k1 - x[k + 1]) / tau;
-                    worst = worst.max((x[k + 1] - x[k] - 0.5 * h * (f_k + f_k1)).abs());
-                }
-            }
-            Scheme::HermiteSimpson => {
-                let input = |j: usize| {
-                    if s == 0 {
-                        muscle.excitation[j]
-                    } else {
-                        muscle.states[s - 1][j]
-                    }
-                };
-                let f = |j: usize| (input(j) - x[j]) / tau;
-                for k in 0..(x.len() - 1) / 2 {
-                    let (a, m, b) = (2 * k, 2 * k + 1, 2 * k + 2);
-                    let midpoint = x[m] - 0.5 * (x[a] + x[b]) - h / 8.0 * (f(a) - f(b));
-                    let simpson = x[b] - x[a] - h / 6.0 * (f(a) + 4.0 * f(m) + f(b));
-                    worst = worst.max(midpoint.abs()).max(simpson.abs());
-                }
-            }
-        }
+        let input = |k: usize, j: usize| match (s, scheme) {
+            (0, Scheme::Trapezoidal) => muscle.excitation[k],
+            (0, Scheme::HermiteSimpson) => muscle.excitation[j],
+            _ => muscle.states[s - 1][j],
+        };
+        worst = worst.max(scheme.max_defect(h, x, |k, j| (input(k, j) - x[j]) / tau));
     }
     worst
 }

@@ -29,8 +29,9 @@ use crate::ocp::backend::scp::{
 use crate::ocp::model::muscle_block::{control_labels, state_labels, ActivationBlock};
 use crate::ocp::model::{ContinuousModel, JacobianEntry, PointEvaluation, VariableInfo};
 use crate::ocp::problem::kinematics::AngleSample;
-use crate::ocp::problem::{linear_stages, Boundary, Problem, Scheme};
-use crate::ocp::transcription::collocation::{CollocationScheme, Transcription};
+use crate::ocp::problem::{linear_stages, Boundary, Problem};
+use crate::ocp::transcription::collocation::Transcription;
+use crate::ocp::transcription::Scheme;
 use crate::ocp::{MuscleSolution, Solution, SolveStatus};
 
 /// Bound of the tendon-force rate control \[1/s\] (Moco's default).
@@ -414,13 +415,9 @@ pub fn transcription<'m>(
     problem: &Problem,
     model: &'m PrescribedModel,
 ) -> Result<Transcription<'m>> {
-    let scheme = match problem.scheme {
-        Scheme::HermiteSimpson => CollocationScheme::HermiteSimpson,
-        Scheme::Trapezoidal => CollocationScheme::Trapezoidal,
-    };
     let transcription = Transcription::new(
         model,
-        scheme,
+        problem.scheme,
         problem.intervals,
         problem.final_time - problem.initial_time,
     )?;
@@ -630,30 +627,6 @@ fn status(status: ScpStatus) -> SolveStatus {
     }
 }
 
-/// Largest Hermite–Simpson defect of one state series `x` with rates `f` (both per point):
-/// `x_m − (x_k + x_{k+1})/2 − h/8·(f_k − f_{k+1})` and
-/// `x_{k+1} − x_k − h/6·(f_k + 4f_m + f_{k+1})` (Moco's `CasOCHermiteSimpson`); or the
-/// trapezoidal defect `x_{k+1} − x_k − h/2·(f_k + f_{k+1})`.
-fn largest_defect(scheme: Scheme, h: f64, x: &[f64], f: &[f64]) -> f64 {
-    let mut worst: f64 = 0.0;
-    match scheme {
-        Scheme::HermiteSimpson => {
-            for k in 0..(x.len() - 1) / 2 {
-                let (a, m, b) = (2 * k, 2 * k + 1, 2 * k + 2);
-                let midpoint = x[m] - 0.5 * (x[a] + x[b]) - h / 8.0 * (f[a] - f[b]);
-                let simpson = x[b] - x[a] - h / 6.0 * (f[a] + 4.0 * f[m] + f[b]);
-                worst = worst.max(midpoint.abs()).max(simpson.abs());
-            }
-        }
-        Scheme::Trapezoidal => {
-            for k in 0..x.len() - 1 {
-                worst = worst.max((x[k + 1] - x[k] - 0.5 * h * (f[k] + f[k + 1])).abs());
-            }
-        }
-    }
-    worst
-}
-
 /// Builds `musco solve`'s solution from the SCP iterate, re-evaluating the dynamics (exact,
 /// non-smoothed), the forces and the moment balance with the muscle model itself.
 fn extract(
@@ -725,15 +698,14 @@ fn extract(
             }
         }
         for (x, f) in states.iter().zip(&rates) {
-            max_defect = max_defect.max(largest_defect(problem.scheme, h, x, f));
+            max_defect = max_defect.max(problem.scheme.max_defect(h, x, |_, j| f[j]));
         }
         if !tendon_force.is_empty() {
-            max_defect = max_defect.max(largest_defect(
-                problem.scheme,
-                h,
-                &tendon_force,
-                &tendon_rate,
-            ));
+            max_defect = max_defect.max(
+                problem
+                    .scheme
+                    .max_defect(h, &tendon_force, |_, j| tendon_rate[j]),
+            );
         }
         let mut solution = MuscleSolution {
             name: muscle.name.clone(),

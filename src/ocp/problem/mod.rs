@@ -11,6 +11,7 @@ use crate::muscle::{
     ActivationDynamics, ActiveStateRelation, HillTypeMuscle, MusclePath, TendonCompliance,
 };
 use crate::ocp::problem::kinematics::{read_table, AngleSample, CubicSpline, Trajectory};
+use crate::ocp::transcription::Scheme;
 
 /// Unit of every angle written in a problem file.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize)]
@@ -204,27 +205,6 @@ pub struct PointMass {
     pub distance: f64,
 }
 
-/// Collocation scheme.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize)]
-#[serde(rename_all = "kebab-case")]
-pub enum Scheme {
-    /// Trapezoidal rule with one excitation per mesh interval.
-    #[default]
-    Trapezoidal,
-    /// Hermite–Simpson, separated form, excitations at nodes and midpoints.
-    HermiteSimpson,
-}
-
-impl Scheme {
-    /// The name used in files.
-    pub fn name(self) -> &'static str {
-        match self {
-            Self::Trapezoidal => "trapezoidal",
-            Self::HermiteSimpson => "hermite-simpson",
-        }
-    }
-}
-
 /// The time grid, as written.
 #[derive(Debug, Clone, Copy, PartialEq, Deserialize)]
 #[serde(deny_unknown_fields)]
@@ -236,9 +216,15 @@ pub struct MeshSpec {
     pub final_time: f64,
     /// Number of mesh intervals N.
     pub intervals: usize,
-    /// Collocation scheme.
-    #[serde(default)]
+    /// Collocation scheme (default trapezoidal, with one excitation per mesh interval;
+    /// Hermite–Simpson has excitations at nodes and midpoints).
+    #[serde(default = "default_scheme")]
     pub scheme: Scheme,
+}
+
+/// The scheme of a muscle-redundancy file that names none.
+fn default_scheme() -> Scheme {
+    Scheme::Trapezoidal
 }
 
 /// Which quantity a min–max objective bounds.

@@ -13,7 +13,8 @@ use crate::ocp::backend::scp::{solve, ScpIteration, ScpSettings, ScpStatus};
 use crate::ocp::model::predictive::{PredictiveModel, PredictiveMuscle, Skeleton};
 use crate::ocp::model::ContinuousModel;
 use crate::ocp::problem::{parse_with_overrides, Override};
-use crate::ocp::transcription::collocation::{CollocationScheme, Transcription};
+use crate::ocp::transcription::collocation::Transcription;
+use crate::ocp::transcription::Scheme;
 
 /// The initial guess of the SCP iteration.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize)]
@@ -61,8 +62,8 @@ const MAX_FINAL_TIME_EVALUATIONS: usize = 60;
 #[serde(deny_unknown_fields)]
 pub struct PredictiveSolverSettings {
     /// Collocation scheme (default Hermite–Simpson).
-    #[serde(default)]
-    pub scheme: CollocationScheme,
+    #[serde(default = "default_scheme")]
+    pub scheme: Scheme,
     /// Number of mesh intervals N.
     #[serde(default = "default_intervals")]
     pub mesh_intervals: usize,
@@ -78,10 +79,15 @@ fn default_intervals() -> usize {
     50
 }
 
+/// The scheme of a predictive file that names none.
+fn default_scheme() -> Scheme {
+    Scheme::HermiteSimpson
+}
+
 impl Default for PredictiveSolverSettings {
     fn default() -> Self {
         Self {
-            scheme: CollocationScheme::default(),
+            scheme: default_scheme(),
             mesh_intervals: default_intervals(),
             initial_guess: InitialGuess::default(),
             scp: ScpSettings::default(),

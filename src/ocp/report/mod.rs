@@ -7,8 +7,8 @@ use std::path::{Path, PathBuf};
 use crate::error::{Error, Result};
 use crate::io::output::OutputSet;
 use crate::io::sto::StoTable;
-use crate::ocp::problem::Scheme;
 use crate::ocp::solution::Solution;
+use crate::ocp::transcription::Scheme;
 use crate::plot::{stack, LinePlot, Series, Style};
 
 /// The excitation of a muscle at collocation point `j` (a trapezoidal interval's value is

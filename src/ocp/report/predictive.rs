@@ -11,7 +11,6 @@ use crate::io::output::OutputSet;
 use crate::io::sto::StoTable;
 use crate::ocp::problem::predictive::{PredictiveProblem, PredictiveSolution};
 use crate::ocp::report::format_csv;
-use crate::ocp::transcription::collocation::CollocationScheme;
 
 /// The summary written as JSON (and printed by `--json`).
 #[derive(Debug, Clone, Serialize)]
@@ -65,10 +64,7 @@ pub fn summary<'a>(
         kkt_residual: solution.kkt_residual,
         max_defect: solution.max_defect,
         solve_time_s: solution.solve_time,
-        scheme: match problem.solver.scheme {
-            CollocationScheme::Trapezoidal => "trapezoidal",
-            CollocationScheme::HermiteSimpson => "hermite-simpson",
-        },
+        scheme: problem.solver.scheme.name(),
         mesh_intervals: problem.solver.mesh_intervals,
         muscles: problem.muscles.iter().map(|m| m.name.as_str()).collect(),
         final_time_s: solution.final_time,

@@ -1,44 +1,27 @@
 //! Direct collocation of a [`ContinuousModel`] as OpenSim Moco transcribes it
-//! (`CasOCTrapezoidal`, `CasOCHermiteSimpson`):
-//!
-//! * trapezoidal: N + 1 mesh points, defects `x_{k+1} − x_k − h/2·(f_k + f_{k+1}) = 0`;
-//! * Hermite–Simpson (separated form): mesh points and interval midpoints (2N + 1 points),
-//!   `x_m − (x_k + x_{k+1})/2 − h/8·(f_k − f_{k+1}) = 0`,
-//!   `x_{k+1} − x_k − h/6·(f_k + 4f_m + f_{k+1}) = 0`, and midpoint controls tied to the mean of
-//!   their neighbours, `u_m = (u_k + u_{k+1})/2` (Moco's default);
-//!
-//! path equalities at every point, midpoints included; the effort integral by the scheme's
-//! quadrature (trapezoid; Simpson with weights h/6, 2h/3, h/6).
+//! (`CasOCTrapezoidal`, `CasOCHermiteSimpson`), with the defects, grid and quadrature of the
+//! chosen [`Scheme`] ([`super::trapezoidal`], [`super::hermite_simpson`]): the scheme's defect
+//! rows for every state on every interval, Hermite–Simpson's midpoint controls tied to the
+//! mean of their neighbours (Moco's default), path equalities at every point, midpoints
+//! included, and the effort integral by the scheme's quadrature.
 //!
 //! The variables are ordered point by point, `[x_0, u_0, x_1, u_1, …]`. The constraint Jacobian
 //! has a fixed pattern ([`Transcription::jacobian_pattern`]); each evaluation fills the values
 //! in that order.
 
-use serde::{Deserialize, Serialize};
-
 use crate::error::{Error, Result};
 use crate::ocp::model::{ContinuousModel, JacobianEntry, PointEvaluation, VariableInfo};
+use crate::ocp::transcription::{Quantity, Scheme};
 
 /// Distance from a switch within which a point counts as on it (as in the solver's flips).
 pub const SWITCH_TOLERANCE: f64 = 1e-6;
-
-/// The collocation scheme, named as in Moco.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize)]
-#[serde(rename_all = "kebab-case")]
-pub enum CollocationScheme {
-    /// Trapezoidal rule on the mesh points.
-    Trapezoidal,
-    /// Separated Hermite–Simpson with midpoint controls at the mean of their neighbours.
-    #[default]
-    HermiteSimpson,
-}
 
 /// The transcription of a model on a uniform mesh.
 pub struct Transcription<'a> {
     /// The model.
     pub model: &'a dyn ContinuousModel,
     /// The scheme.
-    pub scheme: CollocationScheme,
+    pub scheme: Scheme,
     /// Number of mesh intervals N.
     pub intervals: usize,
     /// Final time T \[s\] (the initial time is 0).
@@ -85,7 +68,7 @@ impl<'a> Transcription<'a> {
     /// Transcribes `model` with `intervals` mesh intervals over [0, duration].
     pub fn new(
         model: &'a dyn ContinuousModel,
-        scheme: CollocationScheme,
+        scheme: Scheme,
         intervals: usize,
         duration: f64,
     ) -> Result<Self> {
@@ -148,10 +131,7 @@ impl<'a> Transcription<'a> {
 
     /// Number of collocation points (N + 1 or 2N + 1).
     pub fn point_count(&self) -> usize {
-        match self.scheme {
-            CollocationScheme::Trapezoidal => self.intervals + 1,
-            CollocationScheme::HermiteSimpson => 2 * self.intervals + 1,
-        }
+        self.scheme.point_count(self.intervals)
     }
 
     /// Mesh interval h \[s\].
@@ -161,10 +141,7 @@ impl<'a> Transcription<'a> {
 
     /// Times of the collocation points \[s\].
     pub fn times(&self) -> Vec<f64> {
-        let count = self.point_count();
-        (0..count)
-            .map(|j| self.duration * j as f64 / (count - 1) as f64)
-            .collect()
+        self.scheme.times(self.intervals, 0.0, self.duration)
     }
 
     /// Variables per point (states then controls).
@@ -187,12 +164,18 @@ impl<'a> Transcription<'a> {
         j * self.point_width() + self.states + c
     }
 
+    /// Number of control-interpolation rows per interval.
+    fn interpolation_rows(&self) -> usize {
+        if self.scheme.control_interpolation().is_empty() {
+            0
+        } else {
+            self.interpolated.len()
+        }
+    }
+
     /// Rows per interval: defects (and control interpolation for Hermite–Simpson).
     fn interval_rows(&self) -> usize {
-        match self.scheme {
-            CollocationScheme::Trapezoidal => self.states,
-            CollocationScheme::HermiteSimpson => 2 * self.states + self.interpolated.len(),
-        }
+        self.scheme.defect_count() * self.states + self.interpolation_rows()
     }
 
     /// Number of equality constraints.
@@ -221,15 +204,11 @@ impl<'a> Transcription<'a> {
             return RowKind::Path((row - defect_rows) % self.paths.max(1));
         }
         let within = row % self.interval_rows();
-        match self.scheme {
-            CollocationScheme::Trapezoidal => RowKind::Defect(within),
-            CollocationScheme::HermiteSimpson => {
-                if within < 2 * self.states {
-                    RowKind::Defect(within % self.states)
-                } else {
-                    RowKind::ControlInterpolation(self.interpolated[within - 2 * self.states])
-                }
-            }
+        let defect_rows = self.scheme.defect_count() * self.states;
+        if within < defect_rows {
+            RowKind::Defect(within % self.states)
+        } else {
+            RowKind::ControlInterpolation(self.interpolated[within - defect_rows])
         }
     }
 
@@ -254,40 +233,34 @@ impl<'a> Transcription<'a> {
             state,
             coefficient,
         };
+        let defects = self.scheme.defects(h);
+        let interpolation = self.scheme.control_interpolation();
         for k in 0..self.intervals {
             let base = k * self.interval_rows();
-            match self.scheme {
-                CollocationScheme::Trapezoidal => {
-                    let (a, b) = (k, k + 1);
-                    for s in 0..nx {
-                        let row = base + s;
-                        term(linear(row, self.state_index(b, s), 1.0));
-                        term(linear(row, self.state_index(a, s), -1.0));
-                        term(dynamics(row, a, s, -0.5 * h));
-                        term(dynamics(row, b, s, -0.5 * h));
+            let first = self.scheme.stride() * k;
+            for s in 0..nx {
+                for (d, defect) in defects.iter().enumerate() {
+                    let row = base + d * nx + s;
+                    for t in defect {
+                        let point = first + t.point;
+                        term(match t.quantity {
+                            Quantity::State => {
+                                linear(row, self.state_index(point, s), t.coefficient)
+                            }
+                            Quantity::Rate => dynamics(row, point, s, t.coefficient),
+                        });
                     }
                 }
-                CollocationScheme::HermiteSimpson => {
-                    let (a, m, b) = (2 * k, 2 * k + 1, 2 * k + 2);
-                    for s in 0..nx {
-                        let row = base + s;
-                        term(linear(row, self.state_index(m, s), 1.0));
-                        term(linear(row, self.state_index(a, s), -0.5));
-                        term(linear(row, self.state_index(b, s), -0.5));
-                        term(dynamics(row, a, s, -h / 8.0));
-                        term(dynamics(row, b, s, h / 8.0));
-                        let row = base + nx + s;
-                        term(linear(row, self.state_index(b, s), 1.0));
-                        term(linear(row, self.state_index(a, s), -1.0));
-                        term(dynamics(row, a, s, -h / 6.0));
-                        term(dynamics(row, m, s, -4.0 * h / 6.0));
-                        term(dynamics(row, b, s, -h / 6.0));
-                    }
-                    for (i, &c) in self.interpolated.iter().enumerate() {
-                        let row = base + 2 * nx + i;
-                        term(linear(row, self.control_index(m, c), 1.0));
-                        term(linear(row, self.control_index(a, c), -0.5));
-                        term(linear(row, self.control_index(b, c), -0.5));
+            }
+            if !interpolation.is_empty() {
+                for (i, &c) in self.interpolated.iter().enumerate() {
+                    let row = base + defects.len() * nx + i;
+                    for &(point, coefficient) in interpolation {
+                        term(linear(
+                            row,
+                            self.control_index(first + point, c),
+                            coefficient,
+                        ));
                     }
                 }
             }
@@ -433,22 +406,8 @@ impl<'a> Transcription<'a> {
 
     /// Quadrature weight of each point (trapezoid, or Simpson's h/6, 2h/3, h/6 per interval).
     pub fn quadrature_weights(&self) -> Vec<f64> {
-        let h = self.interval();
-        let mut weights = vec![0.0; self.point_count()];
-        for k in 0..self.intervals {
-            match self.scheme {
-                CollocationScheme::Trapezoidal => {
-                    weights[k] += 0.5 * h;
-                    weights[k + 1] += 0.5 * h;
-                }
-                CollocationScheme::HermiteSimpson => {
-                    weights[2 * k] += h / 6.0;
-                    weights[2 * k + 1] += 4.0 * h / 6.0;
-                    weights[2 * k + 2] += h / 6.0;
-                }
-            }
-        }
-        weights
+        self.scheme
+            .quadrature_weights(self.intervals, self.interval())
     }
 
     /// Bounds of every variable; boundary values pin the first and last points.

@@ -23,8 +23,10 @@
 
 use crate::error::{Error, Result};
 use crate::ocp::problem::kinematics::AngleSample;
-use crate::ocp::problem::{Boundary, Objective, PeakQuantity, Problem, Scheme};
+use crate::ocp::problem::{Boundary, Objective, PeakQuantity, Problem};
+use crate::ocp::transcription::hermite_simpson::{self, MIDPOINT, MIDPOINT_DEFECT, SIMPSON_DEFECT};
 use crate::ocp::transcription::program::{ConicProgram, LinExpr, ProgramBuilder, Slot};
+use crate::ocp::transcription::{solve_for, trapezoidal, Quantity, Scheme, Term};
 
 /// Known quantities at the collocation points.
 #[derive(Debug, Clone, PartialEq)]
@@ -64,14 +66,8 @@ impl MeshData {
         let n = problem.intervals;
         let duration = problem.final_time - problem.initial_time;
         let interval = duration / n as f64;
-        let points = match problem.scheme {
-            Scheme::Trapezoidal => n + 1,
-            Scheme::HermiteSimpson => 2 * n + 1,
-        };
-        let spacing = duration / (points - 1) as f64;
-        let times: Vec<f64> = (0..points)
-            .map(|j| problem.initial_time + j as f64 * spacing)
-            .collect();
+        let points = problem.scheme.point_count(n);
+        let times = problem.scheme.times(n, problem.initial_time, duration);
         let kinematics: Vec<AngleSample> = times
             .iter()
             .map(|&t| problem.trajectory.sample(t))
@@ -165,10 +161,7 @@ pub struct Layout {
 impl Layout {
     /// Number of collocation points.
     pub fn point_count(&self) -> usize {
-        match self.scheme {
-            Scheme::Trapezoidal => self.intervals + 1,
-            Scheme::HermiteSimpson => 2 * self.intervals + 1,
-        }
+        self.scheme.point_count(self.intervals)
     }
 
     /// Number of excitation values: one per interval (trapezoidal) or per point.
@@ -198,21 +191,37 @@ impl Layout {
         }
     }
 
-    /// Hermite–Simpson midpoint slope of interval `k`: `3(x_{k+1} − x_k)/(2h) − (x'_k + x'_{k+1})/4`.
-    fn midpoint_slope(&self, muscle: usize, stage: usize, k: usize) -> LinExpr {
-        let h = self.interval;
-        let mut e = LinExpr::combine(
-            1.5 / h,
-            &self.node(muscle, stage, k + 1),
-            -1.5 / h,
-            &self.node(muscle, stage, k),
-        );
-        e.add(&self.node_slope(muscle, stage, k), -0.25);
-        e.add(&self.node_slope(muscle, stage, k + 1), -0.25);
+    /// Hermite–Simpson: a defect of interval `k` solved for its midpoint term `quantity`, as
+    /// an expression in the node values and node slopes (the terms it leaves are at nodes).
+    fn midpoint_from(
+        &self,
+        muscle: usize,
+        stage: usize,
+        k: usize,
+        defect: usize,
+        quantity: Quantity,
+    ) -> LinExpr {
+        let defects = hermite_simpson::defects(self.interval);
+        let mut e = LinExpr::default();
+        for term in solve_for(&defects[defect], quantity, MIDPOINT) {
+            let node = k + term.point / hermite_simpson::STRIDE;
+            let value = match term.quantity {
+                Quantity::State => self.node(muscle, stage, node),
+                Quantity::Rate => self.node_slope(muscle, stage, node),
+            };
+            e.add(&value, term.coefficient);
+        }
         e
     }
 
-    /// A state at collocation point `point`.
+    /// Hermite–Simpson midpoint slope of interval `k`, the Simpson defect solved for it:
+    /// `3(x_{k+1} − x_k)/(2h) − (x'_k + x'_{k+1})/4`.
+    fn midpoint_slope(&self, muscle: usize, stage: usize, k: usize) -> LinExpr {
+        self.midpoint_from(muscle, stage, k, SIMPSON_DEFECT, Quantity::Rate)
+    }
+
+    /// A state at collocation point `point`; at a Hermite–Simpson midpoint, the midpoint defect
+    /// solved for it: `(x_k + x_{k+1})/2 + h/8·(x'_k − x'_{k+1})`.
     pub fn state(&self, muscle: usize, stage: usize, point: usize) -> LinExpr {
         match self.scheme {
             Scheme::Trapezoidal => self.node(muscle, stage, point),
@@ -220,19 +229,38 @@ impl Layout {
                 self.node(muscle, stage, point / 2)
             }
             Scheme::HermiteSimpson => {
-                let k = point / 2;
-                let h = self.interval;
-                let mut e = LinExpr::combine(
-                    0.5,
-                    &self.node(muscle, stage, k),
-                    0.5,
-                    &self.node(muscle, stage, k + 1),
-                );
-                e.add(&self.node_slope(muscle, stage, k), h / 8.0);
-                e.add(&self.node_slope(muscle, stage, k + 1), -h / 8.0);
-                e
+                self.midpoint_from(muscle, stage, point / 2, MIDPOINT_DEFECT, Quantity::State)
             }
         }
+    }
+
+    /// `defect` of interval `k` (on the mesh points, trapezoidal) for a later stage, with its
+    /// linear dynamics `f = (x⁻ − x)/τ` substituted: `Σ (c_x − c_f/τ)·x + Σ (c_f/τ)·x⁻`.
+    fn stage_defect(&self, muscle: usize, stage: usize, k: usize, defect: &[Term]) -> LinExpr {
+        let tau = self.time_constants[muscle][stage];
+        // The coefficient of the stage's own value at each point, in order of appearance.
+        let mut own: Vec<(usize, f64)> = Vec::with_capacity(defect.len());
+        for term in defect {
+            let c = match term.quantity {
+                Quantity::State => term.coefficient,
+                Quantity::Rate => -term.coefficient / tau,
+            };
+            match own.iter_mut().find(|(point, _)| *point == term.point) {
+                Some((_, total)) => *total += c,
+                None => own.push((term.point, c)),
+            }
+        }
+        let mut e = LinExpr::default();
+        for (point, c) in own {
+            e.add(&self.node(muscle, stage, k + point), c);
+        }
+        for term in defect.iter().filter(|t| t.quantity == Quantity::Rate) {
+            e.add(
+                &self.node(muscle, stage - 1, k + term.point),
+                term.coefficient / tau,
+            );
+        }
+        e
     }
 
     /// The activation (last stage) at a collocation point.
@@ -268,24 +296,8 @@ impl Layout {
 
     /// Quadrature weights of the collocation points: trapezoid or Simpson.
     pub fn point_weights(&self) -> Vec<f64> {
-        let h = self.interval;
-        let n = self.point_count();
-        match self.scheme {
-            Scheme::Trapezoidal => (0..n)
-                .map(|j| if j == 0 || j == n - 1 { h / 2.0 } else { h })
-                .collect(),
-            Scheme::HermiteSimpson => (0..n)
-                .map(|j| {
-                    if j % 2 == 1 {
-                        2.0 * h / 3.0
-                    } else if j == 0 || j == n - 1 {
-                        h / 6.0
-                    } else {
-                        h / 3.0
-                    }
-                })
-                .collect(),
-        }
+        self.scheme
+            .quadrature_weights(self.intervals, self.interval)
     }
 
     /// Quadrature weights of the excitation values: h per interval (exact for a
@@ -374,22 +386,14 @@ pub fn transcribe(problem: &Problem, data: &MeshData) -> (ConicProgram, Layout) 
     }
 
     // Dynamics of the later stages.
+    let trapezoidal_defect = trapezoidal::defect(h);
     for (i, taus) in layout.time_constants.iter().enumerate() {
         for (s, &tau) in taus.iter().enumerate().skip(1) {
             for k in 0..n {
                 let e = match problem.scheme {
                     Scheme::Trapezoidal => {
                         // x_{k+1} − x_k − h/(2τ)·(x⁻_k + x⁻_{k+1} − x_k − x_{k+1}) = 0
-                        let c = h / (2.0 * tau);
-                        let mut e = LinExpr::combine(
-                            1.0 + c,
-                            &layout.node(i, s, k + 1),
-                            c - 1.0,
-                            &layout.node(i, s, k),
-                        );
-                        e.add(&layout.node(i, s - 1, k), -c);
-                        e.add(&layout.node(i, s - 1, k + 1), -c);
-                        e
+                        layout.stage_defect(i, s, k, &trapezoidal_defect)
                     }
                     Scheme::HermiteSimpson => {
                         // x⁻_m − x_m − τ·x'_m = 0
