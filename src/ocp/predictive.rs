@@ -11,7 +11,7 @@ use crate::ocp::backend::scp::{solve, ScpIteration, ScpStatus};
 use crate::ocp::model::predictive::PredictiveModel;
 use crate::ocp::model::ContinuousModel;
 use crate::ocp::problem::{FreeFinalTime, InitialGuess, Motion, Problem};
-use crate::ocp::transcription::collocation::{CollocationScheme, Transcription};
+use crate::ocp::transcription::collocation::Transcription;
 
 /// Trial final times allowed in the search for a free final time.
 const MAX_FINAL_TIME_EVALUATIONS: usize = 60;
@@ -131,11 +131,12 @@ impl Predictive<'_> {
         final_time: f64,
         guess: Option<&[f64]>,
     ) -> Result<(PredictiveSolution, Vec<f64>)> {
-        let scheme = match self.problem.scheme {
-            crate::ocp::Scheme::Trapezoidal => CollocationScheme::Trapezoidal,
-            crate::ocp::Scheme::HermiteSimpson => CollocationScheme::HermiteSimpson,
-        };
-        let transcription = Transcription::new(model, scheme, self.problem.intervals, final_time)?;
+        let transcription = Transcription::new(
+            model,
+            self.problem.scheme,
+            self.problem.intervals,
+            final_time,
+        )?;
         let initial = self
             .problem
             .solver

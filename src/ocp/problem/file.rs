@@ -11,7 +11,7 @@ use serde::{Deserialize, Serialize};
 use crate::muscle::{ActivationDynamics, FirstOrderActivation, HillTypeMuscle, MusclePath};
 use crate::ocp::backend::scp::ScpSettings;
 use crate::ocp::model::predictive::Skeleton;
-use crate::ocp::problem::Scheme;
+use crate::ocp::transcription::Scheme;
 
 /// The format version this schema reads.
 pub const FORMAT: u32 = 2;

@@ -5,8 +5,6 @@
 
 use std::path::Path;
 
-use serde::{Deserialize, Serialize};
-
 use crate::error::{require_positive, Error, Result};
 use crate::io::problem_file;
 use crate::muscle::{
@@ -15,6 +13,7 @@ use crate::muscle::{
 use crate::numerics::spline::CubicSpline;
 use crate::ocp::model::predictive::Skeleton;
 use crate::ocp::problem::kinematics::{read_table, AngleSample, Trajectory};
+use crate::ocp::transcription::Scheme;
 
 pub mod file;
 pub mod kinematics;
@@ -26,27 +25,6 @@ pub use file::{
 };
 use file::{JointSpec, KinematicsSpec, MomentSpec, ProblemFile};
 pub use overrides::{parse_with_overrides, Override};
-
-/// Collocation scheme.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize)]
-#[serde(rename_all = "kebab-case")]
-pub enum Scheme {
-    /// Trapezoidal rule with one excitation per mesh interval.
-    #[default]
-    Trapezoidal,
-    /// Hermite–Simpson, separated form, excitations at nodes and midpoints.
-    HermiteSimpson,
-}
-
-impl Scheme {
-    /// The name used in files.
-    pub fn name(self) -> &'static str {
-        match self {
-            Self::Trapezoidal => "trapezoidal",
-            Self::HermiteSimpson => "hermite-simpson",
-        }
-    }
-}
 
 /// A muscle of the resolved problem.
 #[derive(Debug, Clone, PartialEq)]
