@@ -91,3 +91,26 @@ fn the_same_vocabulary_reads_both_kinds() {
     let message = load_text(&text).unwrap_err();
     assert!(message.contains("reserve"), "{message}");
 }
+
+#[test]
+fn files_of_other_subcommands_are_named_as_such() {
+    for (file, command) in [("twitch.toml", "simulate"), ("huxley_1957.toml", "huxley")] {
+        let message = load_text(&bundled(file)).unwrap_err();
+        assert!(
+            message.contains(&format!("`musco {command}` problem file")),
+            "{file}: {message}"
+        );
+        assert!(!message.contains("[mesh]"), "{file}: {message}");
+    }
+}
+
+#[test]
+fn prescribed_nonlinear_problems_read_their_scp_settings() {
+    // The SCP iteration limit of the file reaches the nonlinear prescribed solve.
+    let text =
+        bundled("elbow_winters_stark_asymmetric.toml") + "\n[solver.scp]\nmax_iterations = 1\n";
+    let problem = load_text(&text).unwrap();
+    let solution = musco::ocp::solve(&problem).unwrap();
+    assert_eq!(solution.scp_iterations, Some(1));
+    assert_ne!(solution.status, musco::ocp::SolveStatus::Solved);
+}

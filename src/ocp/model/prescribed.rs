@@ -29,7 +29,7 @@ use crate::ocp::backend::scp::{
 use crate::ocp::model::muscle_block::{control_labels, state_labels, ActivationBlock};
 use crate::ocp::model::{ContinuousModel, JacobianEntry, PointEvaluation, VariableInfo};
 use crate::ocp::problem::kinematics::AngleSample;
-use crate::ocp::problem::{linear_stages, Boundary, PrescribedMotion, Problem};
+use crate::ocp::problem::{linear_stages, Boundary, InitialGuess, PrescribedMotion, Problem};
 use crate::ocp::transcription::collocation::Transcription;
 use crate::ocp::transcription::Scheme;
 use crate::ocp::{MuscleSolution, Solution, SolveStatus};
@@ -565,10 +565,11 @@ pub struct PrescribedRun {
 /// [`initial_guess`].
 pub fn solve(problem: &Problem) -> Result<Solution> {
     let settings = ScpSettings {
-        verbose: problem.solver.verbose,
-        ..ScpSettings::default()
+        verbose: problem.solver.verbose || problem.solver.scp.verbose,
+        ..problem.solver.scp
     };
-    solve_with(problem, &settings, true).map(|run| run.solution)
+    let convex_start = problem.solver.initial_guess != Some(InitialGuess::BoundsMidpoint);
+    solve_with(problem, &settings, convex_start).map(|run| run.solution)
 }
 
 /// [`solve`] with given SCP settings, from the convex problem's solution (`convex_start`) or

@@ -335,8 +335,8 @@ pub enum InitialGuess {
     /// Straight lines between initial and final values where both are given, else midpoints
     /// (a skeleton).
     Linear,
-    /// The bounds-midpoint controls applied in a forward simulation from the initial state
-    /// (a skeleton; see `ocp::backend::scp::guess`).
+    /// A forward simulation from the initial state under the constant controls that best hold
+    /// it at rest (a skeleton; see `ocp::backend::scp::guess`).
     ForwardSimulation,
     /// The solution of the nearest convex problem (prescribed kinematics; the default there).
     Convex,
@@ -428,6 +428,21 @@ pub fn old_dialect(table: &toml::Table) -> Option<String> {
     let format = table.get("format").and_then(toml::Value::as_integer);
     if format == Some(i64::from(FORMAT)) {
         return None;
+    }
+    // Files of the other subcommands are named as such, not told to migrate.
+    for (key, command) in [
+        ("muscle", "simulate"),
+        ("simulation", "simulate"),
+        ("rates", "huxley"),
+        ("steady", "huxley"),
+        ("transient", "huxley"),
+    ] {
+        if table.contains_key(key) && !table.contains_key("muscles") {
+            return Some(format!(
+                "this is a `musco {command}` problem file (it has [{key}]), not an \
+                 optimal-control problem for `musco solve`; run `musco {command}` on it"
+            ));
+        }
     }
     let mut steps = vec![format!("write `format = {FORMAT}` at the top")];
     if table.contains_key("skeleton") || format == Some(1) {

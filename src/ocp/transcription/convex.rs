@@ -69,10 +69,8 @@ impl MeshData {
         let interval = duration / n as f64;
         let points = problem.scheme.point_count(n);
         let times = problem.scheme.times(n, problem.initial_time, duration);
-        let kinematics: Vec<AngleSample> = times
-            .iter()
-            .map(|&t| motion.trajectory.sample(t))
-            .collect();
+        let kinematics: Vec<AngleSample> =
+            times.iter().map(|&t| motion.trajectory.sample(t)).collect();
         let required_moment = kinematics
             .iter()
             .zip(&times)

@@ -18,8 +18,8 @@ pub mod hermite_simpson;
 pub mod program;
 pub mod trapezoidal;
 
-/// The collocation scheme, named as in Moco. It has no default: each problem file supplies
-/// its own (trapezoidal for muscle-redundancy files, Hermite–Simpson for predictive ones).
+/// The collocation scheme, named as in Moco. It has no `Default`: the problem file's `[mesh]`
+/// table supplies it (Hermite–Simpson where the file names none, as in Moco).
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
 #[serde(rename_all = "kebab-case")]
 pub enum Scheme {
