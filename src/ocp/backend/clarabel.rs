@@ -1,6 +1,8 @@
 //! The only module that talks to Clarabel (Goulart & Chen 2024): it maps musco's
 //! [`ConicProgram`] and [`SolverOptions`] onto Clarabel's data and settings, and Clarabel's
-//! statuses onto [`SolveStatus`].
+//! statuses onto [`SolveStatus`]. Two uses: one-shot solves of a conic program ([`solve`],
+//! [`solve_carefully`]) and a [`ReusableQp`] kept across the subproblems of sequential convex
+//! programming, whose values are updated in place between iterations.
 
 use serde::Serialize;
 
@@ -44,6 +46,8 @@ impl SolveStatus {
     }
 }
 
+/// The one mapping of Clarabel's statuses: dual infeasibility (an unbounded program, which
+/// musco's programs with bounded variables cannot be) counts as a numerical error.
 impl From<SolverStatus> for SolveStatus {
     fn from(status: SolverStatus) -> Self {
         match status {
@@ -77,6 +81,75 @@ pub struct ConicSolution {
     pub dual_residual: f64,
 }
 
+/// musco's Clarabel settings, in one place; every setting not named here is Clarabel's
+/// default (`DefaultSettings::default()`: e.g. static regularisation 1e-8, iterative refinement
+/// with relative and absolute tolerances 1e-13 and 1e-12 and at most 10 steps).
+struct Settings {
+    /// `tol_feas`, `tol_gap_abs` and `tol_gap_rel`.
+    tolerance: f64,
+    /// `max_iter`.
+    max_iterations: u32,
+    /// `verbose`: Clarabel prints its own progress to stdout.
+    verbose: bool,
+    /// `iterative_refinement_enable` (Clarabel's default: on).
+    refinement: bool,
+    /// `presolve_enable` (Clarabel's default: on).
+    presolve: bool,
+    /// `direct_solve_method`, when not Clarabel's `"auto"`.
+    direct_solve_method: Option<&'static str>,
+}
+
+impl Settings {
+    /// A one-shot solve of a conic program: the problem's tolerance, iteration limit and
+    /// verbosity; iterative refinement and presolve only when `careful` (see [`solve`]).
+    fn one_shot(options: &SolverOptions, careful: bool) -> Self {
+        Self {
+            tolerance: options.tolerance,
+            max_iterations: options.max_iterations,
+            verbose: options.verbose,
+            refinement: careful,
+            presolve: careful,
+            direct_solve_method: None,
+        }
+    }
+
+    /// The subproblems of sequential convex programming: tolerance 1e-10 (until
+    /// [`ReusableQp::set_tolerance`] changes it), at most 200 iterations, iterative refinement
+    /// on, QDLDL. Presolve is off, as Clarabel's data-updating API requires.
+    fn subproblem(verbose: bool) -> Self {
+        Self {
+            tolerance: 1e-10,
+            max_iterations: 200,
+            verbose,
+            refinement: true,
+            presolve: false,
+            direct_solve_method: Some("qdldl"),
+        }
+    }
+
+    /// Clarabel's settings. Explicit zeros are kept (`input_sparse_dropzeros` off, Clarabel's
+    /// default), so that a pattern stays fixed under data updates.
+    fn clarabel(&self) -> DefaultSettings<f64> {
+        let defaults = DefaultSettings::default();
+        DefaultSettings {
+            verbose: self.verbose,
+            max_iter: self.max_iterations,
+            tol_gap_abs: self.tolerance,
+            tol_gap_rel: self.tolerance,
+            tol_feas: self.tolerance,
+            iterative_refinement_enable: self.refinement,
+            presolve_enable: self.presolve,
+            input_sparse_dropzeros: false,
+            direct_solve_method: match self.direct_solve_method {
+                Some(method) => method.to_string(),
+                None => defaults.direct_solve_method.clone(),
+            },
+            ..defaults
+        }
+    }
+}
+
+/// Clarabel's copy of a musco sparse matrix.
 fn to_csc(m: &SparseColumns) -> CscMatrix<f64> {
     CscMatrix::new(
         m.nrows,
@@ -126,16 +199,7 @@ fn attempt(
             Cone::Power(alpha) => SupportedConeT::PowerConeT(alpha),
         })
         .collect();
-    let settings = DefaultSettings {
-        verbose: options.verbose,
-        max_iter: options.max_iterations,
-        tol_gap_abs: options.tolerance,
-        tol_gap_rel: options.tolerance,
-        tol_feas: options.tolerance,
-        iterative_refinement_enable: careful,
-        presolve_enable: careful,
-        ..DefaultSettings::default()
-    };
+    let settings = Settings::one_shot(options, careful).clarabel();
     let mut solver = DefaultSolver::new(&p, &program.q, &a, &program.b, &cones, settings)
         .map_err(|e| Error::NoSolution(format!("the conic program was rejected: {e}")))?;
     solver.solve();
@@ -149,4 +213,103 @@ fn attempt(
         primal_residual: solution.r_prim,
         dual_residual: solution.r_dual,
     })
+}
+
+/// A QP `min ½xᵀPx + qᵀx  s.t.  Ax + s = b`, with s in the zero cone on the first
+/// `zero_rows` rows and in the nonnegative cone on the rest.
+pub struct QpData {
+    /// Upper triangle of P.
+    pub p: SparseColumns,
+    /// Linear cost.
+    pub q: Vec<f64>,
+    /// Constraint matrix.
+    pub a: SparseColumns,
+    /// Right-hand side.
+    pub b: Vec<f64>,
+    /// Number of equality rows (first).
+    pub zero_rows: usize,
+}
+
+/// The solution of one QP.
+#[derive(Debug, Clone, PartialEq)]
+pub struct QpSolution {
+    /// Status.
+    pub status: SolveStatus,
+    /// Primal solution.
+    pub x: Vec<f64>,
+    /// Dual solution (Clarabel's z: Px + q + Aᵀz = 0 at optimality).
+    pub z: Vec<f64>,
+    /// Interior-point iterations.
+    pub iterations: u32,
+}
+
+/// A Clarabel solver kept across QPs of one sparsity pattern, with the factorisation's
+/// symbolic analysis: it is built once, and later QPs only update the values of P, q, A and b
+/// in place (`update_P`, `update_q`, `update_A`, `update_b`).
+pub struct ReusableQp {
+    solver: DefaultSolver<f64>,
+}
+
+impl ReusableQp {
+    /// Builds the solver for `data`; `verbose` lets Clarabel print its progress of every
+    /// solve to stdout.
+    pub fn new(data: &QpData, verbose: bool) -> Result<Self> {
+        let cones = [
+            SupportedConeT::ZeroConeT(data.zero_rows),
+            SupportedConeT::NonnegativeConeT(data.b.len() - data.zero_rows),
+        ];
+        let solver = DefaultSolver::new(
+            &to_csc(&data.p),
+            &data.q,
+            &to_csc(&data.a),
+            &data.b,
+            &cones,
+            Settings::subproblem(verbose).clarabel(),
+        )
+        .map_err(|e| Error::NoSolution(format!("Clarabel rejected the subproblem: {e}")))?;
+        Ok(Self { solver })
+    }
+
+    /// Replaces the values of P (upper triangle, same pattern and order of nonzeros), q, A
+    /// (same pattern) and b.
+    pub fn update(
+        &mut self,
+        p_values: &[f64],
+        q: &[f64],
+        a_values: &[f64],
+        b: &[f64],
+    ) -> Result<()> {
+        self.solver
+            .update_P(&p_values.to_vec())
+            .and_then(|_| self.solver.update_q(&q.to_vec()))
+            .and_then(|_| self.solver.update_A(&a_values.to_vec()))
+            .and_then(|_| self.solver.update_b(&b.to_vec()))
+            .map_err(|e| Error::NoSolution(format!("Clarabel data update: {e}")))
+    }
+
+    /// Sets Clarabel's feasibility and gap tolerances for the next solves.
+    pub fn set_tolerance(&mut self, tolerance: f64) -> Result<()> {
+        let mut settings = self.solver.settings().clone();
+        if settings.tol_feas == tolerance {
+            return Ok(());
+        }
+        settings.tol_feas = tolerance;
+        settings.tol_gap_abs = tolerance;
+        settings.tol_gap_rel = tolerance;
+        self.solver
+            .update_settings(settings)
+            .map_err(|e| Error::NoSolution(format!("Clarabel settings: {e}")))
+    }
+
+    /// Solves the current QP.
+    pub fn solve(&mut self) -> QpSolution {
+        self.solver.solve();
+        let solution = &self.solver.solution;
+        QpSolution {
+            status: solution.status.into(),
+            x: solution.x.clone(),
+            z: solution.z.clone(),
+            iterations: solution.iterations,
+        }
+    }
 }

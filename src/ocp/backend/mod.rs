@@ -2,5 +2,4 @@
 //! programming for nonlinear ones ([`scp`]).
 
 pub mod clarabel;
-pub mod clarabel_qp;
 pub mod scp;

@@ -15,18 +15,18 @@
 //! Jacobian re-evaluated at the new point. A problem with linear constraints passes the test
 //! after its first subproblem.
 
-use clarabel::algebra::CscMatrix;
 use faer::sparse::{Pair, SparseColMat, SymbolicSparseColMat};
 use serde::{Deserialize, Serialize};
 
 use crate::error::{require_positive, Error, Result};
-use crate::ocp::backend::clarabel_qp::{QpData, QpSolution, QpStatus, ReusableQp};
+use crate::ocp::backend::clarabel::{QpData, QpSolution, ReusableQp, SolveStatus};
 use crate::ocp::backend::scp::hessian::{lagrangian_hessian, HessianBlocks};
 use crate::ocp::backend::scp::newton::{newton_step, KktPoint, NewtonStep};
 use crate::ocp::model::PointEvaluation;
 use crate::ocp::transcription::collocation::{
     ConstraintValues, RowKind, Transcription, SWITCH_TOLERANCE,
 };
+use crate::ocp::transcription::program::SparseColumns;
 
 /// Settings of the SCP solver.
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
@@ -429,14 +429,15 @@ impl Subproblem {
         duals
     }
 
-    fn csc(&self, values: Vec<f64>) -> CscMatrix<f64> {
-        CscMatrix::new(
-            self.rows,
-            self.symbolic.ncols(),
-            self.symbolic.col_ptr().to_vec(),
-            self.symbolic.row_idx().to_vec(),
-            values,
-        )
+    /// A with the nonzeros `values` (CSC order, from [`Self::a_values`]).
+    fn a_matrix(&self, values: Vec<f64>) -> SparseColumns {
+        SparseColumns {
+            nrows: self.rows,
+            ncols: self.symbolic.ncols(),
+            colptr: self.symbolic.col_ptr().to_vec(),
+            rowval: self.symbolic.row_idx().to_vec(),
+            nzval: values,
+        }
     }
 }
 
@@ -662,15 +663,16 @@ impl ObjectiveMatrix {
         values
     }
 
-    fn csc(&self, values: Vec<f64>) -> CscMatrix<f64> {
+    /// The matrix with the nonzeros `values` (CSC order, from [`Self::values`]).
+    fn matrix(&self, values: Vec<f64>) -> SparseColumns {
         let columns = self.colptr.len() - 1;
-        CscMatrix::new(
-            columns,
-            columns,
-            self.colptr.clone(),
-            self.rowval.clone(),
-            values,
-        )
+        SparseColumns {
+            nrows: columns,
+            ncols: columns,
+            colptr: self.colptr.clone(),
+            rowval: self.rowval.clone(),
+            nzval: values,
+        }
     }
 }
 
@@ -747,9 +749,9 @@ impl SubproblemSolver {
             _ => {
                 // First use, or a raised penalty (which only the elastic form's q carries).
                 let data = QpData {
-                    p: self.objective_matrix.csc(p_values),
+                    p: self.objective_matrix.matrix(p_values),
                     q,
-                    a: self.form.csc(a_values),
+                    a: self.form.a_matrix(a_values),
                     b,
                     zero_rows: self.form.zero_rows,
                 };
@@ -928,11 +930,17 @@ pub fn solve(t: &Transcription, z0: Vec<f64>, settings: &ScpSettings) -> Result<
         };
         let mut solution = hard.solve(t, &inputs)?;
         let mut used = &hard;
-        if !matches!(solution.status, QpStatus::Solved | QpStatus::AlmostSolved) {
+        if !matches!(
+            solution.status,
+            SolveStatus::Solved | SolveStatus::SolvedInaccurate
+        ) {
             solution = elastic.solve(t, &inputs)?;
             used = &elastic;
         }
-        if !matches!(solution.status, QpStatus::Solved | QpStatus::AlmostSolved) {
+        if !matches!(
+            solution.status,
+            SolveStatus::Solved | SolveStatus::SolvedInaccurate
+        ) {
             return Ok(finish(
                 ScpStatus::NumericalError,
                 current,
