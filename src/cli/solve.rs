@@ -13,6 +13,7 @@ use crate::cli::{report_error, EXIT_BAD_INPUT, EXIT_NOT_SOLVED};
 use crate::error::{Error, Result};
 use crate::io::output::OutputSet;
 use crate::ocp::backend::scp::ScpStatus;
+use crate::ocp::observer::{Event, Observer};
 use crate::ocp::problem::predictive::{PredictiveProblem, PredictiveSolution};
 use crate::ocp::problem::{load_with_overrides, Override};
 use crate::ocp::{self, report, Solution, SolveStatus};
@@ -33,7 +34,7 @@ pub struct Args {
     /// Overwrite existing output files.
     #[arg(long)]
     pub force: bool,
-    /// Show the solver's iterations.
+    /// Show the iterations of sequential convex programming (nonlinear problems) on stderr.
     #[arg(long)]
     pub verbose: bool,
     /// Override a value of every problem file, e.g. `--set mesh.intervals=400` or
@@ -218,9 +219,8 @@ fn is_predictive(file: &Path) -> Result<bool> {
 
 fn solve_predictive(file: &Path, overrides: &[Override], args: &Args, batch: bool) -> Outcome {
     let run = || -> Result<(PredictiveProblem, PredictiveSolution)> {
-        let mut problem = PredictiveProblem::load_with_overrides(file, overrides)?;
-        problem.solver.scp.verbose |= args.verbose;
-        let solution = problem.solve()?;
+        let problem = PredictiveProblem::load_with_overrides(file, overrides)?;
+        let solution = problem.solve_observed(&mut Progress::new(args.verbose))?;
         let directory = if batch {
             args.out.join(&problem.name)
         } else {
@@ -242,9 +242,8 @@ fn solve_one(file: &Path, overrides: &[Override], args: &Args, batch: bool) -> O
         Err(error) => return Outcome::BadInput(error),
     }
     let run = || -> Result<Solution> {
-        let mut problem = load_with_overrides(file, overrides)?;
-        problem.solver.verbose |= args.verbose;
-        let solution = ocp::solve(&problem)?;
+        let problem = load_with_overrides(file, overrides)?;
+        let solution = ocp::solve_observed(&problem, &mut Progress::new(args.verbose))?;
         let directory = if batch {
             args.out.join(&solution.name)
         } else {
@@ -262,6 +261,59 @@ fn solve_one(file: &Path, overrides: &[Override], args: &Args, batch: bool) -> O
     match run() {
         Ok(solution) => Outcome::Ran(Box::new(solution)),
         Err(error) => Outcome::BadInput(error),
+    }
+}
+
+/// `--verbose`: one line on stderr per SCP iteration and per switching decision; silent
+/// without `--verbose`.
+struct Progress {
+    verbose: bool,
+}
+
+impl Progress {
+    fn new(verbose: bool) -> Self {
+        Self { verbose }
+    }
+}
+
+impl Observer for Progress {
+    fn observe(&mut self, event: &Event<'_>) {
+        if !self.verbose {
+            return;
+        }
+        match *event {
+            Event::NewtonStep { iteration, record } => eprintln!(
+                "scp {iteration:3}: J = {:.10e}  |c| = {:.2e}  kkt = {:.2e}  Newton step",
+                record.objective, record.infeasibility, record.stationarity,
+            ),
+            Event::Subproblem {
+                iteration,
+                record,
+                trial,
+            } => eprintln!(
+                "scp {iteration:3}: J = {:.10e}  |c| = {:.2e}  kkt = {:.2e}  r = {:.2e}  ratio = {:.3}  qp it {}{}",
+                trial.objective,
+                trial.infeasibility,
+                record.stationarity,
+                record.trust_radius,
+                trial.ratio,
+                record.qp_iterations,
+                if trial.elastic { " (elastic)" } else { "" }
+            ),
+            Event::SecondOrderCorrection {
+                iteration,
+                ratio,
+                corrected_ratio,
+            } => eprintln!(
+                "scp {iteration:3}: second-order correction: ratio {ratio:.3} → {corrected_ratio:.3}"
+            ),
+            Event::SwitchCrossed { iteration, points } => {
+                eprintln!("scp {iteration:3}: {points} points cross the activation switch")
+            }
+            Event::BranchesAdopted { iteration, points } => {
+                eprintln!("scp {iteration:3}: {points} points take the branch they are on")
+            }
+        }
     }
 }
 

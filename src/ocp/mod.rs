@@ -17,6 +17,7 @@ use std::time::Instant;
 pub mod backend;
 pub mod diagnosis;
 pub mod model;
+pub mod observer;
 pub mod problem;
 pub mod report;
 pub mod solution;
@@ -38,11 +39,20 @@ fn accurate(solution: &Solution, tolerance: f64) -> bool {
     solution.max_defect <= tolerance && solution.max_moment_error <= tolerance * moment_scale
 }
 
-/// Transcribes and solves `problem`.
+/// Transcribes and solves `problem`, reporting to no observer.
 pub fn solve(problem: &Problem) -> Result<Solution> {
+    solve_observed(problem, &mut observer::NullObserver)
+}
+
+/// Transcribes and solves `problem`, reporting the iterations of a nonlinear problem's
+/// sequential convex programming to `observer` (a convex problem is one Clarabel solve).
+pub fn solve_observed(
+    problem: &Problem,
+    observer: &mut dyn observer::Observer,
+) -> Result<Solution> {
     problem.validate()?;
     if problem.is_nonlinear() {
-        return crate::ocp::model::prescribed::solve(problem);
+        return crate::ocp::model::prescribed::solve_observed(problem, observer);
     }
     let start = Instant::now();
     let data = transcription::convex::MeshData::new(problem)?;

@@ -24,10 +24,11 @@ use crate::muscle::{
     PassiveArrangement, TendonCompliance, WintersStark,
 };
 use crate::ocp::backend::scp::{
-    solve as scp_solve, ScpIteration, ScpResult, ScpSettings, ScpStatus,
+    solve_observed as scp_solve, ScpIteration, ScpResult, ScpSettings, ScpStatus,
 };
 use crate::ocp::model::muscle_block::{control_labels, state_labels, ActivationBlock};
 use crate::ocp::model::{ContinuousModel, JacobianEntry, PointEvaluation, VariableInfo};
+use crate::ocp::observer::{NullObserver, Observer};
 use crate::ocp::problem::kinematics::AngleSample;
 use crate::ocp::problem::{linear_stages, Boundary, Problem, Scheme};
 use crate::ocp::transcription::collocation::{CollocationScheme, Transcription};
@@ -562,13 +563,19 @@ pub struct PrescribedRun {
 }
 
 /// Solves `problem` (convex or not) by sequential convex programming, from the guess of
-/// [`initial_guess`].
+/// [`initial_guess`], reporting to no observer.
 pub fn solve(problem: &Problem) -> Result<Solution> {
+    solve_observed(problem, &mut NullObserver)
+}
+
+/// [`solve`], reporting the SCP iterations to `observer`; the problem's `solver.verbose` lets
+/// Clarabel print its progress of every subproblem.
+pub fn solve_observed(problem: &Problem, observer: &mut dyn Observer) -> Result<Solution> {
     let settings = ScpSettings {
         verbose: problem.solver.verbose,
         ..ScpSettings::default()
     };
-    solve_with(problem, &settings, true).map(|run| run.solution)
+    solve_with_observed(problem, &settings, true, observer).map(|run| run.solution)
 }
 
 /// [`solve`] with given SCP settings, from the convex problem's solution (`convex_start`) or
@@ -577,6 +584,16 @@ pub fn solve_with(
     problem: &Problem,
     settings: &ScpSettings,
     convex_start: bool,
+) -> Result<PrescribedRun> {
+    solve_with_observed(problem, settings, convex_start, &mut NullObserver)
+}
+
+/// [`solve_with`], reporting the SCP iterations to `observer`.
+pub fn solve_with_observed(
+    problem: &Problem,
+    settings: &ScpSettings,
+    convex_start: bool,
+    observer: &mut dyn Observer,
 ) -> Result<PrescribedRun> {
     let start = Instant::now();
     let model = PrescribedModel::new(problem)?;
@@ -587,7 +604,7 @@ pub fn solve_with(
         midpoint_guess(&model, &t)?
     };
     let assembly_time = start.elapsed().as_secs_f64();
-    let result = scp_solve(&t, guess, settings)?;
+    let result = scp_solve(&t, guess, settings, observer)?;
     let solve_time = start.elapsed().as_secs_f64() - assembly_time;
     let mut solution = extract(problem, &model, &t, &result, assembly_time, solve_time);
     if solution.status != SolveStatus::Solved {

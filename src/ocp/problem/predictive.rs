@@ -9,9 +9,10 @@ use serde::{Deserialize, Serialize};
 use crate::error::{require_positive, Error, Result};
 use crate::io::problem_file;
 use crate::ocp::backend::scp::guess;
-use crate::ocp::backend::scp::{solve, ScpIteration, ScpSettings, ScpStatus};
+use crate::ocp::backend::scp::{solve_observed, ScpIteration, ScpSettings, ScpStatus};
 use crate::ocp::model::predictive::{PredictiveModel, PredictiveMuscle, Skeleton};
 use crate::ocp::model::ContinuousModel;
+use crate::ocp::observer::{NullObserver, Observer};
 use crate::ocp::problem::{parse_with_overrides, Override};
 use crate::ocp::transcription::collocation::{CollocationScheme, Transcription};
 
@@ -217,11 +218,17 @@ impl PredictiveProblem {
         PredictiveModel::new(self.skeleton, self.muscles.clone())
     }
 
-    /// Transcribes and solves the problem (with a free final time, one problem per trial T).
+    /// Transcribes and solves the problem (with a free final time, one problem per trial T),
+    /// reporting to no observer.
     pub fn solve(&self) -> Result<PredictiveSolution> {
+        self.solve_observed(&mut NullObserver)
+    }
+
+    /// [`Self::solve`], reporting the SCP iterations of every solve to `observer`.
+    pub fn solve_observed(&self, observer: &mut dyn Observer) -> Result<PredictiveSolution> {
         let start = Instant::now();
         let model = self.model()?;
-        let first = self.solve_at(&model, self.final_time, None)?;
+        let first = self.solve_at(&model, self.final_time, None, observer)?;
         let Some(free) = self.free_final_time else {
             let mut solution = first.0;
             solution.solve_time = start.elapsed().as_secs_f64();
@@ -240,7 +247,7 @@ impl PredictiveProblem {
         let mut evaluations = 1;
         let found = crate::minimize::minimize_on_interval(
             |final_time| {
-                let (solution, z) = self.solve_at(&model, final_time, Some(&best.1))?;
+                let (solution, z) = self.solve_at(&model, final_time, Some(&best.1), observer)?;
                 evaluations += 1;
                 if solution.status != ScpStatus::Solved {
                     return Err(Error::NoSolution(format!(
@@ -275,6 +282,7 @@ impl PredictiveProblem {
         model: &PredictiveModel,
         final_time: f64,
         guess: Option<&[f64]>,
+        observer: &mut dyn Observer,
     ) -> Result<(PredictiveSolution, Vec<f64>)> {
         let transcription = Transcription::new(
             model,
@@ -288,7 +296,7 @@ impl PredictiveProblem {
             (None, InitialGuess::Linear) => transcription.initial_guess(true),
             (None, InitialGuess::ForwardSimulation) => guess::forward_simulation(&transcription)?,
         };
-        let result = solve(&transcription, guess, &self.solver.scp)?;
+        let result = solve_observed(&transcription, guess, &self.solver.scp, observer)?;
         let (nx, nu) = (model.state_names().len(), model.control_names().len());
         let width = nx + nu;
         let points = transcription.point_count();

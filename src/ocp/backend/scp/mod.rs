@@ -6,4 +6,4 @@ pub mod hessian;
 mod newton;
 pub mod solver;
 
-pub use solver::{solve, ScpIteration, ScpResult, ScpSettings, ScpStatus};
+pub use solver::{solve, solve_observed, ScpIteration, ScpResult, ScpSettings, ScpStatus};

@@ -23,6 +23,7 @@ use crate::ocp::backend::clarabel::{QpData, QpSolution, ReusableQp, SolveStatus}
 use crate::ocp::backend::scp::hessian::{lagrangian_hessian, HessianBlocks};
 use crate::ocp::backend::scp::newton::{newton_step, KktPoint, NewtonStep};
 use crate::ocp::model::PointEvaluation;
+use crate::ocp::observer::{Event, NullObserver, Observer, Trial};
 use crate::ocp::transcription::collocation::{
     ConstraintValues, RowKind, Transcription, SWITCH_TOLERANCE,
 };
@@ -46,7 +47,8 @@ pub struct ScpSettings {
     /// Add the (convexified) curvature of the constraints to the subproblems: an SQP step
     /// instead of a first-order one (default true).
     pub second_order: bool,
-    /// Print one line per iteration to stderr.
+    /// Let Clarabel print its own progress of every subproblem to stdout (default false;
+    /// musco's progress reports go to an [`Observer`] instead).
     pub verbose: bool,
 }
 
@@ -682,6 +684,8 @@ struct SubproblemSolver {
     objective_matrix: ObjectiveMatrix,
     solver: Option<ReusableQp>,
     penalty: f64,
+    /// Whether Clarabel prints its progress.
+    verbose: bool,
 }
 
 /// What the subproblem is built from at one iteration.
@@ -701,7 +705,7 @@ struct SubproblemInputs<'a> {
 }
 
 impl SubproblemSolver {
-    fn new(t: &Transcription, objective_scale: f64, elastic: bool) -> Result<Self> {
+    fn new(t: &Transcription, objective_scale: f64, elastic: bool, verbose: bool) -> Result<Self> {
         let form = Subproblem::new(t, objective_scale, elastic)?;
         let columns = t.variable_count() + form.virtual_count;
         Ok(Self {
@@ -709,6 +713,7 @@ impl SubproblemSolver {
             form,
             solver: None,
             penalty: f64::NAN,
+            verbose,
         })
     }
 
@@ -756,7 +761,7 @@ impl SubproblemSolver {
                     zero_rows: self.form.zero_rows,
                 };
                 self.penalty = inputs.penalty;
-                ReusableQp::new(&data, false)?
+                ReusableQp::new(&data, self.verbose)?
             }
         };
         let solver = self.solver.insert(solver);
@@ -765,18 +770,30 @@ impl SubproblemSolver {
     }
 }
 
-/// Solves the transcribed problem from the initial guess `z0` (physical units).
+/// Solves the transcribed problem from the initial guess `z0` (physical units), reporting to
+/// no observer (see [`solve_observed`]).
+pub fn solve(t: &Transcription, z0: Vec<f64>, settings: &ScpSettings) -> Result<ScpResult> {
+    solve_observed(t, z0, settings, &mut NullObserver)
+}
+
+/// Solves the transcribed problem from the initial guess `z0` (physical units), reporting
+/// every iteration and switching decision to `observer`.
 ///
 /// Each iteration first solves the subproblem with the linearised constraints imposed exactly
 /// (smaller and faster); only when that is infeasible (far from a solution, or with a small
 /// trust region) is the elastic form with penalised virtual controls solved instead.
-pub fn solve(t: &Transcription, z0: Vec<f64>, settings: &ScpSettings) -> Result<ScpResult> {
+pub fn solve_observed(
+    t: &Transcription,
+    z0: Vec<f64>,
+    settings: &ScpSettings,
+    observer: &mut dyn Observer,
+) -> Result<ScpResult> {
     settings.validate("solver")?;
     let n = t.variable_count();
     let m = t.constraint_count();
     let objective_scale = 1.0 / t.duration;
-    let mut hard = SubproblemSolver::new(t, objective_scale, false)?;
-    let mut elastic = SubproblemSolver::new(t, objective_scale, true)?;
+    let mut hard = SubproblemSolver::new(t, objective_scale, false, settings.verbose)?;
+    let mut elastic = SubproblemSolver::new(t, objective_scale, true, settings.verbose)?;
     let sub = &hard.form;
     let variable_scale = sub.variable_scale.clone();
     let mut points: Vec<PointEvaluation> = (0..t.point_count())
@@ -866,16 +883,10 @@ pub fn solve(t: &Transcription, z0: Vec<f64>, settings: &ScpSettings) -> Result<
                         radius,
                         &modes,
                     );
-                    if settings.verbose {
-                        eprintln!(
-                            "scp {iteration:3}: J = {:.10e}  |c| = {:.2e}  kkt = {:.2e}  Newton step",
-                            candidate.objective, candidate.violation_max, stationarity,
-                        );
-                    }
                     penalty = new_penalty;
                     current = candidate;
                     last_duals = duals;
-                    history.push(ScpIteration {
+                    let record = ScpIteration {
                         merit: merit(&current, penalty),
                         objective: current.objective,
                         infeasibility: current.violation_max,
@@ -883,6 +894,11 @@ pub fn solve(t: &Transcription, z0: Vec<f64>, settings: &ScpSettings) -> Result<
                         trust_radius: radius,
                         accepted: true,
                         qp_iterations: 0,
+                    };
+                    history.push(record);
+                    observer.observe(&Event::NewtonStep {
+                        iteration,
+                        record: &record,
                     });
                     if current.violation_max <= settings.feasibility_tolerance
                         && stationarity <= settings.optimality_tolerance
@@ -984,11 +1000,11 @@ pub fn solve(t: &Transcription, z0: Vec<f64>, settings: &ScpSettings) -> Result<
                 if let Ok(corrected) = evaluate(t, sub, z, Some(&modes), &mut points) {
                     let corrected_ratio = ratio_of(old_merit - merit(&corrected, penalty));
                     if corrected_ratio >= 0.1 && predicted > 0.0 {
-                        if settings.verbose {
-                            eprintln!(
-                                "scp {iteration:3}: second-order correction: ratio {ratio:.3} → {corrected_ratio:.3}"
-                            );
-                        }
+                        observer.observe(&Event::SecondOrderCorrection {
+                            iteration,
+                            ratio,
+                            corrected_ratio,
+                        });
                         zeta_new = scaled(&corrected.z);
                         candidate = corrected;
                         ratio = corrected_ratio;
@@ -1007,16 +1023,12 @@ pub fn solve(t: &Transcription, z0: Vec<f64>, settings: &ScpSettings) -> Result<
             radius,
             &modes,
         );
-        if settings.verbose {
-            eprintln!(
-                "scp {iteration:3}: J = {:.10e}  |c| = {:.2e}  kkt = {:.2e}  r = {radius:.2e}  ratio = {ratio:.3}  qp it {}{}",
-                candidate.objective,
-                candidate.violation_max,
-                stationarity,
-                solution.iterations,
-                if sub.virtual_count > 0 { " (elastic)" } else { "" }
-            );
-        }
+        let trial = Trial {
+            objective: candidate.objective,
+            infeasibility: candidate.violation_max,
+            ratio,
+            elastic: sub.virtual_count > 0,
+        };
         // Multipliers larger than the penalty mean the exact penalty is too weak. One far
         // smaller (after an elastic phase with huge multipliers) would leave the objective
         // negligible in the merit and the steps crawling: the penalty follows it back down,
@@ -1032,7 +1044,7 @@ pub fn solve(t: &Transcription, z0: Vec<f64>, settings: &ScpSettings) -> Result<
             current = candidate;
             // The hard form's rows come first in the elastic form too.
             last_duals.copy_from_slice(&solution.z[..hard.form.rows]);
-            history.push(ScpIteration {
+            let record = ScpIteration {
                 merit: merit(&current, penalty),
                 objective: current.objective,
                 infeasibility: current.violation_max,
@@ -1040,6 +1052,12 @@ pub fn solve(t: &Transcription, z0: Vec<f64>, settings: &ScpSettings) -> Result<
                 trust_radius: radius,
                 accepted: true,
                 qp_iterations: solution.iterations,
+            };
+            history.push(record);
+            observer.observe(&Event::Subproblem {
+                iteration,
+                record: &record,
+                trial,
             });
             // A point held on its branch by an active sign constraint whose multiplier would
             // lower the objective crosses the switch in the next subproblem: an exact
@@ -1053,10 +1071,11 @@ pub fn solve(t: &Transcription, z0: Vec<f64>, settings: &ScpSettings) -> Result<
                 &mut crossed,
                 settings.optimality_tolerance,
             );
-            if settings.verbose && flips > 0 {
-                eprintln!("scp {iteration:3}: {flips} points cross the activation switch");
-            }
             if flips > 0 {
+                observer.observe(&Event::SwitchCrossed {
+                    iteration,
+                    points: flips,
+                });
                 // The flipped points sit on the switch: relinearise them on their new branch.
                 current = evaluate(t, sub, current.z, Some(&modes), &mut points)?;
             }
@@ -1073,9 +1092,10 @@ pub fn solve(t: &Transcription, z0: Vec<f64>, settings: &ScpSettings) -> Result<
                 0
             };
             if adopted > 0 {
-                if settings.verbose {
-                    eprintln!("scp {iteration:3}: {adopted} points take the branch they are on");
-                }
+                observer.observe(&Event::BranchesAdopted {
+                    iteration,
+                    points: adopted,
+                });
                 current = evaluate(t, sub, current.z, Some(&modes), &mut points)?;
             }
             if flips == 0
@@ -1112,7 +1132,7 @@ pub fn solve(t: &Transcription, z0: Vec<f64>, settings: &ScpSettings) -> Result<
                 radius *= 0.5;
             }
         } else {
-            history.push(ScpIteration {
+            let record = ScpIteration {
                 merit: merit(&current, penalty),
                 objective: current.objective,
                 infeasibility: current.violation_max,
@@ -1120,6 +1140,12 @@ pub fn solve(t: &Transcription, z0: Vec<f64>, settings: &ScpSettings) -> Result<
                 trust_radius: radius,
                 accepted: false,
                 qp_iterations: solution.iterations,
+            };
+            history.push(record);
+            observer.observe(&Event::Subproblem {
+                iteration,
+                record: &record,
+                trial,
             });
             radius = 0.25 * radius.min(step_length.max(1e-2 * radius));
         }

@@ -1,0 +1,83 @@
+//! Progress reports of the solvers, in the manner of argmin's observers: the library prints
+//! nothing itself but reports [`Event`]s to an [`Observer`] that the caller passes in
+//! (`musco solve --verbose` installs one that prints them to stderr). [`NullObserver`] and `()`
+//! ignore every event.
+
+use crate::ocp::backend::scp::ScpIteration;
+
+/// Something a solver reports while it runs.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub enum Event<'a> {
+    /// An SCP iteration ended with an (accepted) Newton step on the KKT system.
+    NewtonStep {
+        /// Iteration index, from 0.
+        iteration: usize,
+        /// The iteration as recorded in the history.
+        record: &'a ScpIteration,
+    },
+    /// An SCP iteration ended with the step of a subproblem, accepted or not.
+    Subproblem {
+        /// Iteration index, from 0.
+        iteration: usize,
+        /// The iteration as recorded in the history (at the iterate kept after it).
+        record: &'a ScpIteration,
+        /// The trial point of the step.
+        trial: Trial,
+    },
+    /// A second-order correction made a rejected trial point acceptable.
+    SecondOrderCorrection {
+        /// Iteration index, from 0.
+        iteration: usize,
+        /// Ratio of actual to predicted merit reduction of the trial point.
+        ratio: f64,
+        /// That ratio after the correction.
+        corrected_ratio: f64,
+    },
+    /// Points held at an activation switch by an active sign constraint cross it.
+    SwitchCrossed {
+        /// Iteration index, from 0.
+        iteration: usize,
+        /// Number of points.
+        points: usize,
+    },
+    /// Points beyond the switch tolerance on the wrong side of their held branch take the
+    /// branch they are on.
+    BranchesAdopted {
+        /// Iteration index, from 0.
+        iteration: usize,
+        /// Number of points.
+        points: usize,
+    },
+}
+
+/// The trial point of a subproblem step.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Trial {
+    /// Objective ∫ Σ w u² dt there.
+    pub objective: f64,
+    /// Scaled constraint violation there.
+    pub infeasibility: f64,
+    /// Ratio of actual to predicted merit reduction.
+    pub ratio: f64,
+    /// Whether the elastic subproblem (penalised virtual controls) produced it.
+    pub elastic: bool,
+}
+
+/// Receives the events of a solve.
+pub trait Observer {
+    /// Called once per event, in the order they happen.
+    fn observe(&mut self, event: &Event<'_>);
+}
+
+/// Ignores every event.
+impl Observer for () {
+    fn observe(&mut self, _event: &Event<'_>) {}
+}
+
+/// An observer that ignores every event.
+#[derive(Debug, Clone, Copy, Default, PartialEq, Eq)]
+pub struct NullObserver;
+
+impl Observer for NullObserver {
+    fn observe(&mut self, _event: &Event<'_>) {}
+}
