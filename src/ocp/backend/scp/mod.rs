@@ -3,7 +3,15 @@
 
 pub mod guess;
 pub mod hessian;
+mod merit;
 mod newton;
+mod qp;
+pub mod settings;
 pub mod solver;
+mod stationarity;
+mod steps;
+mod subproblem;
+mod switching;
 
-pub use solver::{solve, solve_observed, ScpIteration, ScpResult, ScpSettings, ScpStatus};
+pub use settings::{ScpIteration, ScpResult, ScpSettings, ScpStatus};
+pub use solver::{solve, solve_observed};
