@@ -7,9 +7,10 @@ use std::time::Instant;
 
 use crate::error::{Error, Result};
 use crate::ocp::backend::scp::guess;
-use crate::ocp::backend::scp::{solve, ScpIteration, ScpStatus};
+use crate::ocp::backend::scp::{solve_observed, ScpIteration, ScpStatus};
 use crate::ocp::model::predictive::PredictiveModel;
 use crate::ocp::model::ContinuousModel;
+use crate::ocp::observer::{NullObserver, Observer};
 use crate::ocp::problem::{FreeFinalTime, InitialGuess, Motion, Problem};
 use crate::ocp::transcription::collocation::Transcription;
 
@@ -56,8 +57,16 @@ struct Predictive<'a> {
 }
 
 /// Transcribes and solves a problem with a skeleton (with a free final time, one problem per
-/// trial T).
+/// trial T), reporting to no observer.
 pub fn solve_skeleton(problem: &Problem) -> Result<PredictiveSolution> {
+    solve_skeleton_observed(problem, &mut NullObserver)
+}
+
+/// [`solve_skeleton`], reporting the SCP iterations of every solve to `observer`.
+pub fn solve_skeleton_observed(
+    problem: &Problem,
+    observer: &mut dyn Observer,
+) -> Result<PredictiveSolution> {
     let model = model(problem)?;
     let free_final_time = match problem.motion {
         Motion::Skeleton {
@@ -69,14 +78,17 @@ pub fn solve_skeleton(problem: &Problem) -> Result<PredictiveSolution> {
         problem,
         free_final_time,
     }
-    .solve(&model)
+    .solve(&model, observer)
 }
 
 impl Predictive<'_> {
-    fn solve(&self, model: &PredictiveModel) -> Result<PredictiveSolution> {
+    fn solve(
+        &self,
+        model: &PredictiveModel,
+        observer: &mut dyn Observer,
+    ) -> Result<PredictiveSolution> {
         let start = Instant::now();
-        let model = model;
-        let first = self.solve_at(&model, self.problem.final_time, None)?;
+        let first = self.solve_at(model, self.problem.final_time, None, observer)?;
         let Some(free) = self.free_final_time else {
             let mut solution = first.0;
             solution.solve_time = start.elapsed().as_secs_f64();
@@ -95,7 +107,7 @@ impl Predictive<'_> {
         let mut evaluations = 1;
         let found = crate::numerics::minimize::minimize_on_interval(
             |final_time| {
-                let (solution, z) = self.solve_at(&model, final_time, Some(&best.1))?;
+                let (solution, z) = self.solve_at(model, final_time, Some(&best.1), observer)?;
                 evaluations += 1;
                 if solution.status != ScpStatus::Solved {
                     return Err(Error::NoSolution(format!(
@@ -130,6 +142,7 @@ impl Predictive<'_> {
         model: &PredictiveModel,
         final_time: f64,
         guess: Option<&[f64]>,
+        observer: &mut dyn Observer,
     ) -> Result<(PredictiveSolution, Vec<f64>)> {
         let transcription = Transcription::new(
             model,
@@ -150,7 +163,7 @@ impl Predictive<'_> {
                 transcription.initial_guess(false)
             }
         };
-        let result = solve(&transcription, guess, &self.problem.solver.scp)?;
+        let result = solve_observed(&transcription, guess, &self.problem.solver.scp, observer)?;
         let (nx, nu) = (model.state_names().len(), model.control_names().len());
         let width = nx + nu;
         let points = transcription.point_count();
