@@ -81,3 +81,39 @@ pub struct NullObserver;
 impl Observer for NullObserver {
     fn observe(&mut self, _event: &Event<'_>) {}
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::ocp::problem::predictive::PredictiveProblem;
+
+    /// Keeps the iteration records it is shown.
+    #[derive(Default)]
+    struct Recorder {
+        records: Vec<ScpIteration>,
+    }
+
+    impl Observer for Recorder {
+        fn observe(&mut self, event: &Event<'_>) {
+            match *event {
+                Event::NewtonStep { record, .. } | Event::Subproblem { record, .. } => {
+                    self.records.push(*record)
+                }
+                _ => {}
+            }
+        }
+    }
+
+    #[test]
+    fn every_iteration_of_the_history_is_observed_in_order() {
+        let path =
+            std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("problems/hanging-mass.toml");
+        let problem = PredictiveProblem::load(&path).unwrap();
+        let mut recorder = Recorder::default();
+        let observed = problem.solve_observed(&mut recorder).unwrap();
+        let silent = problem.solve().unwrap();
+        assert!(!recorder.records.is_empty());
+        assert_eq!(recorder.records, observed.history);
+        assert_eq!(observed.history, silent.history);
+    }
+}
