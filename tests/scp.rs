@@ -7,12 +7,13 @@ use musco::muscle::{
     DeGrooteForceVelocity, DeGrootePassive, ForceVelocityCurve, HillTypeMuscle, MusclePath,
     PassiveForceLengthCurve,
 };
-use musco::ocp::backend::scp::{solve, ScpSettings, ScpStatus};
+use musco::ocp::backend::scp::{solve, ScpSettings};
 use musco::ocp::model::predictive::{Bounds, PredictiveModel, Skeleton};
 use musco::ocp::model::{ContinuousModel, JacobianEntry, PointEvaluation, VariableInfo};
 use musco::ocp::problem::Muscle;
 use musco::ocp::transcription::collocation::Transcription;
 use musco::ocp::Scheme;
+use musco::ocp::SolveStatus;
 
 /// ẍ = u from rest at 0 to rest at 1 in 1 s, minimising ∫u²: u = 6 − 12t, J = 12.
 struct DoubleIntegrator;
@@ -66,7 +67,7 @@ fn convex_problem_is_solved_in_one_subproblem() {
             ..ScpSettings::default()
         };
         let result = solve(&t, t.initial_guess(false), &settings).unwrap();
-        assert_eq!(result.status, ScpStatus::Solved, "{scheme:?}");
+        assert_eq!(result.status, SolveStatus::Solved, "{scheme:?}");
         assert_eq!(result.history.len(), 1, "{scheme:?}: {:?}", result.history);
         // Both schemes integrate the cubic x(t) exactly; the effort is exact for HS.
         let expected = 12.0;
@@ -143,7 +144,7 @@ fn hanging_mass_matches_moco() {
         result.objective,
         result.history.len()
     );
-    assert_eq!(result.status, ScpStatus::Solved);
+    assert_eq!(result.status, SolveStatus::Solved);
     // OpenSim Moco 4.6, IPOPT tolerance 1e-9: J = 0.0161243963.
     assert!(
         (result.objective - 0.0161243963).abs() < 1e-6 * 0.0161243963,
@@ -179,7 +180,7 @@ fn compliant_hanging_mass_converges() {
         result.objective,
         result.history.len()
     );
-    assert_eq!(result.status, ScpStatus::Solved);
+    assert_eq!(result.status, SolveStatus::Solved);
 }
 
 /// Central-difference check of a model's Jacobian at (x, u).
@@ -269,7 +270,7 @@ fn accepted_steps_decrease_the_merit_and_iterations_stay_bounded() {
     for model in [hanging_mass(), compliant_hanging_mass()] {
         let t = Transcription::new(&model, Scheme::HermiteSimpson, 50, 0.5).unwrap();
         let result = solve(&t, t.initial_guess(false), &ScpSettings::default()).unwrap();
-        assert_eq!(result.status, ScpStatus::Solved);
+        assert_eq!(result.status, SolveStatus::Solved);
         // Subproblems until the violation and stationarity are below 1e-3, then Newton steps
         // on the KKT system with the exact Hessian: 5 and 8 iterations here.
         assert!(
@@ -306,7 +307,7 @@ fn mesh_refinement_shows_the_schemes_orders() {
         let objective = |n: usize| {
             let t = Transcription::new(&model, scheme, n, 0.5).unwrap();
             let result = solve(&t, t.initial_guess(false), &ScpSettings::default()).unwrap();
-            assert_eq!(result.status, ScpStatus::Solved, "{scheme:?} N = {n}");
+            assert_eq!(result.status, SolveStatus::Solved, "{scheme:?} N = {n}");
             result.objective
         };
         let (j1, j2, j3) = (objective(40), objective(80), objective(160));
@@ -321,7 +322,7 @@ fn bundled_problem_files_solve() {
     let dir = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("problems");
     let rigid = musco::ocp::problem::load(&dir.join("hanging-mass.toml")).unwrap();
     let solution = musco::ocp::predictive::solve_skeleton(&rigid).unwrap();
-    assert_eq!(solution.status, ScpStatus::Solved);
+    assert_eq!(solution.status, SolveStatus::Solved);
     assert!((solution.objective - 0.0161243963).abs() < 1e-6 * 0.0161243963);
     // The file and the hand-built model are the same problem.
     let model = hanging_mass();
@@ -330,7 +331,7 @@ fn bundled_problem_files_solve() {
     assert_eq!(direct.objective, solution.objective);
     let compliant = musco::ocp::problem::load(&dir.join("hanging-mass-compliant.toml")).unwrap();
     let solution = musco::ocp::predictive::solve_skeleton(&compliant).unwrap();
-    assert_eq!(solution.status, ScpStatus::Solved);
+    assert_eq!(solution.status, SolveStatus::Solved);
     let tendon_force = solution
         .state_names
         .iter()
@@ -374,7 +375,7 @@ fn elbow_point_to_point_converges() {
     let dir = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("problems");
     let problem = musco::ocp::problem::load(&dir.join("elbow-point-to-point.toml")).unwrap();
     let solution = musco::ocp::predictive::solve_skeleton(&problem).unwrap();
-    assert_eq!(solution.status, ScpStatus::Solved);
+    assert_eq!(solution.status, SolveStatus::Solved);
     assert!(
         solution.history.len() <= 15,
         "{} iterations",
@@ -404,7 +405,7 @@ fn asymmetric_winters_stark_solution_satisfies_the_exact_switching_dynamics() {
     let model = PredictiveModel::new(model.skeleton, model.muscles).unwrap();
     let t = Transcription::new(&model, Scheme::HermiteSimpson, 50, 0.5).unwrap();
     let result = solve(&t, t.initial_guess(false), &ScpSettings::default()).unwrap();
-    assert_eq!(result.status, ScpStatus::Solved);
+    assert_eq!(result.status, SolveStatus::Solved);
     assert!(
         result.history.len() <= 120,
         "{} iterations",
@@ -481,7 +482,7 @@ fn forward_simulation_guess_follows_the_dynamics_and_leads_to_the_same_optimum()
         );
         problem.solver.initial_guess = Some(musco::ocp::problem::InitialGuess::ForwardSimulation);
         let solution = musco::ocp::predictive::solve_skeleton(&problem).unwrap();
-        assert_eq!(solution.status, ScpStatus::Solved, "{name}");
+        assert_eq!(solution.status, SolveStatus::Solved, "{name}");
         assert!(
             (solution.objective - reference).abs() < 1e-7 * reference,
             "{name}: J = {:e}",
@@ -499,7 +500,7 @@ fn free_final_time_minimises_the_effort_over_t() {
     let dir = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("problems");
     let problem = musco::ocp::problem::load(&dir.join("hanging-mass-free-time.toml")).unwrap();
     let solution = musco::ocp::predictive::solve_skeleton(&problem).unwrap();
-    assert_eq!(solution.status, ScpStatus::Solved);
+    assert_eq!(solution.status, SolveStatus::Solved);
     let best = solution.final_time;
     assert!(best > 0.12 && best < 0.3, "T* = {best}");
     assert!(solution.final_time_evaluations <= 40);
@@ -513,7 +514,7 @@ fn free_final_time_minimises_the_effort_over_t() {
         }
         fixed.final_time = final_time;
         let s = musco::ocp::predictive::solve_skeleton(&fixed).unwrap();
-        assert_eq!(s.status, ScpStatus::Solved);
+        assert_eq!(s.status, SolveStatus::Solved);
         s.objective
     };
     let h = 1e-3;
@@ -550,7 +551,7 @@ fn predictive_elbow_with_asymmetric_winters_stark_satisfies_the_exact_dynamics()
         .iter()
         .all(|m| m.activation == problem.muscles[0].activation));
     let solution = musco::ocp::predictive::solve_skeleton(&problem).unwrap();
-    assert_eq!(solution.status, ScpStatus::Solved);
+    assert_eq!(solution.status, SolveStatus::Solved);
     assert!(
         solution.history.len() <= 80,
         "{} iterations",
@@ -602,7 +603,7 @@ fn elbow_point_to_point_matches_an_independent_ipopt_solution() {
     let problem =
         musco::ocp::problem::load(&dir.join("problems/elbow-point-to-point.toml")).unwrap();
     let solution = musco::ocp::predictive::solve_skeleton(&problem).unwrap();
-    assert_eq!(solution.status, ScpStatus::Solved);
+    assert_eq!(solution.status, SolveStatus::Solved);
     let ipopt = 0.0004585032928417091;
     assert!(
         (solution.objective - ipopt).abs() < 1e-7 * ipopt,

@@ -5,7 +5,7 @@
 use std::path::PathBuf;
 
 use musco::muscle::{ActivationDynamics, TendonCompliance, WintersStark};
-use musco::ocp::backend::scp::{ScpSettings, ScpStatus};
+use musco::ocp::backend::scp::ScpSettings;
 use musco::ocp::model::prescribed::{self, PrescribedModel};
 use musco::ocp::model::{ContinuousModel, PointEvaluation};
 use musco::ocp::{self, Boundary, Problem, SolveStatus};
@@ -103,7 +103,7 @@ fn convex_problem_through_scp_equals_the_convex_solution_in_one_subproblem() {
         let convex = ocp::solve(&p).unwrap();
         assert_eq!(convex.status, SolveStatus::Solved);
         let run = prescribed::solve_with(&p, &ScpSettings::default(), false).unwrap();
-        assert_eq!(run.result.status, ScpStatus::Solved);
+        assert_eq!(run.result.status, SolveStatus::Solved);
         assert_eq!(run.result.history.len(), 1, "{boundary:?}: SCP subproblems");
         let relative = (run.solution.objective - convex.objective).abs() / convex.objective;
         assert!(

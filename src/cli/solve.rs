@@ -12,7 +12,6 @@ use std::sync::Mutex;
 use crate::cli::{report_error, EXIT_BAD_INPUT, EXIT_NOT_SOLVED};
 use crate::error::{Error, Result};
 use crate::io::output::OutputSet;
-use crate::ocp::backend::scp::ScpStatus;
 use crate::ocp::observer::{Event, Observer};
 use crate::ocp::predictive::PredictiveSolution;
 use crate::ocp::problem::{load_with_overrides, Motion, Override, Problem};
@@ -112,7 +111,7 @@ pub fn run(args: Args) -> ExitCode {
             Outcome::Predicted(predicted) => {
                 let (problem, solution) = predicted.as_ref();
                 describe_predictive(problem, solution);
-                not_solved |= solution.status != ScpStatus::Solved;
+                not_solved |= solution.status != SolveStatus::Solved;
                 let summary = crate::ocp::report::predictive::summary(problem, solution);
                 values.push(serde_json::to_value(&summary).unwrap_or_default());
                 rows.push(predictive_summary_row(file, problem, solution));
@@ -205,12 +204,10 @@ fn solve_all(files: &[PathBuf], overrides: &[Override], args: &Args, batch: bool
 }
 
 fn solve_one(file: &Path, overrides: &[Override], args: &Args, batch: bool) -> Outcome {
-    let mut problem = match load_with_overrides(file, overrides) {
+    let problem = match load_with_overrides(file, overrides) {
         Ok(problem) => problem,
         Err(error) => return Outcome::BadInput(error),
     };
-    problem.solver.verbose |= args.verbose;
-    problem.solver.scp.verbose |= args.verbose;
     let directory = |name: &str| {
         if batch {
             args.out.join(name)

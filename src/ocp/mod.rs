@@ -22,11 +22,12 @@ pub mod predictive;
 pub mod problem;
 pub mod report;
 pub mod solution;
+pub mod status;
 pub mod transcription;
 
-pub use backend::clarabel::SolveStatus;
 pub use problem::{load, Boundary, Muscle, Objective, PeakQuantity, Problem};
 pub use solution::{MuscleSolution, Solution};
+pub use status::SolveStatus;
 pub use transcription::Scheme;
 
 use crate::error::Result;

@@ -85,7 +85,7 @@ impl Observer for NullObserver {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::ocp::problem::predictive::PredictiveProblem;
+    use crate::ocp::predictive::{solve_skeleton, solve_skeleton_observed};
 
     /// Keeps the iteration records it is shown.
     #[derive(Default)]
@@ -108,10 +108,10 @@ mod tests {
     fn every_iteration_of_the_history_is_observed_in_order() {
         let path =
             std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("problems/hanging-mass.toml");
-        let problem = PredictiveProblem::load(&path).unwrap();
+        let problem = crate::ocp::problem::load(&path).unwrap();
         let mut recorder = Recorder::default();
-        let observed = problem.solve_observed(&mut recorder).unwrap();
-        let silent = problem.solve().unwrap();
+        let observed = solve_skeleton_observed(&problem, &mut recorder).unwrap();
+        let silent = solve_skeleton(&problem).unwrap();
         assert!(!recorder.records.is_empty());
         assert_eq!(recorder.records, observed.history);
         assert_eq!(observed.history, silent.history);

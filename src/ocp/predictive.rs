@@ -7,11 +7,12 @@ use std::time::Instant;
 
 use crate::error::{Error, Result};
 use crate::ocp::backend::scp::guess;
-use crate::ocp::backend::scp::{solve_observed, ScpIteration, ScpStatus};
+use crate::ocp::backend::scp::{solve_observed, ScpIteration};
 use crate::ocp::model::predictive::PredictiveModel;
 use crate::ocp::model::ContinuousModel;
 use crate::ocp::observer::{NullObserver, Observer};
 use crate::ocp::problem::{FreeFinalTime, InitialGuess, Motion, Problem};
+use crate::ocp::status::SolveStatus;
 use crate::ocp::transcription::collocation::Transcription;
 
 /// Trial final times allowed in the search for a free final time.
@@ -21,7 +22,7 @@ const MAX_FINAL_TIME_EVALUATIONS: usize = 60;
 #[derive(Debug, Clone, PartialEq)]
 pub struct PredictiveSolution {
     /// Why the solver stopped.
-    pub status: ScpStatus,
+    pub status: SolveStatus,
     /// ∫ Σ w e² dt.
     pub objective: f64,
     /// Collocation times \[s\].
@@ -94,7 +95,7 @@ impl Predictive<'_> {
             solution.solve_time = start.elapsed().as_secs_f64();
             return Ok(solution);
         };
-        if first.0.status != ScpStatus::Solved {
+        if first.0.status != SolveStatus::Solved {
             return Err(Error::NoSolution(format!(
                 "free final time: the problem at the first T = {} s ended {}",
                 self.problem.final_time,
@@ -109,7 +110,7 @@ impl Predictive<'_> {
             |final_time| {
                 let (solution, z) = self.solve_at(model, final_time, Some(&best.1), observer)?;
                 evaluations += 1;
-                if solution.status != ScpStatus::Solved {
+                if solution.status != SolveStatus::Solved {
                     return Err(Error::NoSolution(format!(
                         "free final time: the problem at T = {final_time} s ended {}",
                         solution.status.name()

@@ -4,8 +4,9 @@
 
 use serde::Serialize;
 
-use crate::ocp::backend::clarabel::{ConicSolution, SolveStatus};
+use crate::ocp::backend::clarabel::ConicSolution;
 use crate::ocp::problem::{Objective, PeakQuantity, Problem};
+use crate::ocp::status::SolveStatus;
 use crate::ocp::transcription::convex::{Layout, MeshData};
 use crate::ocp::transcription::program::ConicProgram;
 use crate::ocp::transcription::Scheme;

@@ -4,47 +4,13 @@
 //! [`solve_carefully`]) and a [`ReusableQp`] kept across the subproblems of sequential convex
 //! programming, whose values are updated in place between iterations.
 
-use serde::Serialize;
-
 use clarabel::algebra::CscMatrix;
 use clarabel::solver::{DefaultSettings, DefaultSolver, IPSolver, SolverStatus, SupportedConeT};
 
 use crate::error::{Error, Result};
 use crate::ocp::problem::SolverOptions;
+use crate::ocp::status::SolveStatus;
 use crate::ocp::transcription::program::{Cone, ConicProgram, SparseColumns};
-
-/// How a solve ended.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize)]
-#[serde(rename_all = "kebab-case")]
-pub enum SolveStatus {
-    /// Converged to the requested tolerances.
-    Solved,
-    /// Converged only to Clarabel's reduced tolerances.
-    SolvedInaccurate,
-    /// The constraints cannot all hold (Clarabel found a certificate).
-    Infeasible,
-    /// The iteration or time limit was reached.
-    MaxIterations,
-    /// Clarabel stopped for numerical reasons.
-    NumericalError,
-    /// Sequential convex programming (nonlinear problems): the trust region collapsed before
-    /// the KKT test passed.
-    Stalled,
-}
-
-impl SolveStatus {
-    /// The name written to summaries.
-    pub fn name(self) -> &'static str {
-        match self {
-            Self::Solved => "solved",
-            Self::SolvedInaccurate => "solved-inaccurate",
-            Self::Infeasible => "infeasible",
-            Self::MaxIterations => "max-iterations",
-            Self::NumericalError => "numerical-error",
-            Self::Stalled => "stalled",
-        }
-    }
-}
 
 /// The one mapping of Clarabel's statuses: dual infeasibility (an unbounded program, which
 /// musco's programs with bounded variables cannot be) counts as a numerical error.

@@ -23,9 +23,7 @@ use crate::muscle::{
     ActivationDynamics, ActiveStateRelation, FirstOrderActivation, HillTypeMuscle,
     PassiveArrangement, TendonCompliance, WintersStark,
 };
-use crate::ocp::backend::scp::{
-    solve_observed as scp_solve, ScpIteration, ScpResult, ScpSettings, ScpStatus,
-};
+use crate::ocp::backend::scp::{solve_observed as scp_solve, ScpIteration, ScpResult, ScpSettings};
 use crate::ocp::model::muscle_block::{control_labels, state_labels, ActivationBlock};
 use crate::ocp::model::{ContinuousModel, JacobianEntry, PointEvaluation, VariableInfo};
 use crate::ocp::observer::{NullObserver, Observer};
@@ -638,16 +636,6 @@ fn static_shortfall(problem: &Problem) -> Option<String> {
     crate::ocp::diagnosis::static_shortfall(&convex, &data)
 }
 
-fn status(status: ScpStatus) -> SolveStatus {
-    match status {
-        ScpStatus::Solved => SolveStatus::Solved,
-        ScpStatus::Infeasible => SolveStatus::Infeasible,
-        ScpStatus::MaxIterations => SolveStatus::MaxIterations,
-        ScpStatus::Stalled => SolveStatus::Stalled,
-        ScpStatus::NumericalError => SolveStatus::NumericalError,
-    }
-}
-
 /// Builds `musco solve`'s solution from the SCP iterate, re-evaluating the dynamics (exact,
 /// non-smoothed), the forces and the moment balance with the muscle model itself.
 fn extract(
@@ -811,7 +799,7 @@ fn extract(
         .sum();
     Solution {
         name: problem.name.clone(),
-        status: status(result.status),
+        status: result.status,
         scheme: problem.scheme,
         intervals: problem.intervals,
         excitation_times: times.clone(),

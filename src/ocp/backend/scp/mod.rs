@@ -13,5 +13,5 @@ mod steps;
 mod subproblem;
 mod switching;
 
-pub use settings::{ScpIteration, ScpResult, ScpSettings, ScpStatus};
+pub use settings::{ScpIteration, ScpResult, ScpSettings};
 pub use solver::{solve, solve_observed};

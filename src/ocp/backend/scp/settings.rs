@@ -3,6 +3,7 @@
 use serde::{Deserialize, Serialize};
 
 use crate::error::{require_positive, Error, Result};
+use crate::ocp::status::SolveStatus;
 
 /// Settings of the SCP solver.
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
@@ -68,36 +69,6 @@ impl ScpSettings {
     }
 }
 
-/// Why the SCP solver stopped.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize)]
-#[serde(rename_all = "kebab-case")]
-pub enum ScpStatus {
-    /// The KKT test passed.
-    Solved,
-    /// A stationary point of the merit function with the constraints violated, at the largest
-    /// penalty: the problem is (locally) infeasible.
-    Infeasible,
-    /// The iteration limit was reached.
-    MaxIterations,
-    /// The trust region collapsed without passing the KKT test.
-    Stalled,
-    /// A subproblem could not be solved.
-    NumericalError,
-}
-
-impl ScpStatus {
-    /// The name used in summaries.
-    pub fn name(self) -> &'static str {
-        match self {
-            Self::Solved => "solved",
-            Self::Infeasible => "infeasible",
-            Self::MaxIterations => "max-iterations",
-            Self::Stalled => "stalled",
-            Self::NumericalError => "numerical-error",
-        }
-    }
-}
-
 /// One SCP iteration, for progress reports and tests.
 #[derive(Debug, Clone, Copy, PartialEq, Serialize)]
 pub struct ScpIteration {
@@ -121,7 +92,7 @@ pub struct ScpIteration {
 #[derive(Debug, Clone, PartialEq)]
 pub struct ScpResult {
     /// Why it stopped.
-    pub status: ScpStatus,
+    pub status: SolveStatus,
     /// The final iterate (physical units).
     pub z: Vec<f64>,
     /// ∫ Σ w u² dt at z.

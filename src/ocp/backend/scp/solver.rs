@@ -24,13 +24,13 @@
 use std::ops::ControlFlow;
 
 use crate::error::Result;
-use crate::ocp::backend::clarabel::{QpSolution, SolveStatus};
+use crate::ocp::backend::clarabel::QpSolution;
 use crate::ocp::backend::scp::hessian::{lagrangian_hessian, HessianBlocks};
 use crate::ocp::backend::scp::merit::{
     evaluate, largest_magnitude, linearized_violation, merit, raised_penalty, Evaluated,
 };
 use crate::ocp::backend::scp::qp::{SubproblemInputs, SubproblemSolver};
-use crate::ocp::backend::scp::settings::{ScpIteration, ScpResult, ScpSettings, ScpStatus};
+use crate::ocp::backend::scp::settings::{ScpIteration, ScpResult, ScpSettings};
 use crate::ocp::backend::scp::stationarity::stationarity;
 use crate::ocp::backend::scp::steps::{second_order_correction, try_newton, NEWTON_START};
 use crate::ocp::backend::scp::switching::{
@@ -38,6 +38,7 @@ use crate::ocp::backend::scp::switching::{
 };
 use crate::ocp::model::PointEvaluation;
 use crate::ocp::observer::{Event, NullObserver, Observer, Trial};
+use crate::ocp::status::SolveStatus;
 use crate::ocp::transcription::collocation::Transcription;
 
 /// Solves the transcribed problem from the initial guess `z0` (physical units), reporting to
@@ -81,7 +82,7 @@ pub fn solve_observed(
         Some(passed) => Stop::Passed(passed),
         None => {
             let last = scp.history.last().map_or(f64::NAN, |h| h.stationarity);
-            Stop::Current(ScpStatus::MaxIterations, last)
+            Stop::Current(SolveStatus::MaxIterations, last)
         }
     };
     Ok(scp.into_result(stop))
@@ -101,7 +102,7 @@ struct Passed {
 /// Where the iteration ends.
 enum Stop {
     /// With this status at the current iterate, with this stationarity residual.
-    Current(ScpStatus, f64),
+    Current(SolveStatus, f64),
     /// Solved, at the iterate kept before the strict phase.
     Passed(Passed),
 }
@@ -325,7 +326,7 @@ impl<'t, 'o> Scp<'t, 'o> {
         });
         if self.kkt_passed(stationarity) {
             return Ok(Some(ControlFlow::Break(Stop::Current(
-                ScpStatus::Solved,
+                SolveStatus::Solved,
                 stationarity,
             ))));
         }
@@ -462,7 +463,7 @@ impl<'t, 'o> Scp<'t, 'o> {
         let m = t.constraint_count();
         let Some((solution, elastic)) = self.solve_subproblem(zeta_bar)? else {
             return Ok(ControlFlow::Break(Stop::Current(
-                ScpStatus::NumericalError,
+                SolveStatus::NumericalError,
                 f64::NAN,
             )));
         };
@@ -532,9 +533,9 @@ impl<'t, 'o> Scp<'t, 'o> {
                 return Ok(ControlFlow::Break(Stop::Passed(passed)));
             }
             let status = if self.current.violation_max > self.settings.feasibility_tolerance {
-                ScpStatus::Infeasible
+                SolveStatus::Infeasible
             } else {
-                ScpStatus::Stalled
+                SolveStatus::Stalled
             };
             return Ok(ControlFlow::Break(Stop::Current(status, stationarity)));
         }
@@ -610,7 +611,7 @@ impl<'t, 'o> Scp<'t, 'o> {
         if flips == 0 && adopted == 0 && self.kkt_passed(stationarity) {
             if self.strict || !off_branch(sub, t, &self.current, &self.modes) {
                 return Ok(ControlFlow::Break(Stop::Current(
-                    ScpStatus::Solved,
+                    SolveStatus::Solved,
                     stationarity,
                 )));
             }
@@ -637,7 +638,7 @@ impl<'t, 'o> Scp<'t, 'o> {
     fn into_result(self, stop: Stop) -> ScpResult {
         let (status, at, kkt_residual) = match stop {
             Stop::Current(status, stationarity) => (status, self.current, stationarity),
-            Stop::Passed(passed) => (ScpStatus::Solved, passed.at, passed.stationarity),
+            Stop::Passed(passed) => (SolveStatus::Solved, passed.at, passed.stationarity),
         };
         ScpResult {
             status,
