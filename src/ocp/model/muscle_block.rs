@@ -1,10 +1,342 @@
-//! Per-muscle terms shared by the SCP models ([`crate::ocp::model::predictive`],
-//! [`crate::ocp::model::prescribed`]): a muscle's block of activation states with its exact
-//! partials — Winters & Stark (1985) (eq. 3.6, with the switch of τ_a ≠ τ_d), De Groote et
-//! al. (2016), first order — and the Winters–Stark switching function.
+//! Per-muscle variables and rows shared by the SCP models ([`crate::ocp::model::predictive`],
+//! [`crate::ocp::model::prescribed`]): a [`MuscleBlock`] lays out one muscle's activation
+//! states, its elastic tendon's normalised force f̃_T, its excitation and tendon-force rate ḟ_T
+//! and its tendon-equilibrium path row, and reports their bounds, weights, scales, labels,
+//! Jacobian pattern and values. The activation states carry their exact partials — Winters &
+//! Stark (1985) (eq. 3.6, with the switch of τ_a ≠ τ_d), De Groote et al. (2016), first order —
+//! and the tendon row is the implicit equilibrium of De Groote et al. (2016)
+//! ([`crate::muscle::HillTypeMuscle::tendon_equilibrium`]) with ḟ_T a control.
 
-use crate::muscle::ActivationDynamics;
-use crate::ocp::model::JacobianEntry;
+use crate::error::Result;
+use crate::muscle::{ActivationDynamics, TendonCompliance};
+use crate::ocp::model::{JacobianEntry, PointEvaluation, VariableInfo};
+use crate::ocp::problem::Muscle;
+
+/// Bound of the tendon-force rate control ḟ_T \[1/s\] (Moco's default).
+pub(crate) const TENDON_FORCE_RATE_BOUND: f64 = 1000.0;
+/// Bounds of the normalised tendon force f̃_T (Moco's default).
+pub(crate) const TENDON_FORCE_BOUNDS: [f64; 2] = [0.0, 5.0];
+/// Typical magnitude of ḟ_T \[1/s\]: bounded by ±1000/s, it lives near O(1–10)/s.
+const TENDON_FORCE_RATE_SCALE: f64 = 10.0;
+
+/// Indices into a model's states, controls and path rows: where a list of muscles starts, or
+/// the next free ones after it.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub(crate) struct Indices {
+    /// A state index.
+    pub state: usize,
+    /// A control index.
+    pub control: usize,
+    /// A path-row index (0 is the first path row g, not a dynamics row).
+    pub path: usize,
+}
+
+/// Where one muscle's variables and rows sit: its activation states, then (elastic tendon) f̃_T
+/// among the states; its excitation, then (elastic tendon) ḟ_T among the controls; (elastic
+/// tendon) its tendon-equilibrium row among the path rows.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub(crate) struct MuscleBlock {
+    /// The activation states and the excitation's column.
+    pub activation: ActivationBlock,
+    /// State index of f̃_T (elastic tendon).
+    pub tendon_state: Option<usize>,
+    /// Control index of the excitation.
+    pub excitation: usize,
+    /// Control index of ḟ_T (elastic tendon).
+    pub tendon_rate: Option<usize>,
+    /// Path-row index of the tendon equilibrium (elastic tendon).
+    pub tendon_path: Option<usize>,
+    /// The model's number of states (where the controls' columns of `[x; u]` start).
+    state_count: usize,
+    /// Columns of `[x; u]` the muscle–tendon length or velocity depends on, in the order of
+    /// [`MusclePoint::path_partials`].
+    path_columns: &'static [usize],
+}
+
+/// Lays out `muscles` one after another from the indices `first`, and returns their blocks and
+/// the next free indices. The muscles' states end the model's state vector (the controls'
+/// columns of `[x; u]` start after them); `path_columns` are the columns of `[x; u]` every
+/// muscle's length or velocity depends on (none where they are known functions of time).
+pub(crate) fn lay_out(
+    muscles: &[Muscle],
+    first: Indices,
+    path_columns: &'static [usize],
+) -> (Vec<MuscleBlock>, Indices) {
+    let elastic = |m: &Muscle| m.model.tendon == TendonCompliance::Elastic;
+    let state_count = muscles.iter().fold(first.state, |state, m| {
+        state + m.activation.state_count() + usize::from(elastic(m))
+    });
+    let mut next = first;
+    let blocks = muscles
+        .iter()
+        .map(|muscle| {
+            let states = muscle.activation.state_count();
+            let elastic = elastic(muscle);
+            let block = MuscleBlock {
+                activation: ActivationBlock {
+                    first_state: next.state,
+                    states,
+                    excitation_column: state_count + next.control,
+                },
+                tendon_state: elastic.then_some(next.state + states),
+                excitation: next.control,
+                tendon_rate: elastic.then_some(next.control + 1),
+                tendon_path: elastic.then_some(next.path),
+                state_count,
+                path_columns,
+            };
+            next.state += states + usize::from(elastic);
+            next.control += 1 + usize::from(elastic);
+            next.path += usize::from(elastic);
+            block
+        })
+        .collect();
+    (blocks, next)
+}
+
+/// The partials of a muscle–tendon length l_MT and lengthening velocity v_MT with respect to
+/// one variable of the model; `None` where structurally zero.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub(crate) struct PathPartial {
+    /// ∂l_MT/∂z.
+    pub length: Option<f64>,
+    /// ∂v_MT/∂z.
+    pub velocity: Option<f64>,
+}
+
+impl PathPartial {
+    /// The chain rule ∂r/∂z = ∂r/∂l_MT·∂l_MT/∂z + ∂r/∂v_MT·∂v_MT/∂z, without the structural
+    /// zeros.
+    fn chain(&self, d_length: f64, d_velocity: f64) -> f64 {
+        match (self.length, self.velocity) {
+            (Some(l), Some(v)) => d_length * l + d_velocity * v,
+            (Some(l), None) => d_length * l,
+            (None, Some(v)) => d_velocity * v,
+            (None, None) => 0.0,
+        }
+    }
+}
+
+/// One muscle at one point, as [`MuscleBlock::evaluate`] needs it.
+#[derive(Debug, Clone, Copy)]
+pub(crate) struct MusclePoint<'a> {
+    /// The point's states.
+    pub x: &'a [f64],
+    /// The point's controls.
+    pub u: &'a [f64],
+    /// The activation and its derivative with respect to the last activation state
+    /// ([`MuscleBlock::activation`]).
+    pub activation: (f64, f64),
+    /// Muscle–tendon length l_MT \[m\].
+    pub length: f64,
+    /// Muscle–tendon lengthening velocity v_MT \[m/s\].
+    pub velocity: f64,
+    /// Partials of l_MT and v_MT with respect to the block's path columns, in their order.
+    pub path_partials: &'a [PathPartial],
+}
+
+/// The Winters–Stark branches of one evaluation: held at given modes (consumed in muscle
+/// order, one per switching activation) or taken from the states.
+#[derive(Debug, Clone, Copy)]
+pub(crate) struct Modes<'a> {
+    held: Option<&'a [bool]>,
+    next: usize,
+}
+
+impl<'a> Modes<'a> {
+    /// The branches `held` (one per switching activation, in muscle order), or, with `None`,
+    /// the ones the states are on.
+    pub fn new(held: Option<&'a [bool]>) -> Self {
+        Self { held, next: 0 }
+    }
+}
+
+impl MuscleBlock {
+    /// The state the muscle's force depends on: f̃_T with an elastic tendon, else the last
+    /// activation state.
+    pub fn force_column(&self) -> usize {
+        self.tendon_state.unwrap_or(self.activation.last_state())
+    }
+
+    /// The activation q and its derivative with respect to the last activation state
+    /// ([`ActivationBlock::activation`]).
+    pub fn activation(&self, muscle: &Muscle, x: &[f64]) -> (f64, f64) {
+        self.activation.activation(&muscle.activation, x)
+    }
+
+    /// Appends the states' bounds: activation states in \[0, 1\] starting at
+    /// `initial_activation`, f̃_T in [`TENDON_FORCE_BOUNDS`] starting at `initial_tendon_force`.
+    pub fn state_info(
+        &self,
+        initial_activation: Option<f64>,
+        initial_tendon_force: Option<f64>,
+        out: &mut Vec<VariableInfo>,
+    ) {
+        for _ in 0..self.activation.states {
+            let mut info = VariableInfo::bounded(0.0, 1.0);
+            info.initial = initial_activation;
+            out.push(info);
+        }
+        if self.tendon_state.is_some() {
+            let [lower, upper] = TENDON_FORCE_BOUNDS;
+            let mut info = VariableInfo::bounded(lower, upper);
+            info.initial = initial_tendon_force;
+            out.push(info);
+        }
+    }
+
+    /// Appends the controls' bounds: the excitation bounds, ḟ_T in ±`rate_bound` starting at
+    /// `initial_rate`.
+    pub fn control_info(
+        &self,
+        muscle: &Muscle,
+        rate_bound: f64,
+        initial_rate: Option<f64>,
+        out: &mut Vec<VariableInfo>,
+    ) {
+        let [lower, upper] = muscle.excitation_bounds;
+        out.push(VariableInfo::bounded(lower, upper));
+        if self.tendon_rate.is_some() {
+            let mut rate = VariableInfo::bounded(-rate_bound, rate_bound);
+            rate.initial = initial_rate;
+            out.push(rate);
+        }
+    }
+
+    /// Appends the controls' effort weights: the muscle's weight, 0 for ḟ_T.
+    pub fn control_weights(&self, muscle: &Muscle, out: &mut Vec<f64>) {
+        out.push(muscle.weight);
+        if self.tendon_rate.is_some() {
+            out.push(0.0);
+        }
+    }
+
+    /// Appends the controls' typical magnitudes: 1 for the excitation, 10/s for ḟ_T.
+    pub fn control_scales(&self, out: &mut Vec<f64>) {
+        out.push(1.0);
+        if self.tendon_rate.is_some() {
+            out.push(TENDON_FORCE_RATE_SCALE);
+        }
+    }
+
+    /// Appends Moco's state labels: the activation states (the last one, q of eq. 3.5, as
+    /// `activation`) and `normalized_tendon_force`.
+    pub fn state_labels(&self, muscle: &Muscle, out: &mut Vec<String>) {
+        let name = &muscle.name;
+        let stages = muscle.activation.state_names();
+        out.extend(stages.iter().enumerate().map(|(a, stage)| {
+            let label = if a + 1 == stages.len() {
+                "activation"
+            } else {
+                stage
+            };
+            format!("/forceset/{name}/{label}")
+        }));
+        if self.tendon_state.is_some() {
+            out.push(format!("/forceset/{name}/normalized_tendon_force"));
+        }
+    }
+
+    /// Appends Moco's control labels: the excitation and the tendon-force derivative.
+    pub fn control_labels(&self, muscle: &Muscle, out: &mut Vec<String>) {
+        let name = &muscle.name;
+        out.push(format!("/forceset/{name}"));
+        if self.tendon_rate.is_some() {
+            out.push(format!(
+                "/forceset/{name}/implicitderiv_normalized_tendon_force"
+            ));
+        }
+    }
+
+    /// Appends the Jacobian entries of the block's rows in the order of
+    /// [`MuscleBlock::evaluate`]: the activation dynamics ([`ActivationBlock::pattern`]),
+    /// d f̃_T/dt = ḟ_T, and the tendon equilibrium's dependence on the path columns, q, f̃_T
+    /// and ḟ_T.
+    pub fn pattern(&self, out: &mut Vec<JacobianEntry>) {
+        let nx = self.state_count;
+        self.activation.pattern(out);
+        if let (Some(s), Some(rate), Some(p)) =
+            (self.tendon_state, self.tendon_rate, self.tendon_path)
+        {
+            out.push(JacobianEntry {
+                row: s,
+                column: nx + rate,
+            });
+            let columns = [self.activation.last_state(), s, nx + rate];
+            out.extend(
+                self.path_columns
+                    .iter()
+                    .chain(&columns)
+                    .map(|&column| JacobianEntry {
+                        row: nx + p,
+                        column,
+                    }),
+            );
+        }
+    }
+
+    /// The switching function of a Winters–Stark activation with τ_a ≠ τ_d
+    /// ([`ActivationBlock::switching_function`]).
+    pub fn switching_function(&self, muscle: &Muscle) -> Option<Vec<(usize, f64)>> {
+        self.activation.switching_function(&muscle.activation)
+    }
+
+    /// The branch the activation states in `x` are on (`None` without a switch).
+    pub fn mode(&self, muscle: &Muscle, x: &[f64]) -> Option<bool> {
+        muscle.activation.branch(self.activation.state_values(x))
+    }
+
+    /// Writes the block's rows at `point` into `out` — the activation states' time derivatives
+    /// on the branch `modes` gives, d f̃_T/dt = ḟ_T, and the tendon-equilibrium residual of De
+    /// Groote et al. (2016) ([`crate::muscle::HillTypeMuscle::tendon_equilibrium`]) — and
+    /// appends their partials to `jacobian` in the order of [`MuscleBlock::pattern`].
+    pub fn evaluate(
+        &self,
+        muscle: &Muscle,
+        point: &MusclePoint,
+        modes: &mut Modes,
+        out: &mut PointEvaluation,
+        jacobian: &mut Vec<f64>,
+    ) -> Result<()> {
+        let (x, u) = (point.x, point.u);
+        let (activation, activation_slope) = point.activation;
+        let branch = self.activation.branch(&muscle.activation, x, modes);
+        self.activation.evaluate(
+            &muscle.activation,
+            x,
+            u[self.excitation],
+            branch,
+            &mut out.dynamics,
+            jacobian,
+        );
+        if let (Some(s), Some(rate), Some(p)) =
+            (self.tendon_state, self.tendon_rate, self.tendon_path)
+        {
+            out.dynamics[s] = u[rate];
+            jacobian.push(1.0);
+            let e = muscle.model.tendon_equilibrium(
+                activation,
+                x[s],
+                u[rate],
+                point.length,
+                point.velocity,
+            )?;
+            out.path[p] = e.residual;
+            jacobian.extend(
+                point
+                    .path_partials
+                    .iter()
+                    .map(|d| d.chain(e.d_muscle_tendon_length, e.d_muscle_tendon_velocity)),
+            );
+            jacobian.extend([
+                e.d_activation * activation_slope,
+                e.d_tendon_force,
+                e.d_tendon_force_rate,
+            ]);
+        }
+        Ok(())
+    }
+}
 
 /// Where one muscle's activation states and excitation sit in a point's `[x; u]`.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -67,19 +399,18 @@ impl ActivationBlock {
             .map(|_| vec![(self.first_state, 1.0), (self.first_state + 1, -1.0)])
     }
 
-    /// The branch of a switching activation: `modes[*next]` (and `*next` advances) when the
-    /// modes are held, else the one the states are on; `None` without a switch.
+    /// The branch of a switching activation: the next of the held `modes` (which advance) when
+    /// they are held, else the one the states are on; `None` without a switch.
     pub fn branch(
         &self,
         dynamics: &ActivationDynamics,
         x: &[f64],
-        modes: Option<&[bool]>,
-        next: &mut usize,
+        modes: &mut Modes,
     ) -> Option<bool> {
-        match (modes, dynamics.branch(self.state_values(x))) {
-            (Some(modes), Some(_)) => {
-                *next += 1;
-                Some(modes[*next - 1])
+        match (modes.held, dynamics.branch(self.state_values(x))) {
+            (Some(held), Some(_)) => {
+                modes.next += 1;
+                Some(held[modes.next - 1])
             }
             (_, own) => own,
         }
@@ -145,42 +476,4 @@ fn activation_partials(
         }
     }
     (derivatives, partials)
-}
-
-/// Moco's state labels of one muscle: its activation states (the last one, q of eq. 3.5, as
-/// `activation`) and, with an elastic tendon, `normalized_tendon_force`.
-pub(crate) fn state_labels(
-    name: &str,
-    dynamics: &ActivationDynamics,
-    elastic: bool,
-) -> Vec<String> {
-    let stages = dynamics.state_names();
-    let mut labels: Vec<String> = stages
-        .iter()
-        .enumerate()
-        .map(|(a, stage)| {
-            let label = if a + 1 == stages.len() {
-                "activation"
-            } else {
-                stage
-            };
-            format!("/forceset/{name}/{label}")
-        })
-        .collect();
-    if elastic {
-        labels.push(format!("/forceset/{name}/normalized_tendon_force"));
-    }
-    labels
-}
-
-/// Moco's control labels of one muscle: its excitation and, with an elastic tendon, the
-/// tendon-force derivative.
-pub(crate) fn control_labels(name: &str, elastic: bool) -> Vec<String> {
-    let mut labels = vec![format!("/forceset/{name}")];
-    if elastic {
-        labels.push(format!(
-            "/forceset/{name}/implicitderiv_normalized_tendon_force"
-        ));
-    }
-    labels
 }

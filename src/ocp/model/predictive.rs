@@ -15,8 +15,9 @@
 use serde::{Deserialize, Serialize};
 
 use crate::error::{require_positive, Error, Result};
-use crate::muscle::TendonCompliance;
-use crate::ocp::model::muscle_block::{control_labels, state_labels, ActivationBlock};
+use crate::ocp::model::muscle_block::{
+    lay_out, Indices, Modes, MuscleBlock, MusclePoint, PathPartial, TENDON_FORCE_RATE_BOUND,
+};
 use crate::ocp::model::{ContinuousModel, JacobianEntry, PointEvaluation, VariableInfo};
 use crate::ocp::problem::Muscle;
 
@@ -142,31 +143,14 @@ pub struct PredictiveModel {
     pub muscles: Vec<Muscle>,
     /// Bounds of the tendon-force rate control (Moco: ±1000 /s).
     pub tendon_force_rate_bound: f64,
-    layout: Vec<MuscleLayout>,
+    layout: Vec<MuscleBlock>,
+    states: usize,
+    paths: usize,
     pattern: Vec<JacobianEntry>,
 }
 
-/// Where a muscle's variables sit.
-#[derive(Debug, Clone, Copy, PartialEq)]
-struct MuscleLayout {
-    first_activation_state: usize,
-    activation_states: usize,
-    tendon_state: Option<usize>,
-    excitation: usize,
-    tendon_rate: Option<usize>,
-    path: Option<usize>,
-}
-
-impl MuscleLayout {
-    /// The activation block, with `states` states per point.
-    fn activation_block(&self, states: usize) -> ActivationBlock {
-        ActivationBlock {
-            first_state: self.first_activation_state,
-            states: self.activation_states,
-            excitation_column: states + self.excitation,
-        }
-    }
-}
+/// The columns of `[x; u]` a muscle's length and velocity depend on: q and q̇.
+const PATH_COLUMNS: &[usize] = &[0, 1];
 
 impl PredictiveModel {
     /// Builds and validates the model.
@@ -201,10 +185,6 @@ impl PredictiveModel {
                 "a predictive problem needs at least one muscle",
             ));
         }
-        let mut layout = Vec::with_capacity(muscles.len());
-        let mut state = 2;
-        let mut control = 0;
-        let mut path = 0;
         for (i, muscle) in muscles.iter().enumerate() {
             let prefix = format!("muscles[{i}]");
             muscle.model.validate(&format!("{prefix}.model"))?;
@@ -212,56 +192,34 @@ impl PredictiveModel {
                 .activation
                 .validate(&format!("{prefix}.activation"))?;
             require_positive(&format!("{prefix}.weight"), muscle.weight)?;
-            let activation_states = muscle.activation.state_count();
-            let elastic = muscle.model.tendon == TendonCompliance::Elastic;
-            layout.push(MuscleLayout {
-                first_activation_state: state,
-                activation_states,
-                tendon_state: elastic.then_some(state + activation_states),
-                excitation: control,
-                tendon_rate: elastic.then_some(control + 1),
-                path: elastic.then_some(path),
-            });
-            state += activation_states + usize::from(elastic);
-            control += 1 + usize::from(elastic);
-            path += usize::from(elastic);
         }
+        // The states q, q̇ come first.
+        let first = Indices {
+            state: 2,
+            control: 0,
+            path: 0,
+        };
+        let (layout, next) = lay_out(&muscles, first, PATH_COLUMNS);
         let mut model = Self {
             skeleton,
             muscles,
-            tendon_force_rate_bound: 1000.0,
+            tendon_force_rate_bound: TENDON_FORCE_RATE_BOUND,
             layout,
+            states: next.state,
+            paths: next.path,
             pattern: Vec::new(),
         };
         model.pattern = model.build_pattern();
         Ok(model)
     }
 
-    fn state_count(&self) -> usize {
-        self.layout.last().map_or(2, |l| {
-            l.first_activation_state + l.activation_states + usize::from(l.tendon_state.is_some())
-        })
-    }
-
     fn build_pattern(&self) -> Vec<JacobianEntry> {
-        let nx = self.state_count();
         let entry = |row: usize, column: usize| JacobianEntry { row, column };
         let mut pattern = vec![entry(0, 1), entry(1, 0), entry(1, 1)];
         for l in &self.layout {
             // Acceleration depends on the muscle force: activation (rigid) or tendon force.
-            match l.tendon_state {
-                None => pattern.push(entry(1, l.first_activation_state + l.activation_states - 1)),
-                Some(s) => pattern.push(entry(1, s)),
-            }
-            l.activation_block(nx).pattern(&mut pattern);
-            if let (Some(s), Some(rate), Some(p)) = (l.tendon_state, l.tendon_rate, l.path) {
-                pattern.push(entry(s, nx + rate));
-                let row = nx + p;
-                let activation = l.first_activation_state + l.activation_states - 1;
-                for column in [0, 1, activation, s, nx + rate] {
-                    pattern.push(entry(row, column));
-                }
-            }
+            pattern.push(entry(1, l.force_column()));
+            l.pattern(&mut pattern);
         }
         pattern
     }
@@ -293,11 +251,7 @@ impl ContinuousModel for PredictiveModel {
         };
         let mut names = vec![q.to_string(), v.to_string()];
         for (muscle, l) in self.muscles.iter().zip(&self.layout) {
-            names.extend(state_labels(
-                &muscle.name,
-                &muscle.activation,
-                l.tendon_state.is_some(),
-            ));
+            l.state_labels(muscle, &mut names);
         }
         names
     }
@@ -305,44 +259,33 @@ impl ContinuousModel for PredictiveModel {
     fn control_names(&self) -> Vec<String> {
         let mut names = Vec::new();
         for (muscle, l) in self.muscles.iter().zip(&self.layout) {
-            names.extend(control_labels(&muscle.name, l.tendon_rate.is_some()));
+            l.control_labels(muscle, &mut names);
         }
         names
     }
 
     fn path_count(&self) -> usize {
-        self.layout.iter().filter(|l| l.path.is_some()).count()
+        self.paths
     }
 
     fn state_info(&self) -> Vec<VariableInfo> {
         let (q, v) = self.coordinate_bounds();
         let mut info = vec![q.info(), v.info()];
         for (muscle, l) in self.muscles.iter().zip(&self.layout) {
-            for _ in 0..l.activation_states {
-                let mut i = VariableInfo::bounded(0.0, 1.0);
-                i.initial = muscle.initial_activation;
-                info.push(i);
-            }
-            if l.tendon_state.is_some() {
-                let mut i = VariableInfo::bounded(0.0, 5.0);
-                i.initial = muscle.initial_tendon_force;
-                info.push(i);
-            }
+            l.state_info(
+                muscle.initial_activation,
+                muscle.initial_tendon_force,
+                &mut info,
+            );
         }
         info
     }
 
     fn control_info(&self) -> Vec<VariableInfo> {
         let mut info = Vec::new();
+        // ḟ_T is free at t = 0 (the problem may fix f̃_T there instead).
         for (muscle, l) in self.muscles.iter().zip(&self.layout) {
-            let [lower, upper] = muscle.excitation_bounds;
-            info.push(VariableInfo::bounded(lower, upper));
-            if l.tendon_rate.is_some() {
-                info.push(VariableInfo::bounded(
-                    -self.tendon_force_rate_bound,
-                    self.tendon_force_rate_bound,
-                ));
-            }
+            l.control_info(muscle, self.tendon_force_rate_bound, None, &mut info);
         }
         info
     }
@@ -350,10 +293,7 @@ impl ContinuousModel for PredictiveModel {
     fn control_weights(&self) -> Vec<f64> {
         let mut weights = Vec::new();
         for (muscle, l) in self.muscles.iter().zip(&self.layout) {
-            weights.push(muscle.weight);
-            if l.tendon_rate.is_some() {
-                weights.push(0.0);
-            }
+            l.control_weights(muscle, &mut weights);
         }
         weights
     }
@@ -370,13 +310,9 @@ impl ContinuousModel for PredictiveModel {
     }
 
     fn control_scales(&self) -> Vec<f64> {
-        // Tendon-force rates are bounded by ±1000/s but live near O(1–10)/s.
         let mut scales = Vec::new();
         for l in &self.layout {
-            scales.push(1.0);
-            if l.tendon_rate.is_some() {
-                scales.push(10.0);
-            }
+            l.control_scales(&mut scales);
         }
         scales
     }
@@ -386,19 +322,14 @@ impl ContinuousModel for PredictiveModel {
     }
 
     fn evaluate(&self, t: f64, x: &[f64], u: &[f64], out: &mut PointEvaluation) -> Result<()> {
-        self.evaluate_on_branches(t, x, u, None, out)
+        self.evaluate_on_branches(t, x, u, Modes::new(None), out)
     }
 
     fn switching_functions(&self) -> Vec<Vec<(usize, f64)>> {
-        // N_a − ψ for every Winters–Stark activation with τ_a ≠ τ_d (eq. 3.6).
-        let nx = self.state_count();
         self.muscles
             .iter()
             .zip(&self.layout)
-            .filter_map(|(muscle, l)| {
-                l.activation_block(nx)
-                    .switching_function(&muscle.activation)
-            })
+            .filter_map(|(muscle, l)| l.switching_function(muscle))
             .collect()
     }
 
@@ -406,11 +337,7 @@ impl ContinuousModel for PredictiveModel {
         self.muscles
             .iter()
             .zip(&self.layout)
-            .filter_map(|(muscle, l)| {
-                let states =
-                    &x[l.first_activation_state..l.first_activation_state + l.activation_states];
-                muscle.activation.branch(states)
-            })
+            .filter_map(|(muscle, l)| l.mode(muscle, x))
             .collect()
     }
 
@@ -422,23 +349,21 @@ impl ContinuousModel for PredictiveModel {
         modes: &[bool],
         out: &mut PointEvaluation,
     ) -> Result<()> {
-        self.evaluate_on_branches(t, x, u, Some(modes), out)
+        self.evaluate_on_branches(t, x, u, Modes::new(Some(modes)), out)
     }
 }
 
 impl PredictiveModel {
-    /// Evaluates the model; `modes` (one per muscle with a switching activation, in order)
-    /// holds the Winters–Stark branches fixed, `None` takes them from the states.
+    /// Evaluates the model on the Winters–Stark branches `modes` gives (held, or the states'
+    /// own); `evaluate` and `evaluate_in_modes` call it.
     fn evaluate_on_branches(
         &self,
         _t: f64,
         x: &[f64],
         u: &[f64],
-        modes: Option<&[bool]>,
+        mut modes: Modes,
         out: &mut PointEvaluation,
     ) -> Result<()> {
-        let mut mode_index = 0;
-        let nx = self.state_count();
         let (q, v) = (x[0], x[1]);
         // Generalised force Q = Σ_i (dl_i/dq)·(−F_i) and its partials, built up per muscle.
         let (inertia, mut generalized, mut d_q, mut d_v) = match self.skeleton {
@@ -462,8 +387,7 @@ impl PredictiveModel {
             // Constant moment arms (validated): l_MT(q) and dl_MT/dq = −r.
             let (length, slope) = (muscle.path.length(q), -muscle.path.moment_arm(q));
             let velocity = slope * v;
-            let block = l.activation_block(nx);
-            let (activation, activation_slope) = block.activation(&muscle.activation, x);
+            let (activation, activation_slope) = l.activation(muscle, x);
             // The muscle pulls against its own lengthening: Q_i = −(dl/dq)·F_i.
             match l.tendon_state {
                 None => {
@@ -481,31 +405,26 @@ impl PredictiveModel {
                     jacobian.push(-slope * f_max / inertia);
                 }
             }
-            // Activation dynamics and their Jacobian.
-            let branch = block.branch(&muscle.activation, x, modes, &mut mode_index);
-            block.evaluate(
-                &muscle.activation,
+            // Activation dynamics, d f̃_T/dt = ḟ_T, the tendon equilibrium and their Jacobian:
+            // ∂l_MT/∂q = dl/dq, ∂v_MT/∂q̇ = dl/dq (constant, so ∂v_MT/∂q = 0).
+            let point = MusclePoint {
                 x,
-                u[l.excitation],
-                branch,
-                &mut out.dynamics,
-                &mut jacobian,
-            );
-            if let (Some(s), Some(rate), Some(p)) = (l.tendon_state, l.tendon_rate, l.path) {
-                out.dynamics[s] = u[rate];
-                jacobian.push(1.0);
-                let e = muscle
-                    .model
-                    .tendon_equilibrium(activation, x[s], u[rate], length, velocity)?;
-                out.path[p] = e.residual;
-                jacobian.extend([
-                    e.d_muscle_tendon_length * slope,
-                    e.d_muscle_tendon_velocity * slope,
-                    e.d_activation * activation_slope,
-                    e.d_tendon_force,
-                    e.d_tendon_force_rate,
-                ]);
-            }
+                u,
+                activation: (activation, activation_slope),
+                length,
+                velocity,
+                path_partials: &[
+                    PathPartial {
+                        length: Some(slope),
+                        velocity: None,
+                    },
+                    PathPartial {
+                        length: None,
+                        velocity: Some(slope),
+                    },
+                ],
+            };
+            l.evaluate(muscle, &point, &mut modes, out, &mut jacobian)?;
         }
         out.dynamics[1] = generalized / inertia;
         jacobian[1] = d_q / inertia;

@@ -26,28 +26,14 @@ use crate::muscle::{
 use crate::ocp::backend::scp::{
     solve as scp_solve, ScpIteration, ScpResult, ScpSettings, ScpStatus,
 };
-use crate::ocp::model::muscle_block::{control_labels, state_labels, ActivationBlock};
+use crate::ocp::model::muscle_block::{
+    lay_out, Indices, Modes, MuscleBlock, MusclePoint, TENDON_FORCE_BOUNDS, TENDON_FORCE_RATE_BOUND,
+};
 use crate::ocp::model::{ContinuousModel, JacobianEntry, PointEvaluation, VariableInfo};
 use crate::ocp::problem::kinematics::AngleSample;
 use crate::ocp::problem::{linear_stages, Boundary, PrescribedMotion, Problem, Scheme};
 use crate::ocp::transcription::collocation::{CollocationScheme, Transcription};
 use crate::ocp::{MuscleSolution, Solution, SolveStatus};
-
-/// Bound of the tendon-force rate control \[1/s\] (Moco's default).
-const TENDON_FORCE_RATE_BOUND: f64 = 1000.0;
-/// Bounds of the normalised tendon force (Moco's default).
-const TENDON_FORCE_BOUNDS: [f64; 2] = [0.0, 5.0];
-
-/// Where a muscle's variables sit.
-#[derive(Debug, Clone, Copy, PartialEq)]
-struct MuscleLayout {
-    activation: ActivationBlock,
-    tendon_state: Option<usize>,
-    excitation: usize,
-    tendon_rate: Option<usize>,
-    /// Path row of the tendon equilibrium.
-    tendon_path: Option<usize>,
-}
 
 /// The prescribed-motion muscle-redundancy problem as a continuous model.
 #[derive(Debug, Clone)]
@@ -56,7 +42,7 @@ pub struct PrescribedModel<'a> {
     motion: &'a PrescribedMotion,
     /// Divisor of the moment-balance row \[N·m\]: the largest |M_required| on the mesh (≥ 1).
     pub moment_scale: f64,
-    layout: Vec<MuscleLayout>,
+    layout: Vec<MuscleBlock>,
     reserve: Option<usize>,
     states: usize,
     controls: usize,
@@ -86,32 +72,15 @@ impl<'a> PrescribedModel<'a> {
                 ));
             }
         }
-        let (mut state, mut control, mut path) = (0, 0, 1);
-        let mut partial = Vec::with_capacity(problem.muscles.len());
-        for muscle in &problem.muscles {
-            let count = muscle.activation.state_count();
-            let elastic = muscle.model.tendon == TendonCompliance::Elastic;
-            partial.push((state, count, elastic, control, path));
-            state += count + usize::from(elastic);
-            control += 1 + usize::from(elastic);
-            path += usize::from(elastic);
-        }
-        let reserve = problem.reserve.map(|_| control);
-        let controls = control + usize::from(reserve.is_some());
-        let layout = partial
-            .into_iter()
-            .map(|(first, count, elastic, control, path)| MuscleLayout {
-                activation: ActivationBlock {
-                    first_state: first,
-                    states: count,
-                    excitation_column: state + control,
-                },
-                tendon_state: elastic.then_some(first + count),
-                excitation: control,
-                tendon_rate: elastic.then_some(control + 1),
-                tendon_path: elastic.then_some(path),
-            })
-            .collect();
+        // Path row 0 is the moment balance; l_MT and v_MT are known functions of time.
+        let first = Indices {
+            state: 0,
+            control: 0,
+            path: 1,
+        };
+        let (layout, next) = lay_out(&problem.muscles, first, &[]);
+        let reserve = problem.reserve.map(|_| next.control);
+        let controls = next.control + usize::from(reserve.is_some());
         let motion = problem.prescribed()?;
         let duration = problem.final_time - problem.initial_time;
         let points = 2 * problem.intervals + 1;
@@ -129,7 +98,7 @@ impl<'a> PrescribedModel<'a> {
             moment_scale,
             layout,
             reserve,
-            states: state,
+            states: next.state,
             controls,
             pattern: Vec::new(),
         };
@@ -142,17 +111,10 @@ impl<'a> PrescribedModel<'a> {
         let entry = |row: usize, column: usize| JacobianEntry { row, column };
         let mut pattern = Vec::new();
         for l in &self.layout {
-            l.activation.pattern(&mut pattern);
-            if let (Some(s), Some(rate), Some(p)) = (l.tendon_state, l.tendon_rate, l.tendon_path) {
-                pattern.push(entry(s, nx + rate));
-                for column in [l.activation.last_state(), s, nx + rate] {
-                    pattern.push(entry(nx + p, column));
-                }
-            }
+            l.pattern(&mut pattern);
         }
         for l in &self.layout {
-            let column = l.tendon_state.unwrap_or(l.activation.last_state());
-            pattern.push(entry(nx, column));
+            pattern.push(entry(nx, l.force_column()));
         }
         if let Some(r) = self.reserve {
             pattern.push(entry(nx, nx + r));
@@ -185,14 +147,14 @@ impl<'a> PrescribedModel<'a> {
             .map_or(0.0, |r| 100.0 * self.moment_scale / r.optimal_moment)
     }
 
-    /// Evaluates the model; `modes` (one per switching activation, in muscle order) holds the
-    /// Winters–Stark branches fixed, `None` takes them from the states.
+    /// Evaluates the model on the Winters–Stark branches `modes` gives (held, or the states'
+    /// own); `evaluate` and `evaluate_in_modes` call it.
     fn evaluate_on_branches(
         &self,
         t: f64,
         x: &[f64],
         u: &[f64],
-        modes: Option<&[bool]>,
+        mut modes: Modes,
         out: &mut PointEvaluation,
     ) -> Result<()> {
         let sample = self.kinematics(t);
@@ -203,21 +165,17 @@ impl<'a> PrescribedModel<'a> {
             .motion
             .passive_joint_torque(sample.angle, sample.velocity)
             - self.motion.required_moment_at(absolute, &sample);
-        let mut mode_index = 0;
         for (i, (muscle, l)) in self.problem.muscles.iter().zip(&self.layout).enumerate() {
             let k = self.muscle_kinematics(i, &sample);
-            let (activation, activation_slope) = l.activation.activation(&muscle.activation, x);
-            let branch = l
-                .activation
-                .branch(&muscle.activation, x, modes, &mut mode_index);
-            l.activation.evaluate(
-                &muscle.activation,
+            let (activation, activation_slope) = l.activation(muscle, x);
+            let point = MusclePoint {
                 x,
-                u[l.excitation],
-                branch,
-                &mut out.dynamics,
-                &mut jacobian,
-            );
+                u,
+                activation: (activation, activation_slope),
+                length: k.length,
+                velocity: k.velocity,
+                path_partials: &[],
+            };
             let locate = |e: Error| match e {
                 Error::NoSolution(message) => Error::NoSolution(format!(
                     "muscle `{}` at t = {absolute} s: {message}",
@@ -225,25 +183,15 @@ impl<'a> PrescribedModel<'a> {
                 )),
                 other => other,
             };
-            match (l.tendon_state, l.tendon_rate, l.tendon_path) {
-                (Some(s), Some(rate), Some(p)) => {
-                    out.dynamics[s] = u[rate];
-                    jacobian.push(1.0);
-                    let e = muscle
-                        .model
-                        .tendon_equilibrium(activation, x[s], u[rate], k.length, k.velocity)
-                        .map_err(locate)?;
-                    out.path[p] = e.residual;
-                    jacobian.extend([
-                        e.d_activation * activation_slope,
-                        e.d_tendon_force,
-                        e.d_tendon_force_rate,
-                    ]);
+            l.evaluate(muscle, &point, &mut modes, out, &mut jacobian)
+                .map_err(locate)?;
+            match l.tendon_state {
+                Some(s) => {
                     let f_max = muscle.model.max_isometric_force;
                     moment += k.moment_arm * f_max * x[s];
                     moment_partials.push(k.moment_arm * f_max);
                 }
-                _ => {
+                None => {
                     let f = muscle
                         .model
                         .rigid_tendon_force(activation, k.length, k.velocity)
@@ -268,11 +216,7 @@ impl ContinuousModel for PrescribedModel<'_> {
     fn state_names(&self) -> Vec<String> {
         let mut names = Vec::with_capacity(self.states);
         for (muscle, l) in self.problem.muscles.iter().zip(&self.layout) {
-            names.extend(state_labels(
-                &muscle.name,
-                &muscle.activation,
-                l.tendon_state.is_some(),
-            ));
+            l.state_labels(muscle, &mut names);
         }
         names
     }
@@ -280,7 +224,7 @@ impl ContinuousModel for PrescribedModel<'_> {
     fn control_names(&self) -> Vec<String> {
         let mut names = Vec::with_capacity(self.controls);
         for (muscle, l) in self.problem.muscles.iter().zip(&self.layout) {
-            names.extend(control_labels(&muscle.name, l.tendon_rate.is_some()));
+            l.control_labels(muscle, &mut names);
         }
         if self.reserve.is_some() {
             names.push("/forceset/reserve".into());
@@ -303,35 +247,18 @@ impl ContinuousModel for PrescribedModel<'_> {
         };
         let mut info = Vec::with_capacity(self.states);
         for l in &self.layout {
-            for _ in 0..l.activation.states {
-                let mut i = VariableInfo::bounded(0.0, 1.0);
-                i.initial = initial;
-                info.push(i);
-            }
-            if l.tendon_state.is_some() {
-                info.push(VariableInfo::bounded(
-                    TENDON_FORCE_BOUNDS[0],
-                    TENDON_FORCE_BOUNDS[1],
-                ));
-            }
+            l.state_info(initial, None, &mut info);
         }
         info
     }
 
     fn control_info(&self) -> Vec<VariableInfo> {
         let mut info = Vec::with_capacity(self.controls);
+        // The tendon starts at rest, ḟ_T(0) = 0: Moco's initial velocity equilibrium where
+        // the joint starts at rest. A free initial rate lets the optimum hide an arbitrarily
+        // fast tendon transient at t = 0 (the rate runs to its bounds).
         for (muscle, l) in self.problem.muscles.iter().zip(&self.layout) {
-            let [lower, upper] = muscle.excitation_bounds;
-            info.push(VariableInfo::bounded(lower, upper));
-            if l.tendon_rate.is_some() {
-                // The tendon starts at rest, ḟ_T(0) = 0: Moco's initial velocity equilibrium
-                // where the joint starts at rest. A free initial rate lets the optimum hide an
-                // arbitrarily fast tendon transient at t = 0 (the rate runs to its bounds).
-                let mut rate =
-                    VariableInfo::bounded(-TENDON_FORCE_RATE_BOUND, TENDON_FORCE_RATE_BOUND);
-                rate.initial = Some(0.0);
-                info.push(rate);
-            }
+            l.control_info(muscle, TENDON_FORCE_RATE_BOUND, Some(0.0), &mut info);
         }
         if self.reserve.is_some() {
             let bound = self.reserve_bound();
@@ -343,10 +270,7 @@ impl ContinuousModel for PrescribedModel<'_> {
     fn control_weights(&self) -> Vec<f64> {
         let mut weights = Vec::with_capacity(self.controls);
         for (muscle, l) in self.problem.muscles.iter().zip(&self.layout) {
-            weights.push(muscle.weight);
-            if l.tendon_rate.is_some() {
-                weights.push(0.0);
-            }
+            l.control_weights(muscle, &mut weights);
         }
         if let Some(reserve) = self.problem.reserve {
             weights.push(reserve.weight);
@@ -362,11 +286,7 @@ impl ContinuousModel for PrescribedModel<'_> {
     fn control_scales(&self) -> Vec<f64> {
         let mut scales = Vec::with_capacity(self.controls);
         for l in &self.layout {
-            scales.push(1.0);
-            if l.tendon_rate.is_some() {
-                // Bounded by ±1000/s but near O(1–10)/s.
-                scales.push(10.0);
-            }
+            l.control_scales(&mut scales);
         }
         if let Some(reserve) = self.problem.reserve {
             scales.push(self.moment_scale / reserve.optimal_moment);
@@ -379,7 +299,7 @@ impl ContinuousModel for PrescribedModel<'_> {
     }
 
     fn evaluate(&self, t: f64, x: &[f64], u: &[f64], out: &mut PointEvaluation) -> Result<()> {
-        self.evaluate_on_branches(t, x, u, None, out)
+        self.evaluate_on_branches(t, x, u, Modes::new(None), out)
     }
 
     fn switching_functions(&self) -> Vec<Vec<(usize, f64)>> {
@@ -387,7 +307,7 @@ impl ContinuousModel for PrescribedModel<'_> {
             .muscles
             .iter()
             .zip(&self.layout)
-            .filter_map(|(muscle, l)| l.activation.switching_function(&muscle.activation))
+            .filter_map(|(muscle, l)| l.switching_function(muscle))
             .collect()
     }
 
@@ -396,7 +316,7 @@ impl ContinuousModel for PrescribedModel<'_> {
             .muscles
             .iter()
             .zip(&self.layout)
-            .filter_map(|(muscle, l)| muscle.activation.branch(l.activation.state_values(x)))
+            .filter_map(|(muscle, l)| l.mode(muscle, x))
             .collect()
     }
 
@@ -408,7 +328,7 @@ impl ContinuousModel for PrescribedModel<'_> {
         modes: &[bool],
         out: &mut PointEvaluation,
     ) -> Result<()> {
-        self.evaluate_on_branches(t, x, u, Some(modes), out)
+        self.evaluate_on_branches(t, x, u, Modes::new(Some(modes)), out)
     }
 }
 
