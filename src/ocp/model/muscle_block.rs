@@ -338,6 +338,56 @@ impl MuscleBlock {
     }
 }
 
+/// The [`ContinuousModel`](crate::ocp::model::ContinuousModel) methods of a model whose only
+/// switches are its muscles' Winters–Stark activations (eq. 3.6, with τ_a ≠ τ_d), inside its
+/// `impl ContinuousModel` block: `evaluate` and `evaluate_in_modes` call the model's
+/// `evaluate_on_branches(t, x, u, modes, out)` with the branches the states are on or the ones
+/// held; `switching_functions` and `modes` are those of the muscles `self.<path>`, laid out in
+/// `self.layout`.
+macro_rules! muscle_switching_methods {
+    ($($muscles:ident).+) => {
+        fn evaluate(
+            &self,
+            t: f64,
+            x: &[f64],
+            u: &[f64],
+            out: &mut $crate::ocp::model::PointEvaluation,
+        ) -> $crate::error::Result<()> {
+            let modes = $crate::ocp::model::muscle_block::Modes::new(None);
+            self.evaluate_on_branches(t, x, u, modes, out)
+        }
+
+        fn switching_functions(&self) -> Vec<Vec<(usize, f64)>> {
+            self.$($muscles).+
+                .iter()
+                .zip(&self.layout)
+                .filter_map(|(muscle, l)| l.switching_function(muscle))
+                .collect()
+        }
+
+        fn modes(&self, x: &[f64]) -> Vec<bool> {
+            self.$($muscles).+
+                .iter()
+                .zip(&self.layout)
+                .filter_map(|(muscle, l)| l.mode(muscle, x))
+                .collect()
+        }
+
+        fn evaluate_in_modes(
+            &self,
+            t: f64,
+            x: &[f64],
+            u: &[f64],
+            modes: &[bool],
+            out: &mut $crate::ocp::model::PointEvaluation,
+        ) -> $crate::error::Result<()> {
+            let modes = $crate::ocp::model::muscle_block::Modes::new(Some(modes));
+            self.evaluate_on_branches(t, x, u, modes, out)
+        }
+    };
+}
+pub(crate) use muscle_switching_methods;
+
 /// Where one muscle's activation states and excitation sit in a point's `[x; u]`.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub(crate) struct ActivationBlock {

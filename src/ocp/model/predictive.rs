@@ -16,7 +16,8 @@ use serde::{Deserialize, Serialize};
 
 use crate::error::{require_positive, Error, Result};
 use crate::ocp::model::muscle_block::{
-    lay_out, Indices, Modes, MuscleBlock, MusclePoint, PathPartial, TENDON_FORCE_RATE_BOUND,
+    lay_out, muscle_switching_methods, Indices, Modes, MuscleBlock, MusclePoint, PathPartial,
+    TENDON_FORCE_RATE_BOUND,
 };
 use crate::ocp::model::{ContinuousModel, JacobianEntry, PointEvaluation, VariableInfo};
 use crate::ocp::problem::Muscle;
@@ -321,41 +322,12 @@ impl ContinuousModel for PredictiveModel {
         self.pattern.clone()
     }
 
-    fn evaluate(&self, t: f64, x: &[f64], u: &[f64], out: &mut PointEvaluation) -> Result<()> {
-        self.evaluate_on_branches(t, x, u, Modes::new(None), out)
-    }
-
-    fn switching_functions(&self) -> Vec<Vec<(usize, f64)>> {
-        self.muscles
-            .iter()
-            .zip(&self.layout)
-            .filter_map(|(muscle, l)| l.switching_function(muscle))
-            .collect()
-    }
-
-    fn modes(&self, x: &[f64]) -> Vec<bool> {
-        self.muscles
-            .iter()
-            .zip(&self.layout)
-            .filter_map(|(muscle, l)| l.mode(muscle, x))
-            .collect()
-    }
-
-    fn evaluate_in_modes(
-        &self,
-        t: f64,
-        x: &[f64],
-        u: &[f64],
-        modes: &[bool],
-        out: &mut PointEvaluation,
-    ) -> Result<()> {
-        self.evaluate_on_branches(t, x, u, Modes::new(Some(modes)), out)
-    }
+    muscle_switching_methods!(muscles);
 }
 
 impl PredictiveModel {
     /// Evaluates the model on the Winters–Stark branches `modes` gives (held, or the states'
-    /// own); `evaluate` and `evaluate_in_modes` call it.
+    /// own); [`muscle_switching_methods`] calls it.
     fn evaluate_on_branches(
         &self,
         _t: f64,

@@ -27,7 +27,8 @@ use crate::ocp::backend::scp::{
     solve as scp_solve, ScpIteration, ScpResult, ScpSettings, ScpStatus,
 };
 use crate::ocp::model::muscle_block::{
-    lay_out, Indices, Modes, MuscleBlock, MusclePoint, TENDON_FORCE_BOUNDS, TENDON_FORCE_RATE_BOUND,
+    lay_out, muscle_switching_methods, Indices, Modes, MuscleBlock, MusclePoint,
+    TENDON_FORCE_BOUNDS, TENDON_FORCE_RATE_BOUND,
 };
 use crate::ocp::model::{ContinuousModel, JacobianEntry, PointEvaluation, VariableInfo};
 use crate::ocp::problem::kinematics::AngleSample;
@@ -148,7 +149,7 @@ impl<'a> PrescribedModel<'a> {
     }
 
     /// Evaluates the model on the Winters–Stark branches `modes` gives (held, or the states'
-    /// own); `evaluate` and `evaluate_in_modes` call it.
+    /// own); [`muscle_switching_methods`] calls it.
     fn evaluate_on_branches(
         &self,
         t: f64,
@@ -298,38 +299,7 @@ impl ContinuousModel for PrescribedModel<'_> {
         self.pattern.clone()
     }
 
-    fn evaluate(&self, t: f64, x: &[f64], u: &[f64], out: &mut PointEvaluation) -> Result<()> {
-        self.evaluate_on_branches(t, x, u, Modes::new(None), out)
-    }
-
-    fn switching_functions(&self) -> Vec<Vec<(usize, f64)>> {
-        self.problem
-            .muscles
-            .iter()
-            .zip(&self.layout)
-            .filter_map(|(muscle, l)| l.switching_function(muscle))
-            .collect()
-    }
-
-    fn modes(&self, x: &[f64]) -> Vec<bool> {
-        self.problem
-            .muscles
-            .iter()
-            .zip(&self.layout)
-            .filter_map(|(muscle, l)| l.mode(muscle, x))
-            .collect()
-    }
-
-    fn evaluate_in_modes(
-        &self,
-        t: f64,
-        x: &[f64],
-        u: &[f64],
-        modes: &[bool],
-        out: &mut PointEvaluation,
-    ) -> Result<()> {
-        self.evaluate_on_branches(t, x, u, Modes::new(Some(modes)), out)
-    }
+    muscle_switching_methods!(problem.muscles);
 }
 
 /// The transcription of a problem's model on its mesh, periodic where the problem is.
