@@ -321,7 +321,7 @@ fn mesh_refinement_shows_the_schemes_orders() {
 fn bundled_problem_files_solve() {
     let dir = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("problems");
     let rigid = musco::ocp::problem::load(&dir.join("hanging-mass.toml")).unwrap();
-    let solution = musco::ocp::predictive::solve_skeleton(&rigid).unwrap();
+    let solution = musco::ocp::study::predictive::solve_skeleton(&rigid).unwrap();
     assert_eq!(solution.status, SolveStatus::Solved);
     assert!((solution.objective - 0.0161243963).abs() < 1e-6 * 0.0161243963);
     // The file and the hand-built model are the same problem.
@@ -330,7 +330,7 @@ fn bundled_problem_files_solve() {
     let direct = solve(&t, t.initial_guess(false), &ScpSettings::default()).unwrap();
     assert_eq!(direct.objective, solution.objective);
     let compliant = musco::ocp::problem::load(&dir.join("hanging-mass-compliant.toml")).unwrap();
-    let solution = musco::ocp::predictive::solve_skeleton(&compliant).unwrap();
+    let solution = musco::ocp::study::predictive::solve_skeleton(&compliant).unwrap();
     assert_eq!(solution.status, SolveStatus::Solved);
     let tendon_force = solution
         .state_names
@@ -351,10 +351,10 @@ fn hanging_mass_trajectory_matches_an_independent_ipopt_solution() {
         .map(|l| l.split(',').nth(1).unwrap().parse().unwrap())
         .collect();
     let problem = musco::ocp::problem::load(&dir.join("problems/hanging-mass.toml")).unwrap();
-    let solution = musco::ocp::predictive::solve_skeleton(&problem).unwrap();
+    let solution = musco::ocp::study::predictive::solve_skeleton(&problem).unwrap();
     assert_eq!(solution.controls.len(), reference.len());
     // Integrated RMS difference with the Simpson weights of the mesh.
-    let model = musco::ocp::predictive::model(&problem).unwrap();
+    let model = musco::ocp::study::predictive::model(&problem).unwrap();
     let t = Transcription::new(&model, Scheme::HermiteSimpson, 50, 0.5).unwrap();
     let weights = t.quadrature_weights();
     let squared: f64 = solution
@@ -374,7 +374,7 @@ fn hanging_mass_trajectory_matches_an_independent_ipopt_solution() {
 fn elbow_point_to_point_converges() {
     let dir = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("problems");
     let problem = musco::ocp::problem::load(&dir.join("elbow-point-to-point.toml")).unwrap();
-    let solution = musco::ocp::predictive::solve_skeleton(&problem).unwrap();
+    let solution = musco::ocp::study::predictive::solve_skeleton(&problem).unwrap();
     assert_eq!(solution.status, SolveStatus::Solved);
     assert!(
         solution.history.len() <= 15,
@@ -452,7 +452,7 @@ fn forward_simulation_guess_follows_the_dynamics_and_leads_to_the_same_optimum()
         ("elbow-point-to-point.toml", 4.5850327974e-4),
     ] {
         let mut problem = musco::ocp::problem::load(&dir.join(name)).unwrap();
-        let model = musco::ocp::predictive::model(&problem).unwrap();
+        let model = musco::ocp::study::predictive::model(&problem).unwrap();
         let t = Transcription::new(
             &model,
             Scheme::HermiteSimpson,
@@ -481,7 +481,7 @@ fn forward_simulation_guess_follows_the_dynamics_and_leads_to_the_same_optimum()
             "{name}: defects {simulated:e} vs {midpoint:e}"
         );
         problem.solver.initial_guess = Some(musco::ocp::problem::InitialGuess::ForwardSimulation);
-        let solution = musco::ocp::predictive::solve_skeleton(&problem).unwrap();
+        let solution = musco::ocp::study::predictive::solve_skeleton(&problem).unwrap();
         assert_eq!(solution.status, SolveStatus::Solved, "{name}");
         assert!(
             (solution.objective - reference).abs() < 1e-7 * reference,
@@ -499,7 +499,7 @@ fn free_final_time_minimises_the_effort_over_t() {
     // differences of J* from fixed-T solves), and T* beats its neighbours.
     let dir = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("problems");
     let problem = musco::ocp::problem::load(&dir.join("hanging-mass-free-time.toml")).unwrap();
-    let solution = musco::ocp::predictive::solve_skeleton(&problem).unwrap();
+    let solution = musco::ocp::study::predictive::solve_skeleton(&problem).unwrap();
     assert_eq!(solution.status, SolveStatus::Solved);
     let best = solution.final_time;
     assert!(best > 0.12 && best < 0.3, "T* = {best}");
@@ -513,7 +513,7 @@ fn free_final_time_minimises_the_effort_over_t() {
             *free_final_time = None;
         }
         fixed.final_time = final_time;
-        let s = musco::ocp::predictive::solve_skeleton(&fixed).unwrap();
+        let s = musco::ocp::study::predictive::solve_skeleton(&fixed).unwrap();
         assert_eq!(s.status, SolveStatus::Solved);
         s.objective
     };
@@ -550,7 +550,7 @@ fn predictive_elbow_with_asymmetric_winters_stark_satisfies_the_exact_dynamics()
         .muscles
         .iter()
         .all(|m| m.activation == problem.muscles[0].activation));
-    let solution = musco::ocp::predictive::solve_skeleton(&problem).unwrap();
+    let solution = musco::ocp::study::predictive::solve_skeleton(&problem).unwrap();
     assert_eq!(solution.status, SolveStatus::Solved);
     assert!(
         solution.history.len() <= 80,
@@ -602,7 +602,7 @@ fn elbow_point_to_point_matches_an_independent_ipopt_solution() {
         .collect();
     let problem =
         musco::ocp::problem::load(&dir.join("problems/elbow-point-to-point.toml")).unwrap();
-    let solution = musco::ocp::predictive::solve_skeleton(&problem).unwrap();
+    let solution = musco::ocp::study::predictive::solve_skeleton(&problem).unwrap();
     assert_eq!(solution.status, SolveStatus::Solved);
     let ipopt = 0.0004585032928417091;
     assert!(
@@ -610,7 +610,7 @@ fn elbow_point_to_point_matches_an_independent_ipopt_solution() {
         "J = {:e} vs IPOPT {ipopt:e}",
         solution.objective
     );
-    let model = musco::ocp::predictive::model(&problem).unwrap();
+    let model = musco::ocp::study::predictive::model(&problem).unwrap();
     let t = Transcription::new(&model, Scheme::HermiteSimpson, 50, 0.6).unwrap();
     let weights = t.quadrature_weights();
     assert_eq!(solution.controls.len(), reference.len());

@@ -6,8 +6,9 @@ use std::path::PathBuf;
 
 use musco::muscle::{ActivationDynamics, TendonCompliance, WintersStark};
 use musco::ocp::backend::scp::ScpSettings;
-use musco::ocp::model::prescribed::{self, PrescribedModel};
+use musco::ocp::model::prescribed::PrescribedModel;
 use musco::ocp::model::{ContinuousModel, PointEvaluation};
+use musco::ocp::study::prescribed;
 use musco::ocp::{self, Boundary, Problem, SolveStatus};
 
 fn problem(name: &str) -> Problem {

@@ -13,8 +13,8 @@ use crate::cli::{report_error, EXIT_BAD_INPUT, EXIT_NOT_SOLVED};
 use crate::error::{Error, Result};
 use crate::io::output::OutputSet;
 use crate::ocp::observer::{Event, Observer};
-use crate::ocp::predictive::PredictiveSolution;
 use crate::ocp::problem::{load_with_overrides, Motion, Override, Problem};
+use crate::ocp::study::predictive::PredictiveSolution;
 use crate::ocp::{self, report, Solution, SolveStatus};
 
 /// Arguments of `musco solve`.
@@ -217,7 +217,7 @@ fn solve_one(file: &Path, overrides: &[Override], args: &Args, batch: bool) -> O
     };
     if let Motion::Skeleton { .. } = problem.motion {
         let run = || -> Result<PredictiveSolution> {
-            let solution = crate::ocp::predictive::solve_skeleton_observed(
+            let solution = crate::ocp::study::predictive::solve_skeleton_observed(
                 &problem,
                 &mut Progress::new(args.verbose),
             )?;

@@ -85,7 +85,7 @@ impl Observer for NullObserver {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::ocp::predictive::{solve_skeleton, solve_skeleton_observed};
+    use crate::ocp::study::predictive::{solve_skeleton, solve_skeleton_observed};
 
     /// Keeps the iteration records it is shown.
     #[derive(Default)]

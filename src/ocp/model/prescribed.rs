@@ -16,45 +16,38 @@
 //! The excitation is free at Hermite–Simpson midpoints, as in the convex transcription
 //! (`docs/transcription.md`), so a convex problem posed here is the convex program itself.
 
-use std::time::Instant;
-
 use crate::error::{Error, Result};
-use crate::muscle::{
-    ActivationDynamics, ActiveStateRelation, FirstOrderActivation, HillTypeMuscle,
-    PassiveArrangement, TendonCompliance, WintersStark,
-};
-use crate::ocp::backend::scp::{solve_observed as scp_solve, ScpIteration, ScpResult, ScpSettings};
+use crate::muscle::{PassiveArrangement, TendonCompliance};
 use crate::ocp::model::muscle_block::{
     lay_out, muscle_switching_methods, Indices, Modes, MuscleBlock, MusclePoint,
-    TENDON_FORCE_BOUNDS, TENDON_FORCE_RATE_BOUND,
+    TENDON_FORCE_RATE_BOUND,
 };
 use crate::ocp::model::{ContinuousModel, JacobianEntry, PointEvaluation, VariableInfo};
-use crate::ocp::observer::{NullObserver, Observer};
 use crate::ocp::problem::kinematics::AngleSample;
-use crate::ocp::problem::{linear_stages, Boundary, InitialGuess, PrescribedMotion, Problem};
-use crate::ocp::transcription::collocation::Transcription;
-use crate::ocp::transcription::Scheme;
-use crate::ocp::{MuscleSolution, Solution, SolveStatus};
+use crate::ocp::problem::{Boundary, PrescribedMotion, Problem};
 
 /// The prescribed-motion muscle-redundancy problem as a continuous model.
 #[derive(Debug, Clone)]
 pub struct PrescribedModel<'a> {
-    problem: &'a Problem,
-    motion: &'a PrescribedMotion,
+    pub(crate) problem: &'a Problem,
+    pub(crate) motion: &'a PrescribedMotion,
     /// Divisor of the moment-balance row \[N·m\]: the largest |M_required| on the mesh (≥ 1).
     pub moment_scale: f64,
-    layout: Vec<MuscleBlock>,
-    reserve: Option<usize>,
-    states: usize,
+    pub(crate) layout: Vec<MuscleBlock>,
+    pub(crate) reserve: Option<usize>,
+    pub(crate) states: usize,
     controls: usize,
     pattern: Vec<JacobianEntry>,
 }
 
 /// The kinematics of one muscle at one time.
-struct MuscleKinematics {
-    length: f64,
-    velocity: f64,
-    moment_arm: f64,
+pub(crate) struct MuscleKinematics {
+    /// l_MT \[m\].
+    pub length: f64,
+    /// dl_MT/dt \[m/s\].
+    pub velocity: f64,
+    /// r \[m\].
+    pub moment_arm: f64,
 }
 
 impl<'a> PrescribedModel<'a> {
@@ -124,15 +117,15 @@ impl<'a> PrescribedModel<'a> {
     }
 
     /// Absolute time of model time t (the transcription starts at 0).
-    fn absolute_time(&self, t: f64) -> f64 {
+    pub(crate) fn absolute_time(&self, t: f64) -> f64 {
         self.problem.initial_time + t
     }
 
-    fn kinematics(&self, t: f64) -> AngleSample {
+    pub(crate) fn kinematics(&self, t: f64) -> AngleSample {
         self.motion.trajectory.sample(self.absolute_time(t))
     }
 
-    fn muscle_kinematics(&self, i: usize, sample: &AngleSample) -> MuscleKinematics {
+    pub(crate) fn muscle_kinematics(&self, i: usize, sample: &AngleSample) -> MuscleKinematics {
         let path = &self.problem.muscles[i].path;
         MuscleKinematics {
             length: path.length(sample.angle),
@@ -300,421 +293,4 @@ impl ContinuousModel for PrescribedModel<'_> {
     }
 
     muscle_switching_methods!(problem.muscles);
-}
-
-/// The transcription of a problem's model on its mesh, periodic where the problem is.
-pub fn transcription<'m>(
-    problem: &Problem,
-    model: &'m PrescribedModel,
-) -> Result<Transcription<'m>> {
-    let transcription = Transcription::new(
-        model,
-        problem.scheme,
-        problem.intervals,
-        problem.final_time - problem.initial_time,
-    )?;
-    // A periodic movement repeats its activation (and tendon) states: x(T) = x(0).
-    if problem.boundary == Boundary::Periodic {
-        transcription.with_periodic_states((0..model.states).collect())
-    } else {
-        Ok(transcription)
-    }
-}
-
-/// The initial guess. First choice: the solution of the problem made convex — rigid
-/// tendons, Winters–Stark with τ_a = τ_d = √(τ_a·τ_d) and a linear h(ψ), De Groote activation
-/// replaced by a first-order one with τ = √(τ_a·τ_d) — solved exactly by the convex path;
-/// elastic tendons start at the rigid-tendon force and its finite-difference rate. Otherwise
-/// (the convex problem is not solved) the bounds' midpoints (Moco's default), with each elastic
-/// tendon's force in static equilibrium with the fibre at that activation.
-pub fn initial_guess(model: &PrescribedModel, transcription: &Transcription) -> Result<Vec<f64>> {
-    match convex_guess(model, transcription)? {
-        Some(guess) => Ok(guess),
-        None => midpoint_guess(model, transcription),
-    }
-}
-
-/// The bounds' midpoints (Moco's default), with each elastic tendon's force in static
-/// equilibrium with the fibre at that activation.
-pub fn midpoint_guess(model: &PrescribedModel, transcription: &Transcription) -> Result<Vec<f64>> {
-    let mut z = transcription.initial_guess(false);
-    let times = transcription.times();
-    for (i, (muscle, l)) in model.problem.muscles.iter().zip(&model.layout).enumerate() {
-        let Some(s) = l.tendon_state else { continue };
-        for (j, &t) in times.iter().enumerate() {
-            let k = model.muscle_kinematics(i, &model.kinematics(t));
-            let activation = muscle
-                .activation
-                .activation(&muscle.activation.steady_state(0.5));
-            z[transcription.state_index(j, s)] =
-                equilibrium_force(&muscle.model, activation, k.length).map_err(|e| {
-                    Error::invalid(
-                        format!("muscles[{i}].path"),
-                        format!(
-                            "muscle `{}` at t = {} s: {e}",
-                            muscle.name,
-                            model.absolute_time(t)
-                        ),
-                    )
-                })?;
-        }
-    }
-    Ok(z)
-}
-
-/// The problem with every nonlinearity replaced by its nearest convex stand-in.
-fn convexified(problem: &Problem) -> Problem {
-    let mut convex = problem.clone();
-    for muscle in &mut convex.muscles {
-        muscle.model.tendon = TendonCompliance::Rigid;
-        muscle.activation = match muscle.activation {
-            ActivationDynamics::WintersStark(ws) => {
-                let tau = (ws.activation_time_constant * ws.deactivation_time_constant).sqrt();
-                ActivationDynamics::WintersStark(WintersStark {
-                    activation_time_constant: tau,
-                    deactivation_time_constant: tau,
-                    active_state: ActiveStateRelation::Linear,
-                    ..ws
-                })
-            }
-            ActivationDynamics::DeGroote2016(dg) => {
-                ActivationDynamics::FirstOrder(FirstOrderActivation {
-                    time_constant: (dg.activation_time_constant * dg.deactivation_time_constant)
-                        .sqrt(),
-                })
-            }
-            first @ ActivationDynamics::FirstOrder(_) => first,
-        };
-        muscle.stage_time_constants =
-            linear_stages(&muscle.activation, "activation").unwrap_or_default();
-    }
-    convex
-}
-
-/// The guess from the convexified problem, if the convex path solves it on the same points.
-fn convex_guess(model: &PrescribedModel, t: &Transcription) -> Result<Option<Vec<f64>>> {
-    let mut convex = convexified(model.problem);
-    convex.solver.verbose = false;
-    if convex.scheme != Scheme::HermiteSimpson || convex.is_nonlinear() {
-        return Ok(None);
-    }
-    let solution = match crate::ocp::solve(&convex) {
-        Ok(solution) if solution.status == SolveStatus::Solved => solution,
-        _ => return Ok(None),
-    };
-    let mut z = t.initial_guess(false);
-    let points = t.point_count();
-    let h = t.interval();
-    for ((l, muscle), spec) in model
-        .layout
-        .iter()
-        .zip(&solution.muscles)
-        .zip(&model.problem.muscles)
-    {
-        for j in 0..points {
-            for (s, stage) in muscle.states.iter().enumerate() {
-                z[t.state_index(j, l.activation.first_state + s)] = stage[j];
-            }
-            z[t.control_index(j, l.excitation)] = muscle.excitation[j];
-        }
-        if let (Some(s), Some(rate)) = (l.tendon_state, l.tendon_rate) {
-            let f_max = spec.model.max_isometric_force;
-            for j in 0..points {
-                z[t.state_index(j, s)] = muscle.force[j] / f_max;
-                // Central differences on the half-interval spacing of the points.
-                let (a, b) = (j.saturating_sub(1), (j + 1).min(points - 1));
-                z[t.control_index(j, rate)] =
-                    (muscle.force[b] - muscle.force[a]) / f_max / ((b - a) as f64 * 0.5 * h);
-            }
-        }
-    }
-    if let (Some(r), Some(reserve)) = (model.reserve, model.problem.reserve) {
-        for j in 0..points {
-            z[t.control_index(j, r)] = solution.reserve_moment[j] / reserve.optimal_moment;
-        }
-    }
-    Ok(Some(z))
-}
-
-fn equilibrium_force(model: &HillTypeMuscle, activation: f64, length: f64) -> Result<f64> {
-    let force = model.equilibrium_tendon_force(activation, length)?;
-    Ok(force.clamp(TENDON_FORCE_BOUNDS[0], TENDON_FORCE_BOUNDS[1]))
-}
-
-/// What the SCP run of a prescribed-motion problem produced.
-#[derive(Debug, Clone, PartialEq)]
-pub struct PrescribedRun {
-    /// The solution in `musco solve`'s form.
-    pub solution: Solution,
-    /// The raw SCP result (iterate, history, KKT residual).
-    pub result: ScpResult,
-}
-
-/// Solves `problem` (convex or not) by sequential convex programming, from the guess of
-/// [`initial_guess`], reporting to no observer.
-pub fn solve(problem: &Problem) -> Result<Solution> {
-    solve_observed(problem, &mut NullObserver)
-}
-
-/// [`solve`], reporting the SCP iterations to `observer`; the problem's `solver.verbose` lets
-/// Clarabel print its progress of every subproblem.
-pub fn solve_observed(problem: &Problem, observer: &mut dyn Observer) -> Result<Solution> {
-    let settings = ScpSettings {
-        verbose: problem.solver.verbose || problem.solver.scp.verbose,
-        ..problem.solver.scp
-    };
-    let convex_start = problem.solver.initial_guess != Some(InitialGuess::BoundsMidpoint);
-    solve_with_observed(problem, &settings, convex_start, observer).map(|run| run.solution)
-}
-
-/// [`solve`] with given SCP settings, from the convex problem's solution (`convex_start`) or
-/// from the bounds' midpoints; also returns the SCP result.
-pub fn solve_with(
-    problem: &Problem,
-    settings: &ScpSettings,
-    convex_start: bool,
-) -> Result<PrescribedRun> {
-    solve_with_observed(problem, settings, convex_start, &mut NullObserver)
-}
-
-/// [`solve_with`], reporting the SCP iterations to `observer`.
-pub fn solve_with_observed(
-    problem: &Problem,
-    settings: &ScpSettings,
-    convex_start: bool,
-    observer: &mut dyn Observer,
-) -> Result<PrescribedRun> {
-    let start = Instant::now();
-    let model = PrescribedModel::new(problem)?;
-    let t = transcription(problem, &model)?;
-    let guess = if convex_start {
-        initial_guess(&model, &t)?
-    } else {
-        midpoint_guess(&model, &t)?
-    };
-    let assembly_time = start.elapsed().as_secs_f64();
-    let result = scp_solve(&t, guess, settings, observer)?;
-    let solve_time = start.elapsed().as_secs_f64() - assembly_time;
-    let mut solution = extract(problem, &model, &t, &result, assembly_time, solve_time);
-    if solution.status != SolveStatus::Solved {
-        if let Some(text) = static_shortfall(problem) {
-            // With rigid tendons the static capacity bounds the force at every activation, so
-            // a shortfall proves the problem infeasible; with elastic ones it is an estimate.
-            if problem
-                .muscles
-                .iter()
-                .all(|m| m.model.tendon == TendonCompliance::Rigid)
-            {
-                solution.status = SolveStatus::Infeasible;
-                solution.diagnosis = Some(text);
-            } else {
-                solution.diagnosis = Some(format!(
-                    "{text} (capacities with rigid tendons; the tendons are elastic)"
-                ));
-            }
-        }
-    }
-    Ok(PrescribedRun { solution, result })
-}
-
-/// The convex path's static-capacity diagnosis of the nearest convex problem (rigid tendons,
-/// the same excitation bounds and kinematics): the instants no activation within the bounds
-/// can serve.
-fn static_shortfall(problem: &Problem) -> Option<String> {
-    let convex = convexified(problem);
-    let data = crate::ocp::transcription::convex::MeshData::new(&convex).ok()?;
-    crate::ocp::diagnosis::static_shortfall(&convex, &data)
-}
-
-/// Builds `musco solve`'s solution from the SCP iterate, re-evaluating the dynamics (exact,
-/// non-smoothed), the forces and the moment balance with the muscle model itself.
-fn extract(
-    problem: &Problem,
-    model: &PrescribedModel,
-    t: &Transcription,
-    result: &ScpResult,
-    assembly_time: f64,
-    solve_time: f64,
-) -> Solution {
-    let z = &result.z;
-    let model_times = t.times();
-    let times: Vec<f64> = model_times
-        .iter()
-        .map(|&s| model.absolute_time(s))
-        .collect();
-    let points = times.len();
-    let samples: Vec<AngleSample> = model_times.iter().map(|&s| model.kinematics(s)).collect();
-    let required_moment: Vec<f64> = samples
-        .iter()
-        .zip(&times)
-        .map(|(k, &time)| model.motion.required_moment_at(time, k))
-        .collect();
-    let passive_torque: Vec<f64> = samples
-        .iter()
-        .map(|k| model.motion.passive_joint_torque(k.angle, k.velocity))
-        .collect();
-    let reserve_moment: Vec<f64> = match (model.reserve, problem.reserve) {
-        (Some(r), Some(reserve)) => (0..points)
-            .map(|j| reserve.optimal_moment * z[t.control_index(j, r)])
-            .collect(),
-        _ => vec![0.0; points],
-    };
-    let h = t.interval();
-    let weights = t.quadrature_weights();
-    let mut produced_moment = passive_torque.clone();
-    let mut muscles = Vec::with_capacity(problem.muscles.len());
-    let mut max_defect: f64 = 0.0;
-    let mut max_bound_violation: f64 = 0.0;
-    let mut objective = 0.0;
-    for (i, (muscle, l)) in problem.muscles.iter().zip(&model.layout).enumerate() {
-        let block = l.activation;
-        let excitation: Vec<f64> = (0..points)
-            .map(|j| z[t.control_index(j, l.excitation)])
-            .collect();
-        let states: Vec<Vec<f64>> = (0..block.states)
-            .map(|s| {
-                (0..points)
-                    .map(|j| z[t.state_index(j, block.first_state + s)])
-                    .collect()
-            })
-            .collect();
-        let tendon_force: Vec<f64> = l.tendon_state.map_or_else(Vec::new, |s| {
-            (0..points).map(|j| z[t.state_index(j, s)]).collect()
-        });
-        let tendon_rate: Vec<f64> = l.tendon_rate.map_or_else(Vec::new, |c| {
-            (0..points).map(|j| z[t.control_index(j, c)]).collect()
-        });
-        // The exact activation dynamics at each point, on the branch the states are on.
-        let mut rates = vec![vec![0.0; points]; block.states];
-        let mut derivative = vec![0.0; block.states];
-        for j in 0..points {
-            let x: Vec<f64> = states.iter().map(|s| s[j]).collect();
-            muscle
-                .activation
-                .derivatives_into(excitation[j], &x, &mut derivative);
-            for (s, d) in derivative.iter().enumerate() {
-                rates[s][j] = *d;
-            }
-        }
-        for (x, f) in states.iter().zip(&rates) {
-            max_defect = max_defect.max(problem.scheme.max_defect(h, x, |_, j| f[j]));
-        }
-        if !tendon_force.is_empty() {
-            max_defect = max_defect.max(
-                problem
-                    .scheme
-                    .max_defect(h, &tendon_force, |_, j| tendon_rate[j]),
-            );
-        }
-        let mut solution = MuscleSolution {
-            name: muscle.name.clone(),
-            state_names: muscle.state_names.clone(),
-            excitation,
-            states,
-            fiber_length: Vec::with_capacity(points),
-            fiber_velocity: Vec::with_capacity(points),
-            force: Vec::with_capacity(points),
-            moment_arm: Vec::with_capacity(points),
-            normalized_tendon_force: tendon_force,
-            tendon_force_rate: tendon_rate,
-        };
-        for (j, sample) in samples.iter().enumerate() {
-            let k = model.muscle_kinematics(i, sample);
-            let x: Vec<f64> = solution.states.iter().map(|s| s[j]).collect();
-            let activation = muscle.activation.activation(&x);
-            let state = if solution.normalized_tendon_force.is_empty() {
-                muscle
-                    .model
-                    .rigid_tendon_state(activation, k.length, k.velocity)
-            } else {
-                muscle
-                    .model
-                    .elastic_tendon_derivative(
-                        activation,
-                        solution.normalized_tendon_force[j],
-                        k.length,
-                        k.velocity,
-                    )
-                    .map(|(_, state)| state)
-            };
-            let (fiber_length, fiber_velocity, force) = match state {
-                Ok(s) => (
-                    s.fiber_length,
-                    s.fiber_velocity,
-                    s.forces.muscle_tendon_force,
-                ),
-                Err(_) => (f64::NAN, f64::NAN, f64::NAN),
-            };
-            // The unit's force is the tendon's: F_max·f̃_T where the tendon is elastic.
-            let force = match solution.normalized_tendon_force.get(j) {
-                Some(f) => muscle.model.max_isometric_force * f,
-                None => force,
-            };
-            solution.fiber_length.push(fiber_length);
-            solution.fiber_velocity.push(fiber_velocity);
-            solution.force.push(force);
-            solution.moment_arm.push(k.moment_arm);
-            produced_moment[j] += k.moment_arm * force;
-        }
-        let [lower, upper] = muscle.excitation_bounds;
-        let u = solution
-            .excitation
-            .iter()
-            .map(|&u| (lower - u).max(u - upper));
-        let bounded = solution.states.iter().flatten().map(|&v| (-v).max(v - 1.0));
-        max_bound_violation = u.chain(bounded).fold(max_bound_violation, f64::max);
-        objective += muscle.weight
-            * weights
-                .iter()
-                .zip(&solution.excitation)
-                .map(|(w, u)| w * u * u)
-                .sum::<f64>();
-        muscles.push(solution);
-    }
-    if let Some(reserve) = problem.reserve {
-        objective += reserve.weight
-            * weights
-                .iter()
-                .zip(&reserve_moment)
-                .map(|(w, m)| w * (m / reserve.optimal_moment).powi(2))
-                .sum::<f64>();
-    }
-    let max_moment_error = (0..points)
-        .map(|j| (produced_moment[j] + reserve_moment[j] - required_moment[j]).abs())
-        .fold(0.0, f64::max);
-    let iterations = result
-        .history
-        .iter()
-        .map(|i: &ScpIteration| i.qp_iterations)
-        .sum();
-    Solution {
-        name: problem.name.clone(),
-        status: result.status,
-        scheme: problem.scheme,
-        intervals: problem.intervals,
-        excitation_times: times.clone(),
-        times,
-        angle: samples.iter().map(|k| k.angle).collect(),
-        angular_velocity: samples.iter().map(|k| k.velocity).collect(),
-        required_moment,
-        produced_moment,
-        passive_torque,
-        reserve_moment,
-        muscles,
-        objective,
-        solver_objective: result.objective,
-        iterations,
-        solve_time,
-        assembly_time,
-        primal_residual: result.infeasibility,
-        dual_residual: result.kkt_residual,
-        max_defect,
-        max_moment_error,
-        max_bound_violation,
-        size: (t.variable_count(), t.constraint_count()),
-        diagnosis: None,
-        warnings: Vec::new(),
-        scp_iterations: Some(result.history.len()),
-        kkt_residual: Some(result.kkt_residual),
-    }
 }

@@ -9,9 +9,9 @@ use serde::Serialize;
 use crate::error::{Error, Result};
 use crate::io::output::OutputSet;
 use crate::io::sto::StoTable;
-use crate::ocp::predictive::PredictiveSolution;
 use crate::ocp::problem::{Motion, Problem};
 use crate::ocp::report::format_csv;
+use crate::ocp::study::predictive::PredictiveSolution;
 
 /// The summary written as JSON (and printed by `--json`).
 #[derive(Debug, Clone, Serialize)]

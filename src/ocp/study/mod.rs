@@ -1,0 +1,29 @@
+//! The study: one problem, one solve, one solution. [`solve`] chooses the backend — one conic
+//! program on Clarabel when the transcribed problem is convex ([`convex`]), sequential convex
+//! programming otherwise ([`prescribed`] for nonlinear muscle dynamics under prescribed
+//! kinematics, [`predictive`] for a skeleton) — and reports progress to an observer.
+
+use crate::error::Result;
+use crate::ocp::observer::{NullObserver, Observer};
+use crate::ocp::problem::Problem;
+use crate::ocp::solution::Solution;
+
+pub mod convex;
+pub mod predictive;
+pub mod prescribed;
+
+/// Transcribes and solves `problem`, reporting to no observer.
+pub fn solve(problem: &Problem) -> Result<Solution> {
+    solve_observed(problem, &mut NullObserver)
+}
+
+/// Transcribes and solves `problem`, reporting the iterations of a nonlinear problem's
+/// sequential convex programming to `observer` (a convex problem is one Clarabel solve).
+pub fn solve_observed(problem: &Problem, observer: &mut dyn Observer) -> Result<Solution> {
+    problem.validate()?;
+    if problem.is_nonlinear() {
+        prescribed::solve_observed(problem, observer)
+    } else {
+        convex::solve(problem)
+    }
+}
