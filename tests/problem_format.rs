@@ -111,6 +111,6 @@ fn prescribed_nonlinear_problems_read_their_scp_settings() {
         bundled("elbow_winters_stark_asymmetric.toml") + "\n[solver.scp]\nmax_iterations = 1\n";
     let problem = load_text(&text).unwrap();
     let solution = musco::ocp::solve(&problem).unwrap();
-    assert_eq!(solution.scp_iterations, Some(1));
+    assert_eq!(solution.scp_iterations(), Some(1));
     assert_ne!(solution.status, musco::ocp::SolveStatus::Solved);
 }

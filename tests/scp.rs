@@ -328,16 +328,11 @@ fn bundled_problem_files_solve() {
     let model = hanging_mass();
     let t = Transcription::new(&model, Scheme::HermiteSimpson, 50, 0.5).unwrap();
     let direct = solve(&t, t.initial_guess(false), &ScpSettings::default()).unwrap();
-    assert_eq!(direct.objective, solution.objective);
+    assert_eq!(direct.objective, solution.solver_objective);
     let compliant = musco::ocp::problem::load(&dir.join("hanging-mass-compliant.toml")).unwrap();
     let solution = musco::ocp::study::predictive::solve_skeleton(&compliant).unwrap();
     assert_eq!(solution.status, SolveStatus::Solved);
-    let tendon_force = solution
-        .state_names
-        .iter()
-        .position(|n| n.ends_with("normalized_tendon_force"))
-        .unwrap();
-    assert!((solution.states[0][tendon_force] - 0.1635).abs() < 1e-12);
+    assert!((solution.muscles[0].normalized_tendon_force[0] - 0.1635).abs() < 1e-12);
 }
 
 #[test]
@@ -352,17 +347,17 @@ fn hanging_mass_trajectory_matches_an_independent_ipopt_solution() {
         .collect();
     let problem = musco::ocp::problem::load(&dir.join("problems/hanging-mass.toml")).unwrap();
     let solution = musco::ocp::study::predictive::solve_skeleton(&problem).unwrap();
-    assert_eq!(solution.controls.len(), reference.len());
+    let excitation = &solution.muscles[0].excitation;
+    assert_eq!(excitation.len(), reference.len());
     // Integrated RMS difference with the Simpson weights of the mesh.
     let model = musco::ocp::study::predictive::model(&problem).unwrap();
     let t = Transcription::new(&model, Scheme::HermiteSimpson, 50, 0.5).unwrap();
     let weights = t.quadrature_weights();
-    let squared: f64 = solution
-        .controls
+    let squared: f64 = excitation
         .iter()
         .zip(&reference)
         .zip(&weights)
-        .map(|((u, r), w)| w * (u[0] - r).powi(2))
+        .map(|((u, r), w)| w * (u - r).powi(2))
         .sum();
     let rms = (squared / 0.5).sqrt();
     assert!(rms < 1e-4, "integrated RMS difference {rms:e}");
@@ -382,13 +377,17 @@ fn elbow_point_to_point_converges() {
         solution.history.len()
     );
     // The motion reaches its end points at rest.
-    let (first, last) = (&solution.states[0], solution.states.last().unwrap());
+    let (angle, speed) = (&solution.coordinate.value, &solution.coordinate.speed);
+    let (first, last) = (angle[0], angle[angle.len() - 1]);
     assert!(
-        (first[0] - 0.3).abs() < 1e-12 && (last[0] - 1.5).abs() < 1e-12 && last[1].abs() < 1e-12
+        (first - 0.3).abs() < 1e-12
+            && (last - 1.5).abs() < 1e-12
+            && speed[speed.len() - 1].abs() < 1e-12
     );
     // Flexion against gravity: the flexors work harder than the triceps on average.
     let mean = |c: usize| {
-        solution.controls.iter().map(|u| u[c]).sum::<f64>() / solution.controls.len() as f64
+        let u = &solution.muscles[c].excitation;
+        u.iter().sum::<f64>() / u.len() as f64
     };
     assert!(mean(0) > mean(2) && mean(1) > mean(2));
 }
@@ -501,9 +500,9 @@ fn free_final_time_minimises_the_effort_over_t() {
     let problem = musco::ocp::problem::load(&dir.join("hanging-mass-free-time.toml")).unwrap();
     let solution = musco::ocp::study::predictive::solve_skeleton(&problem).unwrap();
     assert_eq!(solution.status, SolveStatus::Solved);
-    let best = solution.final_time;
+    let best = solution.final_time.value;
     assert!(best > 0.12 && best < 0.3, "T* = {best}");
-    assert!(solution.final_time_evaluations <= 40);
+    assert!(solution.final_time.evaluations <= 40);
     let effort_at = |final_time: f64| {
         let mut fixed = problem.clone();
         if let musco::ocp::problem::Motion::Skeleton {
@@ -560,10 +559,11 @@ fn predictive_elbow_with_asymmetric_winters_stark_satisfies_the_exact_dynamics()
     let h = problem.final_time / problem.intervals as f64;
     let (mut activating, mut deactivating) = (0, 0);
     for m in 0..problem.muscles.len() {
-        let (n_a, psi) = (2 + 2 * m, 3 + 2 * m);
-        let x = |j: usize| solution.states[j][psi];
+        // The states of Winters–Stark activation: the excitation state n_a, then ψ.
+        let states = &solution.muscles[m].states;
+        let x = |j: usize| states[1][j];
         let rate = |j: usize| {
-            let (na, p) = (solution.states[j][n_a], solution.states[j][psi]);
+            let (na, p) = (states[0][j], states[1][j]);
             (na - p) / ws.calcium_time_constant(na, p)
         };
         let mut worst: f64 = 0.0;
@@ -574,10 +574,10 @@ fn predictive_elbow_with_asymmetric_winters_stark_satisfies_the_exact_dynamics()
             worst = worst.max(simpson.abs()).max(midpoint.abs());
         }
         assert!(worst < 1e-6, "muscle {m}: largest calcium defect {worst:e}");
-        for state in &solution.states {
-            if state[n_a] > state[psi] + 1e-6 {
+        for (na, p) in states[0].iter().zip(&states[1]) {
+            if *na > p + 1e-6 {
                 activating += 1;
-            } else if state[n_a] < state[psi] - 1e-6 {
+            } else if *na < p - 1e-6 {
                 deactivating += 1;
             }
         }
@@ -613,14 +613,14 @@ fn elbow_point_to_point_matches_an_independent_ipopt_solution() {
     let model = musco::ocp::study::predictive::model(&problem).unwrap();
     let t = Transcription::new(&model, Scheme::HermiteSimpson, 50, 0.6).unwrap();
     let weights = t.quadrature_weights();
-    assert_eq!(solution.controls.len(), reference.len());
     for m in 0..3 {
-        let squared: f64 = solution
-            .controls
+        let excitation = &solution.muscles[m].excitation;
+        assert_eq!(excitation.len(), reference.len());
+        let squared: f64 = excitation
             .iter()
             .zip(&reference)
             .zip(&weights)
-            .map(|((u, r), w)| w * (u[m] - r[m]).powi(2))
+            .map(|((u, r), w)| w * (u - r[m]).powi(2))
             .sum();
         let rms = (squared / 0.6).sqrt();
         // 6e-8 to 8e-8 here.

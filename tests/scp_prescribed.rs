@@ -152,7 +152,7 @@ fn asymmetric_winters_stark_elbow_satisfies_the_exact_dynamics() {
     assert!(p.is_nonlinear());
     let solution = ocp::solve(&p).unwrap();
     assert_eq!(solution.status, SolveStatus::Solved);
-    let iterations = solution.scp_iterations.unwrap();
+    let iterations = solution.scp_iterations().unwrap();
     assert!(iterations <= 20, "{iterations} SCP iterations");
     assert!(solution.kkt_residual.unwrap() <= 1e-8);
     let h = (p.final_time - p.initial_time) / p.intervals as f64;
@@ -211,18 +211,18 @@ fn compliant_tendon_elbow_satisfies_the_tendon_equilibrium() {
         .all(|m| m.model.tendon == TendonCompliance::Elastic));
     let solution = ocp::solve(&p).unwrap();
     assert_eq!(solution.status, SolveStatus::Solved);
-    let iterations = solution.scp_iterations.unwrap();
+    let iterations = solution.scp_iterations().unwrap();
     // 13 with the second-order correction against the Maratos effect (181 without it).
     assert!(iterations <= 30, "{iterations} SCP iterations");
     let mut worst: f64 = 0.0;
     for (muscle, s) in p.muscles.iter().zip(&solution.muscles) {
         assert_eq!(s.normalized_tendon_force.len(), solution.times.len());
         for j in 0..solution.times.len() {
-            let angle = solution.angle[j];
+            let angle = solution.coordinate.value[j];
             let length = muscle.path.length(angle);
             let velocity = muscle
                 .path
-                .lengthening_velocity(angle, solution.angular_velocity[j]);
+                .lengthening_velocity(angle, solution.coordinate.speed[j]);
             let q = muscle.activation.activation(&[s.states[0][j]]);
             let e = muscle
                 .model
@@ -283,7 +283,7 @@ fn periodic_asymmetric_winters_stark_elbow() {
     let solution = ocp::solve(&p).unwrap();
     assert_eq!(solution.status, SolveStatus::Solved);
     assert!(solution.kkt_residual.unwrap() <= 1e-8);
-    let iterations = solution.scp_iterations.unwrap();
+    let iterations = solution.scp_iterations().unwrap();
     assert!(iterations <= 30, "{iterations} SCP iterations");
     let h = (p.final_time - p.initial_time) / p.intervals as f64;
     for (muscle, s) in p.muscles.iter().zip(&solution.muscles) {

@@ -13,8 +13,7 @@ use crate::cli::{report_error, EXIT_BAD_INPUT, EXIT_NOT_SOLVED};
 use crate::error::{Error, Result};
 use crate::io::output::OutputSet;
 use crate::ocp::observer::{Event, Observer};
-use crate::ocp::problem::{load_with_overrides, Motion, Override, Problem};
-use crate::ocp::study::predictive::PredictiveSolution;
+use crate::ocp::problem::{load_with_overrides, Override};
 use crate::ocp::{self, report, Solution, SolveStatus};
 
 /// Arguments of `musco solve`.
@@ -51,9 +50,10 @@ pub struct Args {
 
 /// The outcome of one problem of a batch.
 enum Outcome {
-    BadInput(Error),
+    /// Bad input, or a computation that failed: the error says which.
+    Failed(Error),
+    /// A solution (solved or not: its status says).
     Ran(Box<Solution>),
-    Predicted(Box<(Problem, PredictiveSolution)>),
 }
 
 /// One row of the `--summary` CSV.
@@ -98,8 +98,12 @@ pub fn run(args: Args) -> ExitCode {
     let mut rows = Vec::new();
     for (file, outcome) in files.iter().zip(&outcomes) {
         match outcome {
-            Outcome::BadInput(error) => {
-                bad_input = true;
+            Outcome::Failed(error) => {
+                if error.is_bad_input() {
+                    bad_input = true;
+                } else {
+                    not_solved = true;
+                }
                 report_error(error);
             }
             Outcome::Ran(solution) => {
@@ -107,14 +111,6 @@ pub fn run(args: Args) -> ExitCode {
                 not_solved |= solution.status != SolveStatus::Solved;
                 values.push(serde_json::to_value(solution.summary()).unwrap_or_default());
                 rows.push(summary_row(file, solution));
-            }
-            Outcome::Predicted(predicted) => {
-                let (problem, solution) = predicted.as_ref();
-                describe_predictive(problem, solution);
-                not_solved |= solution.status != SolveStatus::Solved;
-                let summary = crate::ocp::report::predictive::summary(problem, solution);
-                values.push(serde_json::to_value(&summary).unwrap_or_default());
-                rows.push(predictive_summary_row(file, problem, solution));
             }
         }
     }
@@ -199,40 +195,20 @@ fn solve_all(files: &[PathBuf], overrides: &[Override], args: &Args, batch: bool
         .into_inner()
         .unwrap_or_default()
         .into_iter()
-        .map(|o| o.unwrap_or_else(|| Outcome::BadInput(Error::NoSolution("not run".into()))))
+        .map(|o| o.unwrap_or_else(|| Outcome::Failed(Error::NoSolution("not run".into()))))
         .collect()
 }
 
 fn solve_one(file: &Path, overrides: &[Override], args: &Args, batch: bool) -> Outcome {
-    let problem = match load_with_overrides(file, overrides) {
-        Ok(problem) => problem,
-        Err(error) => return Outcome::BadInput(error),
-    };
-    let directory = |name: &str| {
-        if batch {
-            args.out.join(name)
+    let run = || -> Result<Solution> {
+        let problem = load_with_overrides(file, overrides)?;
+        let solution = ocp::solve_observed(&problem, &mut Progress::new(args.verbose))?;
+        let directory = if batch {
+            args.out.join(&solution.name)
         } else {
             args.out.clone()
-        }
-    };
-    if let Motion::Skeleton { .. } = problem.motion {
-        let run = || -> Result<PredictiveSolution> {
-            let solution = crate::ocp::study::predictive::solve_skeleton_observed(
-                &problem,
-                &mut Progress::new(args.verbose),
-            )?;
-            let out = directory(&problem.name);
-            crate::ocp::report::predictive::write(&problem, &solution, &out, args.force)?;
-            Ok(solution)
         };
-        return match run() {
-            Ok(solution) => Outcome::Predicted(Box::new((problem, solution))),
-            Err(error) => Outcome::BadInput(error),
-        };
-    }
-    let run = || -> Result<Solution> {
-        let solution = ocp::solve_observed(&problem, &mut Progress::new(args.verbose))?;
-        report::write(&solution, &directory(&solution.name), args.force)?;
+        report::write(&solution, &directory, args.force)?;
         if let (Some(plots), SolveStatus::Solved) = (&args.plot, solution.status) {
             let mut outputs = OutputSet::new(plots, args.force)?;
             let svg = report::solution_svg(&solution);
@@ -243,7 +219,7 @@ fn solve_one(file: &Path, overrides: &[Override], args: &Args, batch: bool) -> O
     };
     match run() {
         Ok(solution) => Outcome::Ran(Box::new(solution)),
-        Err(error) => Outcome::BadInput(error),
+        Err(error) => Outcome::Failed(error),
     }
 }
 
@@ -300,60 +276,50 @@ impl Observer for Progress {
     }
 }
 
-/// One line on stderr per problem, then its warnings and diagnosis.
+/// One line on stderr per problem (a free final time first), then its warnings and diagnosis.
 fn describe(solution: &Solution) {
-    if solution.status == SolveStatus::Solved {
+    let name = &solution.name;
+    if solution.final_time.free {
         eprintln!(
-            "{}: solved (objective {:.6e}, {} iterations, {:.3} s; max defect {:.1e}, max \
-             moment error {:.1e} N·m)",
-            solution.name,
-            solution.objective,
-            solution.iterations,
-            solution.solve_time + solution.assembly_time,
-            solution.max_defect,
-            solution.max_moment_error
+            "{name}: free final time T = {:.6} s chosen from {} problems (total objective {:.10e})",
+            solution.final_time.value,
+            solution.final_time.evaluations,
+            solution.final_time.total_objective
         );
+    }
+    let time = solution.solve_time + solution.assembly_time;
+    let moment = if solution.has_moment_balance() {
+        format!(", max moment error {:.1e} N·m", solution.max_moment_error)
     } else {
-        eprintln!(
-            "{}: {} after {} iterations",
-            solution.name,
+        String::new()
+    };
+    match (solution.scp_iterations(), solution.kkt_residual) {
+        (Some(scp), Some(kkt)) => eprintln!(
+            "{name}: {} (objective {:.10e}, {scp} SCP iterations, {time:.3} s; max defect \
+             {:.1e}, KKT residual {kkt:.1e}{moment})",
+            solution.status.name(),
+            solution.objective,
+            solution.max_defect,
+        ),
+        _ if solution.status == SolveStatus::Solved => eprintln!(
+            "{name}: solved (objective {:.6e}, {} iterations, {time:.3} s; max defect {:.1e}{moment})",
+            solution.objective, solution.iterations, solution.max_defect,
+        ),
+        _ => eprintln!(
+            "{name}: {} after {} iterations",
             solution.status.name(),
             solution.iterations
-        );
+        ),
     }
     for warning in &solution.warnings {
-        eprintln!("{}: warning: {warning}", solution.name);
+        eprintln!("{name}: warning: {warning}");
     }
     if let Some(diagnosis) = &solution.diagnosis {
-        eprintln!("{}: infeasible: {diagnosis}", solution.name);
+        eprintln!("{name}: infeasible: {diagnosis}");
     }
 }
 
-/// One line on stderr for a predictive problem.
-fn describe_predictive(problem: &Problem, solution: &PredictiveSolution) {
-    if solution.final_time_evaluations > 1 {
-        eprintln!(
-            "{}: free final time T = {:.6} s chosen from {} problems (total objective {:.10e})",
-            problem.name,
-            solution.final_time,
-            solution.final_time_evaluations,
-            solution.total_objective
-        );
-    }
-    eprintln!(
-        "{}: {} (objective {:.10e}, {} SCP iterations, {:.3} s; max defect {:.1e}, KKT residual \
-         {:.1e})",
-        problem.name,
-        solution.status.name(),
-        solution.objective,
-        solution.history.len(),
-        solution.solve_time,
-        solution.max_defect,
-        solution.kkt_residual
-    );
-}
-
-/// The `--summary` row of a muscle-redundancy problem.
+/// The `--summary` row of a problem (no moment error for a skeleton).
 fn summary_row(file: &Path, s: &Solution) -> [String; 12] {
     [
         file.display().to_string(),
@@ -366,27 +332,12 @@ fn summary_row(file: &Path, s: &Solution) -> [String; 12] {
         s.scheme.name().to_string(),
         s.intervals.to_string(),
         report::format_csv(s.max_defect),
-        report::format_csv(s.max_moment_error),
+        if s.has_moment_balance() {
+            report::format_csv(s.max_moment_error)
+        } else {
+            String::new()
+        },
         s.diagnosis.clone().unwrap_or_default(),
-    ]
-}
-
-/// The `--summary` row of a predictive problem (no moment error or diagnosis).
-fn predictive_summary_row(file: &Path, problem: &Problem, s: &PredictiveSolution) -> [String; 12] {
-    let summary = crate::ocp::report::predictive::summary(problem, s);
-    [
-        file.display().to_string(),
-        problem.name.clone(),
-        summary.status.to_string(),
-        report::format_csv(s.objective),
-        summary.scp_iterations.to_string(),
-        report::format_csv(s.solve_time),
-        String::new(),
-        summary.scheme.to_string(),
-        summary.mesh_intervals.to_string(),
-        report::format_csv(s.max_defect),
-        String::new(),
-        String::new(),
     ]
 }
 

@@ -5,6 +5,7 @@
 use serde::Serialize;
 
 use crate::ocp::backend::clarabel::ConicSolution;
+use crate::ocp::backend::scp::ScpIteration;
 use crate::ocp::problem::{Objective, PeakQuantity, Problem};
 use crate::ocp::status::SolveStatus;
 use crate::ocp::transcription::convex::{Layout, MeshData};
@@ -59,17 +60,16 @@ pub struct Solution {
     pub times: Vec<f64>,
     /// Times of the excitation values \[s\] (interval midpoints for trapezoidal).
     pub excitation_times: Vec<f64>,
-    /// θ \[rad\] per point.
-    pub angle: Vec<f64>,
-    /// θ̇ \[rad/s\] per point.
-    pub angular_velocity: Vec<f64>,
-    /// Required joint moment \[N·m\].
+    /// The joint's coordinate per point: prescribed, or solved for with a skeleton.
+    pub coordinate: Coordinate,
+    /// Required joint moment \[N·m\] (prescribed kinematics; empty for a skeleton, whose
+    /// dynamics are collocated rather than balanced).
     pub required_moment: Vec<f64>,
-    /// Moment of the muscles and the passive joint torque \[N·m\].
+    /// Moment of the muscles and the passive joint torque \[N·m\] (prescribed kinematics).
     pub produced_moment: Vec<f64>,
-    /// Passive joint torque \[N·m\].
+    /// Passive joint torque \[N·m\] (prescribed kinematics).
     pub passive_torque: Vec<f64>,
-    /// Reserve moment \[N·m\] (zeros without a reserve).
+    /// Reserve moment \[N·m\] (prescribed kinematics; zeros without a reserve).
     pub reserve_moment: Vec<f64>,
     /// The muscles.
     pub muscles: Vec<MuscleSolution>,
@@ -77,9 +77,9 @@ pub struct Solution {
     pub objective: f64,
     /// Objective as reported by the solver (unscaled).
     pub solver_objective: f64,
-    /// Iterations.
+    /// Interior-point iterations of every conic program solved.
     pub iterations: u32,
-    /// Solver time \[s\].
+    /// Wall time of the solve \[s\].
     pub solve_time: f64,
     /// Assembly time \[s\].
     pub assembly_time: f64,
@@ -99,10 +99,51 @@ pub struct Solution {
     pub diagnosis: Option<String>,
     /// Warnings about the problem (e.g. curve kinks under Hermite–Simpson).
     pub warnings: Vec<String>,
-    /// Subproblems solved by sequential convex programming (nonlinear problems only).
-    pub scp_iterations: Option<usize>,
+    /// The iterations of sequential convex programming (empty for one conic program).
+    pub history: Vec<ScpIteration>,
     /// Scaled KKT stationarity residual of the nonlinear problem (nonlinear problems only).
     pub kkt_residual: Option<f64>,
+    /// How the final time was found.
+    pub final_time: FinalTime,
+}
+
+/// The joint's coordinate q along the collocation points.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Coordinate {
+    /// Moco's path of a coordinate that is a state (`/jointset/hinge/angle`); `None` for
+    /// prescribed kinematics, whose coordinate is data.
+    pub label: Option<String>,
+    /// An angle θ \[rad\] (true) or a position x \[m\] (false).
+    pub rotational: bool,
+    /// q per point.
+    pub value: Vec<f64>,
+    /// q̇ per point.
+    pub speed: Vec<f64>,
+}
+
+/// The final time of a solution, and how it was chosen.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct FinalTime {
+    /// T \[s\].
+    pub value: f64,
+    /// Whether T was free (chosen by the solver).
+    pub free: bool,
+    /// Problems solved to choose T (1 for a fixed T).
+    pub evaluations: usize,
+    /// ∫ Σ w e² dt + weight·T, the objective T was chosen by (the objective for a fixed T).
+    pub total_objective: f64,
+}
+
+impl FinalTime {
+    /// A fixed final time T with objective J.
+    pub fn fixed(value: f64, objective: f64) -> Self {
+        Self {
+            value,
+            free: false,
+            evaluations: 1,
+            total_objective: objective,
+        }
+    }
 }
 
 /// The summary written as JSON.
@@ -116,9 +157,9 @@ pub struct Summary<'a> {
     pub objective: f64,
     /// Objective as the solver reported it.
     pub solver_objective: f64,
-    /// Iterations.
+    /// Interior-point iterations of every conic program solved.
     pub iterations: u32,
-    /// Solver time \[s\].
+    /// Wall time of the solve \[s\].
     pub solve_time_s: f64,
     /// Assembly time \[s\].
     pub assembly_time_s: f64,
@@ -128,8 +169,9 @@ pub struct Summary<'a> {
     pub mesh_intervals: usize,
     /// Largest collocation defect.
     pub max_defect: f64,
-    /// Largest moment error \[N·m\].
-    pub max_moment_error: f64,
+    /// Largest moment error \[N·m\] (prescribed kinematics).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub max_moment_error: Option<f64>,
     /// Largest bound violation.
     pub max_bound_violation: f64,
     /// Solver residuals.
@@ -142,8 +184,9 @@ pub struct Summary<'a> {
     pub constraints: usize,
     /// Muscle names.
     pub muscles: Vec<&'a str>,
-    /// Peak reserve moment \[N·m\].
-    pub max_reserve_moment: f64,
+    /// Peak reserve moment \[N·m\] (prescribed kinematics).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub max_reserve_moment: Option<f64>,
     /// Diagnosis of an infeasible problem.
     pub diagnosis: Option<&'a str>,
     /// Warnings.
@@ -154,6 +197,17 @@ pub struct Summary<'a> {
     /// Scaled KKT stationarity residual (nonlinear problems).
     #[serde(skip_serializing_if = "Option::is_none")]
     pub kkt_residual: Option<f64>,
+    /// Clarabel iterations of each SCP subproblem (nonlinear problems).
+    #[serde(skip_serializing_if = "Vec::is_empty")]
+    pub qp_iterations: Vec<u32>,
+    /// Final time T of the solution \[s\].
+    pub final_time_s: f64,
+    /// Whether T was free (chosen by the solver).
+    pub free_final_time: bool,
+    /// Problems solved to choose T (1 for a fixed T).
+    pub final_time_evaluations: usize,
+    /// ∫ Σ w e² dt + weight·T, the objective T was chosen by (= `objective` for a fixed T).
+    pub total_objective: f64,
 }
 
 impl Solution {
@@ -254,8 +308,12 @@ impl Solution {
             intervals: problem.intervals,
             times: data.times.clone(),
             excitation_times,
-            angle: data.kinematics.iter().map(|k| k.angle).collect(),
-            angular_velocity: data.kinematics.iter().map(|k| k.velocity).collect(),
+            coordinate: Coordinate {
+                label: None,
+                rotational: true,
+                value: data.kinematics.iter().map(|k| k.angle).collect(),
+                speed: data.kinematics.iter().map(|k| k.velocity).collect(),
+            },
             required_moment: data.required_moment.clone(),
             produced_moment,
             passive_torque: data.passive_torque.clone(),
@@ -275,9 +333,20 @@ impl Solution {
             size: (program.a.ncols, program.a.nrows),
             diagnosis: None,
             warnings: Vec::new(),
-            scp_iterations: None,
+            history: Vec::new(),
             kkt_residual: None,
+            final_time: FinalTime::fixed(problem.final_time, objective),
         }
+    }
+
+    /// Subproblems solved by sequential convex programming (nonlinear problems only).
+    pub fn scp_iterations(&self) -> Option<usize> {
+        self.kkt_residual.map(|_| self.history.len())
+    }
+
+    /// Whether the solution carries a moment balance (prescribed kinematics).
+    pub fn has_moment_balance(&self) -> bool {
+        !self.required_moment.is_empty()
     }
 
     /// The summary for JSON output.
@@ -293,18 +362,27 @@ impl Solution {
             scheme: self.scheme.name(),
             mesh_intervals: self.intervals,
             max_defect: self.max_defect,
-            max_moment_error: self.max_moment_error,
+            max_moment_error: self.has_moment_balance().then_some(self.max_moment_error),
             max_bound_violation: self.max_bound_violation,
             primal_residual: self.primal_residual,
             dual_residual: self.dual_residual,
             variables: self.size.0,
             constraints: self.size.1,
             muscles: self.muscles.iter().map(|m| m.name.as_str()).collect(),
-            max_reserve_moment: self.reserve_moment.iter().fold(0.0, |m, r| m.max(r.abs())),
+            max_reserve_moment: self.has_moment_balance().then(|| {
+                self.reserve_moment
+                    .iter()
+                    .fold(0.0_f64, |m, r| m.max(r.abs()))
+            }),
             diagnosis: self.diagnosis.as_deref(),
             warnings: &self.warnings,
-            scp_iterations: self.scp_iterations,
+            scp_iterations: self.scp_iterations(),
             kkt_residual: self.kkt_residual,
+            qp_iterations: self.history.iter().map(|h| h.qp_iterations).collect(),
+            final_time_s: self.final_time.value,
+            free_final_time: self.final_time.free,
+            final_time_evaluations: self.final_time.evaluations,
+            total_objective: self.final_time.total_objective,
         }
     }
 }

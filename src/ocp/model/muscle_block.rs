@@ -222,29 +222,18 @@ impl MuscleBlock {
     /// Appends Moco's state labels: the activation states (the last one, q of eq. 3.5, as
     /// `activation`) and `normalized_tendon_force`.
     pub fn state_labels(&self, muscle: &Muscle, out: &mut Vec<String>) {
-        let name = &muscle.name;
-        let stages = muscle.activation.state_names();
-        out.extend(stages.iter().enumerate().map(|(a, stage)| {
-            let label = if a + 1 == stages.len() {
-                "activation"
-            } else {
-                stage
-            };
-            format!("/forceset/{name}/{label}")
-        }));
-        if self.tendon_state.is_some() {
-            out.push(format!("/forceset/{name}/normalized_tendon_force"));
-        }
+        out.extend(state_labels(
+            &muscle.name,
+            muscle.activation.state_names(),
+            self.tendon_state.is_some(),
+        ));
     }
 
     /// Appends Moco's control labels: the excitation and the tendon-force derivative.
     pub fn control_labels(&self, muscle: &Muscle, out: &mut Vec<String>) {
-        let name = &muscle.name;
-        out.push(format!("/forceset/{name}"));
+        out.push(excitation_label(&muscle.name));
         if self.tendon_rate.is_some() {
-            out.push(format!(
-                "/forceset/{name}/implicitderiv_normalized_tendon_force"
-            ));
+            out.push(tendon_force_derivative_label(&muscle.name));
         }
     }
 
@@ -526,4 +515,35 @@ fn activation_partials(
         }
     }
     (derivatives, partials)
+}
+
+/// Moco's labels of a muscle's states: its activation stages `/forceset/<name>/<stage>`, the
+/// last one `activation`, and, with an elastic tendon, `/forceset/<name>/normalized_tendon_force`.
+pub(crate) fn state_labels<S: AsRef<str>>(name: &str, stages: &[S], elastic: bool) -> Vec<String> {
+    let mut labels: Vec<String> = stages
+        .iter()
+        .enumerate()
+        .map(|(a, stage)| {
+            let label = if a + 1 == stages.len() {
+                "activation"
+            } else {
+                stage.as_ref()
+            };
+            format!("/forceset/{name}/{label}")
+        })
+        .collect();
+    if elastic {
+        labels.push(format!("/forceset/{name}/normalized_tendon_force"));
+    }
+    labels
+}
+
+/// Moco's label of a muscle's excitation control.
+pub(crate) fn excitation_label(name: &str) -> String {
+    format!("/forceset/{name}")
+}
+
+/// Moco's label of the tendon-force derivative of an elastic muscle (a derivative variable).
+pub(crate) fn tendon_force_derivative_label(name: &str) -> String {
+    format!("/forceset/{name}/implicitderiv_normalized_tendon_force")
 }

@@ -154,6 +154,11 @@ pub struct PredictiveModel {
 const PATH_COLUMNS: &[usize] = &[0, 1];
 
 impl PredictiveModel {
+    /// The muscles' variable blocks, in the order of [`PredictiveModel::muscles`].
+    pub(crate) fn blocks(&self) -> &[MuscleBlock] {
+        &self.layout
+    }
+
     /// Builds and validates the model.
     pub fn new(skeleton: Skeleton, muscles: Vec<Muscle>) -> Result<Self> {
         match &skeleton {

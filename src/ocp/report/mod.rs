@@ -7,7 +7,11 @@ use std::path::{Path, PathBuf};
 use crate::error::{Error, Result};
 use crate::io::output::OutputSet;
 use crate::io::sto::StoTable;
+use crate::ocp::model::muscle_block::{
+    excitation_label, state_labels, tendon_force_derivative_label,
+};
 use crate::ocp::solution::Solution;
+use crate::ocp::status::SolveStatus;
 use crate::ocp::transcription::Scheme;
 use crate::plot::{stack, LinePlot, Series, Style};
 
@@ -31,13 +35,18 @@ pub fn format_csv(value: f64) -> String {
     }
 }
 
-/// The CSV text: one row per collocation point, unit-suffixed column names.
+/// The CSV text: one row per collocation point, unit-suffixed column names: time, the
+/// coordinate, per muscle its excitation, states, activation, tendon force and rate (elastic
+/// tendon), fibre length and velocity and force, then the moment balance (prescribed
+/// kinematics).
 pub fn csv_text(solution: &Solution) -> String {
-    let mut header = vec![
-        "time_s".to_string(),
-        "angle_rad".into(),
-        "angular_velocity_rad_s".into(),
-    ];
+    let coordinate = if solution.coordinate.rotational {
+        ["angle_rad", "angular_velocity_rad_s"]
+    } else {
+        ["position_m", "velocity_m_s"]
+    };
+    let mut header = vec!["time_s".to_string()];
+    header.extend(coordinate.map(String::from));
     for m in &solution.muscles {
         header.push(format!("{}_excitation", m.name));
         for state in &m.state_names {
@@ -46,26 +55,33 @@ pub fn csv_text(solution: &Solution) -> String {
         if m.state_names.last().map(String::as_str) != Some("activation") {
             header.push(format!("{}_activation", m.name));
         }
+        if !m.normalized_tendon_force.is_empty() {
+            header.push(format!("{}_normalized_tendon_force", m.name));
+            header.push(format!("{}_normalized_tendon_force_rate_1_s", m.name));
+        }
         header.push(format!("{}_fiber_length_m", m.name));
         header.push(format!("{}_fiber_velocity_m_s", m.name));
         header.push(format!("{}_force_N", m.name));
     }
-    header.extend(
-        [
-            "required_moment_Nm",
-            "produced_moment_Nm",
-            "passive_joint_torque_Nm",
-            "reserve_moment_Nm",
-        ]
-        .map(String::from),
-    );
+    let balance = solution.has_moment_balance();
+    if balance {
+        header.extend(
+            [
+                "required_moment_Nm",
+                "produced_moment_Nm",
+                "passive_joint_torque_Nm",
+                "reserve_moment_Nm",
+            ]
+            .map(String::from),
+        );
+    }
     let mut text = header.join(",");
     text.push('\n');
     for j in 0..solution.times.len() {
         let mut row = vec![
             solution.times[j],
-            solution.angle[j],
-            solution.angular_velocity[j],
+            solution.coordinate.value[j],
+            solution.coordinate.speed[j],
         ];
         for (i, m) in solution.muscles.iter().enumerate() {
             row.push(excitation_at(solution, i, j));
@@ -75,14 +91,20 @@ pub fn csv_text(solution: &Solution) -> String {
             if m.state_names.last().map(String::as_str) != Some("activation") {
                 row.push(m.activation()[j]);
             }
+            if !m.normalized_tendon_force.is_empty() {
+                row.push(m.normalized_tendon_force[j]);
+                row.push(m.tendon_force_rate[j]);
+            }
             row.push(m.fiber_length[j]);
             row.push(m.fiber_velocity[j]);
             row.push(m.force[j]);
         }
-        row.push(solution.required_moment[j]);
-        row.push(solution.produced_moment[j]);
-        row.push(solution.passive_torque[j]);
-        row.push(solution.reserve_moment[j]);
+        if balance {
+            row.push(solution.required_moment[j]);
+            row.push(solution.produced_moment[j]);
+            row.push(solution.passive_torque[j]);
+            row.push(solution.reserve_moment[j]);
+        }
         let fields: Vec<String> = row.iter().map(|&v| format_csv(v)).collect();
         text.push_str(&fields.join(","));
         text.push('\n');
@@ -90,50 +112,57 @@ pub fn csv_text(solution: &Solution) -> String {
     text
 }
 
-/// The `.sto` table: states (`/forceset/<m>/activation`, …), then controls
-/// (`/forceset/<m>`, and `/forceset/reserve` for a reserve actuator).
+/// The `.sto` table with Moco's labels and header keys: the states (a skeleton's coordinate
+/// value and speed, then per muscle its activation states and normalised tendon force), the
+/// controls (`/forceset/<m>`, and `/forceset/reserve` for a reserve actuator), then the
+/// derivatives (`/forceset/<m>/implicitderiv_normalized_tendon_force`), counted as Moco counts
+/// them.
 pub fn sto_table(solution: &Solution) -> StoTable {
+    let points = solution.times.len();
     let mut labels = Vec::new();
+    let mut columns: Vec<Vec<f64>> = Vec::new();
+    if let Some(label) = &solution.coordinate.label {
+        labels.push(format!("{label}/value"));
+        labels.push(format!("{label}/speed"));
+        columns.push(solution.coordinate.value.clone());
+        columns.push(solution.coordinate.speed.clone());
+    }
     for m in &solution.muscles {
-        for (s, state) in m.state_names.iter().enumerate() {
-            let name = if s + 1 == m.state_names.len() {
-                "activation"
-            } else {
-                state.as_str()
-            };
-            labels.push(format!("/forceset/{}/{name}", m.name));
+        let elastic = !m.normalized_tendon_force.is_empty();
+        labels.extend(state_labels(&m.name, &m.state_names, elastic));
+        columns.extend(m.states.iter().cloned());
+        if elastic {
+            columns.push(m.normalized_tendon_force.clone());
         }
     }
     let num_states = labels.len();
-    for m in &solution.muscles {
-        labels.push(format!("/forceset/{}", m.name));
+    for (i, m) in solution.muscles.iter().enumerate() {
+        labels.push(excitation_label(&m.name));
+        columns.push((0..points).map(|j| excitation_at(solution, i, j)).collect());
     }
-    let has_reserve = solution.reserve_moment.iter().any(|&r| r != 0.0);
-    if has_reserve {
+    if solution.reserve_moment.iter().any(|&r| r != 0.0) {
         labels.push("/forceset/reserve".into());
+        columns.push(solution.reserve_moment.clone());
     }
-    let rows = (0..solution.times.len())
-        .map(|j| {
-            let mut row: Vec<f64> = solution
-                .muscles
-                .iter()
-                .flat_map(|m| m.states.iter().map(move |s| s[j]))
-                .collect();
-            row.extend((0..solution.muscles.len()).map(|i| excitation_at(solution, i, j)));
-            if has_reserve {
-                row.push(solution.reserve_moment[j]);
-            }
-            row
-        })
+    let num_controls = labels.len() - num_states;
+    for m in &solution.muscles {
+        if !m.tendon_force_rate.is_empty() {
+            labels.push(tendon_force_derivative_label(&m.name));
+            columns.push(m.tendon_force_rate.clone());
+        }
+    }
+    let num_derivatives = labels.len() - num_states - num_controls;
+    let rows = (0..points)
+        .map(|j| columns.iter().map(|c| c[j]).collect())
         .collect();
+    let iterations = solution
+        .scp_iterations()
+        .unwrap_or(solution.iterations as usize);
     let header = vec![
         ("inDegrees".into(), "no".into()),
-        (
-            "num_controls".into(),
-            (labels.len() - num_states).to_string(),
-        ),
-        ("num_derivatives".into(), "0".into()),
-        ("num_iterations".into(), solution.iterations.to_string()),
+        ("num_controls".into(), num_controls.to_string()),
+        ("num_derivatives".into(), num_derivatives.to_string()),
+        ("num_iterations".into(), iterations.to_string()),
         ("num_multipliers".into(), "0".into()),
         ("num_parameters".into(), "0".into()),
         ("num_slacks".into(), "0".into()),
@@ -142,7 +171,7 @@ pub fn sto_table(solution: &Solution) -> StoTable {
         ("status".into(), solution.status.name().into()),
         (
             "success".into(),
-            (solution.status.name() == "solved").to_string(),
+            (solution.status == SolveStatus::Solved).to_string(),
         ),
     ];
     StoTable {
@@ -155,8 +184,10 @@ pub fn sto_table(solution: &Solution) -> StoTable {
 
 /// The summary as pretty JSON.
 pub fn summary_json(solution: &Solution) -> Result<String> {
-    serde_json::to_string_pretty(&solution.summary())
-        .map_err(|e| Error::NoSolution(format!("cannot encode the summary: {e}")))
+    serde_json::to_string_pretty(&solution.summary()).map_err(|e| Error::Serialization {
+        what: "the summary".into(),
+        message: e.to_string(),
+    })
 }
 
 /// Writes the files into `directory`: all three for a solved problem, only the summary
@@ -164,7 +195,7 @@ pub fn summary_json(solution: &Solution) -> Result<String> {
 pub fn write(solution: &Solution, directory: &Path, overwrite: bool) -> Result<Vec<PathBuf>> {
     let mut outputs = OutputSet::new(directory, overwrite)?;
     let name = &solution.name;
-    if solution.status.name() == "solved" {
+    if solution.status == SolveStatus::Solved {
         outputs.stage(
             &format!("{name}_solution.csv"),
             csv_text(solution).as_bytes(),
@@ -231,25 +262,38 @@ pub fn solution_svg(solution: &Solution) -> String {
             dashed,
         },
     };
-    let mut moments = vec![
-        line("required", &solution.required_moment, "#000000", false),
-        line(
-            "produced by the muscles",
-            &solution.produced_moment,
-            "#d62728",
-            true,
-        ),
-    ];
-    if solution.reserve_moment.iter().any(|&r| r != 0.0) {
-        moments.push(line("reserve", &solution.reserve_moment, "#7f7f7f", false));
-    }
-    let balance = LinePlot {
-        title: "moment balance".into(),
-        x_label: "time [s]".into(),
-        y_label: "moment [N·m]".into(),
-        series: moments,
+    // The moment balance (prescribed kinematics), or the coordinate a skeleton followed.
+    let last = if solution.has_moment_balance() {
+        let mut moments = vec![
+            line("required", &solution.required_moment, "#000000", false),
+            line(
+                "produced by the muscles",
+                &solution.produced_moment,
+                "#d62728",
+                true,
+            ),
+        ];
+        if solution.reserve_moment.iter().any(|&r| r != 0.0) {
+            moments.push(line("reserve", &solution.reserve_moment, "#7f7f7f", false));
+        }
+        LinePlot {
+            title: "moment balance".into(),
+            x_label: "time [s]".into(),
+            y_label: "moment [N·m]".into(),
+            series: moments,
+        }
+    } else {
+        let (name, unit) = if solution.coordinate.rotational {
+            ("angle", "angle [rad]")
+        } else {
+            ("position", "position [m]")
+        };
+        LinePlot {
+            title: "coordinate".into(),
+            x_label: "time [s]".into(),
+            y_label: unit.into(),
+            series: vec![line(name, &solution.coordinate.value, "#000000", false)],
+        }
     };
-    stack(&[excitation, activation, force, balance], 800.0, 260.0)
+    stack(&[excitation, activation, force, last], 800.0, 260.0)
 }
-
-pub mod predictive;

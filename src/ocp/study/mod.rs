@@ -5,12 +5,13 @@
 
 use crate::error::Result;
 use crate::ocp::observer::{NullObserver, Observer};
-use crate::ocp::problem::Problem;
+use crate::ocp::problem::{Motion, Problem};
 use crate::ocp::solution::Solution;
 
 pub mod convex;
 pub mod predictive;
 pub mod prescribed;
+mod trajectories;
 
 /// Transcribes and solves `problem`, reporting to no observer.
 pub fn solve(problem: &Problem) -> Result<Solution> {
@@ -21,9 +22,11 @@ pub fn solve(problem: &Problem) -> Result<Solution> {
 /// sequential convex programming to `observer` (a convex problem is one Clarabel solve).
 pub fn solve_observed(problem: &Problem, observer: &mut dyn Observer) -> Result<Solution> {
     problem.validate()?;
-    if problem.is_nonlinear() {
-        prescribed::solve_observed(problem, observer)
-    } else {
-        convex::solve(problem)
+    match problem.motion {
+        Motion::Skeleton { .. } => predictive::solve_skeleton_observed(problem, observer),
+        Motion::Prescribed(_) if problem.is_nonlinear() => {
+            prescribed::solve_observed(problem, observer)
+        }
+        Motion::Prescribed(_) => convex::solve(problem),
     }
 }

@@ -7,49 +7,18 @@ use std::time::Instant;
 
 use crate::error::{Error, Result};
 use crate::ocp::backend::scp::guess;
-use crate::ocp::backend::scp::{solve_observed, ScpIteration};
-use crate::ocp::model::predictive::PredictiveModel;
-use crate::ocp::model::ContinuousModel;
+use crate::ocp::backend::scp::{solve_observed, ScpResult};
+use crate::ocp::model::predictive::{PredictiveModel, Skeleton};
+use crate::ocp::model::{ContinuousModel, PointEvaluation};
 use crate::ocp::observer::{NullObserver, Observer};
 use crate::ocp::problem::{FreeFinalTime, InitialGuess, Motion, Problem};
+use crate::ocp::solution::{Coordinate, FinalTime, Solution};
 use crate::ocp::status::SolveStatus;
+use crate::ocp::study::trajectories::{muscle_trajectories, PathAt};
 use crate::ocp::transcription::collocation::Transcription;
 
 /// Trial final times allowed in the search for a free final time.
 const MAX_FINAL_TIME_EVALUATIONS: usize = 60;
-
-/// The solution of a predictive problem, on the collocation points.
-#[derive(Debug, Clone, PartialEq)]
-pub struct PredictiveSolution {
-    /// Why the solver stopped.
-    pub status: SolveStatus,
-    /// ∫ Σ w e² dt.
-    pub objective: f64,
-    /// Collocation times \[s\].
-    pub times: Vec<f64>,
-    /// State names (Moco labels).
-    pub state_names: Vec<String>,
-    /// Control names (Moco labels).
-    pub control_names: Vec<String>,
-    /// `states[j]\[s\]` at point j.
-    pub states: Vec<Vec<f64>>,
-    /// `controls[j][c]` at point j.
-    pub controls: Vec<Vec<f64>>,
-    /// Largest scaled constraint violation.
-    pub max_defect: f64,
-    /// Scaled KKT stationarity residual.
-    pub kkt_residual: f64,
-    /// SCP iterations.
-    pub history: Vec<ScpIteration>,
-    /// Wall time of the solve \[s\].
-    pub solve_time: f64,
-    /// The final time T of this solution \[s\].
-    pub final_time: f64,
-    /// Problems solved to find T (1 for a fixed final time).
-    pub final_time_evaluations: usize,
-    /// The objective the final time was chosen by: ∫ Σ w e² dt + weight·T.
-    pub total_objective: f64,
-}
 
 /// A problem with a skeleton, ready to solve: its model and free final time.
 struct Predictive<'a> {
@@ -59,15 +28,12 @@ struct Predictive<'a> {
 
 /// Transcribes and solves a problem with a skeleton (with a free final time, one problem per
 /// trial T), reporting to no observer.
-pub fn solve_skeleton(problem: &Problem) -> Result<PredictiveSolution> {
+pub fn solve_skeleton(problem: &Problem) -> Result<Solution> {
     solve_skeleton_observed(problem, &mut NullObserver)
 }
 
 /// [`solve_skeleton`], reporting the SCP iterations of every solve to `observer`.
-pub fn solve_skeleton_observed(
-    problem: &Problem,
-    observer: &mut dyn Observer,
-) -> Result<PredictiveSolution> {
+pub fn solve_skeleton_observed(problem: &Problem, observer: &mut dyn Observer) -> Result<Solution> {
     let model = model(problem)?;
     let free_final_time = match problem.motion {
         Motion::Skeleton {
@@ -83,11 +49,7 @@ pub fn solve_skeleton_observed(
 }
 
 impl Predictive<'_> {
-    fn solve(
-        &self,
-        model: &PredictiveModel,
-        observer: &mut dyn Observer,
-    ) -> Result<PredictiveSolution> {
+    fn solve(&self, model: &PredictiveModel, observer: &mut dyn Observer) -> Result<Solution> {
         let start = Instant::now();
         let first = self.solve_at(model, self.problem.final_time, None, observer)?;
         let Some(free) = self.free_final_time else {
@@ -104,7 +66,8 @@ impl Predictive<'_> {
         }
         let weight = free.weight;
         let mut best = first;
-        best.0.total_objective = best.0.objective + weight * self.problem.final_time;
+        best.0.final_time.total_objective =
+            best.0.solver_objective + weight * self.problem.final_time;
         let mut evaluations = 1;
         let found = crate::numerics::minimize::minimize_on_interval(
             |final_time| {
@@ -116,10 +79,10 @@ impl Predictive<'_> {
                         solution.status.name()
                     )));
                 }
-                let total = solution.objective + weight * final_time;
-                if total < best.0.total_objective {
+                let total = solution.solver_objective + weight * final_time;
+                if total < best.0.final_time.total_objective {
                     best = (solution, z);
-                    best.0.total_objective = total;
+                    best.0.final_time.total_objective = total;
                 }
                 Ok(total)
             },
@@ -129,8 +92,9 @@ impl Predictive<'_> {
             MAX_FINAL_TIME_EVALUATIONS,
         )?;
         let mut solution = best.0;
-        debug_assert!(solution.total_objective <= found.value);
-        solution.final_time_evaluations = evaluations;
+        debug_assert!(solution.final_time.total_objective <= found.value);
+        solution.final_time.evaluations = evaluations;
+        solution.final_time.free = true;
         solution.solve_time = start.elapsed().as_secs_f64();
         Ok(solution)
     }
@@ -144,7 +108,8 @@ impl Predictive<'_> {
         final_time: f64,
         guess: Option<&[f64]>,
         observer: &mut dyn Observer,
-    ) -> Result<(PredictiveSolution, Vec<f64>)> {
+    ) -> Result<(Solution, Vec<f64>)> {
+        let start = Instant::now();
         let transcription = Transcription::new(
             model,
             self.problem.scheme,
@@ -164,30 +129,11 @@ impl Predictive<'_> {
                 transcription.initial_guess(false)
             }
         };
+        let assembly_time = start.elapsed().as_secs_f64();
         let result = solve_observed(&transcription, guess, &self.problem.solver.scp, observer)?;
-        let (nx, nu) = (model.state_names().len(), model.control_names().len());
-        let width = nx + nu;
-        let points = transcription.point_count();
-        let solution = PredictiveSolution {
-            status: result.status,
-            objective: result.objective,
-            times: transcription.times(),
-            state_names: model.state_names(),
-            control_names: model.control_names(),
-            states: (0..points)
-                .map(|j| result.z[j * width..j * width + nx].to_vec())
-                .collect(),
-            controls: (0..points)
-                .map(|j| result.z[j * width + nx..(j + 1) * width].to_vec())
-                .collect(),
-            max_defect: result.infeasibility,
-            kkt_residual: result.kkt_residual,
-            history: result.history,
-            solve_time: 0.0,
-            final_time,
-            final_time_evaluations: 1,
-            total_objective: result.objective,
-        };
+        let mut solution = extract(self.problem, model, &transcription, &result);
+        solution.assembly_time = assembly_time;
+        solution.solve_time = start.elapsed().as_secs_f64() - assembly_time;
         Ok((solution, result.z))
     }
 }
@@ -202,5 +148,89 @@ pub fn model(problem: &Problem) -> Result<PredictiveModel> {
             "skeleton",
             "missing: this problem has prescribed kinematics",
         )),
+    }
+}
+
+/// Builds the solution from the SCP iterate: the coordinate, the muscles' trajectories
+/// re-evaluated with the muscle model (`study::trajectories`), and musco's own defect check of
+/// every state — the muscles' with their exact dynamics, the skeleton's with the model's.
+fn extract(
+    problem: &Problem,
+    model: &PredictiveModel,
+    t: &Transcription,
+    result: &ScpResult,
+) -> Solution {
+    let z = &result.z;
+    let points = t.point_count();
+    let q: Vec<f64> = (0..points).map(|j| z[t.state_index(j, 0)]).collect();
+    let speed: Vec<f64> = (0..points).map(|j| z[t.state_index(j, 1)]).collect();
+    let found = muscle_trajectories(&model.muscles, model.blocks(), t, z, |i, j| {
+        let path = &model.muscles[i].path;
+        let moment_arm = path.moment_arm(q[j]);
+        PathAt {
+            length: path.length(q[j]),
+            velocity: -moment_arm * speed[j],
+            moment_arm,
+        }
+    });
+    // The skeleton's own rows: q̇ and q̈ from the model at each point.
+    let times = t.times();
+    let mut evaluation = PointEvaluation::for_model(model);
+    let mut rates = [vec![f64::NAN; points], vec![f64::NAN; points]];
+    let width = t.point_width();
+    let states = model.state_names().len();
+    for j in 0..points {
+        let x = &z[j * width..j * width + states];
+        let u = &z[j * width + states..(j + 1) * width];
+        if model.evaluate(times[j], x, u, &mut evaluation).is_ok() {
+            rates[0][j] = evaluation.dynamics[0];
+            rates[1][j] = evaluation.dynamics[1];
+        }
+    }
+    let h = t.interval();
+    let skeleton_defect = [&q, &speed]
+        .iter()
+        .zip(&rates)
+        .map(|(x, f)| t.scheme.max_defect(h, x, |_, j| f[j]))
+        .fold(0.0, f64::max);
+    let (label, rotational) = match model.skeleton {
+        Skeleton::Slider { .. } => ("/jointset/slider/position", false),
+        Skeleton::Hinge { .. } => ("/jointset/hinge/angle", true),
+    };
+    let iterations = result.history.iter().map(|i| i.qp_iterations).sum();
+    Solution {
+        name: problem.name.clone(),
+        status: result.status,
+        scheme: problem.scheme,
+        intervals: problem.intervals,
+        excitation_times: times.clone(),
+        times,
+        coordinate: Coordinate {
+            label: Some(label.into()),
+            rotational,
+            value: q,
+            speed,
+        },
+        required_moment: Vec::new(),
+        produced_moment: Vec::new(),
+        passive_torque: Vec::new(),
+        reserve_moment: Vec::new(),
+        muscles: found.muscles,
+        objective: found.effort,
+        solver_objective: result.objective,
+        iterations,
+        solve_time: 0.0,
+        assembly_time: 0.0,
+        primal_residual: result.infeasibility,
+        dual_residual: result.kkt_residual,
+        max_defect: found.max_defect.max(skeleton_defect),
+        max_moment_error: 0.0,
+        max_bound_violation: found.max_bound_violation,
+        size: (t.variable_count(), t.constraint_count()),
+        diagnosis: None,
+        warnings: Vec::new(),
+        history: result.history.clone(),
+        kkt_residual: Some(result.kkt_residual),
+        final_time: FinalTime::fixed(t.duration, found.effort),
     }
 }

@@ -16,9 +16,11 @@ use crate::ocp::model::prescribed::PrescribedModel;
 use crate::ocp::observer::{NullObserver, Observer};
 use crate::ocp::problem::kinematics::AngleSample;
 use crate::ocp::problem::{linear_stages, Boundary, InitialGuess, Problem};
+use crate::ocp::solution::{Coordinate, FinalTime, Solution};
+use crate::ocp::status::SolveStatus;
+use crate::ocp::study::trajectories::{muscle_trajectories, PathAt};
 use crate::ocp::transcription::collocation::Transcription;
 use crate::ocp::transcription::Scheme;
-use crate::ocp::{MuscleSolution, Solution, SolveStatus};
 
 /// The transcription of a problem's model on its mesh, periodic where the problem is.
 pub fn transcription<'m>(
@@ -277,118 +279,22 @@ fn extract(
             .collect(),
         _ => vec![0.0; points],
     };
-    let h = t.interval();
     let weights = t.quadrature_weights();
+    let found = muscle_trajectories(&problem.muscles, &model.layout, t, z, |i, j| {
+        let k = model.muscle_kinematics(i, &samples[j]);
+        PathAt {
+            length: k.length,
+            velocity: k.velocity,
+            moment_arm: k.moment_arm,
+        }
+    });
     let mut produced_moment = passive_torque.clone();
-    let mut muscles = Vec::with_capacity(problem.muscles.len());
-    let mut max_defect: f64 = 0.0;
-    let mut max_bound_violation: f64 = 0.0;
-    let mut objective = 0.0;
-    for (i, (muscle, l)) in problem.muscles.iter().zip(&model.layout).enumerate() {
-        let block = l.activation;
-        let excitation: Vec<f64> = (0..points)
-            .map(|j| z[t.control_index(j, l.excitation)])
-            .collect();
-        let states: Vec<Vec<f64>> = (0..block.states)
-            .map(|s| {
-                (0..points)
-                    .map(|j| z[t.state_index(j, block.first_state + s)])
-                    .collect()
-            })
-            .collect();
-        let tendon_force: Vec<f64> = l.tendon_state.map_or_else(Vec::new, |s| {
-            (0..points).map(|j| z[t.state_index(j, s)]).collect()
-        });
-        let tendon_rate: Vec<f64> = l.tendon_rate.map_or_else(Vec::new, |c| {
-            (0..points).map(|j| z[t.control_index(j, c)]).collect()
-        });
-        // The exact activation dynamics at each point, on the branch the states are on.
-        let mut rates = vec![vec![0.0; points]; block.states];
-        let mut derivative = vec![0.0; block.states];
-        for j in 0..points {
-            let x: Vec<f64> = states.iter().map(|s| s[j]).collect();
-            muscle
-                .activation
-                .derivatives_into(excitation[j], &x, &mut derivative);
-            for (s, d) in derivative.iter().enumerate() {
-                rates[s][j] = *d;
-            }
+    for muscle in &found.muscles {
+        for (j, moment) in produced_moment.iter_mut().enumerate() {
+            *moment += muscle.moment_arm[j] * muscle.force[j];
         }
-        for (x, f) in states.iter().zip(&rates) {
-            max_defect = max_defect.max(problem.scheme.max_defect(h, x, |_, j| f[j]));
-        }
-        if !tendon_force.is_empty() {
-            max_defect = max_defect.max(
-                problem
-                    .scheme
-                    .max_defect(h, &tendon_force, |_, j| tendon_rate[j]),
-            );
-        }
-        let mut solution = MuscleSolution {
-            name: muscle.name.clone(),
-            state_names: muscle.state_names.clone(),
-            excitation,
-            states,
-            fiber_length: Vec::with_capacity(points),
-            fiber_velocity: Vec::with_capacity(points),
-            force: Vec::with_capacity(points),
-            moment_arm: Vec::with_capacity(points),
-            normalized_tendon_force: tendon_force,
-            tendon_force_rate: tendon_rate,
-        };
-        for (j, sample) in samples.iter().enumerate() {
-            let k = model.muscle_kinematics(i, sample);
-            let x: Vec<f64> = solution.states.iter().map(|s| s[j]).collect();
-            let activation = muscle.activation.activation(&x);
-            let state = if solution.normalized_tendon_force.is_empty() {
-                muscle
-                    .model
-                    .rigid_tendon_state(activation, k.length, k.velocity)
-            } else {
-                muscle
-                    .model
-                    .elastic_tendon_derivative(
-                        activation,
-                        solution.normalized_tendon_force[j],
-                        k.length,
-                        k.velocity,
-                    )
-                    .map(|(_, state)| state)
-            };
-            let (fiber_length, fiber_velocity, force) = match state {
-                Ok(s) => (
-                    s.fiber_length,
-                    s.fiber_velocity,
-                    s.forces.muscle_tendon_force,
-                ),
-                Err(_) => (f64::NAN, f64::NAN, f64::NAN),
-            };
-            // The unit's force is the tendon's: F_max·f̃_T where the tendon is elastic.
-            let force = match solution.normalized_tendon_force.get(j) {
-                Some(f) => muscle.model.max_isometric_force * f,
-                None => force,
-            };
-            solution.fiber_length.push(fiber_length);
-            solution.fiber_velocity.push(fiber_velocity);
-            solution.force.push(force);
-            solution.moment_arm.push(k.moment_arm);
-            produced_moment[j] += k.moment_arm * force;
-        }
-        let [lower, upper] = muscle.excitation_bounds;
-        let u = solution
-            .excitation
-            .iter()
-            .map(|&u| (lower - u).max(u - upper));
-        let bounded = solution.states.iter().flatten().map(|&v| (-v).max(v - 1.0));
-        max_bound_violation = u.chain(bounded).fold(max_bound_violation, f64::max);
-        objective += muscle.weight
-            * weights
-                .iter()
-                .zip(&solution.excitation)
-                .map(|(w, u)| w * u * u)
-                .sum::<f64>();
-        muscles.push(solution);
     }
+    let mut objective = found.effort;
     if let Some(reserve) = problem.reserve {
         objective += reserve.weight
             * weights
@@ -412,13 +318,17 @@ fn extract(
         intervals: problem.intervals,
         excitation_times: times.clone(),
         times,
-        angle: samples.iter().map(|k| k.angle).collect(),
-        angular_velocity: samples.iter().map(|k| k.velocity).collect(),
+        coordinate: Coordinate {
+            label: None,
+            rotational: true,
+            value: samples.iter().map(|k| k.angle).collect(),
+            speed: samples.iter().map(|k| k.velocity).collect(),
+        },
         required_moment,
         produced_moment,
         passive_torque,
         reserve_moment,
-        muscles,
+        muscles: found.muscles,
         objective,
         solver_objective: result.objective,
         iterations,
@@ -426,13 +336,14 @@ fn extract(
         assembly_time,
         primal_residual: result.infeasibility,
         dual_residual: result.kkt_residual,
-        max_defect,
+        max_defect: found.max_defect,
         max_moment_error,
-        max_bound_violation,
+        max_bound_violation: found.max_bound_violation,
         size: (t.variable_count(), t.constraint_count()),
         diagnosis: None,
         warnings: Vec::new(),
-        scp_iterations: Some(result.history.len()),
+        history: result.history.clone(),
         kkt_residual: Some(result.kkt_residual),
+        final_time: FinalTime::fixed(problem.final_time, objective),
     }
 }

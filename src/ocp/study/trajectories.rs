@@ -1,0 +1,159 @@
+//! From an SCP iterate to the muscles' trajectories, re-evaluated with the muscle model itself
+//! (exact dynamics, not the program's rows), with musco's own checks: the collocation defects
+//! of every activation and tendon state by the scheme's own defects ([`Scheme::max_defect`]),
+//! the bound violations, and the effort ∫ Σ w u² dt by the scheme's quadrature. Shared by the
+//! prescribed and the predictive solves.
+
+use crate::ocp::model::muscle_block::MuscleBlock;
+use crate::ocp::problem::Muscle;
+use crate::ocp::solution::MuscleSolution;
+use crate::ocp::transcription::collocation::Transcription;
+
+/// A muscle's path at one point.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub(crate) struct PathAt {
+    /// l_MT \[m\].
+    pub length: f64,
+    /// dl_MT/dt \[m/s\].
+    pub velocity: f64,
+    /// r = −∂l_MT/∂q \[m, or dimensionless for a slider\].
+    pub moment_arm: f64,
+}
+
+/// The muscles' trajectories and what musco's checks found.
+#[derive(Debug, Clone, PartialEq)]
+pub(crate) struct MuscleTrajectories {
+    /// One per muscle.
+    pub muscles: Vec<MuscleSolution>,
+    /// Largest collocation defect of the muscles' states (state units).
+    pub max_defect: f64,
+    /// Largest violation of an excitation or state bound.
+    pub max_bound_violation: f64,
+    /// ∫ Σ w u² dt by the scheme's quadrature.
+    pub effort: f64,
+}
+
+/// The trajectories of `muscles` laid out as `blocks` in the iterate `z` of `t`; `path(i, j)`
+/// gives muscle i's path at point j.
+pub(crate) fn muscle_trajectories(
+    muscles: &[Muscle],
+    blocks: &[MuscleBlock],
+    t: &Transcription,
+    z: &[f64],
+    path: impl Fn(usize, usize) -> PathAt,
+) -> MuscleTrajectories {
+    let points = t.point_count();
+    let h = t.interval();
+    let weights = t.quadrature_weights();
+    let mut solutions = Vec::with_capacity(muscles.len());
+    let mut max_defect: f64 = 0.0;
+    let mut max_bound_violation: f64 = 0.0;
+    let mut effort = 0.0;
+    for (i, (muscle, l)) in muscles.iter().zip(blocks).enumerate() {
+        let block = l.activation;
+        let excitation: Vec<f64> = (0..points)
+            .map(|j| z[t.control_index(j, l.excitation)])
+            .collect();
+        let states: Vec<Vec<f64>> = (0..block.states)
+            .map(|s| {
+                (0..points)
+                    .map(|j| z[t.state_index(j, block.first_state + s)])
+                    .collect()
+            })
+            .collect();
+        let tendon_force: Vec<f64> = l.tendon_state.map_or_else(Vec::new, |s| {
+            (0..points).map(|j| z[t.state_index(j, s)]).collect()
+        });
+        let tendon_rate: Vec<f64> = l.tendon_rate.map_or_else(Vec::new, |c| {
+            (0..points).map(|j| z[t.control_index(j, c)]).collect()
+        });
+        // The exact activation dynamics at each point, on the branch the states are on.
+        let mut rates = vec![vec![0.0; points]; block.states];
+        let mut derivative = vec![0.0; block.states];
+        for j in 0..points {
+            let x: Vec<f64> = states.iter().map(|s| s[j]).collect();
+            muscle
+                .activation
+                .derivatives_into(excitation[j], &x, &mut derivative);
+            for (s, d) in derivative.iter().enumerate() {
+                rates[s][j] = *d;
+            }
+        }
+        for (x, f) in states.iter().zip(&rates) {
+            max_defect = max_defect.max(t.scheme.max_defect(h, x, |_, j| f[j]));
+        }
+        if !tendon_force.is_empty() {
+            max_defect =
+                max_defect.max(t.scheme.max_defect(h, &tendon_force, |_, j| tendon_rate[j]));
+        }
+        let mut solution = MuscleSolution {
+            name: muscle.name.clone(),
+            state_names: muscle.state_names.clone(),
+            excitation,
+            states,
+            fiber_length: Vec::with_capacity(points),
+            fiber_velocity: Vec::with_capacity(points),
+            force: Vec::with_capacity(points),
+            moment_arm: Vec::with_capacity(points),
+            normalized_tendon_force: tendon_force,
+            tendon_force_rate: tendon_rate,
+        };
+        for j in 0..points {
+            let k = path(i, j);
+            let x: Vec<f64> = solution.states.iter().map(|s| s[j]).collect();
+            let activation = muscle.activation.activation(&x);
+            let state = if solution.normalized_tendon_force.is_empty() {
+                muscle
+                    .model
+                    .rigid_tendon_state(activation, k.length, k.velocity)
+            } else {
+                muscle
+                    .model
+                    .elastic_tendon_derivative(
+                        activation,
+                        solution.normalized_tendon_force[j],
+                        k.length,
+                        k.velocity,
+                    )
+                    .map(|(_, state)| state)
+            };
+            let (fiber_length, fiber_velocity, force) = match state {
+                Ok(s) => (
+                    s.fiber_length,
+                    s.fiber_velocity,
+                    s.forces.muscle_tendon_force,
+                ),
+                Err(_) => (f64::NAN, f64::NAN, f64::NAN),
+            };
+            // The unit's force is the tendon's: F_max·f̃_T where the tendon is elastic.
+            let force = match solution.normalized_tendon_force.get(j) {
+                Some(f) => muscle.model.max_isometric_force * f,
+                None => force,
+            };
+            solution.fiber_length.push(fiber_length);
+            solution.fiber_velocity.push(fiber_velocity);
+            solution.force.push(force);
+            solution.moment_arm.push(k.moment_arm);
+        }
+        let [lower, upper] = muscle.excitation_bounds;
+        let u = solution
+            .excitation
+            .iter()
+            .map(|&u| (lower - u).max(u - upper));
+        let bounded = solution.states.iter().flatten().map(|&v| (-v).max(v - 1.0));
+        max_bound_violation = u.chain(bounded).fold(max_bound_violation, f64::max);
+        effort += muscle.weight
+            * weights
+                .iter()
+                .zip(&solution.excitation)
+                .map(|(w, u)| w * u * u)
+                .sum::<f64>();
+        solutions.push(solution);
+    }
+    MuscleTrajectories {
+        muscles: solutions,
+        max_defect,
+        max_bound_violation,
+        effort,
+    }
+}
