@@ -118,7 +118,7 @@ fn solve(c: &mut Criterion) {
             let check = clarabel_adapter::solve(&program, &problem.solver).unwrap();
             assert_eq!(
                 check.status,
-                clarabel_adapter::SolveStatus::Solved,
+                musco::ocp::SolveStatus::Solved,
                 "M = {m}, N = {n}"
             );
             group.bench_with_input(

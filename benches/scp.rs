@@ -7,10 +7,10 @@
 use std::path::Path;
 
 use criterion::{criterion_group, criterion_main, BenchmarkId, Criterion};
-use musco::ocp::problem::predictive::PredictiveProblem;
+use musco::ocp::{solve, Problem};
 
-fn problem(name: &str) -> PredictiveProblem {
-    PredictiveProblem::load(
+fn problem(name: &str) -> Problem {
+    musco::ocp::problem::load(
         &Path::new(env!("CARGO_MANIFEST_DIR"))
             .join("problems")
             .join(name),
@@ -23,7 +23,7 @@ fn hanging_mass(c: &mut Criterion) {
     group.sample_size(20);
     for name in ["hanging-mass.toml", "hanging-mass-compliant.toml"] {
         let p = problem(name);
-        let solution = p.solve().expect("solves");
+        let solution = solve(&p).expect("solves");
         eprintln!(
             "{name}: J = {:.10e}, {} SCP iterations, Clarabel iterations per subproblem {:?}",
             solution.objective,
@@ -34,7 +34,7 @@ fn hanging_mass(c: &mut Criterion) {
                 .map(|h| h.qp_iterations)
                 .collect::<Vec<_>>()
         );
-        group.bench_function(name, |b| b.iter(|| p.solve().expect("solves")));
+        group.bench_function(name, |b| b.iter(|| solve(&p).expect("solves")));
     }
     group.finish();
 }
@@ -44,13 +44,13 @@ fn per_iteration(c: &mut Criterion) {
     group.sample_size(10);
     for intervals in [25, 50, 100, 200] {
         let mut p = problem("hanging-mass.toml");
-        p.solver.mesh_intervals = intervals;
-        let iterations = p.solve().expect("solves").history.len() as u32;
+        p.intervals = intervals;
+        let iterations = solve(&p).expect("solves").history.len() as u32;
         group.bench_with_input(BenchmarkId::from_parameter(intervals), &p, |b, p| {
             b.iter_custom(|runs| {
                 let start = std::time::Instant::now();
                 for _ in 0..runs {
-                    p.solve().expect("solves");
+                    solve(p).expect("solves");
                 }
                 start.elapsed() / iterations
             })
