@@ -10,7 +10,6 @@
 #![warn(missing_docs)]
 #![allow(confusable_idents, mixed_script_confusables)]
 
-pub mod cli;
 pub mod error;
 pub mod fit;
 pub mod huxley;

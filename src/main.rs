@@ -1,4 +1,8 @@
-//! The `musco` binary: see [`musco::cli`].
+//! The `musco` command line: a thin binary-side layer over the library's problem loaders,
+//! solvers and report writers (`src/cli/`, one file per subcommand).
+
+mod cli;
+
 fn main() -> std::process::ExitCode {
-    musco::cli::main()
+    cli::main()
 }

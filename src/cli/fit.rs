@@ -6,12 +6,12 @@ use std::process::ExitCode;
 use rayon::prelude::*;
 use serde_json::{json, Value};
 
-use crate::fit::report::hill_fit_json;
-use crate::fit::series::{fit_table, SeriesOptions, SeriesReport};
-use crate::fit::{FitOptions, OrthogonalScales, ResidualKind};
-use crate::io::dataset::{read_force_velocity, ColumnSelection};
-use crate::io::output::OutputSet;
-use crate::plot::{self, LinePlot, Series, Style};
+use musco::fit::report::hill_fit_json;
+use musco::fit::series::{fit_table, SeriesOptions, SeriesReport};
+use musco::fit::{FitOptions, OrthogonalScales, ResidualKind};
+use musco::io::dataset::{read_force_velocity, ColumnSelection};
+use musco::io::output::OutputSet;
+use musco::plot::{self, LinePlot, Series, Style};
 
 /// Arguments of `musco fit`.
 #[derive(Debug, clap::Args)]
@@ -81,7 +81,7 @@ fn parse_filter(text: &str) -> Result<(String, String), String> {
         .ok_or_else(|| format!("expected COLUMN=VALUE, got `{text}`"))
 }
 
-fn expand_inputs(files: &[PathBuf]) -> Vec<Result<PathBuf, crate::Error>> {
+fn expand_inputs(files: &[PathBuf]) -> Vec<Result<PathBuf, musco::Error>> {
     let mut out = Vec::new();
     for path in files {
         if path.is_dir() {
@@ -94,7 +94,7 @@ fn expand_inputs(files: &[PathBuf]) -> Vec<Result<PathBuf, crate::Error>> {
                     csvs.sort();
                     out.extend(csvs.into_iter().map(Ok));
                 }
-                Err(source) => out.push(Err(crate::Error::Io {
+                Err(source) => out.push(Err(musco::Error::Io {
                     path: path.clone(),
                     source,
                 })),
@@ -106,23 +106,23 @@ fn expand_inputs(files: &[PathBuf]) -> Vec<Result<PathBuf, crate::Error>> {
     out
 }
 
-fn options(args: &Args) -> Result<SeriesOptions, crate::Error> {
+fn options(args: &Args) -> Result<SeriesOptions, musco::Error> {
     let orthogonal_scales = match (args.velocity_scale, args.force_scale) {
         (None, None) => None,
         (Some(velocity), Some(force)) => {
-            crate::error::require_positive("--velocity-scale", velocity)?;
-            crate::error::require_positive("--force-scale", force)?;
+            musco::error::require_positive("--velocity-scale", velocity)?;
+            musco::error::require_positive("--force-scale", force)?;
             Some(OrthogonalScales { velocity, force })
         }
         _ => {
-            return Err(crate::Error::invalid(
+            return Err(musco::Error::invalid(
                 "--velocity-scale/--force-scale",
                 "give both scales or neither",
             ))
         }
     };
     if let Some(f0) = args.f0 {
-        crate::error::require_positive("--f0", f0)?;
+        musco::error::require_positive("--f0", f0)?;
     }
     Ok(SeriesOptions {
         fit: FitOptions {
@@ -157,7 +157,7 @@ pub fn run(args: Args) -> ExitCode {
     let inputs = expand_inputs(&args.files);
     let progress = (std::io::stderr().is_terminal() && inputs.len() > 1)
         .then(|| indicatif::ProgressBar::new(inputs.len() as u64));
-    let results: Vec<Result<Vec<SeriesReport>, crate::Error>> = inputs
+    let results: Vec<Result<Vec<SeriesReport>, musco::Error>> = inputs
         .into_par_iter()
         .map(|input| {
             let result = input
@@ -225,7 +225,7 @@ pub fn run(args: Args) -> ExitCode {
     }
 }
 
-fn write_outputs(args: &Args, reports: &[SeriesReport]) -> Result<(), crate::Error> {
+fn write_outputs(args: &Args, reports: &[SeriesReport]) -> Result<(), musco::Error> {
     if let Some(dir) = &args.plot {
         let mut set = OutputSet::new(dir, args.force)?;
         for report in reports.iter().filter(|r| r.fit.is_ok()) {
@@ -241,7 +241,7 @@ fn write_outputs(args: &Args, reports: &[SeriesReport]) -> Result<(), crate::Err
         let name = file
             .file_name()
             .and_then(|n| n.to_str())
-            .ok_or_else(|| crate::Error::invalid("--summary", "needs a file name"))?;
+            .ok_or_else(|| musco::Error::invalid("--summary", "needs a file name"))?;
         let mut set = OutputSet::new(dir, args.force)?;
         set.stage(name, summary_csv(reports).as_bytes())?;
         set.commit()?;
@@ -289,7 +289,7 @@ fn fit_plot(report: &SeriesReport) -> String {
         .copied()
         .fold(0.0, f64::min);
     let curve_v: Vec<f64> = (0..=200).map(|i| v_max * 1.05 * i as f64 / 200.0).collect();
-    let t95 = crate::fit::stats::student_t_975(fit.identifiability.degrees_of_freedom);
+    let t95 = musco::fit::stats::student_t_975(fit.identifiability.degrees_of_freedom);
     let curve_f: Vec<f64> = curve_v.iter().map(|&v| hill.force(v)).collect();
     let half: Vec<f64> = curve_v
         .iter()

@@ -6,14 +6,14 @@ use std::path::PathBuf;
 use std::process::ExitCode;
 
 use crate::cli::{exit_code, report_error};
-use crate::error::Result;
-use crate::huxley::output::{
+use musco::error::Result;
+use musco::huxley::output::{
     force_velocity_csv, snapshots_csv, steady_distributions_csv, steady_state_csv, summary,
     transient_csv,
 };
-use crate::huxley::{locate, run as run_problem, HuxleyProblem};
-use crate::io::output::OutputSet;
-use crate::io::problem_file;
+use musco::huxley::{locate, run as run_problem, HuxleyProblem};
+use musco::io::output::OutputSet;
+use musco::io::problem_file;
 
 /// Arguments of `musco huxley`.
 #[derive(Debug, clap::Args)]

@@ -6,7 +6,7 @@ use std::process::ExitCode;
 
 use clap::{Parser, Subcommand};
 
-use crate::error::Error;
+use musco::error::Error;
 
 pub mod fit;
 pub mod huxley;

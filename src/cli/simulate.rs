@@ -8,9 +8,9 @@ use std::process::ExitCode;
 use serde::Serialize;
 
 use crate::cli::{exit_code, report_error};
-use crate::error::{Error, Result};
-use crate::io::output::OutputSet;
-use crate::sim::{output, SimulationProblem, SimulationResult, Summary};
+use musco::error::{Error, Result};
+use musco::io::output::OutputSet;
+use musco::sim::{output, SimulationProblem, SimulationResult, Summary};
 
 /// Arguments of `musco simulate`.
 #[derive(Debug, clap::Args)]

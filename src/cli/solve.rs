@@ -10,11 +10,11 @@ use std::sync::atomic::{AtomicUsize, Ordering};
 use std::sync::Mutex;
 
 use crate::cli::{report_error, EXIT_BAD_INPUT, EXIT_NOT_SOLVED};
-use crate::error::{Error, Result};
-use crate::io::output::OutputSet;
-use crate::ocp::observer::{Event, Observer};
-use crate::ocp::problem::{load_with_overrides, Override};
-use crate::ocp::{self, report, Solution, SolveStatus};
+use musco::error::{Error, Result};
+use musco::io::output::OutputSet;
+use musco::ocp::observer::{Event, Observer};
+use musco::ocp::problem::{load_with_overrides, Override};
+use musco::ocp::{self, report, Solution, SolveStatus};
 
 /// Arguments of `musco solve`.
 #[derive(Debug, clap::Args)]
