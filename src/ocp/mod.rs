@@ -11,7 +11,7 @@
 //! to an [`observer`]; the library never prints.
 
 pub mod backend;
-pub mod diagnosis;
+pub(crate) mod diagnosis;
 pub mod model;
 pub mod observer;
 pub mod problem;

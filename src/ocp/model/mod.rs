@@ -138,6 +138,6 @@ impl PointEvaluation {
     }
 }
 
-pub mod muscle_block;
+pub(crate) mod muscle_block;
 pub mod predictive;
 pub mod prescribed;

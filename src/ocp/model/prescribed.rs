@@ -11,7 +11,7 @@
 //!   `(Σ_i r_i(θ)·F_i + R·a_r + τ_passive − M_required)/M_scale = 0` (fig. 3.11) with
 //!   `F_i = F_mus(q_i, l_MT, v_MT)` (rigid tendon, eq. 3.5) or `F_max·f̃_T` (elastic), and each
 //!   elastic muscle's implicit tendon equilibrium (De Groote et al. 2016,
-//!   [`HillTypeMuscle::tendon_equilibrium`]).
+//!   [`crate::muscle::HillTypeMuscle::tendon_equilibrium`]).
 //!
 //! The excitation is free at Hermite–Simpson midpoints, as in the convex transcription
 //! (`docs/transcription.md`), so a convex problem posed here is the convex program itself.

@@ -1,6 +1,6 @@
 //! The optimal-control problem: one description for every kind — prescribed kinematics
 //! (muscle redundancy) or a skeleton whose motion is unknown (predictive) — read from the one
-//! TOML schema of [`file`] (`docs/problem-format.md`), resolved to SI units and radians, and
+//! TOML schema of [`mod@file`] (`docs/problem-format.md`), resolved to SI units and radians, and
 //! validated.
 
 use std::path::Path;

@@ -1,5 +1,5 @@
 //! The study: one problem, one solve, one solution. [`solve`] chooses the backend — one conic
-//! program on Clarabel when the transcribed problem is convex ([`convex`]), sequential convex
+//! program on Clarabel when the transcribed problem is convex (`convex.rs`), sequential convex
 //! programming otherwise ([`prescribed`] for nonlinear muscle dynamics under prescribed
 //! kinematics, [`predictive`] for a skeleton) — and reports progress to an observer.
 
@@ -8,7 +8,7 @@ use crate::ocp::observer::{NullObserver, Observer};
 use crate::ocp::problem::{Motion, Problem};
 use crate::ocp::solution::Solution;
 
-pub mod convex;
+pub(crate) mod convex;
 pub mod predictive;
 pub mod prescribed;
 mod trajectories;

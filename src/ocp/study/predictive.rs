@@ -1,4 +1,4 @@
-//! Solving a problem with a [`Skeleton`](crate::ocp::model::predictive::Skeleton): the motion
+//! Solving a problem with a [`crate::ocp::model::predictive::Skeleton`]: the motion
 //! is unknown and found with the excitations by sequential convex programming, with a free
 //! final time by Brent's method over T (each trial a fixed-T solve warm-started from the best
 //! solution so far).

@@ -2,12 +2,12 @@
 //! solver, its Newton end game, the Lagrangian Hessian, and initial guesses.
 
 pub mod guess;
-pub mod hessian;
+mod hessian;
 mod merit;
 mod newton;
 mod qp;
-pub mod settings;
-pub mod solver;
+mod settings;
+mod solver;
 mod stationarity;
 mod steps;
 mod subproblem;
