@@ -12,9 +12,9 @@ use crate::ocp::model::predictive::{PredictiveModel, Skeleton};
 use crate::ocp::model::{ContinuousModel, PointEvaluation};
 use crate::ocp::observer::{NullObserver, Observer};
 use crate::ocp::problem::{FreeFinalTime, InitialGuess, Motion, Problem};
-use crate::ocp::solution::{Coordinate, FinalTime, Solution};
+use crate::ocp::solution::{Coordinate, Solution};
 use crate::ocp::status::SolveStatus;
-use crate::ocp::study::trajectories::{muscle_trajectories, PathAt};
+use crate::ocp::study::trajectories::{muscle_trajectories, scp_solution, PathAt};
 use crate::ocp::transcription::collocation::Transcription;
 
 /// Trial final times allowed in the search for a free final time.
@@ -197,40 +197,14 @@ fn extract(
         Skeleton::Slider { .. } => ("/jointset/slider/position", false),
         Skeleton::Hinge { .. } => ("/jointset/hinge/angle", true),
     };
-    let iterations = result.history.iter().map(|i| i.qp_iterations).sum();
-    Solution {
-        name: problem.name.clone(),
-        status: result.status,
-        scheme: problem.scheme,
-        intervals: problem.intervals,
-        excitation_times: times.clone(),
-        times,
-        coordinate: Coordinate {
-            label: Some(label.into()),
-            rotational,
-            value: q,
-            speed,
-        },
-        required_moment: Vec::new(),
-        produced_moment: Vec::new(),
-        passive_torque: Vec::new(),
-        reserve_moment: Vec::new(),
-        muscles: found.muscles,
-        objective: found.effort,
-        solver_objective: result.objective,
-        iterations,
-        solve_time: 0.0,
-        assembly_time: 0.0,
-        primal_residual: result.infeasibility,
-        dual_residual: result.kkt_residual,
-        max_defect: found.max_defect.max(skeleton_defect),
-        max_moment_error: 0.0,
-        max_bound_violation: found.max_bound_violation,
-        size: (t.variable_count(), t.constraint_count()),
-        diagnosis: None,
-        warnings: Vec::new(),
-        history: result.history.clone(),
-        kkt_residual: Some(result.kkt_residual),
-        final_time: FinalTime::fixed(t.duration, found.effort),
-    }
+    let coordinate = Coordinate {
+        label: Some(label.into()),
+        rotational,
+        value: q,
+        speed,
+    };
+    let defect = found.max_defect.max(skeleton_defect);
+    let mut solution = scp_solution(problem, t, result, times, coordinate, found);
+    solution.max_defect = defect;
+    solution
 }

@@ -10,7 +10,7 @@ use crate::muscle::{
     ActivationDynamics, ActiveStateRelation, FirstOrderActivation, HillTypeMuscle,
     TendonCompliance, WintersStark,
 };
-use crate::ocp::backend::scp::{solve_observed as scp_solve, ScpIteration, ScpResult, ScpSettings};
+use crate::ocp::backend::scp::{solve_observed as scp_solve, ScpResult, ScpSettings};
 use crate::ocp::model::muscle_block::TENDON_FORCE_BOUNDS;
 use crate::ocp::model::prescribed::PrescribedModel;
 use crate::ocp::observer::{NullObserver, Observer};
@@ -18,7 +18,7 @@ use crate::ocp::problem::kinematics::AngleSample;
 use crate::ocp::problem::{linear_stages, Boundary, InitialGuess, Problem};
 use crate::ocp::solution::{Coordinate, FinalTime, Solution};
 use crate::ocp::status::SolveStatus;
-use crate::ocp::study::trajectories::{muscle_trajectories, PathAt};
+use crate::ocp::study::trajectories::{muscle_trajectories, scp_solution, PathAt};
 use crate::ocp::transcription::collocation::Transcription;
 use crate::ocp::transcription::Scheme;
 
@@ -306,44 +306,22 @@ fn extract(
     let max_moment_error = (0..points)
         .map(|j| (produced_moment[j] + reserve_moment[j] - required_moment[j]).abs())
         .fold(0.0, f64::max);
-    let iterations = result
-        .history
-        .iter()
-        .map(|i: &ScpIteration| i.qp_iterations)
-        .sum();
+    let coordinate = Coordinate {
+        label: None,
+        rotational: true,
+        value: samples.iter().map(|k| k.angle).collect(),
+        speed: samples.iter().map(|k| k.velocity).collect(),
+    };
     Solution {
-        name: problem.name.clone(),
-        status: result.status,
-        scheme: problem.scheme,
-        intervals: problem.intervals,
-        excitation_times: times.clone(),
-        times,
-        coordinate: Coordinate {
-            label: None,
-            rotational: true,
-            value: samples.iter().map(|k| k.angle).collect(),
-            speed: samples.iter().map(|k| k.velocity).collect(),
-        },
         required_moment,
         produced_moment,
         passive_torque,
         reserve_moment,
-        muscles: found.muscles,
         objective,
-        solver_objective: result.objective,
-        iterations,
         solve_time,
         assembly_time,
-        primal_residual: result.infeasibility,
-        dual_residual: result.kkt_residual,
-        max_defect: found.max_defect,
         max_moment_error,
-        max_bound_violation: found.max_bound_violation,
-        size: (t.variable_count(), t.constraint_count()),
-        diagnosis: None,
-        warnings: Vec::new(),
-        history: result.history.clone(),
-        kkt_residual: Some(result.kkt_residual),
         final_time: FinalTime::fixed(problem.final_time, objective),
+        ..scp_solution(problem, t, result, times, coordinate, found)
     }
 }

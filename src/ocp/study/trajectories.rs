@@ -2,11 +2,12 @@
 //! (exact dynamics, not the program's rows), with musco's own checks: the collocation defects
 //! of every activation and tendon state by the scheme's own defects ([`Scheme::max_defect`]),
 //! the bound violations, and the effort ∫ Σ w u² dt by the scheme's quadrature. Shared by the
-//! prescribed and the predictive solves.
+//! prescribed and the predictive solves, as is the [`scp_solution`] they build.
 
+use crate::ocp::backend::scp::ScpResult;
 use crate::ocp::model::muscle_block::MuscleBlock;
-use crate::ocp::problem::Muscle;
-use crate::ocp::solution::MuscleSolution;
+use crate::ocp::problem::{Muscle, Problem};
+use crate::ocp::solution::{Coordinate, FinalTime, MuscleSolution, Solution};
 use crate::ocp::transcription::collocation::Transcription;
 
 /// A muscle's path at one point.
@@ -155,5 +156,49 @@ pub(crate) fn muscle_trajectories(
         max_defect,
         max_bound_violation,
         effort,
+    }
+}
+
+/// The solution of an SCP run: its status, iterate statistics and history, the coordinate
+/// and the muscles' trajectories with musco's checks (`found`), at the collocation `times`;
+/// the objective is the effort of `found`, and there is no moment balance (callers with
+/// prescribed kinematics add it).
+pub(crate) fn scp_solution(
+    problem: &Problem,
+    t: &Transcription,
+    result: &ScpResult,
+    times: Vec<f64>,
+    coordinate: Coordinate,
+    found: MuscleTrajectories,
+) -> Solution {
+    Solution {
+        name: problem.name.clone(),
+        status: result.status,
+        scheme: problem.scheme,
+        intervals: problem.intervals,
+        excitation_times: times.clone(),
+        times,
+        coordinate,
+        required_moment: Vec::new(),
+        produced_moment: Vec::new(),
+        passive_torque: Vec::new(),
+        reserve_moment: Vec::new(),
+        muscles: found.muscles,
+        objective: found.effort,
+        solver_objective: result.objective,
+        iterations: result.history.iter().map(|i| i.qp_iterations).sum(),
+        solve_time: 0.0,
+        assembly_time: 0.0,
+        primal_residual: result.infeasibility,
+        dual_residual: result.kkt_residual,
+        max_defect: found.max_defect,
+        max_moment_error: 0.0,
+        max_bound_violation: found.max_bound_violation,
+        size: (t.variable_count(), t.constraint_count()),
+        diagnosis: None,
+        warnings: Vec::new(),
+        history: result.history.clone(),
+        kkt_residual: Some(result.kkt_residual),
+        final_time: FinalTime::fixed(t.duration, found.effort),
     }
 }
