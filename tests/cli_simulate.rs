@@ -100,7 +100,7 @@ fn twitch_writes_csv_and_json_summary() {
 }
 
 #[test]
-fn refuses_to_overwrite_without_force() {
+fn refuses_to_overwrite_what_is_not_its_own_output_without_force() {
     let dir = tempfile::tempdir().unwrap();
     let run = |extra: &[&str]| {
         musco()
@@ -115,9 +115,19 @@ fn refuses_to_overwrite_without_force() {
             .unwrap()
     };
     assert!(run(&[]).status.success());
+    // Re-running replaces musco's own unchanged outputs.
+    assert!(run(&[]).status.success());
+    // A result the user edited is not musco's any more: refused without --force.
+    let edited = std::fs::read_dir(dir.path())
+        .unwrap()
+        .filter_map(|e| e.ok().map(|e| e.path()))
+        .find(|p| p.extension().is_some_and(|e| e == "csv"))
+        .unwrap();
+    std::fs::write(&edited, "my notes\n").unwrap();
     let second = run(&[]);
     assert_eq!(second.status.code(), Some(1));
     assert!(String::from_utf8_lossy(&second.stderr).contains("--force"));
+    assert_eq!(std::fs::read_to_string(&edited).unwrap(), "my notes\n");
     assert!(run(&["--force"]).status.success());
 }
 

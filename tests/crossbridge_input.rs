@@ -165,7 +165,7 @@ fn problem(name: &str) -> String {
 }
 
 #[test]
-fn cli_writes_a_fit_ready_force_velocity_curve_and_refuses_to_overwrite() {
+fn cli_writes_a_fit_ready_force_velocity_curve_and_refuses_to_overwrite_edited_outputs() {
     let dir = tempfile::tempdir().unwrap();
     let out = dir.path().join("out");
     let out_str = out.display().to_string();
@@ -217,14 +217,22 @@ fn cli_writes_a_fit_ready_force_velocity_curve_and_refuses_to_overwrite() {
         assert!(out.join(file).exists(), "{file}");
     }
 
-    // Second run without --force: exit 1, nothing changed.
+    // A second run replaces musco's own unchanged outputs with the same bytes.
     let before = std::fs::read(out.join("force_velocity.csv")).unwrap();
+    let again = musco(&["huxley", &problem("huxley_1957.toml"), "--out", &out_str]);
+    assert_eq!(again.status.code(), Some(0));
+    assert_eq!(
+        std::fs::read(out.join("force_velocity.csv")).unwrap(),
+        before
+    );
+    // Once the user edits an output it is theirs: exit 1 without --force, nothing changed.
+    std::fs::write(out.join("force_velocity.csv"), b"edited\n").unwrap();
     let again = musco(&["huxley", &problem("huxley_1957.toml"), "--out", &out_str]);
     assert_eq!(again.status.code(), Some(1));
     assert!(String::from_utf8_lossy(&again.stderr).contains("--force"));
     assert_eq!(
         std::fs::read(out.join("force_velocity.csv")).unwrap(),
-        before
+        b"edited\n"
     );
     let forced = musco(&[
         "huxley",

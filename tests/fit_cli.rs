@@ -200,7 +200,7 @@ fn json_has_the_documented_keys_and_output_is_thread_count_independent() {
 }
 
 #[test]
-fn summary_and_plots_are_written_and_not_overwritten_without_force() {
+fn summary_and_plots_are_written_and_edited_ones_not_overwritten_without_force() {
     let dir = tempfile::tempdir().unwrap();
     let summary = dir.path().join("summary.csv");
     let plots = dir.path().join("plots");
@@ -232,7 +232,13 @@ fn summary_and_plots_are_written_and_not_overwritten_without_force() {
         assert!(svg.starts_with("<svg") && svg.trim_end().ends_with("</svg>"));
         assert!(svg.contains("95 % band") && svg.contains("residuals"));
     }
+    // The same command again replaces musco's own unchanged outputs.
+    let again = musco(&args, None);
+    assert!(again.status.success());
+    // An output the user edited is refused without --force, and kept.
+    std::fs::write(&summary, "mine\n").unwrap();
     let again = musco(&args, None);
     assert_eq!(again.status.code(), Some(1));
     assert!(String::from_utf8_lossy(&again.stderr).contains("--force"));
+    assert_eq!(std::fs::read_to_string(&summary).unwrap(), "mine\n");
 }

@@ -30,8 +30,12 @@ fn run(text: &str, files: &[(&str, &str)]) -> (i32, String, usize) {
         ])
         .output()
         .unwrap();
+    // Result files left (musco's manifest of its own outputs aside).
     let left = if out.exists() {
-        std::fs::read_dir(&out).unwrap().count()
+        std::fs::read_dir(&out)
+            .unwrap()
+            .filter(|e| e.as_ref().unwrap().file_name() != musco::io::output::MANIFEST)
+            .count()
     } else {
         0
     };
@@ -276,7 +280,13 @@ fn existing_outputs_are_kept_without_force() {
         command.output().unwrap().status.code().unwrap()
     };
     assert_eq!(solve(false), 0);
+    // The same command again replaces musco's own unchanged outputs.
+    assert_eq!(solve(false), 0);
+    // An output the user changed is kept without --force.
+    let sto = out.join("elbow_effort_solution.sto");
+    std::fs::write(&sto, "edited").unwrap();
     assert_eq!(solve(false), 1);
+    assert_eq!(std::fs::read_to_string(&sto).unwrap(), "edited");
     assert_eq!(solve(true), 0);
     assert!(Path::new(&out.join("elbow_effort_solution.sto")).exists());
 }
