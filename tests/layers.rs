@@ -505,3 +505,89 @@ fn the_scan_sees_paths_groups_and_climbing_supers_but_not_comments() {
         ["muscle::x"]
     );
 }
+
+/// What each part of the optimal-control front end may name: data flow one way, problem →
+/// model → transcription → backend → solution → study → report, with the status and the
+/// observer as leaves.
+const OCP_ALLOWED: &[(&str, &[&str])] = &[
+    ("status", &[]),
+    ("observer", &[]),
+    ("problem", &[]),
+    ("model", &["problem"]),
+    ("transcription", &["model", "problem"]),
+    (
+        "backend",
+        &["model", "observer", "problem", "status", "transcription"],
+    ),
+    (
+        "solution",
+        &["backend", "problem", "status", "transcription"],
+    ),
+    ("diagnosis", &["problem", "transcription"]),
+    (
+        "study",
+        &[
+            "backend",
+            "diagnosis",
+            "model",
+            "observer",
+            "problem",
+            "solution",
+            "status",
+            "transcription",
+        ],
+    ),
+    ("report", &["model", "solution", "status", "transcription"]),
+];
+
+/// Items re-exported at `ocp`'s root, and the part they come from.
+const OCP_REEXPORTS: &[(&str, &str)] = &[
+    ("load", "problem"),
+    ("Boundary", "problem"),
+    ("Muscle", "problem"),
+    ("Objective", "problem"),
+    ("PeakQuantity", "problem"),
+    ("Problem", "problem"),
+    ("Scheme", "problem"),
+    ("MuscleSolution", "solution"),
+    ("Solution", "solution"),
+    ("SolveStatus", "status"),
+    ("solve", "study"),
+    ("solve_observed", "study"),
+];
+
+#[test]
+fn the_optimal_control_parts_look_only_down() {
+    let root = src();
+    let mut files = Vec::new();
+    rust_files(&root.join("ocp"), &mut files);
+    let mut violations = Vec::new();
+    for file in &files {
+        let relative = file.strip_prefix(&root).unwrap();
+        let path = module_path(relative);
+        let Some(owner) = path.get(1) else {
+            continue; // ocp/mod.rs: module declarations and re-exports
+        };
+        let Some((_, allowed)) = OCP_ALLOWED.iter().find(|(m, _)| m == owner) else {
+            violations.push(format!("ocp::{owner} has no row in OCP_ALLOWED"));
+            continue;
+        };
+        let text = std::fs::read_to_string(file).unwrap();
+        for reference in references(&text, &path) {
+            let [first, second] = reference.as_slice() else {
+                continue;
+            };
+            if first != "ocp" {
+                continue;
+            }
+            let part = OCP_REEXPORTS
+                .iter()
+                .find(|(item, _)| item == second)
+                .map_or(second.as_str(), |(_, part)| part);
+            if part != owner && part != "*" && !allowed.contains(&part) {
+                violations.push(format!("{} names ocp::{second}", relative.display()));
+            }
+        }
+    }
+    assert!(violations.is_empty(), "{violations:#?}");
+}

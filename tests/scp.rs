@@ -8,9 +8,10 @@ use musco::muscle::{
     PassiveForceLengthCurve,
 };
 use musco::ocp::backend::scp::{solve, ScpSettings};
-use musco::ocp::model::predictive::{Bounds, PredictiveModel, Skeleton};
+use musco::ocp::model::predictive::PredictiveModel;
 use musco::ocp::model::{ContinuousModel, JacobianEntry, PointEvaluation, VariableInfo};
 use musco::ocp::problem::Muscle;
+use musco::ocp::problem::{Bounds, Skeleton};
 use musco::ocp::transcription::collocation::Transcription;
 use musco::ocp::Scheme;
 use musco::ocp::SolveStatus;

@@ -3,7 +3,26 @@
 //! (`musco solve --verbose` installs one that prints them to stderr). [`NullObserver`] and `()`
 //! ignore every event.
 
-use crate::ocp::backend::scp::ScpIteration;
+use serde::Serialize;
+
+/// One SCP iteration, as observers are shown it and the history records it.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize)]
+pub struct ScpIteration {
+    /// Merit φ at the iterate after this iteration.
+    pub merit: f64,
+    /// Objective at that iterate.
+    pub objective: f64,
+    /// Scaled constraint violation there.
+    pub infeasibility: f64,
+    /// Scaled stationarity residual there.
+    pub stationarity: f64,
+    /// Trust radius used.
+    pub trust_radius: f64,
+    /// Whether the step was accepted.
+    pub accepted: bool,
+    /// Clarabel iterations of the subproblem.
+    pub qp_iterations: u32,
+}
 
 /// Something a solver reports while it runs.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -80,40 +99,4 @@ pub struct NullObserver;
 
 impl Observer for NullObserver {
     fn observe(&mut self, _event: &Event<'_>) {}
-}
-
-#[cfg(test)]
-mod tests {
-    use super::*;
-    use crate::ocp::study::predictive::{solve_skeleton, solve_skeleton_observed};
-
-    /// Keeps the iteration records it is shown.
-    #[derive(Default)]
-    struct Recorder {
-        records: Vec<ScpIteration>,
-    }
-
-    impl Observer for Recorder {
-        fn observe(&mut self, event: &Event<'_>) {
-            match *event {
-                Event::NewtonStep { record, .. } | Event::Subproblem { record, .. } => {
-                    self.records.push(*record)
-                }
-                _ => {}
-            }
-        }
-    }
-
-    #[test]
-    fn every_iteration_of_the_history_is_observed_in_order() {
-        let path =
-            std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("problems/hanging-mass.toml");
-        let problem = crate::ocp::problem::load(&path).unwrap();
-        let mut recorder = Recorder::default();
-        let observed = solve_skeleton_observed(&problem, &mut recorder).unwrap();
-        let silent = solve_skeleton(&problem).unwrap();
-        assert!(!recorder.records.is_empty());
-        assert_eq!(recorder.records, observed.history);
-        assert_eq!(observed.history, silent.history);
-    }
 }

@@ -132,7 +132,7 @@ fn to_csc(m: &SparseColumns) -> CscMatrix<f64> {
 /// took about 40 % of the solve time, and without them every bundled problem and test still
 /// ends with residuals below 1e-9 (row equilibration keeps these KKT systems well
 /// conditioned). Should that attempt end inaccurate or with a numerical error, the program is
-/// solved again with Clarabel's defaults ([`solve_carefully`], which [`crate::ocp::solve`]
+/// solved again with Clarabel's defaults ([`solve_carefully`], which the convex study
 /// also uses when musco's own check of a solution finds it less accurate than the tolerance).
 pub fn solve(program: &ConicProgram, options: &SolverOptions) -> Result<ConicSolution> {
     let fast = attempt(program, options, false)?;

@@ -12,128 +12,14 @@
 //! equilibrium residual of De Groote et al. (2016) as a path constraint
 //! (`HillTypeMuscle::tendon_equilibrium`). Every Jacobian entry is exact.
 
-use serde::{Deserialize, Serialize};
-
 use crate::error::{require_positive, Error, Result};
 use crate::ocp::model::muscle_block::{
     lay_out, muscle_switching_methods, Indices, Modes, MuscleBlock, MusclePoint, PathPartial,
     TENDON_FORCE_RATE_BOUND,
 };
 use crate::ocp::model::{ContinuousModel, JacobianEntry, PointEvaluation, VariableInfo};
+use crate::ocp::problem::skeleton::{Bounds, Skeleton};
 use crate::ocp::problem::Muscle;
-
-/// Bounds and boundary values of one variable, as written in a problem file.
-#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
-#[serde(deny_unknown_fields)]
-pub struct Bounds {
-    /// Lower bound.
-    pub lower: f64,
-    /// Upper bound.
-    pub upper: f64,
-    /// Value at t = 0, if fixed.
-    #[serde(default)]
-    pub initial: Option<f64>,
-    /// Value at t = T, if fixed.
-    #[serde(default, rename = "final")]
-    pub final_value: Option<f64>,
-}
-
-impl Bounds {
-    fn info(&self) -> VariableInfo {
-        VariableInfo {
-            lower: self.lower,
-            upper: self.upper,
-            initial: self.initial,
-            final_value: self.final_value,
-        }
-    }
-
-    fn validate(&self, field: &str) -> Result<()> {
-        let ok = |v: f64| (self.lower..=self.upper).contains(&v);
-        if self.lower.is_nan() || self.upper.is_nan() || self.lower > self.upper {
-            return Err(Error::invalid(
-                format!("{field}.lower"),
-                format!(
-                    "lower bound {} is above the upper bound {}",
-                    self.lower, self.upper
-                ),
-            ));
-        }
-        for (name, value) in [("initial", self.initial), ("final", self.final_value)] {
-            if let Some(v) = value {
-                if !ok(v) {
-                    return Err(Error::invalid(
-                        format!("{field}.{name}"),
-                        format!("{v} is outside the bounds [{}, {}]", self.lower, self.upper),
-                    ));
-                }
-            }
-        }
-        Ok(())
-    }
-}
-
-/// The skeletal degree of freedom.
-#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
-#[serde(tag = "kind", rename_all = "kebab-case", deny_unknown_fields)]
-pub enum Skeleton {
-    /// A point mass on a line.
-    Slider {
-        /// m \[kg\].
-        mass: f64,
-        /// Gravity along +x [m/s²] (9.81 for a vertical slider with x downward).
-        #[serde(default)]
-        gravity: f64,
-        /// Position x \[m\].
-        position: Bounds,
-        /// Velocity ẋ [m/s].
-        velocity: Bounds,
-    },
-    /// A segment rotating about a joint.
-    Hinge {
-        /// I about the joint [kg·m²].
-        inertia: f64,
-        /// m·g·d, the gravity moment at θ = 0 [N·m] (the segment horizontal at θ = 0).
-        #[serde(default)]
-        gravity_moment: f64,
-        /// Viscous joint damping k [N·m·s/rad].
-        #[serde(default)]
-        damping: f64,
-        /// Angle θ \[rad\].
-        angle: Bounds,
-        /// Angular velocity θ̇ [rad/s].
-        angular_velocity: Bounds,
-    },
-}
-
-impl Skeleton {
-    /// The same skeleton with a hinge's angles and angular velocities given in the file's unit
-    /// converted to radians (`scale` = π/180 for degrees, 1 for radians).
-    pub fn with_angle_scale(&self, scale: f64) -> Self {
-        let scaled = |b: Bounds| Bounds {
-            lower: b.lower * scale,
-            upper: b.upper * scale,
-            initial: b.initial.map(|v| v * scale),
-            final_value: b.final_value.map(|v| v * scale),
-        };
-        match *self {
-            Self::Hinge {
-                inertia,
-                gravity_moment,
-                damping,
-                angle,
-                angular_velocity,
-            } if scale != 1.0 => Self::Hinge {
-                inertia,
-                gravity_moment,
-                damping,
-                angle: scaled(angle),
-                angular_velocity: scaled(angular_velocity),
-            },
-            other => other,
-        }
-    }
-}
 
 /// A one-degree-of-freedom predictive model.
 #[derive(Debug, Clone, PartialEq)]
@@ -161,30 +47,7 @@ impl PredictiveModel {
 
     /// Builds and validates the model.
     pub fn new(skeleton: Skeleton, muscles: Vec<Muscle>) -> Result<Self> {
-        match &skeleton {
-            Skeleton::Slider {
-                mass,
-                position,
-                velocity,
-                ..
-            } => {
-                require_positive("skeleton.mass", *mass)?;
-                position.validate("skeleton.position")?;
-                velocity.validate("skeleton.velocity")?;
-            }
-            Skeleton::Hinge {
-                inertia,
-                angle,
-                angular_velocity,
-                damping,
-                ..
-            } => {
-                require_positive("skeleton.inertia", *inertia)?;
-                crate::error::require_non_negative("skeleton.damping", *damping)?;
-                angle.validate("skeleton.angle")?;
-                angular_velocity.validate("skeleton.angular_velocity")?;
-            }
-        }
+        skeleton.validate()?;
         if muscles.is_empty() {
             return Err(Error::invalid(
                 "muscles",
@@ -276,7 +139,7 @@ impl ContinuousModel for PredictiveModel {
 
     fn state_info(&self) -> Vec<VariableInfo> {
         let (q, v) = self.coordinate_bounds();
-        let mut info = vec![q.info(), v.info()];
+        let mut info = vec![variable_info(&q), variable_info(&v)];
         for (muscle, l) in self.muscles.iter().zip(&self.layout) {
             l.state_info(
                 muscle.initial_activation,
@@ -408,5 +271,15 @@ impl PredictiveModel {
         jacobian[2] = d_v / inertia;
         out.jacobian.copy_from_slice(&jacobian);
         Ok(())
+    }
+}
+
+/// The bounds and boundary values of a skeleton variable as the transcription takes them.
+fn variable_info(bounds: &Bounds) -> VariableInfo {
+    VariableInfo {
+        lower: bounds.lower,
+        upper: bounds.upper,
+        initial: bounds.initial,
+        final_value: bounds.final_value,
     }
 }

@@ -8,10 +8,9 @@ use std::path::PathBuf;
 
 use serde::{Deserialize, Serialize};
 
+use crate::error::{require_positive, Error, Result};
 use crate::muscle::{ActivationDynamics, FirstOrderActivation, HillTypeMuscle, MusclePath};
-use crate::ocp::backend::scp::ScpSettings;
-use crate::ocp::model::predictive::Skeleton;
-use crate::ocp::transcription::Scheme;
+use crate::ocp::problem::skeleton::Skeleton;
 
 /// The format version this schema reads.
 pub const FORMAT: u32 = 2;
@@ -76,6 +75,19 @@ impl AngleUnit {
             Self::Deg => std::f64::consts::PI / 180.0,
         }
     }
+}
+
+/// The collocation scheme, named as in Moco; its grid, weights and defects are in
+/// `ocp::transcription`. It has no `Default`: the problem file's `[mesh]` table supplies it
+/// (Hermite–Simpson where the file names none, as in Moco).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "kebab-case")]
+pub enum Scheme {
+    /// Trapezoidal rule on the mesh points (`ocp::transcription::trapezoidal`).
+    Trapezoidal,
+    /// Separated Hermite–Simpson on the mesh points and interval midpoints
+    /// (`ocp::transcription::hermite_simpson`).
+    HermiteSimpson,
 }
 
 /// The time grid, as written.
@@ -342,7 +354,7 @@ pub enum InitialGuess {
     Convex,
 }
 
-/// Solver settings, as written and as [`crate::ocp::solve`] uses them.
+/// Solver settings, as written and as the solve uses them.
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct SolverOptions {
@@ -476,4 +488,68 @@ pub fn old_dialect(table: &toml::Table) -> Option<String> {
          (docs/problem-format.md)",
         steps.join("; ")
     ))
+}
+
+/// Settings of sequential convex programming, the `[solver.scp]` table.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct ScpSettings {
+    /// Largest number of subproblems (default 200).
+    pub max_iterations: usize,
+    /// Largest scaled constraint violation at a solution (default 1e-8).
+    pub feasibility_tolerance: f64,
+    /// Largest scaled stationarity residual at a solution (default 1e-8).
+    pub optimality_tolerance: f64,
+    /// Initial trust radius, in units of each variable's range (default 0.5).
+    pub initial_trust_radius: f64,
+    /// Initial penalty weight λ of the merit function and the virtual controls (default 1; raised
+    /// to four times the largest multiplier whenever a multiplier exceeds λ/2).
+    pub penalty: f64,
+    /// Add the (convexified) curvature of the constraints to the subproblems: an SQP step
+    /// instead of a first-order one (default true).
+    pub second_order: bool,
+    /// Let Clarabel print its own progress of every subproblem to stdout (default false;
+    /// musco's progress reports go to an
+    /// observer instead).
+    pub verbose: bool,
+}
+
+impl Default for ScpSettings {
+    fn default() -> Self {
+        Self {
+            max_iterations: 200,
+            feasibility_tolerance: 1e-8,
+            optimality_tolerance: 1e-8,
+            initial_trust_radius: 0.5,
+            penalty: 1.0,
+            second_order: true,
+            verbose: false,
+        }
+    }
+}
+
+impl ScpSettings {
+    /// Checks every setting, naming fields under `prefix`.
+    pub fn validate(&self, prefix: &str) -> Result<()> {
+        require_positive(
+            &format!("{prefix}.feasibility_tolerance"),
+            self.feasibility_tolerance,
+        )?;
+        require_positive(
+            &format!("{prefix}.optimality_tolerance"),
+            self.optimality_tolerance,
+        )?;
+        require_positive(
+            &format!("{prefix}.initial_trust_radius"),
+            self.initial_trust_radius,
+        )?;
+        require_positive(&format!("{prefix}.penalty"), self.penalty)?;
+        if self.max_iterations == 0 {
+            return Err(Error::invalid(
+                format!("{prefix}.max_iterations"),
+                "must be at least 1",
+            ));
+        }
+        Ok(())
+    }
 }

@@ -3,28 +3,26 @@
 //! TOML schema of [`mod@file`] (`docs/problem-format.md`), resolved to SI units and radians, and
 //! validated.
 
-use std::path::Path;
-
 use crate::error::{require_positive, Error, Result};
-use crate::io::problem_file;
 use crate::muscle::{
     ActivationDynamics, ActiveStateRelation, HillTypeMuscle, MusclePath, TendonCompliance,
 };
 use crate::numerics::spline::CubicSpline;
-use crate::ocp::model::predictive::Skeleton;
-use crate::ocp::problem::kinematics::{read_table, AngleSample, Trajectory};
-use crate::ocp::transcription::Scheme;
+use crate::ocp::problem::kinematics::{AngleSample, Trajectory};
 
 pub mod file;
 pub mod kinematics;
 pub mod overrides;
+mod resolve;
+pub mod skeleton;
 
 pub use file::{
-    AngleUnit, Boundary, FreeFinalTime, InitialGuess, Objective, PeakQuantity, Reserve,
-    SolverOptions,
+    AngleUnit, Boundary, FreeFinalTime, InitialGuess, Objective, PeakQuantity, Reserve, Scheme,
+    ScpSettings, SolverOptions,
 };
-use file::{JointSpec, KinematicsSpec, MomentSpec, ProblemFile};
 pub use overrides::{parse_with_overrides, Override};
+pub use resolve::{load, load_with_overrides, resolve};
+pub use skeleton::{Bounds, Skeleton};
 
 /// A muscle of the resolved problem.
 #[derive(Debug, Clone, PartialEq)]
@@ -393,8 +391,7 @@ impl Problem {
                 ));
             }
         }
-        crate::ocp::model::predictive::PredictiveModel::new(*skeleton, self.muscles.clone())
-            .map(|_| ())
+        skeleton.validate()
     }
 
     /// The prescribed motion, or an error naming what is missing.
@@ -497,287 +494,4 @@ pub fn linear_stages(activation: &ActivationDynamics, prefix: &str) -> Result<Ve
              or \"winters-stark\" with equal activation and deactivation time constants",
         )),
     }
-}
-
-/// Reads, resolves and validates a problem file. Every error names the file, and where the
-/// fault is a key of the file, its line and the key.
-pub fn load(path: &Path) -> Result<Problem> {
-    load_with_overrides(path, &[])
-}
-
-/// [`load`] with `--set` overrides applied before the file is interpreted. A file in an older
-/// dialect is refused with the renames that bring it to this one.
-pub fn load_with_overrides(path: &Path, overrides: &[Override]) -> Result<Problem> {
-    let text = std::fs::read_to_string(path).map_err(|source| Error::Io {
-        path: path.to_path_buf(),
-        source,
-    })?;
-    let table: toml::Table = problem_file::parse(&text, path)?;
-    if let Some(hint) = file::old_dialect(&table) {
-        let at = overrides::locate_key(&text, "format").map_or(1, |(line, _)| line);
-        return Err(Error::ProblemFile {
-            path: path.to_path_buf(),
-            message: format!("line {at}: {hint}"),
-        });
-    }
-    let file: ProblemFile = parse_with_overrides(&text, path, overrides)?;
-    resolve(file, path).map_err(|error| {
-        let overridden = match &error {
-            Error::InvalidParameter { field, .. } => overrides
-                .iter()
-                .any(|o| field.ends_with(o.key.rsplit('.').next().unwrap_or_default())),
-            _ => false,
-        };
-        let located = overrides::locate_error(error, &text, path);
-        match located {
-            Error::ProblemFile { path, message } if overridden => Error::ProblemFile {
-                path,
-                message: format!("{message} (a value given by --set)"),
-            },
-            other => other,
-        }
-    })
-}
-
-/// The prescribed motion of a file with `[kinematics]` and `[moment]`.
-fn resolve_prescribed(
-    kinematics: &KinematicsSpec,
-    moment: &MomentSpec,
-    joint: JointSpec,
-    path: &Path,
-    scale: f64,
-) -> Result<PrescribedMotion> {
-    let trajectory = match kinematics {
-        KinematicsSpec::Fourier {
-            period,
-            mean,
-            cosine,
-            sine,
-        } => {
-            require_positive("kinematics.period", *period)?;
-            let all_finite = std::iter::once(mean)
-                .chain(cosine)
-                .chain(sine)
-                .all(|v| v.is_finite());
-            if !all_finite {
-                return Err(Error::invalid(
-                    "kinematics",
-                    "every coefficient must be finite",
-                ));
-            }
-            Trajectory::Fourier {
-                period: *period,
-                mean: mean * scale,
-                cosine: cosine.iter().map(|c| c * scale).collect(),
-                sine: sine.iter().map(|c| c * scale).collect(),
-            }
-        }
-        KinematicsSpec::Polynomial { coefficients } => {
-            if coefficients.is_empty() || !coefficients.iter().all(|c| c.is_finite()) {
-                return Err(Error::invalid(
-                    "kinematics.coefficients",
-                    "must be a non-empty list of finite numbers",
-                ));
-            }
-            Trajectory::Polynomial {
-                coefficients: coefficients.iter().map(|c| c * scale).collect(),
-            }
-        }
-        KinematicsSpec::Table {
-            file: data,
-            column,
-            time_column,
-            smoothing,
-        } => {
-            crate::error::require_non_negative("kinematics.smoothing", *smoothing)?;
-            let data_path = problem_file::resolve_relative(path, data);
-            let table = read_table(&data_path, time_column, column)?;
-            let unit = match table.in_degrees {
-                Some(true) => AngleUnit::Deg.to_radians(),
-                Some(false) => 1.0,
-                None => scale,
-            };
-            let values: Vec<f64> = table.values.iter().map(|v| v * unit).collect();
-            Trajectory::Spline(CubicSpline::smoothing(&table.times, &values, *smoothing))
-        }
-    };
-    let required_moment = match moment {
-        MomentSpec::Segment {
-            inertia,
-            mass,
-            center_of_mass_distance,
-            horizontal_angle,
-            gravity,
-            point_masses,
-        } => {
-            crate::error::require_non_negative("moment.inertia", *inertia)?;
-            crate::error::require_non_negative("moment.mass", *mass)?;
-            crate::error::require_non_negative("moment.gravity", *gravity)?;
-            if !center_of_mass_distance.is_finite() || !horizontal_angle.is_finite() {
-                return Err(Error::invalid(
-                    "moment",
-                    "distances and angles must be finite",
-                ));
-            }
-            let mut total_inertia = *inertia;
-            let mut mass_moment = mass * center_of_mass_distance;
-            for (j, point) in point_masses.iter().enumerate() {
-                crate::error::require_non_negative(
-                    &format!("moment.point_masses[{j}].mass"),
-                    point.mass,
-                )?;
-                if !point.distance.is_finite() {
-                    return Err(Error::invalid(
-                        format!("moment.point_masses[{j}].distance"),
-                        "must be finite",
-                    ));
-                }
-                total_inertia += point.mass * point.distance * point.distance;
-                mass_moment += point.mass * point.distance;
-            }
-            RequiredMoment::Segment {
-                inertia: total_inertia,
-                gravity_moment: gravity * mass_moment,
-                horizontal_angle: horizontal_angle * scale,
-            }
-        }
-        MomentSpec::Table {
-            file: data,
-            column,
-            time_column,
-        } => {
-            let data_path = problem_file::resolve_relative(path, data);
-            let table = read_table(&data_path, time_column, column)?;
-            RequiredMoment::Table(CubicSpline::smoothing(&table.times, &table.values, 0.0))
-        }
-    };
-    Ok(PrescribedMotion {
-        trajectory,
-        required_moment,
-        passive_torque: joint
-            .passive_torque
-            .map(|p| (p.stiffness, p.rest_angle * scale, p.damping)),
-        groups: [joint.positive_group, joint.negative_group],
-    })
-}
-
-/// The motion a file poses: prescribed kinematics or a skeleton, never both.
-fn resolve_motion(file: &ProblemFile, path: &Path, scale: f64) -> Result<Motion> {
-    match (&file.skeleton, &file.kinematics, &file.moment) {
-        (Some(skeleton), None, None) => {
-            for (key, given) in [
-                ("joint", file.joint.is_some()),
-                ("reserve", file.reserve.is_some()),
-            ] {
-                if given {
-                    return Err(Error::invalid(
-                        key,
-                        format!(
-                            "[{key}] belongs to prescribed kinematics; a [skeleton] has its own"
-                        ),
-                    ));
-                }
-            }
-            Ok(Motion::Skeleton {
-                skeleton: skeleton.with_angle_scale(scale),
-                free_final_time: file.free_final_time,
-            })
-        }
-        (Some(_), _, _) => Err(Error::invalid(
-            "skeleton",
-            "a problem has either a [skeleton] (predictive) or [kinematics] and [moment] \
-             (prescribed), not both",
-        )),
-        (None, Some(kinematics), Some(moment)) => {
-            if file.free_final_time.is_some() {
-                return Err(Error::invalid(
-                    "free_final_time",
-                    "a free final time needs a [skeleton]; prescribed kinematics fix the duration",
-                ));
-            }
-            resolve_prescribed(
-                kinematics,
-                moment,
-                file.joint.clone().unwrap_or_default(),
-                path,
-                scale,
-            )
-            .map(Motion::Prescribed)
-        }
-        (None, None, _) => Err(Error::invalid(
-            "kinematics",
-            "missing: give [kinematics] and [moment] (prescribed motion) or a [skeleton] \
-             (predictive)",
-        )),
-        (None, Some(_), None) => Err(Error::invalid(
-            "moment",
-            "missing: prescribed [kinematics] need the [moment] the muscles must produce",
-        )),
-    }
-}
-
-/// Resolves a parsed file (read from `path`, which anchors relative data paths).
-pub fn resolve(file: ProblemFile, path: &Path) -> Result<Problem> {
-    let scale = file.angle_unit.to_radians();
-    let name = match &file.name {
-        Some(name) => name.clone(),
-        None => path
-            .file_stem()
-            .map(|s| s.to_string_lossy().into_owned())
-            .unwrap_or_else(|| "problem".into()),
-    };
-    if name.is_empty() || name.contains(['/', '\\']) {
-        return Err(Error::invalid(
-            "name",
-            format!("must be a non-empty file-name stem, got `{name}`"),
-        ));
-    }
-    let motion = resolve_motion(&file, path, scale)?;
-    // A skeleton's muscles start where [boundary] fixes them unless they say otherwise.
-    let fixed_start = match (&motion, file.boundary) {
-        (Motion::Skeleton { .. }, Boundary::Fixed { activation }) => Some(activation),
-        _ => None,
-    };
-    let mut muscles = Vec::with_capacity(file.muscles.len());
-    for (i, spec) in file.muscles.iter().enumerate() {
-        let prefix = format!("muscles[{i}]");
-        spec.activation.validate(&format!("{prefix}.activation"))?;
-        // Nonlinear dynamics have no linear stages; they go to the SCP path.
-        let stages =
-            linear_stages(&spec.activation, &format!("{prefix}.activation")).unwrap_or_default();
-        spec.path.validate(&format!("{prefix}.path"))?;
-        muscles.push(Muscle {
-            name: spec.name.clone(),
-            weight: spec.weight,
-            excitation_bounds: spec.excitation_bounds,
-            model: spec.model.clone(),
-            path: spec.path.with_angle_scale(scale),
-            activation: spec.activation,
-            stage_time_constants: stages,
-            state_names: spec
-                .activation
-                .state_names()
-                .iter()
-                .map(|s| s.to_string())
-                .collect(),
-            initial_activation: spec.initial_activation.or(fixed_start),
-            initial_tendon_force: spec.initial_tendon_force,
-        });
-    }
-    let problem = Problem {
-        name,
-        description: file.description,
-        muscles,
-        motion,
-        initial_time: file.mesh.initial_time,
-        final_time: file.mesh.final_time,
-        intervals: file.mesh.intervals,
-        scheme: file.mesh.scheme,
-        objective: file.objective,
-        boundary: file.boundary,
-        reserve: file.reserve,
-        solver: file.solver,
-    };
-    problem.validate()?;
-    Ok(problem)
 }

@@ -1,4 +1,4 @@
-//! Solving a problem with a [`crate::ocp::model::predictive::Skeleton`]: the motion
+//! Solving a problem with a [`crate::ocp::problem::Skeleton`]: the motion
 //! is unknown and found with the excitations by sequential convex programming, with a free
 //! final time by Brent's method over T (each trial a fixed-T solve warm-started from the best
 //! solution so far).
@@ -8,10 +8,10 @@ use std::time::Instant;
 use crate::error::{Error, Result};
 use crate::ocp::backend::scp::guess;
 use crate::ocp::backend::scp::{solve_observed, ScpResult};
-use crate::ocp::model::predictive::{PredictiveModel, Skeleton};
+use crate::ocp::model::predictive::PredictiveModel;
 use crate::ocp::model::{ContinuousModel, PointEvaluation};
 use crate::ocp::observer::{NullObserver, Observer};
-use crate::ocp::problem::{FreeFinalTime, InitialGuess, Motion, Problem};
+use crate::ocp::problem::{FreeFinalTime, InitialGuess, Motion, Problem, Skeleton};
 use crate::ocp::solution::{Coordinate, Solution};
 use crate::ocp::status::SolveStatus;
 use crate::ocp::study::trajectories::{muscle_trajectories, scp_solution, PathAt};

@@ -10,25 +10,13 @@
 //! post-solve checks evaluate `f64` residuals from them ([`residual`]), all from the one
 //! definition in the scheme's file.
 
-use serde::{Deserialize, Serialize};
-
 pub mod collocation;
 pub mod convex;
 pub mod hermite_simpson;
 pub mod program;
 pub mod trapezoidal;
 
-/// The collocation scheme, named as in Moco. It has no `Default`: the problem file's `[mesh]`
-/// table supplies it (Hermite–Simpson where the file names none, as in Moco).
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
-#[serde(rename_all = "kebab-case")]
-pub enum Scheme {
-    /// Trapezoidal rule on the mesh points ([`trapezoidal`]).
-    Trapezoidal,
-    /// Separated Hermite–Simpson on the mesh points and interval midpoints
-    /// ([`hermite_simpson`]).
-    HermiteSimpson,
-}
+pub use crate::ocp::problem::Scheme;
 
 /// What a defect term multiplies.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]

@@ -6,12 +6,14 @@ mod hessian;
 mod merit;
 mod newton;
 mod qp;
-mod settings;
+mod result;
 mod solver;
 mod stationarity;
 mod steps;
 mod subproblem;
 mod switching;
 
-pub use settings::{ScpIteration, ScpResult, ScpSettings};
+pub use crate::ocp::observer::ScpIteration;
+pub use crate::ocp::problem::ScpSettings;
+pub use result::ScpResult;
 pub use solver::{solve, solve_observed};

@@ -30,14 +30,16 @@ use crate::ocp::backend::scp::merit::{
     evaluate, largest_magnitude, linearized_violation, merit, raised_penalty, Evaluated,
 };
 use crate::ocp::backend::scp::qp::{SubproblemInputs, SubproblemSolver};
-use crate::ocp::backend::scp::settings::{ScpIteration, ScpResult, ScpSettings};
+use crate::ocp::backend::scp::result::ScpResult;
 use crate::ocp::backend::scp::stationarity::stationarity;
 use crate::ocp::backend::scp::steps::{second_order_correction, try_newton, NEWTON_START};
 use crate::ocp::backend::scp::switching::{
     adopt_own_branches, flip_modes, initial_modes, off_branch, STRICT_PHASE_ITERATIONS,
 };
 use crate::ocp::model::PointEvaluation;
+use crate::ocp::observer::ScpIteration;
 use crate::ocp::observer::{Event, NullObserver, Observer, Trial};
+use crate::ocp::problem::ScpSettings;
 use crate::ocp::status::SolveStatus;
 use crate::ocp::transcription::collocation::Transcription;
 
