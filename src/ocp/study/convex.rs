@@ -5,7 +5,7 @@
 use std::time::Instant;
 
 use crate::error::Result;
-use crate::ocp::backend::clarabel;
+use crate::ocp::backend;
 use crate::ocp::diagnosis;
 use crate::ocp::problem::Problem;
 use crate::ocp::solution::Solution;
@@ -31,10 +31,10 @@ pub fn solve(problem: &Problem) -> Result<Solution> {
     let data = convex::MeshData::new(problem)?;
     let (program, layout) = convex::transcribe(problem, &data);
     let assembly_time = start.elapsed().as_secs_f64();
-    let result = clarabel::solve(&program, &problem.solver)?;
+    let result = backend::clarabel::solve(&program, &problem.solver)?;
     let mut solution = Solution::new(problem, &data, &layout, &program, &result, assembly_time);
     if solution.status == SolveStatus::Solved && !accurate(&solution, problem.solver.tolerance) {
-        let careful = clarabel::solve_carefully(&program, &problem.solver)?;
+        let careful = backend::clarabel::solve_carefully(&program, &problem.solver)?;
         let retry = Solution::new(problem, &data, &layout, &program, &careful, assembly_time);
         if retry.status == SolveStatus::Solved
             && retry.max_moment_error + retry.max_defect
