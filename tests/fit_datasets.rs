@@ -111,6 +111,11 @@ const COMMANDS: [&str; 14] = [
     "synthetic_hill_noise_free.csv",
 ];
 
+/// Series of a documented command whose best fit is degenerate: Mashima et al. curve 6 has 3
+/// shortening points (no degrees of freedom) and interpolates a step, b ≈ 4.5e-13 L0/s with
+/// F0 ≈ 4.4e10.
+const DEGENERATE: [(&str, &str); 1] = [("mashima_akazawa_kushima_fujii_1972_frog_fig4.csv", "6")];
+
 #[test]
 fn every_bundled_set_fits_with_its_documented_command() {
     for command in COMMANDS {
@@ -123,11 +128,20 @@ fn every_bundled_set_fits_with_its_documented_command() {
             .arg("--json")
             .output()
             .unwrap();
-        assert!(
-            output.status.success(),
-            "{command}: {}",
-            String::from_utf8_lossy(&output.stderr)
-        );
+        let stderr = String::from_utf8_lossy(&output.stderr);
+        // A series whose best fit is degenerate fails with exit status 2 (docs/fitting.md,
+        // "No usable fit"); every other series of every command fits.
+        let degenerate = DEGENERATE.iter().find(|(c, _)| command.starts_with(c));
+        match degenerate {
+            None => assert!(output.status.success(), "{command}: {stderr}"),
+            Some((_, series)) => {
+                assert_eq!(output.status.code(), Some(2), "{command}: {stderr}");
+                assert!(
+                    stderr.contains(&format!("[series {series}]: no usable Hill curve")),
+                    "{command}: {stderr}"
+                );
+            }
+        }
         let stdout = String::from_utf8(output.stdout).unwrap();
         let mut objects = 0;
         for line in stdout.lines() {
@@ -136,7 +150,17 @@ fn every_bundled_set_fits_with_its_documented_command() {
             let eccentric = value
                 .pointer("/eccentric/plateau/value")
                 .is_some_and(|p| p.is_number());
-            assert!(concentric || eccentric, "{command}: {line}");
+            let expected_failure = degenerate.is_some_and(|(_, series)| {
+                value.get("series").and_then(|s| s.as_str()) == Some(series)
+                    && value
+                        .get("error")
+                        .and_then(|e| e.as_str())
+                        .is_some_and(|e| e.contains("no usable Hill curve"))
+            });
+            assert!(
+                concentric || eccentric || expected_failure,
+                "{command}: {line}"
+            );
             objects += 1;
         }
         assert!(objects >= 1, "{command}");

@@ -124,6 +124,12 @@ fn options(args: &Args) -> Result<SeriesOptions, musco::Error> {
     if let Some(f0) = args.f0 {
         musco::error::require_positive("--f0", f0)?;
     }
+    if args.max_iterations == 0 {
+        return Err(musco::Error::invalid(
+            "--max-iterations",
+            "must be at least 1, got 0",
+        ));
+    }
     Ok(SeriesOptions {
         fit: FitOptions {
             residuals: args.residuals,
@@ -190,7 +196,8 @@ pub fn run(args: Args) -> ExitCode {
     }
     for report in &reports {
         if report.failed() {
-            bad_input = true;
+            bad_input |= report.bad_input;
+            not_solved |= !report.bad_input;
             if let Err(reason) = &report.fit {
                 eprintln!("error: {reason}");
             }
@@ -572,11 +579,16 @@ fn summary_csv(reports: &[SeriesReport]) -> String {
         match &r.fit {
             Ok(f) => {
                 let c = f.constants;
-                let _ = writeln!(
-                    s,
-                    "{head},{},{},{:e},{:e},{:e},{:e},{:e},{:e},{:e},{:e},{:e},{:e},{},{},",
-                    f.residuals.name(),
-                    f.n,
+                // No NaN in the table: a value that does not exist (a standard error without
+                // degrees of freedom) is an empty field.
+                let num = |x: f64| {
+                    if x.is_finite() {
+                        format!("{x:e}")
+                    } else {
+                        String::new()
+                    }
+                };
+                let values = [
                     c.a,
                     c.b,
                     c.f0,
@@ -587,6 +599,14 @@ fn summary_csv(reports: &[SeriesReport]) -> String {
                     f.v0.value,
                     f.rmse,
                     f.r2,
+                ]
+                .map(num)
+                .join(",");
+                let _ = writeln!(
+                    s,
+                    "{head},{},{},{values},{},{},",
+                    f.residuals.name(),
+                    f.n,
                     f.iterations,
                     f.identifiability.identifiable()
                 );

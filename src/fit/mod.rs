@@ -445,6 +445,12 @@ fn validate(points: &Points, options: &FitOptions) -> Result<()> {
     if let Some(f0) = options.fixed_f0 {
         crate::error::require_positive("f0", f0)?;
     }
+    if options.max_iterations == 0 {
+        return Err(Error::invalid(
+            "max_iterations",
+            "must be at least 1 (0 iterations cannot fit)",
+        ));
+    }
     Ok(())
 }
 
@@ -588,8 +594,81 @@ fn estimate(value: f64, gradient: Vec3, covariance: &Mat3, t95: f64) -> Estimate
 /// Fits Hill's constants to `points`.
 ///
 /// Errors: fewer than 3 points, non-finite values, lengthening points, all points at one
-/// velocity or one force, no positive force, bad weights, or an iteration that failed.
+/// velocity or one force, no positive force, bad weights, a zero iteration limit (bad input);
+/// an iteration that failed, or an answer that is no Hill curve ([`degeneracy`]:
+/// [`Error::NoSolution`]).
 pub fn fit_hill(points: &Points, options: &FitOptions) -> Result<HillFit> {
+    let fit = fit_hill_unchecked(points, options)?;
+    match degeneracy(&fit, points) {
+        None => Ok(fit),
+        Some(reason) => Err(Error::NoSolution(format!(
+            "no usable Hill curve: {reason} (a = {:e}, b = {:e}, F0 = {:e})",
+            fit.constants.a, fit.constants.b, fit.constants.f0
+        ))),
+    }
+}
+
+/// Ratio of a or b to the data's scale (largest force, fastest velocity) beyond which, either
+/// way, a fit is degenerate.
+pub const DEGENERATE_SPAN: f64 = 1e6;
+/// Ratio of F0 to the largest force beyond which, either way, a fit is degenerate.
+pub const DEGENERATE_F0_SPAN: f64 = 1e3;
+
+/// Why a fit is no usable Hill curve, or `None`. The rule (`docs/fitting.md`, "No usable
+/// fit"):
+///
+/// - a constant is not finite;
+/// - b lies more than [`DEGENERATE_SPAN`] times above or below the fastest shortening
+///   velocity, a more than [`DEGENERATE_SPAN`] times above the largest force, or F0 more than
+///   [`DEGENERATE_F0_SPAN`] times away from the largest force: the hyperbola has collapsed
+///   into a line or a step and its constants mean nothing;
+/// - with degrees of freedom > 0 and no constant at its bound, a standard error is not finite
+///   (singular normal equations).
+///
+/// a driven to its bound 0 with b and F0 on the data's scale is not degenerate: the curve
+/// `F = b·F0/(v + b)` is the best positive fit, flagged by the identifiability verdict
+/// (its standard errors do not exist and are reported as such).
+pub fn degeneracy(fit: &HillFit, points: &Points) -> Option<String> {
+    let HillConstants { a, b, f0 } = fit.constants;
+    if ![a, b, f0].iter().all(|x| x.is_finite()) {
+        return Some("a constant is not finite".into());
+    }
+    let f_max = points.force.iter().copied().fold(f64::MIN, f64::max);
+    let v_max = points.velocity.iter().copied().fold(f64::MIN, f64::max);
+    let outside = |x: f64, scale: f64, span: f64| !(x / scale > 1.0 / span && x / scale < span);
+    if outside(b, v_max, DEGENERATE_SPAN) {
+        return Some(format!(
+            "b/vmax = {:e} is beyond {DEGENERATE_SPAN:e} either way",
+            b / v_max
+        ));
+    }
+    if !(a / f_max < DEGENERATE_SPAN) {
+        return Some(format!(
+            "a/Fmax = {:e} is above {DEGENERATE_SPAN:e}",
+            a / f_max
+        ));
+    }
+    if outside(f0, f_max, DEGENERATE_F0_SPAN) {
+        return Some(format!(
+            "F0/Fmax = {:e} is beyond {DEGENERATE_F0_SPAN:e} either way",
+            f0 / f_max
+        ));
+    }
+    let at_bound = fit.identifiability.at_bound.iter().any(|&b| b);
+    if fit.identifiability.degrees_of_freedom > 0 && !at_bound {
+        let free = [true, true, !fit.fixed_f0];
+        for (k, name) in PARAMETER_NAMES.iter().enumerate() {
+            if free[k] && !fit.standard_errors[k].is_finite() {
+                return Some(format!(
+                    "the standard error of {name} is not finite (singular normal equations)"
+                ));
+            }
+        }
+    }
+    None
+}
+
+fn fit_hill_unchecked(points: &Points, options: &FitOptions) -> Result<HillFit> {
     validate(points, options)?;
     // Only orthogonal residuals use the scales.
     let scales = match (options.orthogonal_scales, options.residuals) {

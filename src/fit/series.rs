@@ -12,8 +12,13 @@ use crate::io::dataset::{ForceVelocityTable, SeriesData};
 use super::eccentric::{fit_eccentric, EccentricFit};
 use super::{bootstrap, fit_hill, BootstrapIntervals, FitOptions, HillFit, Points};
 
-/// Negative forces down to this fraction of the largest force are kept as digitising noise.
-pub const NEGATIVE_FORCE_TOLERANCE: f64 = 0.01;
+/// Negative forces are fitted like any other point (noise around F = 0 near v0, with a
+/// warning); only forces below −this fraction of the largest force are refused as not noise.
+pub const GROSS_NEGATIVE_FORCE: f64 = 0.25;
+
+/// Pearson correlation of force with shortening velocity above this, over the shortening
+/// points: force rises with shortening velocity, the sign convention is reversed.
+pub const REVERSED_CORRELATION: f64 = 0.5;
 
 /// What to do with each series.
 #[derive(Debug, Clone, Copy, PartialEq, Default)]
@@ -55,6 +60,10 @@ pub struct SeriesReport {
     pub bootstrap: Option<BootstrapIntervals>,
     /// Things the user should know.
     pub warnings: Vec<String>,
+    /// Whether a failed `fit` is the data's fault (bad input, exit status 1: reversed sign
+    /// convention, grossly negative forces, bad weights, too few points) rather than a fit
+    /// that ran without a usable answer (exit status 2: degenerate or non-finite constants).
+    pub bad_input: bool,
 }
 
 impl SeriesReport {
@@ -81,6 +90,73 @@ fn line_list(lines: &[usize]) -> String {
     s.join(", ")
 }
 
+/// Evidence that the file's sign convention is the reverse of the one musco read it with,
+/// after the sign flip: (without `eccentric`) fewer than 3 shortening points but more
+/// lengthening ones, lengthening points pulling
+/// less on average than shortening ones (a muscle pulls harder while lengthened), or force
+/// rising with shortening velocity (corr > [`REVERSED_CORRELATION`]).
+fn reversed_convention(report: &SeriesReport, eccentric: bool) -> Option<String> {
+    let (nc, ne) = (report.velocity.len(), report.eccentric_velocity.len());
+    // An all-lengthening file is what `--eccentric` fits.
+    if !eccentric && nc < 3 && ne > nc {
+        return Some(format!(
+            "{ne} of {} velocities are lengthening (v < 0) and only {nc} shortening",
+            nc + ne
+        ));
+    }
+    let mean = |x: &[f64]| x.iter().sum::<f64>() / x.len() as f64;
+    if nc > 0 && ne > 0 {
+        let (fc, fe) = (mean(&report.force), mean(&report.eccentric_force));
+        if fe < fc {
+            return Some(format!(
+                "the lengthening points' mean force {fe:.6} is below the shortening points' \
+                 {fc:.6} (a muscle pulls harder while lengthened)"
+            ));
+        }
+    }
+    if nc >= 3 {
+        let (vm, fm) = (mean(&report.velocity), mean(&report.force));
+        let (mut svv, mut sff, mut svf) = (0.0, 0.0, 0.0);
+        for (&v, &f) in report.velocity.iter().zip(&report.force) {
+            svv += (v - vm) * (v - vm);
+            sff += (f - fm) * (f - fm);
+            svf += (v - vm) * (f - fm);
+        }
+        let r = svf / (svv * sff).sqrt();
+        if r > REVERSED_CORRELATION {
+            return Some(format!(
+                "force rises with shortening velocity (correlation {r:.3}); a Hill curve falls"
+            ));
+        }
+    }
+    None
+}
+
+/// The convention musco assumed, what the file's comments say about it, and the flag to change
+/// it.
+fn convention_hint(table: &ForceVelocityTable, shortening_negative: bool) -> String {
+    let column = &table.velocity.name;
+    let mut hint = if shortening_negative {
+        format!(
+            "Column `{column}` was read with shortening negative (--shortening-negative); \
+             drop --shortening-negative if the file has shortening positive"
+        )
+    } else {
+        format!(
+            "Column `{column}` was read with shortening positive; pass --shortening-negative \
+             if the file has shortening < 0"
+        )
+    };
+    let stated = table.provenance.iter().find(|line| {
+        let l = line.to_lowercase();
+        l.contains("convention") || l.contains("shortening")
+    });
+    if let Some(line) = stated {
+        hint.push_str(&format!(" (the file's header states: \"{}\")", line.trim()));
+    }
+    hint
+}
+
 /// Fits one series of `table`.
 pub fn fit_series(
     table: &ForceVelocityTable,
@@ -105,6 +181,7 @@ pub fn fit_series(
         eccentric: None,
         bootstrap: None,
         warnings: Vec::new(),
+        bad_input: false,
     };
     // Formatted only for messages (a batch of thousands of series rarely needs it).
     let where_ = || match &data.label {
@@ -117,20 +194,21 @@ pub fn fit_series(
         .as_ref()
         .map(|_| Vec::with_capacity(data.velocity.len()));
     let mut eccentric_lines = Vec::new();
-    let mut small_negative = Vec::new();
+    let mut negative = Vec::new();
     for i in 0..data.velocity.len() {
         let (v, f, line) = (sign * data.velocity[i], data.force[i], data.lines[i]);
         if f < 0.0 {
-            if f < -NEGATIVE_FORCE_TOLERANCE * f_max.abs() || f_max <= 0.0 {
+            if f < -GROSS_NEGATIVE_FORCE * f_max.abs() || f_max <= 0.0 {
                 report.fit = Err(format!(
-                    "{}, line {line}: force {f} is negative beyond digitising noise (a muscle \
-                     pulls; tolerance {} % of the largest force)",
+                    "{}, line {line}: force {f} is negative far beyond noise (a muscle pulls; \
+                     forces down to −{} % of the largest force are fitted)",
                     table.path.display(),
-                    NEGATIVE_FORCE_TOLERANCE * 100.0
+                    GROSS_NEGATIVE_FORCE * 100.0
                 ));
+                report.bad_input = true;
                 return report;
             }
-            small_negative.push(line);
+            negative.push(line);
         }
         if let Some(w) = &data.weights {
             if !(w[i] > 0.0) {
@@ -139,6 +217,7 @@ pub fn fit_series(
                     table.path.display(),
                     w[i]
                 ));
+                report.bad_input = true;
                 return report;
             }
         }
@@ -154,11 +233,20 @@ pub fn fit_series(
             }
         }
     }
-    if !small_negative.is_empty() {
+    if let Some(evidence) = reversed_convention(&report, options.eccentric) {
+        report.fit = Err(format!(
+            "{}: the sign convention looks reversed: {evidence}. {}",
+            where_(),
+            convention_hint(table, options.shortening_negative)
+        ));
+        report.bad_input = true;
+        return report;
+    }
+    if !negative.is_empty() {
         report.warnings.push(format!(
-            "{} slightly negative force(s) (lines {}) kept as digitising noise",
-            small_negative.len(),
-            line_list(&small_negative)
+            "{} negative force(s) (lines {}) fitted as noise around F = 0",
+            negative.len(),
+            line_list(&negative)
         ));
     }
     if !eccentric_lines.is_empty() {
@@ -179,7 +267,18 @@ pub fn fit_series(
         force: &report.force,
         weights: weights.as_deref(),
     };
-    report.fit = fit_hill(&points, &options.fit).map_err(|e| format!("{}: {e}", where_()));
+    report.fit = fit_hill(&points, &options.fit).map_err(|e| {
+        report.bad_input = e.is_bad_input();
+        if e.is_bad_input() {
+            format!("{}: {e}", where_())
+        } else {
+            format!(
+                "{}: {e}. {}",
+                where_(),
+                convention_hint(table, options.shortening_negative)
+            )
+        }
+    });
     if let Ok(fit) = &report.fit {
         if !fit.termination.converged() {
             report.warnings.push(format!(
