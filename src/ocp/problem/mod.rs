@@ -125,6 +125,46 @@ impl PrescribedMotion {
         }
     }
 
+    /// Warnings for the tables whose first or last interval the mesh `[initial_time,
+    /// final_time]` reaches: there the spline's end conditions (not-a-knot, de Boor 1978,
+    /// "A Practical Guide to Splines", ch. IV), not data on both sides, set θ̇ and θ̈. The
+    /// spline is exact for a cubic there, but a table that extends a few samples beyond the
+    /// mesh leaves the end effects outside it. One line per table (`kinematics.file`,
+    /// `moment.file`); empty for formula motions.
+    pub fn table_end_warnings(&self, initial_time: f64, final_time: f64) -> Vec<String> {
+        let mut warnings = Vec::new();
+        let mut check = |spline: &CubicSpline, key: &str| {
+            let knots = spline.knots();
+            let n = knots.len();
+            if n < 2 {
+                return;
+            }
+            let start = initial_time < knots[1];
+            let end = final_time > knots[n - 2];
+            let which = match (start, end) {
+                (true, true) => "both ends",
+                (true, false) => "its start",
+                (false, true) => "its end",
+                (false, false) => return,
+            };
+            warnings.push(format!(
+                "{key}: the mesh ({initial_time} s to {final_time} s) reaches {which} of the \
+                 table ({} s to {} s), where θ̇ and θ̈ come from the spline's end conditions \
+                 rather than from data on both sides; a table a few samples longer than the \
+                 mesh avoids the end effects",
+                knots[0],
+                knots[n - 1]
+            ));
+        };
+        if let Trajectory::Spline(spline) = &self.trajectory {
+            check(spline, "kinematics.file");
+        }
+        if let RequiredMoment::Table(spline) = &self.required_moment {
+            check(spline, "moment.file");
+        }
+        warnings
+    }
+
     /// Passive joint torque at (θ, θ̇) \[N·m\].
     pub fn passive_joint_torque(&self, angle: f64, velocity: f64) -> f64 {
         match self.passive_torque {

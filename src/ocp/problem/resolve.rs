@@ -62,6 +62,7 @@ fn resolve_prescribed(
     joint: JointSpec,
     path: &Path,
     scale: f64,
+    periodic_window: Option<(f64, f64)>,
 ) -> Result<PrescribedMotion> {
     let trajectory = match kinematics {
         KinematicsSpec::Fourier {
@@ -114,7 +115,21 @@ fn resolve_prescribed(
                 None => scale,
             };
             let values: Vec<f64> = table.values.iter().map(|v| v * unit).collect();
-            Trajectory::Spline(CubicSpline::smoothing(&table.times, &values, *smoothing))
+            // A periodic problem whose table spans exactly the mesh with equal end values is
+            // one period of the motion: the periodic spline makes θ, θ̇, θ̈ agree at both ends
+            // as the boundary requires. Otherwise not-a-knot ends (de Boor 1978).
+            let n = values.len();
+            let scale_of = values.iter().fold(0.0_f64, |m, v| m.max(v.abs()));
+            let one_period = periodic_window.is_some_and(|(start, end)| {
+                (table.times[0] - start).abs() <= 1e-9 * (1.0 + start.abs())
+                    && (table.times[n - 1] - end).abs() <= 1e-9 * (1.0 + end.abs())
+                    && (values[n - 1] - values[0]).abs() <= 1e-9 * (1.0 + scale_of)
+            });
+            Trajectory::Spline(if one_period {
+                CubicSpline::smoothing_periodic(&table.times, &values, *smoothing)
+            } else {
+                CubicSpline::smoothing(&table.times, &values, *smoothing)
+            })
         }
     };
     let required_moment = match moment {
@@ -217,6 +232,8 @@ fn resolve_motion(file: &ProblemFile, path: &Path, scale: f64) -> Result<Motion>
                 file.joint.clone().unwrap_or_default(),
                 path,
                 scale,
+                (file.boundary == Boundary::Periodic)
+                    .then_some((file.mesh.initial_time, file.mesh.final_time)),
             )
             .map(Motion::Prescribed)
         }
