@@ -44,6 +44,10 @@ pub struct SimulationSettings {
     pub output_interval: f64,
 }
 
+/// The most integration steps (duration / step, and duration / the fastest activation time
+/// constant) a simulation may need: 10⁷, a few seconds to minutes of work.
+pub const MAX_SIMULATION_STEPS: f64 = 1e7;
+
 impl SimulationSettings {
     fn default_step() -> f64 {
         1e-4
@@ -63,6 +67,26 @@ impl SimulationSettings {
                 format!(
                     "{} s is longer than the output interval {} s",
                     self.step, self.output_interval
+                ),
+            ));
+        }
+        if self.duration < 2.0 * self.step {
+            return Err(Error::invalid(
+                format!("{prefix}.duration"),
+                format!(
+                    "{} s is shorter than two integration steps of {} s",
+                    self.duration, self.step
+                ),
+            ));
+        }
+        let steps = self.duration / self.step;
+        if steps > MAX_SIMULATION_STEPS {
+            return Err(Error::invalid(
+                format!("{prefix}.step"),
+                format!(
+                    "{} s gives duration / step = {steps:.3e} integration steps, above the \
+                     limit of {MAX_SIMULATION_STEPS:e}",
+                    self.step
                 ),
             ));
         }
@@ -147,7 +171,51 @@ impl Simulation {
         self.activation.validate("activation")?;
         self.excitation.validate("excitation")?;
         self.condition.validate("condition")?;
-        self.settings.validate("simulation")
+        self.settings.validate("simulation")?;
+        self.check_time_constants()
+    }
+
+    /// Refuses activation time constants so short that the explicit integration would need
+    /// more than [`MAX_SIMULATION_STEPS`] steps (duration / τ), or a step above 2τ (where
+    /// Runge–Kutta loses stability).
+    fn check_time_constants(&self) -> Result<()> {
+        use crate::muscle::ActivationDynamics as A;
+        let constants: Vec<(&str, f64)> = match &self.activation {
+            A::WintersStark(ws) => vec![
+                ("excitation_time_constant", ws.excitation_time_constant),
+                ("activation_time_constant", ws.activation_time_constant),
+                ("deactivation_time_constant", ws.deactivation_time_constant),
+            ],
+            A::DeGroote2016(dg) => vec![
+                ("activation_time_constant", dg.activation_time_constant),
+                ("deactivation_time_constant", dg.deactivation_time_constant),
+            ],
+            A::FirstOrder(fo) => vec![("time_constant", fo.time_constant)],
+        };
+        let duration = self.settings.duration;
+        let step = self.settings.step;
+        for (key, tau) in constants {
+            let steps = duration / tau;
+            if steps > MAX_SIMULATION_STEPS {
+                return Err(Error::invalid(
+                    format!("activation.{key}"),
+                    format!(
+                        "{tau} s needs about duration / τ = {steps:.3e} integration steps, \
+                         above the limit of {MAX_SIMULATION_STEPS:e}"
+                    ),
+                ));
+            }
+            if step > 2.0 * tau {
+                return Err(Error::invalid(
+                    format!("activation.{key}"),
+                    format!(
+                        "{tau} s is shorter than half the integration step simulation.step = \
+                         {step} s; shorten the step to at most 2τ"
+                    ),
+                ));
+            }
+        }
+        Ok(())
     }
 
     /// Runs the simulation (and its half-step check).

@@ -177,6 +177,14 @@ pub struct Problem {
     pub solver: SolverOptions,
 }
 
+/// The most mesh intervals a problem file may ask for: the transcription's memory and the
+/// solver's time grow with the mesh, and 100,000 intervals is far beyond any bundled problem.
+pub const MAX_MESH_INTERVALS: usize = 100_000;
+
+/// The largest `initial_tendon_force` (normalised by F0) a muscle of a predictive problem may
+/// start from; `initial_activation` lies in [0, 1].
+pub const MAX_INITIAL_TENDON_FORCE: f64 = 5.0;
+
 impl Problem {
     /// Checks every value, naming fields as dotted keys of the problem file.
     pub fn validate(&self) -> Result<()> {
@@ -235,6 +243,16 @@ impl Problem {
             return Err(Error::invalid(
                 "mesh.intervals",
                 "must be at least 1, got 0",
+            ));
+        }
+        if self.intervals > MAX_MESH_INTERVALS {
+            return Err(Error::invalid(
+                "mesh.intervals",
+                format!(
+                    "{} exceeds the limit of {MAX_MESH_INTERVALS} mesh intervals \
+                     (the memory and time a solve needs grow with the mesh)",
+                    self.intervals
+                ),
             ));
         }
         match self.objective {
@@ -358,6 +376,22 @@ impl Problem {
             return unsupported("solver.initial_guess", "the convex initial guess");
         }
         for (i, muscle) in self.muscles.iter().enumerate() {
+            if let Some(a) = muscle.initial_activation {
+                crate::error::require_in_range(
+                    &format!("muscles[{i}].initial_activation"),
+                    a,
+                    0.0,
+                    1.0,
+                )?;
+            }
+            if let Some(f) = muscle.initial_tendon_force {
+                crate::error::require_in_range(
+                    &format!("muscles[{i}].initial_tendon_force"),
+                    f,
+                    0.0,
+                    MAX_INITIAL_TENDON_FORCE,
+                )?;
+            }
             if !muscle.path.has_constant_moment_arm() {
                 return Err(Error::invalid(
                     format!("muscles[{i}].path.kind"),

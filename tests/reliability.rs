@@ -1,0 +1,245 @@
+//! Issue 14, "no panic, no hang": bad or oversized values in a bundled problem file (edited in
+//! memory, written to a temporary directory) end with exit code 1 and an error naming the file,
+//! the line and the key, within a few seconds — never a panic, an abort or an unbounded run.
+
+use std::path::Path;
+use std::process::Command;
+use std::time::{Duration, Instant};
+
+/// How long a refusal may take.
+const PROMPT: Duration = Duration::from_secs(10);
+
+fn bundled(name: &str) -> String {
+    let path = Path::new(env!("CARGO_MANIFEST_DIR"))
+        .join("problems")
+        .join(name);
+    std::fs::read_to_string(path).unwrap()
+}
+
+/// Replaces the one line starting with `from` (after indentation) by `to`.
+fn edit(text: &str, from: &str, to: &str) -> String {
+    let hits = text
+        .lines()
+        .filter(|l| l.trim_start().starts_with(from))
+        .count();
+    assert_eq!(hits, 1, "`{from}` should start exactly one line");
+    text.lines()
+        .map(|l| {
+            if l.trim_start().starts_with(from) {
+                to.to_string()
+            } else {
+                l.to_string()
+            }
+        })
+        .collect::<Vec<_>>()
+        .join("\n")
+        + "\n"
+}
+
+/// Runs `musco COMMAND FILE --out DIR EXTRA…` on `text`, and checks the exit code 1, the
+/// file, `key` and `line` in stderr, no panic, and a prompt return; returns stderr.
+fn refused(command: &str, text: &str, extra: &[&str], key: &str, line: usize) -> String {
+    let dir = tempfile::tempdir().unwrap();
+    let path = dir.path().join("problem.toml");
+    std::fs::write(&path, text).unwrap();
+    let out = dir.path().join("out");
+    let start = Instant::now();
+    let mut child = Command::new(env!("CARGO_BIN_EXE_musco"))
+        .args([
+            command,
+            path.to_str().unwrap(),
+            "--out",
+            out.to_str().unwrap(),
+        ])
+        .args(extra)
+        .stdout(std::process::Stdio::null())
+        .stderr(std::process::Stdio::piped())
+        .spawn()
+        .unwrap();
+    loop {
+        if child.try_wait().unwrap().is_some() {
+            break;
+        }
+        if start.elapsed() > PROMPT {
+            child.kill().unwrap();
+            child.wait().unwrap();
+            panic!("`musco {command}` ran longer than {PROMPT:?} ({key})");
+        }
+        std::thread::sleep(Duration::from_millis(20));
+    }
+    let output = child.wait_with_output().unwrap();
+    let stderr = String::from_utf8_lossy(&output.stderr).into_owned();
+    assert_eq!(output.status.code(), Some(1), "{key}: {stderr}");
+    assert!(!stderr.contains("panicked"), "{stderr}");
+    assert!(stderr.contains(key), "{key} missing in {stderr}");
+    assert!(
+        stderr.contains(&format!("line {line}")),
+        "line {line}: {stderr}"
+    );
+    assert!(stderr.contains("problem.toml"), "{stderr}");
+    stderr
+}
+
+fn line_of(text: &str, start: &str) -> usize {
+    text.lines()
+        .position(|l| l.trim_start().starts_with(start))
+        .unwrap()
+        + 1
+}
+
+#[test]
+fn nan_initial_values_by_set_are_refused() {
+    let text = bundled("hanging-mass.toml");
+    let line = line_of(&text, "initial_activation");
+    let err = refused(
+        "solve",
+        &text,
+        &["--set", "muscles[0].initial_activation=nan"],
+        "muscles[0].initial_activation",
+        line,
+    );
+    assert!(err.contains("NaN"), "{err}");
+    let text = bundled("hanging-mass-compliant.toml");
+    let line = line_of(&text, "initial_tendon_force");
+    refused(
+        "solve",
+        &text,
+        &["--set", "muscles[0].initial_tendon_force=nan"],
+        "muscles[0].initial_tendon_force",
+        line,
+    );
+}
+
+#[test]
+fn nan_and_out_of_range_initial_values_in_the_file_are_refused() {
+    let text = bundled("hanging-mass.toml");
+    let line = line_of(&text, "initial_activation");
+    for value in ["nan", "1.5", "-0.1"] {
+        let edited = edit(
+            &text,
+            "initial_activation",
+            &format!("initial_activation = {value}"),
+        );
+        refused("solve", &edited, &[], "muscles[0].initial_activation", line);
+    }
+    let text = bundled("hanging-mass-compliant.toml");
+    let line = line_of(&text, "initial_tendon_force");
+    for value in ["nan", "6.0", "-1.0"] {
+        let edited = edit(
+            &text,
+            "initial_tendon_force",
+            &format!("initial_tendon_force = {value}"),
+        );
+        refused(
+            "solve",
+            &edited,
+            &[],
+            "muscles[0].initial_tendon_force",
+            line,
+        );
+    }
+}
+
+#[test]
+fn a_simulation_shorter_than_two_steps_is_refused() {
+    let text = bundled("twitch.toml");
+    let line = line_of(&text, "duration");
+    let edited = edit(&text, "duration", "duration = 1e-12");
+    refused("simulate", &edited, &[], "simulation.duration", line);
+}
+
+#[test]
+fn too_many_simulation_steps_are_refused() {
+    let text = bundled("twitch.toml");
+    let line = line_of(&text, "step =");
+    let edited = edit(&text, "step =", "step = 1e-12");
+    let err = refused("simulate", &edited, &[], "simulation.step", line);
+    assert!(err.contains("1e7"), "{err}");
+}
+
+#[test]
+fn a_tiny_activation_time_constant_is_refused() {
+    let text = bundled("twitch.toml");
+    let line = line_of(&text, "activation_time_constant");
+    let edited = edit(
+        &text,
+        "activation_time_constant",
+        "activation_time_constant = 1e-9",
+    );
+    let err = refused(
+        "simulate",
+        &edited,
+        &[],
+        "activation.activation_time_constant",
+        line,
+    );
+    assert!(err.contains("1e7"), "{err}");
+    // Few steps in all, but a step far beyond the time constant.
+    let edited = edit(
+        &text,
+        "activation_time_constant",
+        "activation_time_constant = 1e-6",
+    );
+    refused(
+        "simulate",
+        &edited,
+        &[],
+        "activation.activation_time_constant",
+        line,
+    );
+}
+
+#[test]
+fn too_many_mesh_intervals_are_refused() {
+    let text = bundled("hanging-mass.toml");
+    let line = line_of(&text, "intervals");
+    let edited = edit(&text, "intervals", "intervals = 1000000");
+    let err = refused("solve", &edited, &[], "mesh.intervals", line);
+    assert!(err.contains("100000"), "{err}");
+}
+
+#[test]
+fn oversized_crossbridge_transients_are_refused() {
+    let text = bundled("huxley_quick_release.toml");
+    let line = line_of(&text, "time_step");
+    let edited = edit(&text, "time_step", "time_step = 1e-12");
+    let err = refused("huxley", &edited, &[], "transient.time_step", line);
+    assert!(err.contains("1e7"), "{err}");
+    let edited = edit(&text, "duration", "duration = 1e9");
+    let err = refused("huxley", &edited, &[], "transient.time_step", line);
+    assert!(err.contains("duration"), "{err}");
+}
+
+#[test]
+fn oversized_steady_curves_are_refused() {
+    let text = bundled("huxley_1957.toml");
+    let line = line_of(&text, "points =");
+    let edited = edit(&text, "points =", "points = 1000000000");
+    let err = refused("huxley", &edited, &[], "steady.points", line);
+    assert!(err.contains("10000"), "{err}");
+    let line = line_of(&text, "lengthening_points");
+    let edited = edit(&text, "lengthening_points", "lengthening_points = 10000000");
+    refused("huxley", &edited, &[], "steady.lengthening_points", line);
+}
+
+#[test]
+fn a_predictive_problem_with_a_duplicated_muscle_name_is_refused() {
+    let text = bundled("hanging-mass.toml");
+    let start = text.find("[[muscles]]").unwrap();
+    let end = text.find("[solver]").unwrap();
+    let muscle = &text[start..end];
+    let edited = format!("{}{muscle}{muscle}{}", &text[..start], &text[end..]);
+    let dir = tempfile::tempdir().unwrap();
+    let path = dir.path().join("problem.toml");
+    std::fs::write(&path, &edited).unwrap();
+    let output = Command::new(env!("CARGO_BIN_EXE_musco"))
+        .args(["solve", path.to_str().unwrap(), "--out"])
+        .arg(dir.path().join("out"))
+        .output()
+        .unwrap();
+    let stderr = String::from_utf8_lossy(&output.stderr);
+    assert_eq!(output.status.code(), Some(1), "{stderr}");
+    assert!(stderr.contains("muscles[1].name"), "{stderr}");
+    assert!(stderr.contains("problem.toml"), "{stderr}");
+    assert!(!stderr.contains("panicked"), "{stderr}");
+}
