@@ -53,15 +53,10 @@ fn write_problem(dir: &Path, boundary: &str, rows: Option<usize>) -> PathBuf {
 
 fn objective(path: &Path) -> (f64, Vec<String>) {
     let problem = musco::ocp::problem::load(path).unwrap();
-    let warnings = match &problem.motion {
-        musco::ocp::problem::Motion::Prescribed(motion) => {
-            motion.table_end_warnings(problem.initial_time, problem.final_time)
-        }
-        _ => Vec::new(),
-    };
     let solution = musco::solve(&problem).unwrap();
     assert_eq!(solution.status, SolveStatus::Solved, "{}", path.display());
-    (solution.objective, warnings)
+    // The solution carries the problem's warnings (a mesh reaching a table's end).
+    (solution.objective, solution.warnings)
 }
 
 fn check(boundary: &str) {

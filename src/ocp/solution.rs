@@ -332,7 +332,10 @@ impl Solution {
             max_bound_violation,
             size: (program.a.ncols, program.a.nrows),
             diagnosis: None,
-            warnings: Vec::new(),
+            warnings: problem
+                .prescribed()
+                .map(|m| m.table_end_warnings(problem.initial_time, problem.final_time))
+                .unwrap_or_default(),
             history: Vec::new(),
             kkt_residual: None,
             final_time: FinalTime::fixed(problem.final_time, objective),

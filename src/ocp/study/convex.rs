@@ -47,15 +47,18 @@ pub fn solve(problem: &Problem) -> Result<Solution> {
         }
     }
     if problem.scheme == Scheme::HermiteSimpson {
-        solution.warnings = diagnosis::crossed_kinks(problem, &data)
-            .into_iter()
-            .map(|kink| {
-                format!(
+        solution
+            .warnings
+            .extend(
+                diagnosis::crossed_kinks(problem, &data)
+                    .into_iter()
+                    .map(|kink| {
+                        format!(
                     "{kink}: the optimal excitation jumps there and Hermite–Simpson may make it \
                      oscillate; use smooth curves (e.g. De Groote 2016) or the trapezoidal scheme"
                 )
-            })
-            .collect();
+                    }),
+            );
     }
     if solution.status == SolveStatus::Infeasible {
         solution.diagnosis = Some(diagnosis::diagnose(problem, &data));

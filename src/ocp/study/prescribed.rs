@@ -321,6 +321,9 @@ fn extract(
         solve_time,
         assembly_time,
         max_moment_error,
+        warnings: model
+            .motion
+            .table_end_warnings(problem.initial_time, problem.final_time),
         final_time: FinalTime::fixed(problem.final_time, objective),
         ..scp_solution(problem, t, result, times, coordinate, found)
     }
