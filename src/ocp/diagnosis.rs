@@ -75,11 +75,7 @@ fn describe(
                 gap(a).total_cmp(&gap(b))
             })
             .unwrap_or(start);
-        let groups = match problem.prescribed() {
-            Ok(motion) => motion.groups.clone(),
-            Err(_) => ["flexors".into(), "extensors".into()],
-        };
-        let group = if sign > 0 { &groups[0] } else { &groups[1] };
+        let group = &data.groups[usize::from(sign <= 0)];
         let members: Vec<&str> = problem
             .muscles
             .iter()

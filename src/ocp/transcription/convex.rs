@@ -43,6 +43,9 @@ pub struct MeshData {
     pub passive_torque: Vec<f64>,
     /// Per muscle.
     pub muscles: Vec<MuscleMesh>,
+    /// Names of the muscle groups turning the joint towards larger and smaller θ (from
+    /// `[joint]`, for diagnoses).
+    pub groups: [String; 2],
 }
 
 /// One muscle's known quantities at the collocation points.
@@ -130,6 +133,7 @@ impl MeshData {
             required_moment,
             passive_torque,
             muscles,
+            groups: motion.groups.clone(),
         })
     }
 }
