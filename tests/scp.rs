@@ -11,6 +11,7 @@ use musco::ocp::backend::scp::{solve, ScpSettings};
 use musco::ocp::model::predictive::PredictiveModel;
 use musco::ocp::model::{ContinuousModel, JacobianEntry, PointEvaluation, VariableInfo};
 use musco::ocp::problem::Muscle;
+use musco::ocp::problem::equilibrium::static_equilibrium;
 use musco::ocp::problem::{Bounds, Skeleton};
 use musco::ocp::transcription::collocation::Transcription;
 use musco::ocp::Scheme;
@@ -97,6 +98,23 @@ fn hanging_mass_muscle() -> HillTypeMuscle {
     }
 }
 
+/// Starts `muscle` at the static equilibrium that holds `skeleton` at rest at its start.
+fn start_at_rest(skeleton: &Skeleton, muscle: &mut Muscle) {
+    let start = static_equilibrium(skeleton, muscle, "test").unwrap();
+    muscle.initial_activation = Some(start.activation);
+    if muscle.model.tendon == musco::muscle::TendonCompliance::Elastic {
+        muscle.initial_tendon_force = Some(start.normalized_tendon_force);
+    }
+}
+
+#[test]
+fn the_rigid_hanging_mass_starts_at_opensims_equilibrium_activation() {
+    // The activation the earlier files typed: solved from OpenSim's own curves for
+    // F_max·q·f_L(l̃_M) + F_max·f_P(l̃_M) = m·g at x = 0.15 m.
+    let start = static_equilibrium(&hanging_mass().skeleton, &hanging_mass().muscles[0], "test");
+    assert!((start.unwrap().activation - 0.14527117617992852).abs() < 1e-15);
+}
+
 fn hanging_mass() -> PredictiveModel {
     let skeleton = Skeleton::Slider {
         mass: 0.5,
@@ -126,7 +144,7 @@ fn hanging_mass() -> PredictiveModel {
     muscle.activation = ActivationDynamics::DeGroote2016(DeGrooteActivation::default());
     muscle.stage_time_constants = Vec::new();
     muscle.state_names = vec!["activation".into()];
-    muscle.initial_activation = Some(0.14527117617992852);
+    start_at_rest(&skeleton, &mut muscle);
     PredictiveModel::new(skeleton, vec![muscle]).unwrap()
 }
 
@@ -162,7 +180,7 @@ fn compliant_hanging_mass() -> PredictiveModel {
         musco::muscle::TendonForceLengthCurve::DeGroote2016(musco::muscle::DeGrooteTendon {
             strain_at_one_norm_force: 0.10,
         });
-    muscle.initial_tendon_force = Some(0.5 * 9.81 / 30.0);
+    start_at_rest(&model.skeleton, muscle);
     PredictiveModel::new(model.skeleton, model.muscles).unwrap()
 }
 
@@ -333,37 +351,70 @@ fn bundled_problem_files_solve() {
     let compliant = musco::ocp::problem::load(&dir.join("hanging-mass-compliant.toml")).unwrap();
     let solution = musco::ocp::study::predictive::solve_skeleton(&compliant).unwrap();
     assert_eq!(solution.status, SolveStatus::Solved);
-    assert!((solution.muscles[0].normalized_tendon_force[0] - 0.1635).abs() < 1e-12);
 }
 
-#[test]
-fn hanging_mass_trajectory_matches_an_independent_ipopt_solution() {
+/// The excitation at the collocation points of an IPOPT reference file under `tests/data/`,
+/// and the `# key = value` numbers of its comment lines.
+fn ipopt_reference(file: &str) -> (Vec<f64>, std::collections::HashMap<String, f64>) {
     let dir = std::path::Path::new(env!("CARGO_MANIFEST_DIR"));
-    let text =
-        std::fs::read_to_string(dir.join("tests/data/hanging_mass_casadi_hs50.csv")).unwrap();
-    let reference: Vec<f64> = text
+    let text = std::fs::read_to_string(dir.join("tests/data").join(file)).unwrap();
+    let values = text
+        .lines()
+        .filter_map(|l| l.strip_prefix("# ")?.split_once(" = "))
+        .filter_map(|(k, v)| Some((k.to_string(), v.parse().ok()?)))
+        .collect();
+    let excitation = text
         .lines()
         .filter(|l| !l.starts_with('#') && !l.starts_with("time"))
         .map(|l| l.split(',').nth(1).unwrap().parse().unwrap())
         .collect();
-    let problem = musco::ocp::problem::load(&dir.join("problems/hanging-mass.toml")).unwrap();
+    (excitation, values)
+}
+
+/// Solves a bundled predictive problem (HS50 over 0.5 s) and returns the solution and the
+/// integrated RMS difference of its excitation from `reference`, with the mesh's Simpson weights.
+fn solve_against(problem_file: &str, reference: &[f64]) -> (musco::ocp::Solution, f64) {
+    let dir = std::path::Path::new(env!("CARGO_MANIFEST_DIR"));
+    let problem = musco::ocp::problem::load(&dir.join("problems").join(problem_file)).unwrap();
     let solution = musco::ocp::study::predictive::solve_skeleton(&problem).unwrap();
+    assert_eq!(solution.status, SolveStatus::Solved);
     let excitation = &solution.muscles[0].excitation;
     assert_eq!(excitation.len(), reference.len());
-    // Integrated RMS difference with the Simpson weights of the mesh.
     let model = musco::ocp::study::predictive::model(&problem).unwrap();
     let t = Transcription::new(&model, Scheme::HermiteSimpson, 50, 0.5).unwrap();
-    let weights = t.quadrature_weights();
     let squared: f64 = excitation
         .iter()
-        .zip(&reference)
-        .zip(&weights)
+        .zip(reference)
+        .zip(&t.quadrature_weights())
         .map(|((u, r), w)| w * (u - r).powi(2))
         .sum();
     let rms = (squared / 0.5).sqrt();
+    (solution, rms)
+}
+
+#[test]
+fn hanging_mass_trajectory_matches_an_independent_ipopt_solution() {
+    let (reference, _) = ipopt_reference("hanging_mass_casadi_hs50.csv");
+    let (solution, rms) = solve_against("hanging-mass.toml", &reference);
     assert!(rms < 1e-4, "integrated RMS difference {rms:e}");
     // IPOPT's optimum of the same transcription.
     assert!((solution.objective - 0.016124396254765243).abs() < 1e-7 * 0.016124396254765243);
+}
+
+#[test]
+fn compliant_hanging_mass_starts_at_its_equilibrium_and_matches_ipopt() {
+    let (reference, values) = ipopt_reference("hanging_mass_compliant_casadi_hs50.csv");
+    let (solution, rms) = solve_against("hanging-mass-compliant.toml", &reference);
+    assert!(rms < 1e-4, "integrated RMS difference {rms:e}");
+    let j = values["J"];
+    assert!((solution.objective - j).abs() < 1e-7 * j, "J {} vs {j}", solution.objective);
+    // The start the script computed on its own: f̃_T = m·g/F_max, the activation from the
+    // isometric fibre balance at the stretched tendon's fibre length.
+    let muscle = &solution.muscles[0];
+    assert!((muscle.normalized_tendon_force[0] - 0.5 * 9.81 / 30.0).abs() < 1e-14);
+    let a0 = values["initial_activation"];
+    let activation = muscle.states.last().unwrap()[0];
+    assert!((activation - a0).abs() < 1e-12, "a(0) {activation} vs {a0}");
 }
 
 #[test]

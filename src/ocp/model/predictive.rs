@@ -206,20 +206,11 @@ impl PredictiveModel {
     ) -> Result<()> {
         let (q, v) = (x[0], x[1]);
         // Generalised force Q = Σ_i (dl_i/dq)·(−F_i) and its partials, built up per muscle.
-        let (inertia, mut generalized, mut d_q, mut d_v) = match self.skeleton {
-            Skeleton::Slider { mass, gravity, .. } => (mass, mass * gravity, 0.0, 0.0),
-            Skeleton::Hinge {
-                inertia,
-                gravity_moment,
-                damping,
-                ..
-            } => (
-                inertia,
-                -gravity_moment * q.cos() - damping * v,
-                gravity_moment * q.sin(),
-                -damping,
-            ),
+        let inertia = match self.skeleton {
+            Skeleton::Slider { mass, .. } => mass,
+            Skeleton::Hinge { inertia, .. } => inertia,
         };
+        let (mut generalized, mut d_q, mut d_v) = self.skeleton.passive_generalized_force(q, v);
         let mut jacobian = Vec::with_capacity(self.pattern.len());
         jacobian.extend([1.0, 0.0, 0.0]); // placeholders for (0,1), (1,0), (1,1)
         out.dynamics[0] = v;

@@ -417,12 +417,60 @@ pub struct MuscleSpec {
     #[serde(default = "default_activation")]
     pub activation: ActivationDynamics,
     /// Activation at t = 0, if fixed for this muscle (a skeleton; every activation state
-    /// starts there, at rest).
+    /// starts there, at rest): a number, or `"static-equilibrium"` to compute it.
     #[serde(default)]
-    pub initial_activation: Option<f64>,
+    pub initial_activation: Option<InitialActivation>,
     /// Normalised tendon force at t = 0, if fixed (a skeleton, elastic tendon).
     #[serde(default)]
     pub initial_tendon_force: Option<f64>,
+}
+
+/// A muscle's `initial_activation`: a number, or the activation that holds the skeleton at rest
+/// at its start (`"static-equilibrium"`, see `ocp::problem::equilibrium`).
+#[derive(Debug, Clone, Copy, PartialEq, Serialize)]
+#[serde(untagged)]
+pub enum InitialActivation {
+    /// This activation.
+    Value(f64),
+    /// The static equilibrium at the skeleton's initial coordinate (with an elastic tendon,
+    /// the tendon force too).
+    #[serde(serialize_with = "static_equilibrium_name")]
+    StaticEquilibrium,
+}
+
+const STATIC_EQUILIBRIUM: &str = "static-equilibrium";
+
+fn static_equilibrium_name<S: serde::Serializer>(serializer: S) -> std::result::Result<S::Ok, S::Error> {
+    serializer.serialize_str(STATIC_EQUILIBRIUM)
+}
+
+impl<'de> Deserialize<'de> for InitialActivation {
+    fn deserialize<D: serde::Deserializer<'de>>(deserializer: D) -> std::result::Result<Self, D::Error> {
+        struct Visitor;
+        impl serde::de::Visitor<'_> for Visitor {
+            type Value = InitialActivation;
+            fn expecting(&self, f: &mut std::fmt::Formatter) -> std::fmt::Result {
+                write!(f, "an activation in [0, 1] or \"{STATIC_EQUILIBRIUM}\"")
+            }
+            fn visit_f64<E: serde::de::Error>(self, v: f64) -> std::result::Result<Self::Value, E> {
+                Ok(InitialActivation::Value(v))
+            }
+            fn visit_i64<E: serde::de::Error>(self, v: i64) -> std::result::Result<Self::Value, E> {
+                Ok(InitialActivation::Value(v as f64))
+            }
+            fn visit_u64<E: serde::de::Error>(self, v: u64) -> std::result::Result<Self::Value, E> {
+                Ok(InitialActivation::Value(v as f64))
+            }
+            fn visit_str<E: serde::de::Error>(self, v: &str) -> std::result::Result<Self::Value, E> {
+                if v == STATIC_EQUILIBRIUM {
+                    Ok(InitialActivation::StaticEquilibrium)
+                } else {
+                    Err(E::invalid_value(serde::de::Unexpected::Str(v), &self))
+                }
+            }
+        }
+        deserializer.deserialize_any(Visitor)
+    }
 }
 
 fn default_weight() -> f64 {

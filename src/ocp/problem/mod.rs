@@ -10,6 +10,7 @@ use crate::muscle::{
 use crate::numerics::spline::CubicSpline;
 use crate::ocp::problem::kinematics::{AngleSample, Trajectory};
 
+pub mod equilibrium;
 pub mod file;
 pub mod kinematics;
 pub mod overrides;
@@ -17,7 +18,7 @@ mod resolve;
 pub mod skeleton;
 
 pub use file::{
-    AngleUnit, Boundary, FreeFinalTime, InitialGuess, Objective, PeakQuantity, Reserve, Scheme,
+    AngleUnit, Boundary, FreeFinalTime, InitialActivation, InitialGuess, Objective, PeakQuantity, Reserve, Scheme,
     ScpSettings, SolverOptions,
 };
 pub use overrides::{parse_with_overrides, Override};

@@ -8,7 +8,9 @@ use std::path::Path;
 use crate::error::{require_positive, Error, Result};
 use crate::io::problem_file;
 use crate::numerics::spline::CubicSpline;
-use crate::ocp::problem::file::{self, JointSpec, KinematicsSpec, MomentSpec, ProblemFile};
+use crate::muscle::TendonCompliance;
+use crate::ocp::problem::equilibrium::static_equilibrium;
+use crate::ocp::problem::file::{self, InitialActivation, JointSpec, KinematicsSpec, MomentSpec, ProblemFile};
 use crate::ocp::problem::kinematics::{read_table, Trajectory};
 use crate::ocp::problem::overrides::{self, parse_with_overrides, Override};
 use crate::ocp::problem::{
@@ -249,6 +251,51 @@ fn resolve_motion(file: &ProblemFile, path: &Path, scale: f64) -> Result<Motion>
     }
 }
 
+/// Sets the initial activation (and tendon force) of the muscle whose `initial_activation` is
+/// `"static-equilibrium"` to the equilibrium that holds the skeleton at rest at its start.
+fn start_at_static_equilibrium(
+    file: &ProblemFile,
+    motion: &Motion,
+    muscles: &mut [Muscle],
+) -> Result<()> {
+    for (i, spec) in file.muscles.iter().enumerate() {
+        if spec.initial_activation != Some(InitialActivation::StaticEquilibrium) {
+            continue;
+        }
+        let key = format!("muscles[{i}].initial_activation");
+        let Motion::Skeleton { skeleton, .. } = motion else {
+            return Err(Error::invalid(
+                key,
+                "\"static-equilibrium\" is for a skeleton: prescribed kinematics fix the start \
+                 through [boundary]",
+            ));
+        };
+        if muscles.len() != 1 {
+            return Err(Error::invalid(
+                key,
+                format!(
+                    "\"static-equilibrium\" is unique only when one muscle holds the skeleton, \
+                     but there are {}: give each muscle's initial_activation as a number",
+                    muscles.len()
+                ),
+            ));
+        }
+        if spec.initial_tendon_force.is_some() {
+            return Err(Error::invalid(
+                format!("muscles[{i}].initial_tendon_force"),
+                "conflicts with initial_activation = \"static-equilibrium\", which fixes the \
+                 tendon force too: remove one of them",
+            ));
+        }
+        let equilibrium = static_equilibrium(skeleton, &muscles[i], &key)?;
+        muscles[i].initial_activation = Some(equilibrium.activation);
+        if muscles[i].model.tendon == TendonCompliance::Elastic {
+            muscles[i].initial_tendon_force = Some(equilibrium.normalized_tendon_force);
+        }
+    }
+    Ok(())
+}
+
 /// Resolves a parsed file (read from `path`, which anchors relative data paths).
 pub fn resolve(file: ProblemFile, path: &Path) -> Result<Problem> {
     let scale = file.angle_unit.to_radians();
@@ -293,10 +340,14 @@ pub fn resolve(file: ProblemFile, path: &Path) -> Result<Problem> {
                 .iter()
                 .map(|s| s.to_string())
                 .collect(),
-            initial_activation: spec.initial_activation.or(fixed_start),
+            initial_activation: match spec.initial_activation {
+                Some(InitialActivation::Value(a)) => Some(a),
+                _ => fixed_start,
+            },
             initial_tendon_force: spec.initial_tendon_force,
         });
     }
+    start_at_static_equilibrium(&file, &motion, &mut muscles)?;
     let problem = Problem {
         name,
         description: file.description,

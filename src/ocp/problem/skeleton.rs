@@ -112,6 +112,38 @@ impl Skeleton {
         Ok(())
     }
 
+    /// The coordinate's and the speed's values at t = 0, where fixed.
+    pub fn initial_state(&self) -> (Option<f64>, Option<f64>) {
+        match self {
+            Skeleton::Slider {
+                position, velocity, ..
+            } => (position.initial, velocity.initial),
+            Skeleton::Hinge {
+                angle,
+                angular_velocity,
+                ..
+            } => (angle.initial, angular_velocity.initial),
+        }
+    }
+
+    /// The generalized force of everything but the muscles at coordinate q and speed q̇, and
+    /// its partials (value, ∂/∂q, ∂/∂q̇): gravity m·g along the slider; for the hinge the
+    /// gravity moment −m·g·d·cos θ (the segment horizontal at θ = 0) and damping −k·θ̇.
+    pub fn passive_generalized_force(&self, q: f64, v: f64) -> (f64, f64, f64) {
+        match *self {
+            Skeleton::Slider { mass, gravity, .. } => (mass * gravity, 0.0, 0.0),
+            Skeleton::Hinge {
+                gravity_moment,
+                damping,
+                ..
+            } => (
+                -gravity_moment * q.cos() - damping * v,
+                gravity_moment * q.sin(),
+                -damping,
+            ),
+        }
+    }
+
     /// The same skeleton with a hinge's angles and angular velocities given in the file's unit
     /// converted to radians (`scale` = π/180 for degrees, 1 for radians).
     pub fn with_angle_scale(&self, scale: f64) -> Self {
