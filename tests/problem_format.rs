@@ -68,14 +68,17 @@ fn a_problem_is_prescribed_or_predictive_not_both() {
 #[test]
 fn the_same_vocabulary_reads_both_kinds() {
     // One mesh table, one muscle spec and one path type: the hanging mass with its path
-    // written as a constant moment arm (r = −1 about the slider) is the same problem.
+    // written as a constant moment arm (r = −1 about the slider) is the same problem (with a
+    // typed start: the longer unit has no static equilibrium at x = 0.15 m).
     let written = "path = { kind = \"linear\", offset = 0.0, direction = 1.0 }";
-    let linear = load_text(&bundled("hanging-mass.toml").replace(
+    let hanging = bundled("hanging-mass.toml")
+        .replace("\"static-equilibrium\"", "0.14527117617992852");
+    let linear = load_text(&hanging.replace(
         written,
         "path = { kind = \"linear\", offset = 0.05, direction = 1.0 }",
     ))
     .unwrap();
-    let text = bundled("hanging-mass.toml").replace(
+    let text = hanging.replace(
         written,
         "path = { kind = \"constant-moment-arm\", moment_arm = -1.0, length_at_reference = 0.05 }",
     );
@@ -113,4 +116,39 @@ fn prescribed_nonlinear_problems_read_their_scp_settings() {
     let solution = musco::ocp::solve(&problem).unwrap();
     assert_eq!(solution.scp_iterations(), Some(1));
     assert_ne!(solution.status, musco::ocp::SolveStatus::Solved);
+}
+
+#[test]
+fn a_static_equilibrium_start_is_refused_where_it_is_not_unique_or_conflicts() {
+    // Three muscles hold the elbow: many activations balance it.
+    let elbow = bundled("elbow-point-to-point.toml").replacen(
+        "initial_activation = 0.05",
+        "initial_activation = \"static-equilibrium\"",
+        1,
+    );
+    let message = load_text(&elbow).unwrap_err();
+    assert!(message.contains("muscles[0].initial_activation"), "{message}");
+    assert!(message.contains("one muscle"), "{message}");
+    // The equilibrium fixes the tendon force, so a typed one conflicts.
+    let compliant = bundled("hanging-mass-compliant.toml").replace(
+        "initial_activation = \"static-equilibrium\"",
+        "initial_activation = \"static-equilibrium\"\ninitial_tendon_force = 0.2",
+    );
+    let message = load_text(&compliant).unwrap_err();
+    assert!(message.contains("muscles[0].initial_tendon_force"), "{message}");
+    // Not at rest: no static equilibrium.
+    let moving = bundled("hanging-mass.toml").replace(
+        "velocity = { lower = -1.0, upper = 1.0, initial = 0.0,",
+        "velocity = { lower = -1.0, upper = 1.0, initial = 0.5,",
+    );
+    let message = load_text(&moving).unwrap_err();
+    assert!(message.contains("at rest"), "{message}");
+    // A mass too heavy for the muscle: the activation would exceed 1.
+    let heavy = bundled("hanging-mass.toml").replace("mass = 0.5 ", "mass = 50.0 ");
+    let message = load_text(&heavy).unwrap_err();
+    assert!(message.contains("outside [0, 1]"), "{message}");
+    // Any other string names what is accepted.
+    let typo = bundled("hanging-mass.toml").replace("\"static-equilibrium\"", "\"equilibrium\"");
+    let message = load_text(&typo).unwrap_err();
+    assert!(message.contains("static-equilibrium"), "{message}");
 }
