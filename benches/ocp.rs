@@ -70,6 +70,7 @@ fn peer_problem(muscle_count: usize, intervals: usize) -> Problem {
             passive_torque: None,
             groups: ["flexors".into(), "extensors".into()],
         }),
+        coordinate: "/jointset/joint/angle".into(),
         initial_time: 0.0,
         final_time: 1.0,
         intervals,

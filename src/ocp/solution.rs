@@ -6,7 +6,7 @@ use serde::Serialize;
 
 use crate::ocp::backend::clarabel::ConicSolution;
 use crate::ocp::backend::scp::ScpIteration;
-use crate::ocp::problem::{Objective, PeakQuantity, Problem};
+use crate::ocp::problem::{Objective, PeakQuantity, Problem, Reserve};
 use crate::ocp::status::SolveStatus;
 use crate::ocp::transcription::convex::{Layout, MeshData};
 use crate::ocp::transcription::program::ConicProgram;
@@ -71,6 +71,9 @@ pub struct Solution {
     pub passive_torque: Vec<f64>,
     /// Reserve moment \[N·m\] (prescribed kinematics; zeros without a reserve).
     pub reserve_moment: Vec<f64>,
+    /// The reserve actuator, if the problem has one (its control is the moment over its
+    /// optimal moment, as a Moco `CoordinateActuator`'s).
+    pub reserve: Option<Reserve>,
     /// The muscles.
     pub muscles: Vec<MuscleSolution>,
     /// Objective, evaluated by musco from the trajectories.
@@ -110,9 +113,8 @@ pub struct Solution {
 /// The joint's coordinate q along the collocation points.
 #[derive(Debug, Clone, PartialEq)]
 pub struct Coordinate {
-    /// Moco's path of a coordinate that is a state (`/jointset/hinge/angle`); `None` for
-    /// prescribed kinematics, whose coordinate is data.
-    pub label: Option<String>,
+    /// OpenSim's path of the coordinate (`/jointset/hinge/angle`, [`Problem::coordinate`]).
+    pub label: String,
     /// An angle θ \[rad\] (true) or a position x \[m\] (false).
     pub rotational: bool,
     /// q per point.
@@ -309,7 +311,7 @@ impl Solution {
             times: data.times.clone(),
             excitation_times,
             coordinate: Coordinate {
-                label: None,
+                label: problem.coordinate.clone(),
                 rotational: true,
                 value: data.kinematics.iter().map(|k| k.angle).collect(),
                 speed: data.kinematics.iter().map(|k| k.velocity).collect(),
@@ -318,6 +320,7 @@ impl Solution {
             produced_moment,
             passive_torque: data.passive_torque.clone(),
             reserve_moment,
+            reserve: problem.reserve,
             muscles,
             objective,
             solver_objective: result.objective / program.objective_scale

@@ -64,6 +64,7 @@ pub fn isometric_problem(
             passive_torque: None,
             groups: ["flexors".into(), "extensors".into()],
         }),
+        coordinate: "/jointset/joint/angle".into(),
         initial_time: 0.0,
         final_time: 1.0,
         intervals,

@@ -29,6 +29,9 @@ pub struct ProblemFile {
     /// Unit of every angle in the file (default `rad`).
     #[serde(default)]
     pub angle_unit: AngleUnit,
+    /// OpenSim's path of the coordinate (`/jointset/<joint>/<coordinate>`), for the `.sto`
+    /// labels (default: [`super::default_coordinate`]).
+    pub coordinate: Option<String>,
     /// Time grid and scheme.
     pub mesh: MeshSpec,
     /// The prescribed θ(t) (muscle redundancy).

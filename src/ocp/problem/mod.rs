@@ -189,6 +189,41 @@ pub enum Motion {
     },
 }
 
+/// The coordinate's path when a problem file does not name it: the skeletons' joints as
+/// their `.sto` files always called them, and a generic joint for prescribed kinematics.
+pub fn default_coordinate(motion: &Motion) -> &'static str {
+    match motion {
+        Motion::Prescribed(_) => "/jointset/joint/angle",
+        Motion::Skeleton {
+            skeleton: Skeleton::Slider { .. },
+            ..
+        } => "/jointset/slider/position",
+        Motion::Skeleton {
+            skeleton: Skeleton::Hinge { .. },
+            ..
+        } => "/jointset/hinge/angle",
+    }
+}
+
+/// Checks a coordinate path for the `.sto` labels: `/jointset/<joint>/<coordinate>`.
+fn validate_coordinate(path: &str) -> Result<()> {
+    let parts: Vec<&str> = path.split('/').collect();
+    let well_formed = matches!(parts.as_slice(), ["", "jointset", joint, coordinate]
+        if !joint.is_empty() && !coordinate.is_empty())
+        && !path.contains(|c: char| c.is_whitespace() || c == ',' || c == '"');
+    if well_formed {
+        Ok(())
+    } else {
+        Err(Error::invalid(
+            "coordinate",
+            format!(
+                "`{path}` is not an OpenSim coordinate path: write /jointset/<joint>/<coordinate> \
+                 (no spaces), e.g. /jointset/elbow/elbow_flexion"
+            ),
+        ))
+    }
+}
+
 /// The resolved, validated problem (SI units, radians).
 #[derive(Debug, Clone, PartialEq)]
 pub struct Problem {
@@ -200,6 +235,10 @@ pub struct Problem {
     pub muscles: Vec<Muscle>,
     /// Prescribed kinematics or a skeleton.
     pub motion: Motion,
+    /// OpenSim's path of the coordinate, `/jointset/<joint>/<coordinate>`: the `.sto` labels
+    /// its value and speed `<path>/value` and `<path>/speed`, and a reserve actuator
+    /// `/forceset/reserve_jointset_<joint>_<coordinate>`, as Moco does.
+    pub coordinate: String,
     /// Start time \[s\].
     pub initial_time: f64,
     /// End time \[s\].
@@ -229,6 +268,7 @@ pub const MAX_INITIAL_TENDON_FORCE: f64 = 5.0;
 impl Problem {
     /// Checks every value, naming fields as dotted keys of the problem file.
     pub fn validate(&self) -> Result<()> {
+        validate_coordinate(&self.coordinate)?;
         if self.muscles.is_empty() {
             return Err(Error::invalid("muscles", "at least one muscle is needed"));
         }

@@ -14,7 +14,7 @@ use crate::ocp::problem::file::{self, InitialActivation, JointSpec, KinematicsSp
 use crate::ocp::problem::kinematics::{read_table, Trajectory};
 use crate::ocp::problem::overrides::{self, parse_with_overrides, Override};
 use crate::ocp::problem::{
-    linear_stages, AngleUnit, Boundary, Motion, Muscle, PrescribedMotion, Problem, RequiredMoment,
+    default_coordinate, linear_stages, AngleUnit, Boundary, Motion, Muscle, PrescribedMotion, Problem, RequiredMoment,
 };
 
 /// Reads, resolves and validates a problem file. Every error names the file, and where the
@@ -348,11 +348,16 @@ pub fn resolve(file: ProblemFile, path: &Path) -> Result<Problem> {
         });
     }
     start_at_static_equilibrium(&file, &motion, &mut muscles)?;
+    let coordinate = match &file.coordinate {
+        Some(path) => path.clone(),
+        None => default_coordinate(&motion).to_string(),
+    };
     let problem = Problem {
         name,
         description: file.description,
         muscles,
         motion,
+        coordinate,
         initial_time: file.mesh.initial_time,
         final_time: file.mesh.final_time,
         intervals: file.mesh.intervals,

@@ -112,21 +112,27 @@ pub fn csv_text(solution: &Solution) -> String {
     text
 }
 
-/// The `.sto` table with Moco's labels and header keys: the states (a skeleton's coordinate
-/// value and speed, then per muscle its activation states and normalised tendon force), the
-/// controls (`/forceset/<m>`, and `/forceset/reserve` for a reserve actuator), then the
-/// derivatives (`/forceset/<m>/implicitderiv_normalized_tendon_force`), counted as Moco counts
-/// them.
+/// The label of the reserve actuator on the coordinate at `path` as OpenSim's
+/// `ModOpAddReserves` names it: `/jointset/elbow/flexion` → `/forceset/reserve_jointset_elbow_flexion`.
+fn reserve_label(path: &str) -> String {
+    format!("/forceset/reserve_{}", path.trim_start_matches('/').replace('/', "_"))
+}
+
+/// The `.sto` table with Moco's labels and header keys: the states (the coordinate's value and
+/// speed, `<path>/value|speed` — states of a skeleton, the prescribed data otherwise, as
+/// MocoInverse puts its kinematics into its solution — then per muscle its activation states and
+/// normalised tendon force), the controls (`/forceset/<m>`, and a reserve actuator's control,
+/// its moment over its optimal moment), then the derivatives
+/// (`/forceset/<m>/implicitderiv_normalized_tendon_force`), counted as Moco counts them.
 pub fn sto_table(solution: &Solution) -> StoTable {
     let points = solution.times.len();
     let mut labels = Vec::new();
     let mut columns: Vec<Vec<f64>> = Vec::new();
-    if let Some(label) = &solution.coordinate.label {
-        labels.push(format!("{label}/value"));
-        labels.push(format!("{label}/speed"));
-        columns.push(solution.coordinate.value.clone());
-        columns.push(solution.coordinate.speed.clone());
-    }
+    let coordinate = &solution.coordinate;
+    labels.push(format!("{}/value", coordinate.label));
+    labels.push(format!("{}/speed", coordinate.label));
+    columns.push(coordinate.value.clone());
+    columns.push(coordinate.speed.clone());
     for m in &solution.muscles {
         let elastic = !m.normalized_tendon_force.is_empty();
         labels.extend(state_labels(&m.name, &m.state_names, elastic));
@@ -140,9 +146,15 @@ pub fn sto_table(solution: &Solution) -> StoTable {
         labels.push(excitation_label(&m.name));
         columns.push((0..points).map(|j| excitation_at(solution, i, j)).collect());
     }
-    if solution.reserve_moment.iter().any(|&r| r != 0.0) {
-        labels.push("/forceset/reserve".into());
-        columns.push(solution.reserve_moment.clone());
+    if let Some(reserve) = solution.reserve {
+        labels.push(reserve_label(&coordinate.label));
+        columns.push(
+            solution
+                .reserve_moment
+                .iter()
+                .map(|m| m / reserve.optimal_moment)
+                .collect(),
+        );
     }
     let num_controls = labels.len() - num_states;
     for m in &solution.muscles {

@@ -193,12 +193,9 @@ fn extract(
         .zip(&rates)
         .map(|(x, f)| t.scheme.max_defect(h, x, |_, j| f[j]))
         .fold(0.0, f64::max);
-    let (label, rotational) = match model.skeleton {
-        Skeleton::Slider { .. } => ("/jointset/slider/position", false),
-        Skeleton::Hinge { .. } => ("/jointset/hinge/angle", true),
-    };
+    let rotational = matches!(model.skeleton, Skeleton::Hinge { .. });
     let coordinate = Coordinate {
-        label: Some(label.into()),
+        label: problem.coordinate.clone(),
         rotational,
         value: q,
         speed,

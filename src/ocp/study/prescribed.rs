@@ -307,7 +307,7 @@ fn extract(
         .map(|j| (produced_moment[j] + reserve_moment[j] - required_moment[j]).abs())
         .fold(0.0, f64::max);
     let coordinate = Coordinate {
-        label: None,
+        label: problem.coordinate.clone(),
         rotational: true,
         value: samples.iter().map(|k| k.angle).collect(),
         speed: samples.iter().map(|k| k.velocity).collect(),
@@ -317,6 +317,7 @@ fn extract(
         produced_moment,
         passive_torque,
         reserve_moment,
+        reserve: problem.reserve,
         objective,
         solve_time,
         assembly_time,

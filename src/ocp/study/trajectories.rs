@@ -183,6 +183,7 @@ pub(crate) fn scp_solution(
         produced_moment: Vec::new(),
         passive_torque: Vec::new(),
         reserve_moment: Vec::new(),
+        reserve: None,
         muscles: found.muscles,
         objective: found.effort,
         solver_objective: result.objective,
