@@ -287,6 +287,8 @@ fn start_at_static_equilibrium(
                  tendon force too: remove one of them",
             ));
         }
+        // The equilibrium is taken at the start, which must first be inside its bounds.
+        skeleton.validate()?;
         let equilibrium = static_equilibrium(skeleton, &muscles[i], &key)?;
         muscles[i].initial_activation = Some(equilibrium.activation);
         if muscles[i].model.tendon == TendonCompliance::Elastic {
