@@ -1,6 +1,6 @@
 //! Assembly and solve times of the minimal-effort problem, M ∈ {2, 6, 20} muscles ×
 //! N ∈ {50, …, 1600} intervals, trapezoidal, ∫Σu² — the Python peer's problem
-//! (`../shared/peers/muscle_problem.py`): constant moment arms, rigid tendons,
+//! (the peers' cvxpy/CasADi script, not part of this repository): constant moment arms, rigid tendons,
 //! θ = 30° + 70°·(1 − cos 2πt)/2, M = I·θ̈ + G·sin θ, first-order activation τ = 40 ms.
 //!
 //! `cargo bench --bench ocp` (filter e.g. `-- solve/M6`).
