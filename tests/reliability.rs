@@ -80,6 +80,14 @@ fn refused(command: &str, text: &str, extra: &[&str], key: &str, line: usize) ->
     stderr
 }
 
+/// The compliant hanging mass with its start typed instead of computed.
+fn typed_compliant_start() -> String {
+    bundled("hanging-mass-compliant.toml").replace(
+        "initial_activation = \"static-equilibrium\"",
+        "initial_activation = 0.15\ninitial_tendon_force = 0.1635",
+    )
+}
+
 fn line_of(text: &str, start: &str) -> usize {
     text.lines()
         .position(|l| l.trim_start().starts_with(start))
@@ -99,7 +107,7 @@ fn nan_initial_values_by_set_are_refused() {
         line,
     );
     assert!(err.contains("NaN"), "{err}");
-    let text = bundled("hanging-mass-compliant.toml");
+    let text = typed_compliant_start();
     let line = line_of(&text, "initial_tendon_force");
     refused(
         "solve",
@@ -122,7 +130,7 @@ fn nan_and_out_of_range_initial_values_in_the_file_are_refused() {
         );
         refused("solve", &edited, &[], "muscles[0].initial_activation", line);
     }
-    let text = bundled("hanging-mass-compliant.toml");
+    let text = typed_compliant_start();
     let line = line_of(&text, "initial_tendon_force");
     for value in ["nan", "6.0", "-1.0"] {
         let edited = edit(

@@ -14,7 +14,7 @@ use crate::ocp::problem::file::{self, InitialActivation, JointSpec, KinematicsSp
 use crate::ocp::problem::kinematics::{read_table, Trajectory};
 use crate::ocp::problem::overrides::{self, parse_with_overrides, Override};
 use crate::ocp::problem::{
-    default_coordinate, linear_stages, AngleUnit, Boundary, Motion, Muscle, PrescribedMotion, Problem, RequiredMoment,
+    default_coordinate, linear_stages, MAX_INITIAL_TENDON_FORCE, AngleUnit, Boundary, Motion, Muscle, PrescribedMotion, Problem, RequiredMoment,
 };
 
 /// Reads, resolves and validates a problem file. Every error names the file, and where the
@@ -253,17 +253,14 @@ fn resolve_motion(file: &ProblemFile, path: &Path, scale: f64) -> Result<Motion>
 
 /// Sets the initial activation (and tendon force) of the muscle whose `initial_activation` is
 /// `"static-equilibrium"` to the equilibrium that holds the skeleton at rest at its start.
-fn start_at_static_equilibrium(
-    file: &ProblemFile,
-    motion: &Motion,
-    muscles: &mut [Muscle],
-) -> Result<()> {
+fn start_at_static_equilibrium(file: &ProblemFile, problem: &mut Problem) -> Result<()> {
+    let muscles = &mut problem.muscles;
     for (i, spec) in file.muscles.iter().enumerate() {
         if spec.initial_activation != Some(InitialActivation::StaticEquilibrium) {
             continue;
         }
         let key = format!("muscles[{i}].initial_activation");
-        let Motion::Skeleton { skeleton, .. } = motion else {
+        let Motion::Skeleton { skeleton, .. } = &problem.motion else {
             return Err(Error::invalid(
                 key,
                 "\"static-equilibrium\" is for a skeleton: prescribed kinematics fix the start \
@@ -287,12 +284,20 @@ fn start_at_static_equilibrium(
                  tendon force too: remove one of them",
             ));
         }
-        // The equilibrium is taken at the start, which must first be inside its bounds.
-        skeleton.validate()?;
         let equilibrium = static_equilibrium(skeleton, &muscles[i], &key)?;
         muscles[i].initial_activation = Some(equilibrium.activation);
         if muscles[i].model.tendon == TendonCompliance::Elastic {
-            muscles[i].initial_tendon_force = Some(equilibrium.normalized_tendon_force);
+            let force = equilibrium.normalized_tendon_force;
+            if force > MAX_INITIAL_TENDON_FORCE {
+                return Err(Error::invalid(
+                    key,
+                    format!(
+                        "no static equilibrium: the tendon would carry {force:e} F_max, above the \
+                         largest initial tendon force {MAX_INITIAL_TENDON_FORCE}"
+                    ),
+                ));
+            }
+            muscles[i].initial_tendon_force = Some(force);
         }
     }
     Ok(())
@@ -349,14 +354,13 @@ pub fn resolve(file: ProblemFile, path: &Path) -> Result<Problem> {
             initial_tendon_force: spec.initial_tendon_force,
         });
     }
-    start_at_static_equilibrium(&file, &motion, &mut muscles)?;
     let coordinate = match &file.coordinate {
         Some(path) => path.clone(),
         None => default_coordinate(&motion).to_string(),
     };
-    let problem = Problem {
+    let mut problem = Problem {
         name,
-        description: file.description,
+        description: file.description.clone(),
         muscles,
         motion,
         coordinate,
@@ -370,5 +374,6 @@ pub fn resolve(file: ProblemFile, path: &Path) -> Result<Problem> {
         solver: file.solver,
     };
     problem.validate()?;
+    start_at_static_equilibrium(&file, &mut problem)?;
     Ok(problem)
 }
