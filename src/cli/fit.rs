@@ -10,7 +10,7 @@ use musco::fit::report::hill_fit_json;
 use musco::fit::series::{fit_table, SeriesOptions, SeriesReport};
 use musco::fit::{FitOptions, OrthogonalScales, ResidualKind};
 use musco::io::dataset::{read_force_velocity, ColumnSelection};
-use musco::io::output::OutputSet;
+use musco::io::output::{self, OutputSet};
 use musco::plot::{self, LinePlot, Series, Style};
 
 /// Arguments of `musco fit`.
@@ -92,6 +92,16 @@ fn expand_inputs(files: &[PathBuf]) -> Vec<Result<PathBuf, musco::Error>> {
                         .filter(|p| p.extension().is_some_and(|e| e == "csv"))
                         .collect();
                     csvs.sort();
+                    if csvs.is_empty() {
+                        out.push(Err(musco::Error::Io {
+                            path: path.clone(),
+                            source: std::io::Error::new(
+                                std::io::ErrorKind::NotFound,
+                                "no data files (*.csv) in this directory; name the files or a \
+                                 directory that holds them",
+                            ),
+                        }));
+                    }
                     out.extend(csvs.into_iter().map(Ok));
                 }
                 Err(source) => out.push(Err(musco::Error::Io {
@@ -161,6 +171,10 @@ pub fn run(args: Args) -> ExitCode {
         filters: args.filters.clone(),
     };
     let inputs = expand_inputs(&args.files);
+    if let Err(e) = check_outputs(&args, &inputs) {
+        super::report_error(&e);
+        return super::exit_code(&e);
+    }
     let progress = (std::io::stderr().is_terminal() && inputs.len() > 1)
         .then(|| indicatif::ProgressBar::new(inputs.len() as u64));
     let results: Vec<Result<Vec<SeriesReport>, musco::Error>> = inputs
@@ -232,50 +246,94 @@ pub fn run(args: Args) -> ExitCode {
     }
 }
 
-fn write_outputs(args: &Args, reports: &[SeriesReport]) -> Result<(), musco::Error> {
+/// The output paths that can be checked before any fit: `--plot` is a directory (or missing)
+/// where no two inputs would write the same figure, `--summary` may be written.
+fn check_outputs(
+    args: &Args,
+    inputs: &[Result<PathBuf, musco::Error>],
+) -> Result<(), musco::Error> {
     if let Some(dir) = &args.plot {
-        let mut set = OutputSet::new(dir, args.force)?;
-        for report in reports.iter().filter(|r| r.fit.is_ok()) {
-            set.stage(&plot_file_name(report), fit_plot(report).as_bytes())?;
+        output::check_directory(dir)?;
+        let mut stems: Vec<(String, &Path)> = Vec::new();
+        for path in inputs.iter().flatten() {
+            let stem = clean_stem(path);
+            if let Some((_, earlier)) = stems.iter().find(|(s, _)| *s == stem) {
+                return Err(musco::Error::Io {
+                    path: path.clone(),
+                    source: std::io::Error::new(
+                        std::io::ErrorKind::AlreadyExists,
+                        format!(
+                            "has the file name of {}: both would write figures named {stem}*.svg \
+                             into {}; rename one of them or fit them separately",
+                            earlier.display(),
+                            dir.display()
+                        ),
+                    ),
+                });
+            }
+            stems.push((stem, path));
         }
-        set.commit()?;
     }
     if let Some(file) = &args.summary {
-        let dir = file
-            .parent()
-            .filter(|p| !p.as_os_str().is_empty())
-            .unwrap_or(Path::new("."));
-        let name = file
-            .file_name()
-            .and_then(|n| n.to_str())
-            .ok_or_else(|| musco::Error::invalid("--summary", "needs a file name"))?;
-        let mut set = OutputSet::new(dir, args.force)?;
-        set.stage(name, summary_csv(reports).as_bytes())?;
-        set.commit()?;
+        output::check_file(file, args.force)?;
     }
     Ok(())
 }
 
-fn plot_file_name(report: &SeriesReport) -> String {
-    let stem = report
-        .file
+/// The figures and the summary, committed as one set.
+fn write_outputs(args: &Args, reports: &[SeriesReport]) -> Result<(), musco::Error> {
+    let summary = args
+        .summary
+        .as_deref()
+        .map(output::split_file_path)
+        .transpose()?;
+    let Some(directory) = args
+        .plot
+        .clone()
+        .or_else(|| summary.as_ref().map(|(d, _)| d.clone()))
+    else {
+        return Ok(());
+    };
+    let mut set = OutputSet::new(&directory, args.force)?;
+    if let Some(dir) = &args.plot {
+        for report in reports.iter().filter(|r| r.fit.is_ok()) {
+            set.stage_in(dir, &plot_file_name(report), fit_plot(report).as_bytes())?;
+        }
+    }
+    if let Some((dir, name)) = &summary {
+        set.stage_in(dir, name, summary_csv(reports).as_bytes())?;
+    }
+    set.commit()?;
+    Ok(())
+}
+
+/// A name made of letters, digits, `-` and `.` (anything else becomes `_`).
+fn clean(text: &str) -> String {
+    text.chars()
+        .map(|c| {
+            if c.is_ascii_alphanumeric() || c == '-' || c == '.' {
+                c
+            } else {
+                '_'
+            }
+        })
+        .collect()
+}
+
+/// The cleaned file stem of an input, which starts its figures' names.
+fn clean_stem(path: &Path) -> String {
+    let stem = path
         .file_stem()
         .map(|s| s.to_string_lossy().into_owned())
         .unwrap_or_else(|| "data".into());
-    let clean = |s: &str| -> String {
-        s.chars()
-            .map(|c| {
-                if c.is_ascii_alphanumeric() || c == '-' || c == '.' {
-                    c
-                } else {
-                    '_'
-                }
-            })
-            .collect()
-    };
+    clean(&stem)
+}
+
+fn plot_file_name(report: &SeriesReport) -> String {
+    let stem = clean_stem(&report.file);
     match &report.series {
-        Some(s) => format!("{}_{}.svg", clean(&stem), clean(s)),
-        None => format!("{}.svg", clean(&stem)),
+        Some(s) => format!("{stem}_{}.svg", clean(s)),
+        None => format!("{stem}.svg"),
     }
 }
 

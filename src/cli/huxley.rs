@@ -12,7 +12,7 @@ use musco::huxley::output::{
     transient_csv,
 };
 use musco::huxley::{locate, run as run_problem, HuxleyProblem};
-use musco::io::output::OutputSet;
+use musco::io::output::{self, OutputSet};
 use musco::io::problem_file;
 
 /// Arguments of `musco huxley`.
@@ -43,14 +43,24 @@ pub fn run(args: Args) -> ExitCode {
 }
 
 fn execute(args: &Args) -> Result<()> {
+    output::check_directory(&args.out)?;
     let problem: HuxleyProblem = problem_file::load(&args.problem)?;
-    let report = run_problem(&problem).map_err(|e| locate(e, &args.problem))?;
-    let mut outputs = OutputSet::new(&args.out, args.force)?;
+    // Outputs that may not be replaced are refused before the model runs.
     let mut files = vec![
         "force_velocity.csv",
         "steady_state.csv",
         "steady_distributions.csv",
     ];
+    if problem.transient.is_some() {
+        files.extend(["transient.csv", "snapshots.csv"]);
+    }
+    output::check_files(
+        &args.out,
+        files.iter().copied().chain(["summary.json"]),
+        args.force,
+    )?;
+    let report = run_problem(&problem).map_err(|e| locate(e, &args.problem))?;
+    let mut outputs = OutputSet::new(&args.out, args.force)?;
     outputs.stage("force_velocity.csv", &force_velocity_csv(&report)?)?;
     outputs.stage("steady_state.csv", &steady_state_csv(&report)?)?;
     outputs.stage(
@@ -60,7 +70,6 @@ fn execute(args: &Args) -> Result<()> {
     if report.transient.is_some() {
         outputs.stage("transient.csv", &transient_csv(&report)?)?;
         outputs.stage("snapshots.csv", &snapshots_csv(&report)?)?;
-        files.extend(["transient.csv", "snapshots.csv"]);
     }
     let summary = summary(&report, &files);
     outputs.stage("summary.json", format!("{summary:#}\n").as_bytes())?;

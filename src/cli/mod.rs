@@ -1,6 +1,7 @@
 //! The `musco` command line: a thin layer over the library. Each subcommand has its own file
 //! with its `Args` and `run`; `run` returns the process exit code (0 success, 1 bad input,
-//! 2 a computation that ran but did not succeed).
+//! 2 a computation that ran but did not succeed; 128 + the signal's number, 130 for Ctrl-C and
+//! 143 for SIGTERM, when interrupted, see `interrupt`).
 
 use std::process::ExitCode;
 
@@ -10,6 +11,8 @@ use musco::error::Error;
 
 pub mod fit;
 pub mod huxley;
+#[cfg(unix)]
+mod interrupt;
 pub mod simulate;
 pub mod solve;
 
@@ -65,6 +68,8 @@ pub fn main() -> ExitCode {
             };
         }
     };
+    #[cfg(unix)]
+    interrupt::install();
     match cli.command {
         Command::Simulate(args) => simulate::run(args),
         Command::Huxley(args) => huxley::run(args),
@@ -73,12 +78,18 @@ pub fn main() -> ExitCode {
     }
 }
 
-/// Prints an error and its chain of causes to stderr.
+/// Prints an error and its chain of causes to stderr (a cause the message already quotes, as
+/// `path: reason` errors do, is not repeated).
 pub fn report_error(error: &dyn std::error::Error) {
-    eprintln!("error: {error}");
+    let mut message = error.to_string();
+    eprintln!("error: {message}");
     let mut source = error.source();
     while let Some(cause) = source {
-        eprintln!("  caused by: {cause}");
+        let text = cause.to_string();
+        if !message.contains(&text) {
+            eprintln!("  caused by: {text}");
+        }
+        message = text;
         source = cause.source();
     }
 }

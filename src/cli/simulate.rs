@@ -9,8 +9,8 @@ use serde::Serialize;
 
 use crate::cli::{exit_code, report_error};
 use musco::error::{Error, Result};
-use musco::io::output::OutputSet;
-use musco::sim::{output, SimulationProblem, SimulationResult, Summary};
+use musco::io::output::{self, OutputSet};
+use musco::sim::{output as sim_output, SimulationProblem, SimulationResult, Summary};
 
 /// Arguments of `musco simulate`.
 #[derive(Debug, clap::Args)]
@@ -58,8 +58,28 @@ pub fn run(args: Args) -> ExitCode {
 }
 
 fn simulate(args: &Args) -> Result<()> {
+    output::check_directory(&args.out)?;
+    if let Some(plots) = &args.plot {
+        output::check_directory(plots)?;
+    }
     let problem = SimulationProblem::load(&args.problem)?;
     let runs = problem.runs()?;
+    // Outputs that may not be replaced are refused before the simulations run.
+    let summary_name = format!("{}_summary.json", problem.name);
+    let sweep_name = format!("{}_sweep.csv", problem.name);
+    let csv_names: Vec<String> = runs.iter().map(|r| format!("{}.csv", r.label)).collect();
+    let names = csv_names
+        .iter()
+        .chain(problem.sweep.as_ref().map(|_| &sweep_name));
+    output::check_files(
+        &args.out,
+        names.chain([&summary_name]).map(String::as_str),
+        args.force,
+    )?;
+    let svg_names: Vec<String> = runs.iter().map(|r| format!("{}.svg", r.label)).collect();
+    if let Some(plots) = &args.plot {
+        output::check_files(plots, svg_names.iter().map(String::as_str), args.force)?;
+    }
     let results = runs
         .iter()
         .map(|run| run.simulation.run())
@@ -79,38 +99,28 @@ fn simulate(args: &Args) -> Result<()> {
         .collect();
 
     let mut outputs = OutputSet::new(&args.out, args.force)?;
-    for (run, result) in runs.iter().zip(&results) {
-        outputs.stage(
-            &format!("{}.csv", run.label),
-            &output::trajectory_csv(&result.trajectory)?,
-        )?;
+    for (result, name) in results.iter().zip(&csv_names) {
+        outputs.stage(name, &sim_output::trajectory_csv(&result.trajectory)?)?;
     }
     if let Some(sweep) = &problem.sweep {
         outputs.stage(
-            &format!("{}_sweep.csv", problem.name),
-            &output::sweep_csv(sweep.parameter.key(), &runs, &results)?,
+            &sweep_name,
+            &sim_output::sweep_csv(sweep.parameter.key(), &runs, &results)?,
         )?;
     }
     let json = serde_json::to_vec_pretty(&lines).map_err(|e| Error::Serialization {
         what: "the summary".into(),
         message: e.to_string(),
     })?;
-    outputs.stage(&format!("{}_summary.json", problem.name), &json)?;
-    let mut plots = match &args.plot {
-        Some(directory) => {
-            let mut plots = OutputSet::new(directory, args.force)?;
-            for (run, result) in runs.iter().zip(&results) {
-                let svg = output::trajectory_svg(&run.label, &result.trajectory);
-                plots.stage(&format!("{}.svg", run.label), svg.as_bytes())?;
-            }
-            Some(plots)
+    outputs.stage(&summary_name, &json)?;
+    // The figures go into their own directory but are committed with the rest: all or none.
+    if let Some(directory) = &args.plot {
+        for ((run, result), name) in runs.iter().zip(&results).zip(&svg_names) {
+            let svg = sim_output::trajectory_svg(&run.label, &result.trajectory);
+            outputs.stage_in(directory, name, svg.as_bytes())?;
         }
-        None => None,
-    };
-    let mut written = outputs.commit()?;
-    if let Some(plots) = plots.take() {
-        written.extend(plots.commit()?);
     }
+    let written = outputs.commit()?;
 
     for line in &lines {
         if args.json {

@@ -3,6 +3,7 @@
 //! a `[skeleton]` table is a predictive problem (the motion is unknown) and is solved by
 //! sequential convex programming (`musco::ocp::backend::scp`); the others are muscle-redundancy problems
 //! with prescribed kinematics (`musco::ocp`).
+use std::collections::BTreeMap;
 use std::io::Write;
 use std::path::{Path, PathBuf};
 use std::process::ExitCode;
@@ -11,9 +12,10 @@ use std::sync::Mutex;
 
 use crate::cli::{report_error, EXIT_BAD_INPUT, EXIT_NOT_SOLVED};
 use musco::error::{Error, Result};
-use musco::io::output::OutputSet;
+use musco::io::output::{self, OutputSet};
+use musco::io::problem_file::line_of_key;
 use musco::ocp::observer::{Event, Observer};
-use musco::ocp::problem::{load_with_overrides, Override};
+use musco::ocp::problem::{load_with_overrides, Override, Problem};
 use musco::ocp::{self, report, Solution, SolveStatus};
 
 /// Arguments of `musco solve`.
@@ -74,23 +76,37 @@ const SUMMARY_HEADER: [&str; 12] = [
 
 /// Runs `musco solve`.
 pub fn run(args: Args) -> ExitCode {
-    let overrides: Vec<Override> = match args.overrides.iter().map(|o| Override::parse(o)).collect()
-    {
-        Ok(overrides) => overrides,
-        Err(error) => {
-            report_error(&error);
-            return ExitCode::from(EXIT_BAD_INPUT);
-        }
-    };
-    let files = match problem_files(&args.problems) {
-        Ok(files) => files,
+    let overrides: Result<Vec<Override>> =
+        args.overrides.iter().map(|o| Override::parse(o)).collect();
+    let prepared = overrides.and_then(|overrides| {
+        let files = problem_files(&args.problems)?;
+        check_output_paths(&args)?;
+        Ok((overrides, files))
+    });
+    let (overrides, files) = match prepared {
+        Ok(prepared) => prepared,
         Err(error) => {
             report_error(&error);
             return ExitCode::from(EXIT_BAD_INPUT);
         }
     };
     let batch = files.len() > 1 || args.problems.iter().any(|p| p.is_dir());
-    let outcomes = solve_all(&files, &overrides, &args, batch);
+    let loaded: Vec<Result<Problem>> = files
+        .iter()
+        .map(|file| load_with_overrides(file, &overrides))
+        .collect();
+    // Clashing names or outputs that may not be replaced: nothing is solved, nothing written.
+    let conflicts = name_clashes(&files, &loaded, &overrides, batch)
+        .into_iter()
+        .chain(output_conflicts(&loaded, &args, batch))
+        .collect::<Vec<_>>();
+    if !conflicts.is_empty() {
+        for error in &conflicts {
+            report_error(error);
+        }
+        return ExitCode::from(EXIT_BAD_INPUT);
+    }
+    let outcomes = solve_all(&files, loaded, &args, batch);
 
     let mut bad_input = false;
     let mut not_solved = false;
@@ -143,7 +159,8 @@ pub fn run(args: Args) -> ExitCode {
     }
 }
 
-/// The files named, with every `*.toml` of a named directory (sorted).
+/// The files named, with every `*.toml` of a named directory (sorted); a directory without
+/// any is an error.
 fn problem_files(paths: &[PathBuf]) -> Result<Vec<PathBuf>> {
     let mut files = Vec::new();
     for path in paths {
@@ -156,6 +173,16 @@ fn problem_files(paths: &[PathBuf]) -> Result<Vec<PathBuf>> {
                 .filter_map(|e| e.ok().map(|e| e.path()))
                 .filter(|p| p.extension().is_some_and(|e| e == "toml"))
                 .collect();
+            if found.is_empty() {
+                return Err(Error::Io {
+                    path: path.clone(),
+                    source: std::io::Error::new(
+                        std::io::ErrorKind::NotFound,
+                        "no problem files (*.toml) in this directory; name the files or a \
+                         directory that holds them",
+                    ),
+                });
+            }
             found.sort();
             files.extend(found);
         } else {
@@ -165,10 +192,111 @@ fn problem_files(paths: &[PathBuf]) -> Result<Vec<PathBuf>> {
     Ok(files)
 }
 
-/// Solves every file, in parallel, and returns the outcomes in input order.
-fn solve_all(files: &[PathBuf], overrides: &[Override], args: &Args, batch: bool) -> Vec<Outcome> {
+/// The output paths that can be checked before anything runs: `--out` and `--plot` are
+/// directories (or missing), `--summary` may be written.
+fn check_output_paths(args: &Args) -> Result<()> {
+    output::check_directory(&args.out)?;
+    if let Some(plots) = &args.plot {
+        output::check_directory(plots)?;
+    }
+    if let Some(summary) = &args.summary {
+        output::check_file(summary, args.force)?;
+    }
+    Ok(())
+}
+
+/// The directory of a problem's outputs: `--out`, or `--out/<name>/` in a batch.
+fn output_directory(args: &Args, name: &str, batch: bool) -> PathBuf {
+    if batch {
+        args.out.join(name)
+    } else {
+        args.out.clone()
+    }
+}
+
+/// Problems of a batch with the same name (their outputs would overwrite each other): one
+/// error per clash, naming both files and where each name comes from.
+fn name_clashes(
+    files: &[PathBuf],
+    loaded: &[Result<Problem>],
+    overrides: &[Override],
+    batch: bool,
+) -> Vec<Error> {
+    if !batch {
+        return Vec::new();
+    }
+    // Where a problem's name comes from, to say what to change.
+    let origin = |file: &Path| -> String {
+        if let Some(set) = overrides.iter().find(|o| o.key == "name") {
+            return format!("given by --set name={}", set.value);
+        }
+        let text = std::fs::read_to_string(file).unwrap_or_default();
+        match line_of_key(&text, "name") {
+            Some(line) => format!("line {line}, key `name`"),
+            None => "no `name` key: named after the file".into(),
+        }
+    };
+    let mut first: BTreeMap<&str, &Path> = BTreeMap::new();
+    let mut clashes = Vec::new();
+    for (file, problem) in files.iter().zip(loaded) {
+        let Ok(problem) = problem else { continue };
+        match first.get(problem.name.as_str()) {
+            Some(earlier) => clashes.push(Error::ProblemFile {
+                path: file.clone(),
+                message: format!(
+                    "problem name `{}` ({}) is also the name of {} ({}); both would write \
+                     their outputs into the same files: rename one",
+                    problem.name,
+                    origin(file),
+                    earlier.display(),
+                    origin(earlier)
+                ),
+            }),
+            None => {
+                first.insert(&problem.name, file);
+            }
+        }
+    }
+    clashes
+}
+
+/// Output files of the problems that exist and may not be replaced (without `--force`, not
+/// musco's unchanged earlier output), found before anything is solved.
+fn output_conflicts(loaded: &[Result<Problem>], args: &Args, batch: bool) -> Vec<Error> {
+    let mut conflicts = Vec::new();
+    for problem in loaded.iter().flatten() {
+        let name = &problem.name;
+        let directory = output_directory(args, name, batch);
+        let mut targets: Vec<PathBuf> = report::file_names(name)
+            .iter()
+            .map(|file| directory.join(file))
+            .collect();
+        if let Some(plots) = &args.plot {
+            targets.push(plots.join(svg_name(name)));
+        }
+        let checks = std::iter::once(output::check_directory(&directory))
+            .chain(targets.iter().map(|t| output::check_file(t, args.force)));
+        conflicts.extend(checks.filter_map(Result::err));
+    }
+    conflicts
+}
+
+/// The `--plot` figure of a problem.
+fn svg_name(name: &str) -> String {
+    format!("{name}_solution.svg")
+}
+
+/// Solves every loaded problem, in parallel, and returns the outcomes in input order.
+fn solve_all(
+    files: &[PathBuf],
+    loaded: Vec<Result<Problem>>,
+    args: &Args,
+    batch: bool,
+) -> Vec<Outcome> {
     let next = AtomicUsize::new(0);
     let done = AtomicUsize::new(0);
+    let problems: Vec<Mutex<Option<Result<Problem>>>> =
+        loaded.into_iter().map(|p| Mutex::new(Some(p))).collect();
     let results: Mutex<Vec<Option<Outcome>>> = Mutex::new((0..files.len()).map(|_| None).collect());
     let workers = std::thread::available_parallelism()
         .map(|n| n.get())
@@ -180,7 +308,12 @@ fn solve_all(files: &[PathBuf], overrides: &[Override], args: &Args, batch: bool
             scope.spawn(|| loop {
                 let index = next.fetch_add(1, Ordering::SeqCst);
                 let Some(file) = files.get(index) else { break };
-                let outcome = solve_one(file, overrides, args, batch);
+                let problem = problems[index].lock().ok().and_then(|mut slot| slot.take());
+                let outcome = match problem {
+                    Some(Ok(problem)) => solve_one(&problem, args, batch),
+                    Some(Err(error)) => Outcome::Failed(error),
+                    None => Outcome::Failed(Error::NoSolution("not run".into())),
+                };
                 let finished = done.fetch_add(1, Ordering::SeqCst) + 1;
                 if batch {
                     eprintln!("[{finished}/{}] {}", files.len(), file.display());
@@ -199,22 +332,19 @@ fn solve_all(files: &[PathBuf], overrides: &[Override], args: &Args, batch: bool
         .collect()
 }
 
-fn solve_one(file: &Path, overrides: &[Override], args: &Args, batch: bool) -> Outcome {
+/// Solves one problem and commits its outputs as one set: the solution files and, with
+/// `--plot`, its figure (in the plot directory), all or none.
+fn solve_one(problem: &Problem, args: &Args, batch: bool) -> Outcome {
     let run = || -> Result<Solution> {
-        let problem = load_with_overrides(file, overrides)?;
-        let solution = ocp::solve_observed(&problem, &mut Progress::new(args.verbose))?;
-        let directory = if batch {
-            args.out.join(&solution.name)
-        } else {
-            args.out.clone()
-        };
-        report::write(&solution, &directory, args.force)?;
+        let solution = ocp::solve_observed(problem, &mut Progress::new(args.verbose))?;
+        let mut outputs =
+            OutputSet::new(&output_directory(args, &solution.name, batch), args.force)?;
+        report::stage(&solution, &mut outputs)?;
         if let (Some(plots), SolveStatus::Solved) = (&args.plot, solution.status) {
-            let mut outputs = OutputSet::new(plots, args.force)?;
             let svg = report::solution_svg(&solution);
-            outputs.stage(&format!("{}_solution.svg", solution.name), svg.as_bytes())?;
-            outputs.commit()?;
+            outputs.stage_in(plots, &svg_name(&solution.name), svg.as_bytes())?;
         }
+        outputs.commit()?;
         Ok(solution)
     };
     match run() {
@@ -356,15 +486,8 @@ fn write_summary(path: &Path, rows: &[[String; 12]], force: bool) -> Result<()> 
         path: path.to_path_buf(),
         source: std::io::Error::other(e.to_string()),
     })?;
-    let directory = path
-        .parent()
-        .filter(|p| !p.as_os_str().is_empty())
-        .unwrap_or(Path::new("."));
-    let name = path
-        .file_name()
-        .map(|n| n.to_string_lossy().into_owned())
-        .ok_or_else(|| Error::invalid("--summary", "must name a file"))?;
-    let mut outputs = OutputSet::new(directory, force)?;
+    let (directory, name) = output::split_file_path(path)?;
+    let mut outputs = OutputSet::new(&directory, force)?;
     outputs.stage(&name, &bytes)?;
     outputs.commit()?;
     Ok(())

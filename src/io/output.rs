@@ -4,28 +4,57 @@
 //! is musco's own earlier output, unchanged since: every committed file is recorded with a
 //! hash of its contents in the directory's manifest ([`MANIFEST`]), so running the same
 //! command twice works and no other file is ever touched.
+//!
+//! Every temporary file is also recorded in a process-wide registry, so that an interrupted
+//! run can remove them all ([`abandon_staged`], called by the command line's signal handler).
+//! Writing a temporary file and committing a set each hold the registry's lock, so an
+//! interrupt sees either none or all of a set's files renamed, never half of them.
 
-use std::collections::BTreeMap;
+use std::collections::{BTreeMap, BTreeSet};
 use std::io::Write;
 use std::path::{Path, PathBuf};
+use std::sync::{Mutex, MutexGuard};
 
 use crate::error::{Error, Result};
 
 /// The manifest of the files musco wrote into a directory: one `<hash> <file name>` per line.
 pub const MANIFEST: &str = ".musco-outputs";
 
-/// Serialises manifest updates within the process.
-static MANIFEST_LOCK: std::sync::Mutex<()> = std::sync::Mutex::new(());
+/// The temporary files staged and not yet committed or discarded, by every set of the process.
+/// Its lock also serialises manifest updates (sets of a parallel batch may share a directory).
+static STAGED: Mutex<BTreeSet<PathBuf>> = Mutex::new(BTreeSet::new());
 
-/// A set of output files that are committed together.
+/// The registry, locked (a thread that panicked holding it left it consistent: every update is
+/// a single insert or remove).
+fn registry() -> MutexGuard<'static, BTreeSet<PathBuf>> {
+    STAGED
+        .lock()
+        .unwrap_or_else(|poisoned| poisoned.into_inner())
+}
+
+/// Removes every staged temporary file of the process and returns how many there were. The
+/// registry stays locked afterwards, so no thread can stage or commit another file: call it
+/// only when the process is about to exit (on an interrupt).
+pub fn abandon_staged() -> usize {
+    let mut staged = registry();
+    let count = staged.len();
+    for temporary in std::mem::take(&mut *staged) {
+        let _ = std::fs::remove_file(temporary);
+    }
+    std::mem::forget(staged);
+    count
+}
+
+/// A set of output files that are committed together, possibly into several directories.
 #[derive(Debug)]
 pub struct OutputSet {
     directory: PathBuf,
     overwrite: bool,
     /// (temporary, target, hash of the contents).
     staged: Vec<(PathBuf, PathBuf, u64)>,
-    /// The manifest as read: file name → hash of what musco wrote.
-    written_before: BTreeMap<String, u64>,
+    /// The manifests as read when the set first used their directory: directory → file name →
+    /// hash of what musco wrote.
+    written_before: BTreeMap<PathBuf, BTreeMap<String, u64>>,
 }
 
 /// FNV-1a, 64 bit (Fowler, Noll & Vo): enough to tell musco's own file from an edited one.
@@ -46,48 +75,164 @@ fn read_manifest(directory: &Path) -> BTreeMap<String, u64> {
         .collect()
 }
 
+/// An error about the output path `path`.
+fn refused(path: &Path, kind: std::io::ErrorKind, reason: &str) -> Error {
+    Error::Io {
+        path: path.to_path_buf(),
+        source: std::io::Error::new(kind, reason.to_string()),
+    }
+}
+
+/// Creates `directory` if missing, refusing an existing path that is not a directory.
+fn create_directory(directory: &Path) -> Result<()> {
+    check_directory(directory)?;
+    std::fs::create_dir_all(directory).map_err(|source| Error::Io {
+        path: directory.to_path_buf(),
+        source,
+    })
+}
+
+/// Checks, before any work, that `directory` can hold outputs: it is missing (it will be
+/// created) or a directory.
+pub fn check_directory(directory: &Path) -> Result<()> {
+    match std::fs::metadata(directory) {
+        Ok(metadata) if !metadata.is_dir() => Err(refused(
+            directory,
+            std::io::ErrorKind::AlreadyExists,
+            "exists and is not a directory; name a directory for the outputs",
+        )),
+        _ => Ok(()),
+    }
+}
+
+/// Checks, before any work, that the output file `path` may be written: it is missing, or
+/// musco's own unchanged earlier output, or `overwrite` is set; and it is not a directory.
+/// [`OutputSet::stage`] checks the same again when it writes.
+pub fn check_file(path: &Path, overwrite: bool) -> Result<()> {
+    let (directory, _) = split_file_path(path)?;
+    check_directory(&directory)?;
+    check_target(&read_manifest(&directory), path, overwrite)
+}
+
+/// [`check_file`] for several files of one directory.
+pub fn check_files<'a>(
+    directory: &Path,
+    file_names: impl IntoIterator<Item = &'a str>,
+    overwrite: bool,
+) -> Result<()> {
+    check_directory(directory)?;
+    let manifest = read_manifest(directory);
+    file_names
+        .into_iter()
+        .try_for_each(|name| check_target(&manifest, &directory.join(name), overwrite))
+}
+
+/// The directory (`.` for a bare name) and the file name of an output file path.
+pub fn split_file_path(path: &Path) -> Result<(PathBuf, String)> {
+    let directory = path
+        .parent()
+        .filter(|p| !p.as_os_str().is_empty())
+        .unwrap_or(Path::new("."));
+    let name = path
+        .file_name()
+        .map(|n| n.to_string_lossy().into_owned())
+        .ok_or_else(|| {
+            refused(
+                path,
+                std::io::ErrorKind::InvalidInput,
+                "does not name a file; give a file name such as summary.csv",
+            )
+        })?;
+    Ok((directory.to_path_buf(), name))
+}
+
+/// Whether `target` may be replaced, given the manifest of its directory.
+fn check_target(manifest: &BTreeMap<String, u64>, target: &Path, overwrite: bool) -> Result<()> {
+    let Ok(metadata) = std::fs::metadata(target) else {
+        return Ok(());
+    };
+    if metadata.is_dir() {
+        return Err(refused(
+            target,
+            std::io::ErrorKind::AlreadyExists,
+            "is a directory, where musco writes a file; move it or choose another output path",
+        ));
+    }
+    let own = || {
+        let name = target.file_name().map(|n| n.to_string_lossy().into_owned());
+        match (name.and_then(|n| manifest.get(&n)), std::fs::read(target)) {
+            (Some(&hash), Ok(contents)) => content_hash(&contents) == hash,
+            _ => false,
+        }
+    };
+    if overwrite || own() {
+        Ok(())
+    } else {
+        Err(refused(
+            target,
+            std::io::ErrorKind::AlreadyExists,
+            "file exists and is not musco's unchanged earlier output; pass --force to overwrite it",
+        ))
+    }
+}
+
 impl OutputSet {
     /// Outputs into `directory` (created if missing); `overwrite` allows replacing files.
     pub fn new(directory: &Path, overwrite: bool) -> Result<Self> {
-        std::fs::create_dir_all(directory).map_err(|source| Error::Io {
-            path: directory.to_path_buf(),
-            source,
-        })?;
+        create_directory(directory)?;
         Ok(Self {
             directory: directory.to_path_buf(),
             overwrite,
             staged: Vec::new(),
-            written_before: read_manifest(directory),
+            written_before: BTreeMap::from([(directory.to_path_buf(), read_manifest(directory))]),
         })
     }
 
-    /// Whether `target` (named `file_name`) is musco's own earlier output, unchanged since.
-    fn is_own_output(&self, file_name: &str, target: &Path) -> bool {
-        match (self.written_before.get(file_name), std::fs::read(target)) {
-            (Some(&hash), Ok(contents)) => content_hash(&contents) == hash,
-            _ => false,
-        }
+    /// Stages `contents` under `file_name` in the set's directory; nothing is visible until
+    /// [`OutputSet::commit`]. On an error every file of the set is discarded.
+    pub fn stage(&mut self, file_name: &str, contents: &[u8]) -> Result<()> {
+        let directory = self.directory.clone();
+        self.stage_in(&directory, file_name, contents)
     }
 
-    /// Stages `contents` under `file_name`; nothing is visible until [`OutputSet::commit`].
-    pub fn stage(&mut self, file_name: &str, contents: &[u8]) -> Result<()> {
-        let target = self.directory.join(file_name);
-        if target.exists() && !self.overwrite && !self.is_own_output(file_name, &target) {
+    /// Stages `contents` under `file_name` in `directory` (created if missing), committed with
+    /// the rest of the set (e.g. a figure into a separate plot directory).
+    pub fn stage_in(&mut self, directory: &Path, file_name: &str, contents: &[u8]) -> Result<()> {
+        let result = self.write_temporary(directory, file_name, contents);
+        if result.is_err() {
             self.discard();
-            return Err(Error::Io {
-                path: target,
-                source: std::io::Error::new(
-                    std::io::ErrorKind::AlreadyExists,
-                    "file exists and is not musco's unchanged earlier output; pass --force to \
-                     overwrite it",
-                ),
-            });
         }
-        let temporary = self.directory.join(format!(".{file_name}.partial"));
+        result
+    }
+
+    fn write_temporary(
+        &mut self,
+        directory: &Path,
+        file_name: &str,
+        contents: &[u8],
+    ) -> Result<()> {
+        if !self.written_before.contains_key(directory) {
+            create_directory(directory)?;
+            self.written_before
+                .insert(directory.to_path_buf(), read_manifest(directory));
+        }
+        let target = directory.join(file_name);
+        if self.staged.iter().any(|(_, staged, _)| *staged == target) {
+            return Err(refused(
+                &target,
+                std::io::ErrorKind::AlreadyExists,
+                "would be written twice by the same run; give the runs distinct names",
+            ));
+        }
+        check_target(&self.written_before[directory], &target, self.overwrite)?;
+        let temporary = directory.join(format!(".{file_name}.partial"));
+        // Registered and written under the lock: an interrupt removes it, whole or not.
+        let mut registry = registry();
+        registry.insert(temporary.clone());
         let result = std::fs::File::create(&temporary).and_then(|mut f| f.write_all(contents));
         if let Err(source) = result {
             let _ = std::fs::remove_file(&temporary);
-            self.discard();
+            registry.remove(&temporary);
             return Err(Error::Io {
                 path: temporary,
                 source,
@@ -98,46 +243,70 @@ impl OutputSet {
         Ok(())
     }
 
-    /// Renames every staged file into place, records them in the manifest, and returns their
+    /// Renames every staged file into place, records them in the manifests, and returns their
     /// paths.
     pub fn commit(mut self) -> Result<Vec<PathBuf>> {
         let staged = std::mem::take(&mut self.staged);
         if staged.is_empty() {
             return Ok(Vec::new());
         }
-        // Output sets of a parallel batch may share a directory (plots): one commit at a time,
-        // each re-reading the manifest the others updated.
-        let _turn = MANIFEST_LOCK
-            .lock()
-            .unwrap_or_else(|poisoned| poisoned.into_inner());
-        let mut manifest = read_manifest(&self.directory);
+        // One commit at a time, each re-reading the manifests the others updated; an
+        // interrupt waits for the whole set.
+        let mut registry = registry();
+        let mut manifests: BTreeMap<PathBuf, BTreeMap<String, u64>> = BTreeMap::new();
         let mut written = Vec::new();
+        let mut failure = None;
         for (temporary, target, hash) in staged {
-            std::fs::rename(&temporary, &target).map_err(|source| Error::Io {
-                path: target.clone(),
-                source,
-            })?;
-            if let Some(name) = target.file_name() {
-                manifest.insert(name.to_string_lossy().into_owned(), hash);
+            if failure.is_some() {
+                let _ = std::fs::remove_file(&temporary);
+            } else if let Err(source) = std::fs::rename(&temporary, &target) {
+                let _ = std::fs::remove_file(&temporary);
+                failure = Some(Error::Io {
+                    path: target.clone(),
+                    source,
+                });
+            } else {
+                let directory = target.parent().unwrap_or(Path::new(".")).to_path_buf();
+                if let Some(name) = target.file_name() {
+                    manifests
+                        .entry(directory.clone())
+                        .or_insert_with(|| read_manifest(&directory))
+                        .insert(name.to_string_lossy().into_owned(), hash);
+                }
+                written.push(target);
             }
-            written.push(target);
+            registry.remove(&temporary);
         }
-        let text: String = manifest
-            .iter()
-            .map(|(name, hash)| format!("{hash:016x} {name}\n"))
-            .collect();
-        let path = self.directory.join(MANIFEST);
-        let temporary = self.directory.join(format!("{MANIFEST}.partial"));
-        std::fs::write(&temporary, text)
-            .and_then(|()| std::fs::rename(&temporary, &path))
-            .map_err(|source| Error::Io { path, source })?;
-        Ok(written)
+        // The files renamed before a failure are recorded, so a re-run may replace them.
+        for (directory, manifest) in manifests {
+            let text: String = manifest
+                .iter()
+                .map(|(name, hash)| format!("{hash:016x} {name}\n"))
+                .collect();
+            let path = directory.join(MANIFEST);
+            let temporary = directory.join(format!("{MANIFEST}.partial"));
+            std::fs::write(&temporary, text)
+                .and_then(|()| std::fs::rename(&temporary, &path))
+                .map_err(|source| {
+                    let _ = std::fs::remove_file(&temporary);
+                    Error::Io { path, source }
+                })?;
+        }
+        match failure {
+            Some(error) => Err(error),
+            None => Ok(written),
+        }
     }
 
     /// Removes every staged file.
     pub fn discard(&mut self) {
+        if self.staged.is_empty() {
+            return;
+        }
+        let mut registry = registry();
         for (temporary, _, _) in self.staged.drain(..) {
-            let _ = std::fs::remove_file(temporary);
+            let _ = std::fs::remove_file(&temporary);
+            registry.remove(&temporary);
         }
     }
 }

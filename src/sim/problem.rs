@@ -121,8 +121,25 @@ impl SimulationProblem {
                 return Err(Error::invalid("sweep.values", "needs at least one value"));
             }
         }
-        for run in self.runs()? {
+        let runs = self.runs()?;
+        for run in &runs {
             run.simulation.validate()?;
+        }
+        // Each run writes `<label>.csv`: a repeated value would write one file twice.
+        for (index, run) in runs.iter().enumerate() {
+            if let Some(first) = runs[..index].iter().position(|r| r.label == run.label) {
+                return Err(Error::invalid(
+                    "sweep.values",
+                    format!(
+                        "values {} and {} are both {}, and both runs would write {}.csv; \
+                         remove the repeated value",
+                        first + 1,
+                        index + 1,
+                        run.value.unwrap_or_default(),
+                        run.label
+                    ),
+                ));
+            }
         }
         Ok(())
     }

@@ -1,8 +1,6 @@
 //! The output files of `musco solve`: `<name>_solution.csv`, `<name>_solution.sto` (Moco's
-//! labels) and `<name>_summary.json`, written all-or-nothing through
-//! [`crate::io::output::OutputSet`].
-
-use std::path::{Path, PathBuf};
+//! labels) and `<name>_summary.json`, staged into an [`crate::io::output::OutputSet`] that the
+//! caller commits (with any other file of the problem, e.g. its figure) all-or-nothing.
 
 use crate::error::{Error, Result};
 use crate::io::output::OutputSet;
@@ -190,24 +188,26 @@ pub fn summary_json(solution: &Solution) -> Result<String> {
     })
 }
 
-/// Writes the files into `directory`: all three for a solved problem, only the summary
-/// otherwise. Nothing is written if any file fails (or exists without `overwrite`).
-pub fn write(solution: &Solution, directory: &Path, overwrite: bool) -> Result<Vec<PathBuf>> {
-    let mut outputs = OutputSet::new(directory, overwrite)?;
+/// The files of a problem named `name`: solution CSV and `.sto` (written when solved) and the
+/// summary JSON.
+pub fn file_names(name: &str) -> [String; 3] {
+    [
+        format!("{name}_solution.csv"),
+        format!("{name}_solution.sto"),
+        format!("{name}_summary.json"),
+    ]
+}
+
+/// Stages the files in `outputs`: all three for a solved problem, only the summary otherwise.
+pub fn stage(solution: &Solution, outputs: &mut OutputSet) -> Result<()> {
     let name = &solution.name;
+    let [csv, sto, summary] = file_names(name);
     if solution.status == SolveStatus::Solved {
-        outputs.stage(
-            &format!("{name}_solution.csv"),
-            csv_text(solution).as_bytes(),
-        )?;
-        let sto = sto_table(solution).to_text(&format!("{name}_solution"));
-        outputs.stage(&format!("{name}_solution.sto"), sto.as_bytes())?;
+        outputs.stage(&csv, csv_text(solution).as_bytes())?;
+        let text = sto_table(solution).to_text(&format!("{name}_solution"));
+        outputs.stage(&sto, text.as_bytes())?;
     }
-    outputs.stage(
-        &format!("{name}_summary.json"),
-        summary_json(solution)?.as_bytes(),
-    )?;
-    outputs.commit()
+    outputs.stage(&summary, summary_json(solution)?.as_bytes())
 }
 
 /// Colours cycled over the muscles of a figure.
