@@ -268,3 +268,79 @@ fn malformed_command_line_is_bad_input_and_help_succeeds() {
     assert_eq!(help.status.code(), Some(0));
     assert!(String::from_utf8_lossy(&help.stdout).contains("simulate"));
 }
+
+#[test]
+fn a_repeated_sweep_value_is_refused_before_running() {
+    let text = std::fs::read_to_string(bundled("force_length_sweep.toml")).unwrap();
+    let line = text
+        .lines()
+        .position(|l| l.starts_with("values = "))
+        .unwrap()
+        + 1;
+    let repeated: String = text
+        .lines()
+        .map(|l| {
+            if l.starts_with("values = ") {
+                "values = [0.25, 0.3, 0.25]\n".to_string()
+            } else {
+                format!("{l}\n")
+            }
+        })
+        .collect();
+    let (code, stderr, listing) = simulate_text(&repeated);
+    assert_eq!(code, 1, "{stderr}");
+    assert!(stderr.contains("problem.toml"), "{stderr}");
+    assert!(
+        stderr.contains(&format!("line {line} (key `sweep.values`)")),
+        "{stderr}"
+    );
+    assert!(stderr.contains("values 1 and 3 are both 0.25"), "{stderr}");
+    assert!(listing.is_empty(), "{listing:?}");
+}
+
+#[test]
+fn figures_are_committed_with_the_results_or_not_at_all() {
+    let dir = tempfile::tempdir().unwrap();
+    let (out, plots) = (dir.path().join("out"), dir.path().join("plots"));
+    std::fs::create_dir(&plots).unwrap();
+    std::fs::write(plots.join("twitch.svg"), "mine").unwrap();
+    let run = || {
+        musco()
+            .args([
+                "simulate",
+                bundled("twitch.toml").to_str().unwrap(),
+                "--out",
+            ])
+            .arg(&out)
+            .arg("--plot")
+            .arg(&plots)
+            .output()
+            .unwrap()
+    };
+    // A figure that may not be replaced: refused before running, no result written.
+    let output = run();
+    let stderr = String::from_utf8_lossy(&output.stderr);
+    assert_eq!(output.status.code(), Some(1), "{stderr}");
+    assert!(
+        stderr.contains("twitch.svg") && stderr.contains("--force"),
+        "{stderr}"
+    );
+    assert!(!out.exists());
+    assert_eq!(
+        std::fs::read_to_string(plots.join("twitch.svg")).unwrap(),
+        "mine"
+    );
+    // Without it, results and figure are written together, and again on a second run.
+    std::fs::remove_file(plots.join("twitch.svg")).unwrap();
+    for _ in 0..2 {
+        let output = run();
+        assert!(
+            output.status.success(),
+            "{}",
+            String::from_utf8_lossy(&output.stderr)
+        );
+    }
+    assert!(out.join("twitch.csv").exists());
+    let manifest = std::fs::read_to_string(plots.join(musco::io::output::MANIFEST)).unwrap();
+    assert!(manifest.contains(" twitch.svg"), "{manifest}");
+}

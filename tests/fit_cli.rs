@@ -242,3 +242,76 @@ fn summary_and_plots_are_written_and_edited_ones_not_overwritten_without_force()
     assert!(String::from_utf8_lossy(&again.stderr).contains("--force"));
     assert_eq!(std::fs::read_to_string(&summary).unwrap(), "mine\n");
 }
+
+#[test]
+fn clashing_figure_names_and_empty_directories_are_refused_before_fitting() {
+    let dir = tempfile::tempdir().unwrap();
+    let text = std::fs::read_to_string(dataset("synthetic_hill_noise_free.csv")).unwrap();
+    for sub in ["a", "b", "empty"] {
+        std::fs::create_dir(dir.path().join(sub)).unwrap();
+    }
+    let a = write(&dir.path().join("a"), "x.csv", &text);
+    let b = write(&dir.path().join("b"), "x.csv", &text);
+    let plots = dir.path().join("plots");
+    let summary = dir.path().join("summary.csv");
+    let output = musco(
+        &[
+            a.to_str().unwrap(),
+            b.to_str().unwrap(),
+            "--plot",
+            plots.to_str().unwrap(),
+            "--summary",
+            summary.to_str().unwrap(),
+        ],
+        None,
+    );
+    let stderr = String::from_utf8_lossy(&output.stderr);
+    assert_eq!(output.status.code(), Some(1), "{stderr}");
+    assert!(stderr.contains(a.to_str().unwrap()) && stderr.contains(b.to_str().unwrap()));
+    assert!(stderr.contains("rename one"), "{stderr}");
+    assert!(!plots.exists() && !summary.exists());
+    // Without figures nothing clashes: the summary names each file by its path.
+    let output = musco(
+        &[
+            a.to_str().unwrap(),
+            b.to_str().unwrap(),
+            "--summary",
+            summary.to_str().unwrap(),
+        ],
+        None,
+    );
+    assert!(
+        output.status.success(),
+        "{}",
+        String::from_utf8_lossy(&output.stderr)
+    );
+    assert_eq!(
+        std::fs::read_to_string(&summary).unwrap().lines().count(),
+        3
+    );
+    // A directory without CSV files.
+    let empty = dir.path().join("empty");
+    let output = musco(&[empty.to_str().unwrap()], None);
+    let stderr = String::from_utf8_lossy(&output.stderr);
+    assert_eq!(output.status.code(), Some(1), "{stderr}");
+    assert!(
+        stderr.contains(empty.to_str().unwrap()) && stderr.contains("*.csv"),
+        "{stderr}"
+    );
+    // A summary path that is not musco's: refused before anything is fitted or drawn.
+    let mine = write(dir.path(), "mine.csv", "mine\n");
+    let output = musco(
+        &[
+            a.to_str().unwrap(),
+            "--plot",
+            plots.to_str().unwrap(),
+            "--summary",
+            mine.to_str().unwrap(),
+        ],
+        None,
+    );
+    assert_eq!(output.status.code(), Some(1));
+    assert!(String::from_utf8_lossy(&output.stderr).contains("--force"));
+    assert!(output.stdout.is_empty() && !plots.exists());
+    assert_eq!(std::fs::read_to_string(&mine).unwrap(), "mine\n");
+}

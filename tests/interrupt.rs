@@ -132,7 +132,12 @@ fn sigterm_during_a_batch_keeps_the_finished_problems_and_nothing_else() {
     }
     let out = dir.path().join("out");
     let mut child = Command::new(env!("CARGO_BIN_EXE_musco"))
-        .args(["solve", inputs.to_str().unwrap(), "--set", "mesh.intervals=5000"])
+        .args([
+            "solve",
+            inputs.to_str().unwrap(),
+            "--set",
+            "mesh.intervals=5000",
+        ])
         .arg("--out")
         .arg(&out)
         .stdout(Stdio::null())
@@ -177,5 +182,8 @@ fn sigterm_during_a_batch_keeps_the_finished_problems_and_nothing_else() {
         }
         finished += 1;
     }
-    assert!((1..8).contains(&finished), "{finished} of 8 problems finished");
+    assert!(
+        (1..8).contains(&finished),
+        "{finished} of 8 problems finished"
+    );
 }

@@ -129,3 +129,123 @@ fn set_errors_name_the_file_and_the_key() {
     assert!(stderr.contains("intervalz"), "{stderr}");
     assert!(!out.exists() || std::fs::read_dir(&out).unwrap().count() == 0);
 }
+
+#[test]
+fn clashing_names_are_refused_before_anything_is_solved() {
+    let dir = tempfile::tempdir().unwrap();
+    let (first, second) = (dir.path().join("a"), dir.path().join("b"));
+    for directory in [&first, &second] {
+        std::fs::create_dir(directory).unwrap();
+        copy_problem("elbow_effort.toml", directory);
+    }
+    let line = std::fs::read_to_string(problems_dir().join("elbow_effort.toml"))
+        .unwrap()
+        .lines()
+        .position(|l| l.starts_with("name = "))
+        .unwrap()
+        + 1;
+    let out = dir.path().join("out");
+    let summary = dir.path().join("summary.csv");
+    let (a, b) = (
+        first.join("elbow_effort.toml"),
+        second.join("elbow_effort.toml"),
+    );
+    let (code, stderr) = musco(&[
+        "solve",
+        a.to_str().unwrap(),
+        b.to_str().unwrap(),
+        "--out",
+        out.to_str().unwrap(),
+        "--summary",
+        summary.to_str().unwrap(),
+        "--force",
+    ]);
+    assert_eq!(code, 1, "{stderr}");
+    assert!(stderr.contains(a.to_str().unwrap()) && stderr.contains(b.to_str().unwrap()));
+    assert!(
+        stderr.contains(&format!("line {line}, key `name`")),
+        "{stderr}"
+    );
+    assert!(stderr.contains("rename one"), "{stderr}");
+    assert!(!stderr.contains("solved"), "{stderr}");
+    assert!(!out.exists() && !summary.exists());
+    // A name given by --set to several problems clashes too, and says so.
+    let (code, stderr) = musco(&[
+        "solve",
+        a.to_str().unwrap(),
+        problems_dir().join("elbow_minmax.toml").to_str().unwrap(),
+        "--out",
+        out.to_str().unwrap(),
+        "--set",
+        "name=same",
+    ]);
+    assert_eq!(code, 1, "{stderr}");
+    assert!(stderr.contains("--set name=\"same\""), "{stderr}");
+    assert!(!out.exists());
+}
+
+#[test]
+fn output_targets_are_checked_before_solving() {
+    let dir = tempfile::tempdir().unwrap();
+    let problem = problems_dir().join("elbow_effort.toml");
+    let out = dir.path().join("out");
+    let mine = dir.path().join("mine.csv");
+    std::fs::write(&mine, "mine\n").unwrap();
+    // A summary that is not musco's, and --out naming a file.
+    for (flag, path) in [("--summary", &mine), ("--out", &mine)] {
+        let mut args = vec!["solve", problem.to_str().unwrap()];
+        if flag == "--summary" {
+            args.extend(["--out", out.to_str().unwrap()]);
+        }
+        args.extend([flag, path.to_str().unwrap()]);
+        let (code, stderr) = musco(&args);
+        assert_eq!(code, 1, "{flag}: {stderr}");
+        assert!(stderr.contains("mine.csv"), "{stderr}");
+        assert!(!stderr.contains("solved"), "{flag}: {stderr}");
+        assert!(!out.exists());
+        assert_eq!(std::fs::read_to_string(&mine).unwrap(), "mine\n");
+    }
+    // A figure that may not be replaced: neither the solution nor the figure is written.
+    let plots = dir.path().join("plots");
+    std::fs::create_dir(&plots).unwrap();
+    std::fs::write(plots.join("elbow_effort_solution.svg"), "mine").unwrap();
+    let plot_args = [
+        "solve",
+        problem.to_str().unwrap(),
+        "--out",
+        out.to_str().unwrap(),
+        "--plot",
+        plots.to_str().unwrap(),
+    ];
+    let (code, stderr) = musco(&plot_args);
+    assert_eq!(code, 1, "{stderr}");
+    assert!(stderr.contains("elbow_effort_solution.svg"), "{stderr}");
+    assert!(!out.exists());
+    // Once it is gone, both are written, and replaced by the same command.
+    std::fs::remove_file(plots.join("elbow_effort_solution.svg")).unwrap();
+    for _ in 0..2 {
+        let (code, stderr) = musco(&plot_args);
+        assert_eq!(code, 0, "{stderr}");
+    }
+    assert!(plots.join("elbow_effort_solution.svg").exists());
+    assert!(out.join("elbow_effort_solution.csv").exists());
+}
+
+#[test]
+fn a_directory_without_problem_files_is_an_error() {
+    let dir = tempfile::tempdir().unwrap();
+    std::fs::write(dir.path().join("notes.txt"), "not a problem").unwrap();
+    let out = dir.path().join("out");
+    let (code, stderr) = musco(&[
+        "solve",
+        dir.path().to_str().unwrap(),
+        "--out",
+        out.to_str().unwrap(),
+    ]);
+    assert_eq!(code, 1, "{stderr}");
+    assert!(
+        stderr.contains(dir.path().to_str().unwrap()) && stderr.contains("*.toml"),
+        "{stderr}"
+    );
+    assert!(!out.exists());
+}

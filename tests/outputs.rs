@@ -64,3 +64,42 @@ fn the_readme_main_command_runs_twice() {
         std::fs::read_to_string(dir.path().join("results/elbow_effort_solution.csv")).unwrap();
     assert_eq!(csv.lines().count(), 1 + 101);
 }
+
+#[test]
+fn a_set_spanning_two_directories_is_committed_whole_or_not_at_all() {
+    let dir = tempfile::tempdir().unwrap();
+    let (results, figures) = (dir.path().join("results"), dir.path().join("figures"));
+    std::fs::create_dir(&figures).unwrap();
+    std::fs::write(figures.join("a.svg"), b"mine").unwrap();
+    let mut set = OutputSet::new(&results, false).unwrap();
+    set.stage("a.csv", b"1\n").unwrap();
+    // The figure may not replace the user's file: the whole set is discarded.
+    let error = set.stage_in(&figures, "a.svg", b"<svg/>").unwrap_err();
+    assert!(error.to_string().contains("--force"), "{error}");
+    drop(set);
+    assert_eq!(std::fs::read_dir(&results).unwrap().count(), 0);
+    assert_eq!(std::fs::read(figures.join("a.svg")).unwrap(), b"mine");
+    // A file staged twice in one set is refused as well.
+    let mut set = OutputSet::new(&results, false).unwrap();
+    set.stage("a.csv", b"1\n").unwrap();
+    assert!(set.stage("a.csv", b"2\n").is_err());
+    drop(set);
+    assert_eq!(std::fs::read_dir(&results).unwrap().count(), 0);
+    // Otherwise both directories get their file and their manifest entry.
+    std::fs::remove_file(figures.join("a.svg")).unwrap();
+    let mut set = OutputSet::new(&results, false).unwrap();
+    set.stage("a.csv", b"1\n").unwrap();
+    set.stage_in(&figures, "a.svg", b"<svg/>").unwrap();
+    let written = set.commit().unwrap();
+    assert_eq!(written, [results.join("a.csv"), figures.join("a.svg")]);
+    for (directory, name) in [(&results, "a.csv"), (&figures, "a.svg")] {
+        let manifest = std::fs::read_to_string(directory.join(MANIFEST)).unwrap();
+        assert!(manifest.ends_with(&format!(" {name}\n")), "{manifest}");
+    }
+    // The up-front check agrees with staging: own files pass, others need --force.
+    musco::io::output::check_file(&results.join("a.csv"), false).unwrap();
+    std::fs::write(results.join("b.csv"), b"mine").unwrap();
+    assert!(musco::io::output::check_file(&results.join("b.csv"), false).is_err());
+    musco::io::output::check_file(&results.join("b.csv"), true).unwrap();
+    assert!(musco::io::output::check_file(&results, true).is_err());
+}
