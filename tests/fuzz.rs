@@ -10,7 +10,7 @@ mod fuzz_support;
 use std::path::{Path, PathBuf};
 use std::sync::OnceLock;
 
-use fuzz_support::harness::{fuzz, Case, KnownPanic, Outcome, Target};
+use fuzz_support::harness::{fuzz, replay_found, Case, KnownPanic, Outcome, Target};
 use fuzz_support::mutate::{mutate_bytes, mutate_table, mutate_toml};
 use fuzz_support::rng::Rng;
 
@@ -883,5 +883,31 @@ fn fit_entry_point() {
             execute: execute_fit,
         },
         KNOWN_PANICS,
+    );
+}
+
+// ---------------------------------------------------------------------------------------
+// Inputs the fuzzer once failed on, fixed since, kept in `tests/fuzz_support/found/`.
+
+fn found(file: &str, as_name: &str) -> Case {
+    let path = Path::new(env!("CARGO_MANIFEST_DIR"))
+        .join("tests/fuzz_support/found")
+        .join(file);
+    case(
+        vec![(as_name.into(), std::fs::read(&path).unwrap())],
+        vec![file.into()],
+    )
+}
+
+#[test]
+fn found_cases_stay_fixed() {
+    let simulate = || Target {
+        name: "simulate_entry_point",
+        generate: |_| unreachable!(),
+        execute: execute_simulate,
+    };
+    replay_found(
+        simulate(),
+        found("simulate-passive-force-overflow.toml", "problem.toml"),
     );
 }

@@ -303,6 +303,27 @@ impl Simulation {
                 time: t,
             });
         }
+        // Finite derivatives can come with infinite forces (a rigid tendon at a length where
+        // the passive curve overflows): such a run has no result to report.
+        let f = &state.forces;
+        let unit = [
+            state.fiber_length,
+            state.fiber_velocity,
+            f.active_fiber_force,
+            f.passive_force,
+            f.damping_force,
+            f.fiber_force,
+            f.tendon_force,
+            f.muscle_tendon_force,
+        ];
+        if !unit.iter().all(|v| v.is_finite()) {
+            return Err(Error::NonFinite {
+                what: "the muscle's fibre length or forces (is the muscle-tendon length within \
+                       the muscle's range?)"
+                    .into(),
+                time: t,
+            });
+        }
         Ok(state)
     }
 

@@ -12,7 +12,7 @@ use std::cell::RefCell;
 use std::panic::{catch_unwind, AssertUnwindSafe};
 use std::path::{Path, PathBuf};
 use std::sync::mpsc;
-use std::sync::Once;
+use std::sync::{Once, OnceLock};
 use std::time::{Duration, Instant};
 
 use super::rng::Rng;
@@ -185,10 +185,14 @@ pub fn fuzz<P: Clone + Send + 'static>(target: Target<P>, known: &[KnownPanic]) 
             .parse::<f64>()
             .unwrap_or_else(|_| panic!("MUSCO_FUZZ_SECONDS={s}: expected seconds"))
     });
+    // One seed for every target of the run.
+    static CLOCK_SEED: OnceLock<u64> = OnceLock::new();
     let seed = env_u64("MUSCO_FUZZ_SEED").unwrap_or_else(|| match long {
-        Some(_) => std::time::SystemTime::now()
-            .duration_since(std::time::UNIX_EPOCH)
-            .map_or(1, |d| d.as_secs()),
+        Some(_) => *CLOCK_SEED.get_or_init(|| {
+            std::time::SystemTime::now()
+                .duration_since(std::time::UNIX_EPOCH)
+                .map_or(1, |d| d.as_secs())
+        }),
         None => CI_SEED,
     });
     let replay = env_u64("MUSCO_FUZZ_CASE");
@@ -274,4 +278,25 @@ pub fn fuzz<P: Clone + Send + 'static>(target: Target<P>, known: &[KnownPanic]) 
         start.elapsed().as_secs_f64()
     );
     assert!(cases > 0, "{}: no case ran", target.name);
+}
+
+/// Runs one stored case (an input the fuzzer once failed on, fixed since) through a target:
+/// it must end accepted, refused with a message, or skipped, within [`CASE_LIMIT`].
+pub fn replay_found<P: Clone + Send + 'static>(target: Target<P>, case: Case<P>) {
+    install_hook();
+    let dir = Path::new(env!("CARGO_TARGET_TMPDIR"))
+        .join("fuzz-found")
+        .join(target.name);
+    let _ = std::fs::remove_dir_all(&dir);
+    std::fs::create_dir_all(&dir).expect("create the work directory");
+    let what = case.what.join("; ");
+    match run_case(&target, &dir, case) {
+        None => panic!("{}: {what}: took longer than {CASE_LIMIT:?}", target.name),
+        Some(Err(message)) => panic!("{}: {what}: {message}", target.name),
+        Some(Ok(Outcome::Refused(message))) if message.trim().is_empty() => {
+            panic!("{}: {what}: refused with an empty message", target.name)
+        }
+        Some(Ok(_)) => {}
+    }
+    let _ = std::fs::remove_dir_all(&dir);
 }
