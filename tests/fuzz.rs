@@ -32,10 +32,13 @@ const KNOWN_PANICS: &[KnownPanic] = &[];
 /// Loaded problems larger than this (mesh intervals × muscles) are skipped before solving, so
 /// that a solve stays well within `CASE_LIMIT`.
 const MAX_SOLVE_SIZE: usize = 2_000;
-/// Sequential convex programming is capped at this many subproblems before solving (a
-/// subproblem of the compliant elbow takes about 0.3 s); a problem needing more ends with
-/// status max-iterations, which is a checked outcome.
-const MAX_SCP_ITERATIONS: usize = 25;
+/// Sequential convex programming is capped at this many subproblems before solving (the
+/// bundled compliant elbow needs 13 of about 0.3 s each; an infeasible mutation of it needs up
+/// to 2 s each, at the conic iteration limit); a problem needing more ends with status
+/// max-iterations, which is a checked outcome.
+const MAX_SCP_ITERATIONS: usize = 15;
+/// The conic programs' interior-point iterations are capped at this (the default limit).
+const MAX_CONIC_ITERATIONS: u32 = 200;
 /// Simulations needing more integration steps than this (duration / step, over all runs of a
 /// sweep) are skipped before running.
 const MAX_SIMULATION_STEPS: f64 = 2e6;
@@ -687,8 +690,9 @@ fn execute_solve(dir: &Path, _: &Case) -> Result<Outcome, String> {
         Ok(p) => p,
         Err(e) => return Ok(message(e)),
     };
-    let scp = &mut problem.solver.scp.max_iterations;
-    *scp = (*scp).min(MAX_SCP_ITERATIONS);
+    let solver = &mut problem.solver;
+    solver.scp.max_iterations = solver.scp.max_iterations.min(MAX_SCP_ITERATIONS);
+    solver.max_iterations = solver.max_iterations.min(MAX_CONIC_ITERATIONS);
     let size = problem.intervals * problem.muscles.len();
     if size > MAX_SOLVE_SIZE {
         return Ok(Outcome::Skipped);

@@ -23,8 +23,9 @@ pub const CI_SEED: u64 = 14;
 pub const CI_CASES: u64 = 1_000;
 /// Most seconds per target in CI (the case count is reached first on an idle machine).
 pub const CI_SECONDS: f64 = 3.0;
-/// The longest a case may take, in either mode.
-pub const CASE_LIMIT: Duration = Duration::from_secs(30);
+/// The longest a case may take, in either mode, in wall time: the machine may be shared, and
+/// the slowest accepted cases (capped solves of an infeasible compliant elbow) take 12 s of CPU.
+pub const CASE_LIMIT: Duration = Duration::from_secs(60);
 /// The largest resident size of the test process (Linux `VmHWM`) allowed after a case.
 pub const MEMORY_LIMIT_BYTES: u64 = 2 << 30;
 
