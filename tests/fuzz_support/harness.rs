@@ -1,6 +1,6 @@
 //! Running one fuzz target: cases generated from (seed, target, case number), each written to
 //! the target's work directory and executed on its own thread inside `catch_unwind` with the
-//! panic message recorded, under a per-case time limit and a process memory limit; a panic, a
+//! panic message recorded, under a per-case CPU-time limit and a process memory limit; a panic, a
 //! failed check or an overrun writes the reproducer to `target/fuzz-failures/` and fails.
 //!
 //! Budgets (see `docs/fuzzing.md`): by default (CI) seed [`CI_SEED`], at most
@@ -23,9 +23,13 @@ pub const CI_SEED: u64 = 14;
 pub const CI_CASES: u64 = 1_000;
 /// Most seconds per target in CI (the case count is reached first on an idle machine).
 pub const CI_SECONDS: f64 = 3.0;
-/// The longest a case may take, in either mode, in wall time: the machine may be shared, and
-/// the slowest accepted cases (capped solves of an infeasible compliant elbow) take 12 s of CPU.
-pub const CASE_LIMIT: Duration = Duration::from_secs(60);
+/// The most CPU time a case's thread may use, in either mode (the slowest accepted cases,
+/// capped solves of an infeasible compliant elbow, take about 12 s). CPU rather than wall time,
+/// because the machine may be shared and the targets run in parallel.
+pub const CASE_LIMIT: Duration = Duration::from_secs(30);
+/// The most wall time a case may take (a backstop for a case that waits rather than computes,
+/// or where the thread's CPU time cannot be read).
+pub const CASE_WALL_LIMIT: Duration = Duration::from_secs(600);
 /// The largest resident size of the test process (Linux `VmHWM`) allowed after a case.
 pub const MEMORY_LIMIT_BYTES: u64 = 2 << 30;
 
@@ -151,19 +155,34 @@ fn write_reproducer<P>(target: &str, seed: u64, number: u64, case: &Case<P>) -> 
     main
 }
 
-/// Runs one case on a case thread; `None` if it overran [`CASE_LIMIT`] (the thread is left
-/// to finish on its own: the test fails at once).
+/// CPU time (user + system) of thread `tid` of this process (Linux `/proc`, in USER_HZ = 100
+/// ticks per second), or `None` where it cannot be read.
+fn thread_cpu_time(tid: &str) -> Option<Duration> {
+    let stat = std::fs::read_to_string(format!("/proc/self/task/{tid}/stat")).ok()?;
+    // Fields after the command name in parentheses: state is the 3rd, utime the 14th.
+    let fields: Vec<&str> = stat.rsplit_once(')')?.1.split_whitespace().collect();
+    let ticks: u64 = fields.get(11)?.parse::<u64>().ok()? + fields.get(12)?.parse::<u64>().ok()?;
+    Some(Duration::from_millis(ticks * 10))
+}
+
+/// Runs one case on a case thread; `Err` says which limit it overran (the thread is left to
+/// finish on its own: the test fails at once).
 fn run_case<P: Send + 'static>(
     target: &Target<P>,
     dir: &Path,
     case: Case<P>,
-) -> Option<Result<Outcome, String>> {
+) -> Result<Result<Outcome, String>, String> {
     let (send, receive) = mpsc::channel();
+    let (send_tid, receive_tid) = mpsc::channel();
     let execute = target.execute;
     let dir = dir.to_path_buf();
     std::thread::Builder::new()
         .name(CASE_THREAD.into())
         .spawn(move || {
+            let tid = std::fs::read_link("/proc/thread-self")
+                .ok()
+                .and_then(|p| p.file_name().map(|n| n.to_string_lossy().into_owned()));
+            let _ = send_tid.send(tid);
             for (name, bytes) in &case.files {
                 std::fs::write(dir.join(name), bytes).expect("write the case's input");
             }
@@ -175,7 +194,24 @@ fn run_case<P: Send + 'static>(
             let _ = send.send(result.and_then(|r| r));
         })
         .expect("spawn a case thread");
-    receive.recv_timeout(CASE_LIMIT).ok()
+    let tid = receive_tid.recv().ok().flatten();
+    let start = Instant::now();
+    loop {
+        match receive.recv_timeout(Duration::from_millis(250)) {
+            Ok(result) => return Ok(result),
+            Err(mpsc::RecvTimeoutError::Disconnected) => {
+                return Err("the case thread ended without a result".into())
+            }
+            Err(mpsc::RecvTimeoutError::Timeout) => {}
+        }
+        let cpu = tid.as_deref().and_then(thread_cpu_time);
+        if cpu.is_some_and(|t| t > CASE_LIMIT) {
+            return Err(format!("used more than {CASE_LIMIT:?} of CPU time"));
+        }
+        if start.elapsed() > CASE_WALL_LIMIT {
+            return Err(format!("took longer than {CASE_WALL_LIMIT:?}"));
+        }
+    }
 }
 
 /// Runs a target for its budget and prints one line of counts; panics on a failure.
@@ -217,23 +253,23 @@ pub fn fuzz<P: Clone + Send + 'static>(target: Target<P>, known: &[KnownPanic]) 
         let result = run_case(&target, &dir, case);
         cases += 1;
         let failure = match result {
-            None => Some(format!("took longer than {CASE_LIMIT:?}")),
-            Some(Ok(Outcome::Accepted)) => {
+            Err(overrun) => Some(overrun),
+            Ok(Ok(Outcome::Accepted)) => {
                 accepted += 1;
                 None
             }
-            Some(Ok(Outcome::Refused(message))) if message.trim().is_empty() => {
+            Ok(Ok(Outcome::Refused(message))) if message.trim().is_empty() => {
                 Some("refused with an empty message".into())
             }
-            Some(Ok(Outcome::Refused(_))) => {
+            Ok(Ok(Outcome::Refused(_))) => {
                 refused += 1;
                 None
             }
-            Some(Ok(Outcome::Skipped)) => {
+            Ok(Ok(Outcome::Skipped)) => {
                 skipped += 1;
                 None
             }
-            Some(Err(message))
+            Ok(Err(message))
                 if known
                     .iter()
                     .any(|k| k.target == target.name && message.contains(k.message)) =>
@@ -249,7 +285,7 @@ pub fn fuzz<P: Clone + Send + 'static>(target: Target<P>, known: &[KnownPanic]) 
                 known_hits += 1;
                 None
             }
-            Some(Err(message)) => Some(message),
+            Ok(Err(message)) => Some(message),
         };
         let failure = failure.or_else(|| {
             let peak = peak_resident_bytes();
@@ -282,7 +318,7 @@ pub fn fuzz<P: Clone + Send + 'static>(target: Target<P>, known: &[KnownPanic]) 
 }
 
 /// Runs one stored case (an input the fuzzer once failed on, fixed since) through a target:
-/// it must end accepted, refused with a message, or skipped, within [`CASE_LIMIT`].
+/// it must end accepted, refused with a message, or skipped, within the limits.
 pub fn replay_found<P: Clone + Send + 'static>(target: Target<P>, case: Case<P>) {
     install_hook();
     let dir = Path::new(env!("CARGO_TARGET_TMPDIR"))
@@ -292,12 +328,34 @@ pub fn replay_found<P: Clone + Send + 'static>(target: Target<P>, case: Case<P>)
     std::fs::create_dir_all(&dir).expect("create the work directory");
     let what = case.what.join("; ");
     match run_case(&target, &dir, case) {
-        None => panic!("{}: {what}: took longer than {CASE_LIMIT:?}", target.name),
-        Some(Err(message)) => panic!("{}: {what}: {message}", target.name),
-        Some(Ok(Outcome::Refused(message))) if message.trim().is_empty() => {
+        Err(message) | Ok(Err(message)) => panic!("{}: {what}: {message}", target.name),
+        Ok(Ok(Outcome::Refused(message))) if message.trim().is_empty() => {
             panic!("{}: {what}: refused with an empty message", target.name)
         }
-        Some(Ok(_)) => {}
+        Ok(Ok(_)) => {}
     }
     let _ = std::fs::remove_dir_all(&dir);
+}
+
+#[test]
+fn a_busy_thread_accumulates_cpu_time_no_faster_than_the_clock() {
+    let tid = std::fs::read_link("/proc/thread-self").unwrap();
+    let tid = tid.file_name().unwrap().to_string_lossy().into_owned();
+    let before = thread_cpu_time(&tid).unwrap();
+    let start = Instant::now();
+    // Reading /proc is itself CPU work: spin on it until 200 ms are counted.
+    let used = loop {
+        let used = thread_cpu_time(&tid).unwrap() - before;
+        if used >= Duration::from_millis(200) || start.elapsed() > Duration::from_secs(30) {
+            break used;
+        }
+    };
+    assert!(
+        used >= Duration::from_millis(200),
+        "{used:?} after {:?}",
+        start.elapsed()
+    );
+    // Two 10 ms ticks of rounding.
+    let bound = start.elapsed() + Duration::from_millis(20);
+    assert!(used <= bound, "{used:?} in {:?}", start.elapsed());
 }
