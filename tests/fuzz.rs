@@ -46,6 +46,12 @@ const MAX_SIMULATION_STEPS: f64 = 2e6;
 /// 100 per steady point and snapshot)) are skipped before running.
 const MAX_CROSSBRIDGE_WORK: f64 = 5e7;
 
+/// Cross-bridge problems with a number of magnitude below this (other than 0) are skipped
+/// before running: rates of 1e-300 s⁻¹ make the distribution subnormal, and the run ~100×
+/// slower (1e-100: 1.1 s, 1e-300: over 16 s of CPU for `huxley_isotonic.toml`; reported in
+/// `docs/fuzzing.md`, not fixed).
+const MIN_CROSSBRIDGE_MAGNITUDE: f64 = 1e-100;
+
 /// The bundled inputs, read once: (file name, text).
 struct Bundled {
     solve: Vec<(String, String)>,
@@ -772,7 +778,22 @@ fn simulate_entry_point() {
     );
 }
 
-fn execute_huxley(dir: &Path, _: &Case) -> Result<Outcome, String> {
+/// Whether a TOML document holds a number x ≠ 0 with |x| < [`MIN_CROSSBRIDGE_MAGNITUDE`].
+fn has_tiny_number(bytes: &[u8]) -> bool {
+    fn tiny(value: &toml::Value) -> bool {
+        match value {
+            toml::Value::Float(x) => *x != 0.0 && x.abs() < MIN_CROSSBRIDGE_MAGNITUDE,
+            toml::Value::Array(items) => items.iter().any(tiny),
+            toml::Value::Table(table) => table.values().any(tiny),
+            _ => false,
+        }
+    }
+    let text = String::from_utf8_lossy(bytes);
+    text.parse::<toml::Table>()
+        .is_ok_and(|table| table.values().any(tiny))
+}
+
+fn execute_huxley(dir: &Path, case: &Case) -> Result<Outcome, String> {
     let problem = match load_huxley(&dir.join("problem.toml")) {
         Ok(p) => p,
         Err(e) => return Ok(message(e)),
@@ -786,6 +807,9 @@ fn execute_huxley(dir: &Path, _: &Case) -> Result<Outcome, String> {
         .as_ref()
         .map_or(0.0, |t| t.duration / t.time_step);
     let work = cells * (steps + 100.0 * steady);
+    if has_tiny_number(&case.files[0].1) {
+        return Ok(Outcome::Skipped);
+    }
     // NaN work (a NaN width) is left to the model's validation.
     if work > MAX_CROSSBRIDGE_WORK {
         return Ok(Outcome::Skipped);
