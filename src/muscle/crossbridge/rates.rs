@@ -72,17 +72,48 @@ impl HuxleyRates {
     /// Checks every constant, naming fields under `prefix`.
     pub fn validate(&self, prefix: &str) -> Result<()> {
         require_positive(&format!("{prefix}.attachment_range"), self.attachment_range)?;
-        require_positive(&format!("{prefix}.attachment_rate"), self.attachment_rate)?;
-        require_positive(&format!("{prefix}.detachment_rate"), self.detachment_rate)?;
-        require_positive(
+        require_rate(&format!("{prefix}.attachment_rate"), self.attachment_rate, false)?;
+        require_rate(&format!("{prefix}.detachment_rate"), self.detachment_rate, false)?;
+        require_rate(
             &format!("{prefix}.compressed_detachment_rate"),
             self.compressed_detachment_rate,
+            false,
         )?;
-        require_non_negative(
+        require_rate(
             &format!("{prefix}.overstretch_detachment_rate"),
             self.overstretch_detachment_rate,
+            true,
         )
     }
+}
+
+/// The smallest positive rate constant a problem may give [1/s]: below it a cross-bridge
+/// cycles less than once in 11 days, nothing a contraction can show, and the distributions fall
+/// into subnormal numbers, where the arithmetic is about 100× slower.
+pub const MIN_RATE: f64 = 1e-6;
+
+/// Checks a rate constant: finite, not negative, and either 0 (where `zero_allowed`) or at
+/// least [`MIN_RATE`].
+fn require_rate(field: &str, value: f64, zero_allowed: bool) -> Result<()> {
+    if zero_allowed {
+        require_non_negative(field, value)?;
+        if value == 0.0 {
+            return Ok(());
+        }
+    } else {
+        require_positive(field, value)?;
+    }
+    if value < MIN_RATE {
+        return Err(Error::invalid(
+            field,
+            format!(
+                "{value:e} /s is below the smallest rate {MIN_RATE:e} /s (less than one cycle in \
+                 11 days){}",
+                if zero_allowed { ": write 0 to switch it off" } else { "" }
+            ),
+        ));
+    }
+    Ok(())
 }
 
 /// A rate that is linear between knots `[x, value]` and constant beyond the end knots.
@@ -122,7 +153,7 @@ impl PiecewiseLinearRate {
                     format!("x must be finite, got {x}"),
                 ));
             }
-            require_non_negative(&format!("{field}[{i}] (rate)"), value)?;
+            require_rate(&format!("{field}[{i}] (rate)"), value, true)?;
             if i > 0 && x < self.knots[i - 1][0] {
                 return Err(Error::invalid(
                     format!("{field}[{i}]"),
