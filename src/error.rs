@@ -36,7 +36,7 @@ pub enum Error {
         message: String,
     },
     /// A computation produced a non-finite number.
-    #[error("non-finite value in {what} at t = {time} s")]
+    #[error("non-finite value in {what} at t = {} s", number(*time))]
     NonFinite {
         /// What was being computed.
         what: String,
@@ -91,7 +91,7 @@ pub fn require_positive(field: &str, value: f64) -> Result<()> {
     } else {
         Err(Error::invalid(
             field,
-            format!("must be a finite number > 0, got {value}"),
+            format!("must be a finite number > 0, got {}", number(value)),
         ))
     }
 }
@@ -103,7 +103,7 @@ pub fn require_non_negative(field: &str, value: f64) -> Result<()> {
     } else {
         Err(Error::invalid(
             field,
-            format!("must be a finite number ≥ 0, got {value}"),
+            format!("must be a finite number ≥ 0, got {}", number(value)),
         ))
     }
 }
@@ -115,7 +115,75 @@ pub fn require_in_range(field: &str, value: f64, low: f64, high: f64) -> Result<
     } else {
         Err(Error::invalid(
             field,
-            format!("must lie in [{low}, {high}], got {value}"),
+            format!(
+                "must lie in [{}, {}], got {}",
+                number(low),
+                number(high),
+                number(value)
+            ),
         ))
+    }
+}
+
+/// A number as every user-facing message and summary prints it: the shortest text that reads
+/// back as the same f64 (Rust's round-trip formatting), in exponent form (`1e308`, `2.5e-7`)
+/// outside 1e-5 ≤ |x| < 1e16, where `{}` would print up to 309 digits. `NaN`, `inf`, `-inf`
+/// as they are.
+pub fn number(x: f64) -> String {
+    let magnitude = x.abs();
+    if x.is_finite() && x != 0.0 && !(1e-5..1e16).contains(&magnitude) {
+        format!("{x:e}")
+    } else {
+        format!("{x}")
+    }
+}
+
+/// [`require_in_range`] for a physical magnitude: `value` in [low, high] with its `unit`, and
+/// a message saying the range is where musco's models and checks hold.
+pub fn require_magnitude(field: &str, value: f64, low: f64, high: f64, unit: &str) -> Result<()> {
+    if value.is_finite() && value >= low && value <= high {
+        Ok(())
+    } else {
+        let unit = if unit.is_empty() {
+            String::new()
+        } else {
+            format!(" {unit}")
+        };
+        Err(Error::invalid(
+            field,
+            format!(
+                "{}{unit} is outside [{}, {}]{unit}, the range of physically meaningful \
+                 values musco accepts",
+                number(value),
+                number(low),
+                number(high)
+            ),
+        ))
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::number;
+
+    #[test]
+    fn numbers_are_short_and_round_trip() {
+        for (x, text) in [
+            (1e308, "1e308"),
+            (1.4e281, "1.4e281"),
+            (624.3, "624.3"),
+            (0.04, "0.04"),
+            (1e-300, "1e-300"),
+            (0.0, "0"),
+            (-2.5e-7, "-2.5e-7"),
+            (f64::NAN, "NaN"),
+        ] {
+            assert_eq!(number(x), text);
+        }
+        for x in [1.0 / 3.0, 1e16 + 2.0, 9.999e15, 1e-5, 123456.789] {
+            let text = number(x);
+            assert!(text.len() <= 24, "{text}");
+            assert_eq!(text.parse::<f64>().unwrap(), x);
+        }
     }
 }

@@ -14,7 +14,7 @@
 //! - [`fit`]: Hill's a, b, F0 from force-velocity data by least squares, with uncertainties
 //!   and an identifiability verdict; [`sim`]: forward simulation; [`huxley`]: the cross-bridge
 //!   study; [`io`]: problem files, data sets and tables; [`numerics`]: the small numerical
-//!   tools below the models.
+//!   tools below the models; [`limits`]: the stated work budgets a problem may ask for.
 //!
 //! Load a bundled problem, solve it and read the excitations:
 //!
@@ -41,6 +41,7 @@ pub mod error;
 pub mod fit;
 pub mod huxley;
 pub mod io;
+pub mod limits;
 pub mod muscle;
 pub mod numerics;
 pub mod ocp;

@@ -16,6 +16,7 @@ enum Allowed {
 
 const ALLOWED: &[(&str, Allowed)] = &[
     ("error", Allowed::Only(&[])),
+    ("limits", Allowed::Only(&["error"])),
     ("numerics", Allowed::Only(&["error"])),
     ("plot", Allowed::Only(&[])),
     ("io", Allowed::Only(&["error"])),
@@ -23,7 +24,7 @@ const ALLOWED: &[(&str, Allowed)] = &[
     ("fit", Allowed::Only(&["error", "io", "muscle", "numerics"])),
     (
         "sim",
-        Allowed::Only(&["error", "io", "muscle", "numerics", "plot"]),
+        Allowed::Only(&["error", "io", "limits", "muscle", "numerics", "plot"]),
     ),
     (
         "huxley",
@@ -31,7 +32,7 @@ const ALLOWED: &[(&str, Allowed)] = &[
     ),
     (
         "ocp",
-        Allowed::Only(&["error", "io", "muscle", "numerics", "plot"]),
+        Allowed::Only(&["error", "io", "limits", "muscle", "numerics", "plot"]),
     ),
     ("cli", Allowed::Anything),
 ];

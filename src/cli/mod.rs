@@ -35,6 +35,22 @@ pub enum Command {
     Solve(solve::Args),
 }
 
+/// The work budget shared by the subcommands that read problem files.
+#[derive(Debug, Clone, clap::Args)]
+pub struct WorkArgs {
+    /// Raise every stated work budget (mesh intervals, integration steps) by FACTOR ≥ 1; a
+    /// problem above a budget is refused with a message naming the key.
+    #[arg(long, value_name = "FACTOR", default_value_t = 1.0)]
+    pub max_work: f64,
+}
+
+impl WorkArgs {
+    /// The budgets the flag asks for.
+    pub fn limits(&self) -> musco::error::Result<musco::limits::Limits> {
+        musco::limits::Limits::scaled(self.max_work)
+    }
+}
+
 /// Exit status for bad input.
 pub const EXIT_BAD_INPUT: u8 = 1;
 /// Exit status for a computation that ran but did not succeed.

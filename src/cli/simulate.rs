@@ -7,7 +7,7 @@ use std::process::ExitCode;
 
 use serde::Serialize;
 
-use crate::cli::{exit_code, report_error};
+use crate::cli::{exit_code, report_error, WorkArgs};
 use musco::error::{Error, Result};
 use musco::io::output::OutputSet;
 use musco::sim::{output, SimulationProblem, SimulationResult, Summary};
@@ -29,6 +29,9 @@ pub struct Args {
     /// Also write an SVG figure per run (excitation, activation, forces, fibre length) into DIR.
     #[arg(long, value_name = "DIR")]
     pub plot: Option<PathBuf>,
+    /// The work budget.
+    #[command(flatten)]
+    pub work: WorkArgs,
 }
 
 /// One run's line of `--json` output and of the summary file.
@@ -58,7 +61,7 @@ pub fn run(args: Args) -> ExitCode {
 }
 
 fn simulate(args: &Args) -> Result<()> {
-    let problem = SimulationProblem::load(&args.problem)?;
+    let problem = SimulationProblem::load_with_limits(&args.problem, args.work.limits()?)?;
     let runs = problem.runs()?;
     let results = runs
         .iter()

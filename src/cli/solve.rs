@@ -9,11 +9,11 @@ use std::process::ExitCode;
 use std::sync::atomic::{AtomicUsize, Ordering};
 use std::sync::Mutex;
 
-use crate::cli::{report_error, EXIT_BAD_INPUT, EXIT_NOT_SOLVED};
+use crate::cli::{report_error, WorkArgs, EXIT_BAD_INPUT, EXIT_NOT_SOLVED};
 use musco::error::{Error, Result};
 use musco::io::output::OutputSet;
 use musco::ocp::observer::{Event, Observer};
-use musco::ocp::problem::{load_with_overrides, Override};
+use musco::ocp::problem::{load_with_limits, Override};
 use musco::ocp::{self, report, Solution, SolveStatus};
 
 /// Arguments of `musco solve`.
@@ -46,6 +46,9 @@ pub struct Args {
     /// balance) for every solved muscle-redundancy problem into this directory.
     #[arg(long, value_name = "DIR")]
     pub plot: Option<PathBuf>,
+    /// The work budget.
+    #[command(flatten)]
+    pub work: WorkArgs,
 }
 
 /// The outcome of one problem of a batch.
@@ -201,7 +204,7 @@ fn solve_all(files: &[PathBuf], overrides: &[Override], args: &Args, batch: bool
 
 fn solve_one(file: &Path, overrides: &[Override], args: &Args, batch: bool) -> Outcome {
     let run = || -> Result<Solution> {
-        let problem = load_with_overrides(file, overrides)?;
+        let problem = load_with_limits(file, overrides, args.work.limits()?)?;
         let solution = ocp::solve_observed(&problem, &mut Progress::new(args.verbose))?;
         let directory = if batch {
             args.out.join(&solution.name)

@@ -390,6 +390,170 @@ impl Solution {
     }
 }
 
+/// The relative tolerance of musco's own checks of a solution ([`Solution::failed_check`]): a
+/// result is `solved` only when its collocation defects are below it times the largest state
+/// magnitude (at least 1: activations and normalised tendon forces are of order 1), its
+/// moment error below it times the problem's moment scale ([`Solution::moment_scale`]), its
+/// bound violations (normalised quantities) and its scaled KKT residual below it. A solver
+/// tolerance asked for looser than `CHECK_TOLERANCE / 100` loosens the checks to 100 times
+/// that tolerance, so the checks never refuse what the user asked the solver for. The bundled
+/// problems pass by at least three orders of magnitude (largest: a KKT residual of 8e-9).
+pub const CHECK_TOLERANCE: f64 = 1e-6;
+
+impl Solution {
+    /// The moment scale of a muscle-redundancy problem \[N·m\]: the largest required moment
+    /// plus the largest moment each muscle can produce at full force, Σ_i F_max,i·max|r_i|
+    /// (and the largest reserve moment), so that a moment error is judged against the moments
+    /// that cancel in the balance, not against the (possibly small) residual moment.
+    pub fn moment_scale(&self, problem: &Problem) -> f64 {
+        let largest = |values: &[f64]| values.iter().fold(0.0_f64, |m, v| m.max(v.abs()));
+        let muscles: f64 = problem
+            .muscles
+            .iter()
+            .zip(&self.muscles)
+            .map(|(m, s)| m.model.max_isometric_force * largest(&s.moment_arm))
+            .sum();
+        largest(&self.required_moment) + muscles + largest(&self.reserve_moment)
+    }
+
+    /// The first of musco's own checks that fails at the problem's scale, described with the
+    /// numbers that failed it: every reported number finite, the collocation defects, the
+    /// moment balance, the bounds and the KKT residual, each against [`CHECK_TOLERANCE`].
+    pub fn failed_check(&self, problem: &Problem) -> Option<String> {
+        if let Some(what) = self.non_finite() {
+            return Some(format!("{what} is not a finite number"));
+        }
+        let settings = &problem.solver;
+        let loosest = settings
+            .tolerance
+            .max(settings.scp.feasibility_tolerance)
+            .max(settings.scp.optimality_tolerance);
+        let tolerance = CHECK_TOLERANCE.max(100.0 * loosest);
+        let states = self
+            .muscles
+            .iter()
+            .flat_map(|m| m.states.iter().flatten().chain(&m.normalized_tendon_force))
+            .chain(self.coordinate.label.iter().flat_map(|_| {
+                self.coordinate.value.iter().chain(&self.coordinate.speed)
+            }));
+        let state_scale = states.fold(1.0_f64, |m, v| m.max(v.abs()));
+        let n = crate::error::number;
+        if self.max_defect > tolerance * state_scale {
+            return Some(format!(
+                "the largest collocation defect, {}, exceeds {} (the tolerance {} times the \
+                 largest state magnitude {})",
+                n(self.max_defect),
+                n(tolerance * state_scale),
+                n(tolerance),
+                n(state_scale)
+            ));
+        }
+        if self.has_moment_balance() {
+            let scale = self.moment_scale(problem);
+            if self.max_moment_error > tolerance * scale {
+                return Some(format!(
+                    "the largest moment-balance error, {} N·m, exceeds {} N·m (the tolerance \
+                     {} times the moment scale {} N·m: the largest required moment plus every \
+                     muscle's F_max·|r|)",
+                    n(self.max_moment_error),
+                    n(tolerance * scale),
+                    n(tolerance),
+                    n(scale)
+                ));
+            }
+        }
+        if self.max_bound_violation > tolerance {
+            return Some(format!(
+                "the largest violation of an excitation or state bound, {}, exceeds {}",
+                n(self.max_bound_violation),
+                n(tolerance)
+            ));
+        }
+        match self.kkt_residual {
+            Some(kkt) if kkt > tolerance => Some(format!(
+                "the scaled KKT residual, {}, exceeds {}",
+                n(kkt),
+                n(tolerance)
+            )),
+            _ => None,
+        }
+    }
+
+    /// The first reported number that is not finite, named.
+    fn non_finite(&self) -> Option<String> {
+        let bad = |values: &[f64]| values.iter().position(|v| !v.is_finite());
+        for (name, value) in [
+            ("the objective", self.objective),
+            ("the largest collocation defect", self.max_defect),
+            ("the largest moment-balance error", self.max_moment_error),
+            ("the largest bound violation", self.max_bound_violation),
+            ("the KKT residual", self.kkt_residual.unwrap_or(0.0)),
+        ] {
+            if !value.is_finite() {
+                return Some(name.to_string());
+            }
+        }
+        let at_time = |times: &[f64], j: usize| {
+            times
+                .get(j)
+                .map(|&t| format!(" at t = {} s", crate::error::number(t)))
+                .unwrap_or_default()
+        };
+        let at = |j: usize| at_time(&self.times, j);
+        for muscle in &self.muscles {
+            if let Some(j) = bad(&muscle.excitation) {
+                let when = at_time(&self.excitation_times, j);
+                return Some(format!("the excitation of muscle `{}`{when}", muscle.name));
+            }
+            for (what, values) in [
+                ("force", &muscle.force),
+                ("normalised tendon force", &muscle.normalized_tendon_force),
+            ] {
+                if let Some(j) = bad(values) {
+                    return Some(format!("the {what} of muscle `{}`{}", muscle.name, at(j)));
+                }
+            }
+            for (name, values) in muscle.state_names.iter().zip(&muscle.states) {
+                if let Some(j) = bad(values) {
+                    return Some(format!("the {name} of muscle `{}`{}", muscle.name, at(j)));
+                }
+            }
+        }
+        for (what, values) in [
+            ("coordinate", &self.coordinate.value),
+            ("coordinate's speed", &self.coordinate.speed),
+            ("produced moment", &self.produced_moment),
+        ] {
+            if let Some(j) = bad(values) {
+                return Some(format!("the {what}{}", at(j)));
+            }
+        }
+        None
+    }
+
+    /// Applies [`Solution::failed_check`]: a `solved` result that fails a check becomes
+    /// `solved-inaccurate` (`numerical-error` when a number is not finite), and the failed
+    /// check is added to the warnings of any result that claimed to be solved.
+    pub(crate) fn apply_checks(&mut self, problem: &Problem) {
+        if !matches!(
+            self.status,
+            SolveStatus::Solved | SolveStatus::SolvedInaccurate
+        ) {
+            return;
+        }
+        let Some(failed) = self.failed_check(problem) else {
+            return;
+        };
+        self.status = if failed.ends_with("is not a finite number") {
+            SolveStatus::NumericalError
+        } else {
+            SolveStatus::SolvedInaccurate
+        };
+        self.warnings
+            .push(format!("musco's check of the solution failed: {failed}"));
+    }
+}
+
 /// The largest defect of the activation dynamics `τ_s·dx_s/dt = x_{s−1} − x_s` (x_0 = u),
 /// evaluated from the trajectories with the scheme's own defects ([`Scheme::max_defect`]).
 /// The trapezoidal excitation is one value per interval, held over it.

@@ -19,7 +19,8 @@ pub mod summary;
 
 use serde::{Deserialize, Serialize};
 
-use crate::error::{require_positive, Error, Result};
+use crate::error::{number, require_positive, Error, Result};
+use crate::limits::Limits;
 use crate::muscle::{
     ActivationDynamics, HillTypeMuscle, MuscleState, PassiveArrangement, TendonCompliance,
 };
@@ -42,11 +43,11 @@ pub struct SimulationSettings {
     /// Interval between output samples \[s\] (default 1e-3).
     #[serde(default = "SimulationSettings::default_output_interval")]
     pub output_interval: f64,
+    /// The work budget (not a key of the file: `--max-work` raises it): the most integration
+    /// steps, duration / step and duration / the fastest activation time constant.
+    #[serde(skip)]
+    pub limits: Limits,
 }
-
-/// The most integration steps (duration / step, and duration / the fastest activation time
-/// constant) a simulation may need: 10⁷, a few seconds to minutes of work.
-pub const MAX_SIMULATION_STEPS: f64 = 1e7;
 
 impl SimulationSettings {
     fn default_step() -> f64 {
@@ -66,7 +67,8 @@ impl SimulationSettings {
                 format!("{prefix}.step"),
                 format!(
                     "{} s is longer than the output interval {} s",
-                    self.step, self.output_interval
+                    number(self.step),
+                    number(self.output_interval)
                 ),
             ));
         }
@@ -75,18 +77,21 @@ impl SimulationSettings {
                 format!("{prefix}.duration"),
                 format!(
                     "{} s is shorter than two integration steps of {} s",
-                    self.duration, self.step
+                    number(self.duration),
+                    number(self.step)
                 ),
             ));
         }
         let steps = self.duration / self.step;
-        if steps > MAX_SIMULATION_STEPS {
+        let limit = self.limits.simulation_steps;
+        if steps > limit {
             return Err(Error::invalid(
                 format!("{prefix}.step"),
                 format!(
                     "{} s gives duration / step = {steps:.3e} integration steps, above the \
-                     limit of {MAX_SIMULATION_STEPS:e}",
-                    self.step
+                     limit of {limit:e}; {}",
+                    number(self.step),
+                    Limits::how_to_raise()
                 ),
             ));
         }
@@ -176,7 +181,7 @@ impl Simulation {
     }
 
     /// Refuses activation time constants so short that the explicit integration would need
-    /// more than [`MAX_SIMULATION_STEPS`] steps (duration / τ), or a step above 2τ (where
+    /// more than `settings.limits.simulation_steps` steps (duration / τ), or a step above 2τ (where
     /// Runge–Kutta loses stability).
     fn check_time_constants(&self) -> Result<()> {
         use crate::muscle::ActivationDynamics as A;
@@ -196,12 +201,15 @@ impl Simulation {
         let step = self.settings.step;
         for (key, tau) in constants {
             let steps = duration / tau;
-            if steps > MAX_SIMULATION_STEPS {
+            let limit = self.settings.limits.simulation_steps;
+            if steps > limit {
                 return Err(Error::invalid(
                     format!("activation.{key}"),
                     format!(
-                        "{tau} s needs about duration / τ = {steps:.3e} integration steps, \
-                         above the limit of {MAX_SIMULATION_STEPS:e}"
+                        "{} s needs about duration / τ = {steps:.3e} integration steps, \
+                         above the limit of {limit:e}; {}",
+                        number(tau),
+                        Limits::how_to_raise()
                     ),
                 ));
             }
@@ -209,8 +217,10 @@ impl Simulation {
                 return Err(Error::invalid(
                     format!("activation.{key}"),
                     format!(
-                        "{tau} s is shorter than half the integration step simulation.step = \
-                         {step} s; shorten the step to at most 2τ"
+                        "{} s is shorter than half the integration step simulation.step = \
+                         {} s; shorten the step to at most 2τ",
+                        number(tau),
+                        number(step)
                     ),
                 ));
             }

@@ -9,6 +9,7 @@ use serde::{Deserialize, Serialize};
 
 use crate::error::{Error, Result};
 use crate::io::problem_file;
+use crate::limits::Limits;
 use crate::muscle::{ActivationDynamics, HillTypeMuscle};
 use crate::sim::{Excitation, LoadingCondition, Simulation, SimulationSettings};
 
@@ -107,7 +108,14 @@ pub struct Run {
 impl SimulationProblem {
     /// Reads, completes (excitation tables) and validates a problem file.
     pub fn load(path: &Path) -> Result<Self> {
+        Self::load_with_limits(path, Limits::default())
+    }
+
+    /// [`SimulationProblem::load`] checked against the work budget `limits` (`--max-work`)
+    /// instead of the default one.
+    pub fn load_with_limits(path: &Path, limits: Limits) -> Result<Self> {
         problem_file::load_validated(path, |problem: &mut Self| {
+            problem.simulation.limits = limits;
             problem.excitation.load_table(path)?;
             problem.validate()
         })

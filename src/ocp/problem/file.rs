@@ -9,6 +9,7 @@ use std::path::PathBuf;
 use serde::{Deserialize, Serialize};
 
 use crate::error::{require_positive, Error, Result};
+use crate::limits::Limits;
 use crate::muscle::{ActivationDynamics, FirstOrderActivation, HillTypeMuscle, MusclePath};
 use crate::ocp::problem::skeleton::Skeleton;
 
@@ -374,6 +375,10 @@ pub struct SolverOptions {
     /// Sequential convex programming (nonlinear problems).
     #[serde(default)]
     pub scp: ScpSettings,
+    /// The work budget the problem is checked against (not a key of the file: the command
+    /// line's `--max-work` raises it).
+    #[serde(skip)]
+    pub limits: Limits,
 }
 
 impl SolverOptions {
@@ -393,6 +398,7 @@ impl Default for SolverOptions {
             verbose: false,
             initial_guess: None,
             scp: ScpSettings::default(),
+            limits: Limits::default(),
         }
     }
 }

@@ -4,6 +4,7 @@
 //! validated.
 
 use crate::error::{require_positive, Error, Result};
+use crate::limits::Limits;
 use crate::muscle::{
     ActivationDynamics, ActiveStateRelation, HillTypeMuscle, MusclePath, TendonCompliance,
 };
@@ -12,6 +13,7 @@ use crate::ocp::problem::kinematics::{AngleSample, Trajectory};
 
 pub mod file;
 pub mod kinematics;
+pub mod magnitudes;
 pub mod overrides;
 mod resolve;
 pub mod skeleton;
@@ -21,7 +23,7 @@ pub use file::{
     ScpSettings, SolverOptions,
 };
 pub use overrides::{parse_with_overrides, Override};
-pub use resolve::{load, load_with_overrides, resolve};
+pub use resolve::{load, load_with_limits, load_with_overrides, resolve};
 pub use skeleton::{Bounds, Skeleton};
 
 /// A muscle of the resolved problem.
@@ -217,10 +219,6 @@ pub struct Problem {
     pub solver: SolverOptions,
 }
 
-/// The most mesh intervals a problem file may ask for: the transcription's memory and the
-/// solver's time grow with the mesh, and 100,000 intervals is far beyond any bundled problem.
-pub const MAX_MESH_INTERVALS: usize = 100_000;
-
 /// The largest `initial_tendon_force` (normalised by F0) a muscle of a predictive problem may
 /// start from; `initial_activation` lies in [0, 1].
 pub const MAX_INITIAL_TENDON_FORCE: f64 = 5.0;
@@ -279,19 +277,22 @@ impl Problem {
                 ),
             ));
         }
+        magnitudes::check(self)?;
         if self.intervals == 0 {
             return Err(Error::invalid(
                 "mesh.intervals",
                 "must be at least 1, got 0",
             ));
         }
-        if self.intervals > MAX_MESH_INTERVALS {
+        let limit = self.solver.limits.mesh_intervals;
+        if self.intervals > limit {
             return Err(Error::invalid(
                 "mesh.intervals",
                 format!(
-                    "{} exceeds the limit of {MAX_MESH_INTERVALS} mesh intervals \
-                     (the memory and time a solve needs grow with the mesh)",
-                    self.intervals
+                    "{} exceeds the limit of {limit} mesh intervals (the memory and time a \
+                     solve needs grow with the mesh: `Limits::mesh_intervals`); {}",
+                    self.intervals,
+                    Limits::how_to_raise()
                 ),
             ));
         }
@@ -439,6 +440,7 @@ impl Problem {
                      (kind = \"constant-moment-arm\" or \"linear\")",
                 ));
             }
+            check_longer_than_tendon(i, muscle, skeleton)?;
         }
         if let Some(free) = free {
             require_positive("free_final_time.lower", free.lower)?;
@@ -518,6 +520,38 @@ impl Problem {
         }
         Ok(())
     }
+}
+
+/// A skeleton's muscle must be longer than its tendon's slack length over the whole range of
+/// the coordinate the solver may explore (its bounds): the fibre's projection
+/// `l_MT − l_T ≤ l_MT − l_ts` is positive only there (the fibre geometry of eq. 3.5). The path
+/// is linear in the coordinate (a constant moment arm, validated), so both bounds suffice.
+fn check_longer_than_tendon(i: usize, muscle: &Muscle, skeleton: &Skeleton) -> Result<()> {
+    let (key, bounds, unit) = match skeleton {
+        Skeleton::Slider { position, .. } => ("skeleton.position", position, "m"),
+        Skeleton::Hinge { angle, .. } => ("skeleton.angle", angle, "rad"),
+    };
+    let slack = muscle.model.tendon_slack_length;
+    for (which, q) in [("lower", bounds.lower), ("upper", bounds.upper)] {
+        let length = muscle.path.length(q);
+        if !(length > slack) {
+            let n = crate::error::number;
+            return Err(Error::invalid(
+                format!("muscles[{i}].model.tendon_slack_length"),
+                format!(
+                    "muscle `{}` at the {which} bound of {key} ({} {unit}) is {} m long \
+                     (muscle-tendon length), not longer than its tendon slack length {} m, so \
+                     it has no fibre there; shorten muscles[{i}].model.tendon_slack_length, \
+                     lengthen muscles[{i}].path, or narrow {key}",
+                    muscle.name,
+                    n(q),
+                    n(length),
+                    n(slack)
+                ),
+            ));
+        }
+    }
+    Ok(())
 }
 
 fn check_covers(spline: &CubicSpline, problem: &Problem, key: &str) -> Result<()> {

@@ -7,6 +7,7 @@ use std::path::Path;
 
 use crate::error::{require_positive, Error, Result};
 use crate::io::problem_file;
+use crate::limits::Limits;
 use crate::numerics::spline::CubicSpline;
 use crate::ocp::problem::file::{self, JointSpec, KinematicsSpec, MomentSpec, ProblemFile};
 use crate::ocp::problem::kinematics::{read_table, Trajectory};
@@ -24,6 +25,12 @@ pub fn load(path: &Path) -> Result<Problem> {
 /// [`load`] with `--set` overrides applied before the file is interpreted. A file in an older
 /// dialect is refused with the renames that bring it to this one.
 pub fn load_with_overrides(path: &Path, overrides: &[Override]) -> Result<Problem> {
+    load_with_limits(path, overrides, Limits::default())
+}
+
+/// [`load_with_overrides`] checked against the work budget `limits` instead of the default
+/// one (`--max-work`); the problem keeps it in `solver.limits`.
+pub fn load_with_limits(path: &Path, overrides: &[Override], limits: Limits) -> Result<Problem> {
     let text = std::fs::read_to_string(path).map_err(|source| Error::Io {
         path: path.to_path_buf(),
         source,
@@ -36,7 +43,8 @@ pub fn load_with_overrides(path: &Path, overrides: &[Override]) -> Result<Proble
             message: format!("line {at}: {hint}"),
         });
     }
-    let file: ProblemFile = parse_with_overrides(&text, path, overrides)?;
+    let mut file: ProblemFile = parse_with_overrides(&text, path, overrides)?;
+    file.solver.limits = limits;
     resolve(file, path).map_err(|error| {
         let overridden = match &error {
             Error::InvalidParameter { field, .. } => overrides

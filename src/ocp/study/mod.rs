@@ -19,14 +19,18 @@ pub fn solve(problem: &Problem) -> Result<Solution> {
 }
 
 /// Transcribes and solves `problem`, reporting the iterations of a nonlinear problem's
-/// sequential convex programming to `observer` (a convex problem is one Clarabel solve).
+/// sequential convex programming to `observer` (a convex problem is one Clarabel solve); the
+/// result is `solved` only if musco's own checks pass at the problem's scale
+/// ([`Solution::failed_check`]).
 pub fn solve_observed(problem: &Problem, observer: &mut dyn Observer) -> Result<Solution> {
     problem.validate()?;
-    match problem.motion {
+    let mut solution = match problem.motion {
         Motion::Skeleton { .. } => predictive::solve_skeleton_observed(problem, observer),
         Motion::Prescribed(_) if problem.is_nonlinear() => {
             prescribed::solve_observed(problem, observer)
         }
         Motion::Prescribed(_) => convex::solve(problem),
-    }
+    }?;
+    solution.apply_checks(problem);
+    Ok(solution)
 }

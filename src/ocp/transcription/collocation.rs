@@ -367,13 +367,50 @@ impl<'a> Transcription<'a> {
                 _ => self.model.evaluate(times[j], x, u, evaluation),
             }
             .map_err(|e| match e {
-                Error::NoSolution(message) => {
-                    Error::NoSolution(format!("at t = {} s: {message}", times[j]))
-                }
+                Error::NoSolution(message) => Error::NoSolution(format!(
+                    "at t = {} s: {message}",
+                    crate::error::number(times[j])
+                )),
                 other => other,
             })?;
+            self.check_finite(times[j], x, u, evaluation)?;
         }
         Ok(())
+    }
+
+    /// An error naming the first non-finite rate, path value or Jacobian entry of a point,
+    /// with the state and control values it came from (the model's parameters then explain
+    /// it: a value the magnitude checks of the problem let through).
+    fn check_finite(&self, t: f64, x: &[f64], u: &[f64], at: &PointEvaluation) -> Result<()> {
+        let first_bad = |values: &[f64]| values.iter().position(|v| !v.is_finite());
+        let what = if let Some(s) = first_bad(&at.dynamics) {
+            let names = self.model.state_names();
+            format!(
+                "the rate of state `{}`",
+                names.get(s).map_or("?", String::as_str)
+            )
+        } else if let Some(p) = first_bad(&at.path) {
+            format!("path constraint {p} of the model")
+        } else if first_bad(&at.jacobian).is_some() {
+            "the Jacobian of the model's dynamics".to_string()
+        } else {
+            return Ok(());
+        };
+        let values = |names: Vec<String>, values: &[f64]| {
+            names
+                .iter()
+                .zip(values)
+                .map(|(n, v)| format!("{n} = {}", crate::error::number(*v)))
+                .collect::<Vec<_>>()
+                .join(", ")
+        };
+        Err(Error::NoSolution(format!(
+            "non-finite value in {what} at t = {} s, from {}; {}: check the parameters of \
+             the muscles and the skeleton",
+            crate::error::number(t),
+            values(self.model.state_names(), x),
+            values(self.model.control_names(), u)
+        )))
     }
 
     /// c(z) and its Jacobian values, from point evaluations at z.

@@ -100,11 +100,18 @@ impl MeshData {
                         .model
                         .rigid_tendon_state(q, length, velocity)
                         .map_err(|e| {
+                            let n = crate::error::number;
                             Error::invalid(
                                 format!("muscles[{i}].path"),
                                 format!(
-                                    "muscle `{}` at t = {t} s (θ = {:.4} rad): {e}",
-                                    muscle.name, k.angle
+                                    "muscle `{}` at t = {} s (θ = {:.4} rad, muscle-tendon \
+                                     length {} m, tendon slack length {} m): {e}; change \
+                                     muscles[{i}].path or muscles[{i}].model.tendon_slack_length",
+                                    muscle.name,
+                                    n(t),
+                                    k.angle,
+                                    n(length),
+                                    n(muscle.model.tendon_slack_length)
                                 ),
                             )
                         })
