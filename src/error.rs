@@ -138,6 +138,18 @@ pub fn number(x: f64) -> String {
     }
 }
 
+/// A number with `places` decimals, as tables and summaries print it (`{:.6}`), in exponent
+/// form with `places` decimals of mantissa outside 1e-4 ≤ |x| < 1e9, where `{:.6}` would
+/// print up to 309 digits or only zeros.
+pub fn fixed(x: f64, places: usize) -> String {
+    let magnitude = x.abs();
+    if x.is_finite() && x != 0.0 && !(1e-4..1e9).contains(&magnitude) {
+        format!("{x:.places$e}")
+    } else {
+        format!("{x:.places$}")
+    }
+}
+
 /// [`require_in_range`] for a physical magnitude: `value` in [low, high] with its `unit`, and
 /// a message saying the range is where musco's models and checks hold.
 pub fn require_magnitude(field: &str, value: f64, low: f64, high: f64, unit: &str) -> Result<()> {
@@ -164,7 +176,15 @@ pub fn require_magnitude(field: &str, value: f64, low: f64, high: f64, unit: &st
 
 #[cfg(test)]
 mod tests {
-    use super::number;
+    use super::{fixed, number};
+
+    #[test]
+    fn fixed_decimals_stay_short() {
+        assert_eq!(fixed(0.123456789, 6), "0.123457");
+        assert_eq!(fixed(1e200, 6), "1.000000e200");
+        assert_eq!(fixed(-3.5e-9, 3), "-3.500e-9");
+        assert_eq!(fixed(0.0, 4), "0.0000");
+    }
 
     #[test]
     fn numbers_are_short_and_round_trip() {

@@ -6,6 +6,7 @@ use std::process::ExitCode;
 use rayon::prelude::*;
 use serde_json::{json, Value};
 
+use musco::error::fixed;
 use musco::fit::report::hill_fit_json;
 use musco::fit::series::{fit_table, SeriesOptions, SeriesReport};
 use musco::fit::{FitOptions, OrthogonalScales, ResidualKind};
@@ -363,11 +364,11 @@ fn fit_plot(report: &SeriesReport) -> String {
     let panels = [
         LinePlot {
             title: format!(
-                "{}: a = {:.5}, b = {:.5}, F0 = {:.5} ({} residuals)",
+                "{}: a = {}, b = {}, F0 = {} ({} residuals)",
                 report.label(),
-                hill.a,
-                hill.b,
-                hill.f0,
+                fixed(hill.a, 5),
+                fixed(hill.b, 5),
+                fixed(hill.f0, 5),
                 fit.residuals.name()
             ),
             x_label: format!("shortening velocity{vu}"),
@@ -460,8 +461,11 @@ fn text_report(report: &SeriesReport, residuals: ResidualKind) -> String {
         let row = |s: &mut String, name: &str, value: f64, se: f64, ci: [f64; 2], unit: &str| {
             let _ = writeln!(
                 s,
-                "  {name:<12} = {value:>12.6} ± {se:<10.4}  95 % CI [{:.6}, {:.6}] {unit}",
-                ci[0], ci[1]
+                "  {name:<12} = {:>12} ± {:<10}  95 % CI [{}, {}] {unit}",
+                fixed(value, 6),
+                fixed(se, 4),
+                fixed(ci[0], 6),
+                fixed(ci[1], 6)
             );
         };
         let c = fit.constants;
@@ -503,8 +507,8 @@ fn text_report(report: &SeriesReport, residuals: ResidualKind) -> String {
         }
         let _ = writeln!(
             s,
-            "  RMSE {:.6} {}, R² {:.5}, {} iterations ({})",
-            fit.rmse,
+            "  RMSE {} {}, R² {:.5}, {} iterations ({})",
+            fixed(fit.rmse, 6),
             if residuals == ResidualKind::Velocity {
                 &vu
             } else {
@@ -527,23 +531,32 @@ fn text_report(report: &SeriesReport, residuals: ResidualKind) -> String {
     if let Some(b) = &report.bootstrap {
         let _ = writeln!(
             s,
-            "  bootstrap ({} of {} resamples, seed {}): a [{:.6}, {:.6}], b [{:.6}, {:.6}], F0 [{:.6}, {:.6}], v0 [{:.6}, {:.6}]",
-            b.successful, b.replicates, b.seed, b.ci95[0][0], b.ci95[0][1], b.ci95[1][0], b.ci95[1][1],
-            b.ci95[2][0], b.ci95[2][1], b.v0_ci95[0], b.v0_ci95[1]
+            "  bootstrap ({} of {} resamples, seed {}): a [{}, {}], b [{}, {}], F0 [{}, {}], v0 [{}, {}]",
+            b.successful,
+            b.replicates,
+            b.seed,
+            fixed(b.ci95[0][0], 6),
+            fixed(b.ci95[0][1], 6),
+            fixed(b.ci95[1][0], 6),
+            fixed(b.ci95[1][1], 6),
+            fixed(b.ci95[2][0], 6),
+            fixed(b.ci95[2][1], 6),
+            fixed(b.v0_ci95[0], 6),
+            fixed(b.v0_ci95[1], 6)
         );
     }
     match &report.eccentric {
         Some(Ok(e)) => {
             let _ = writeln!(
                 s,
-                "  eccentric branch ({} points): plateau {:.4} ± {:.4} F0, slope k {:.5} ± {:.5} per {vu}{}",
+                "  eccentric branch ({} points): plateau {} ± {} F0, slope k {} ± {} per {vu}{}",
                 e.n,
-                e.plateau.value,
-                e.plateau.standard_error,
-                e.slope.value,
-                e.slope.standard_error,
+                fixed(e.plateau.value, 4),
+                fixed(e.plateau.standard_error, 4),
+                fixed(e.slope.value, 5),
+                fixed(e.slope.standard_error, 5),
                 e.branch
-                    .map(|b| format!(", slope_factor {:.4}", b.slope_factor))
+                    .map(|b| format!(", slope_factor {}", fixed(b.slope_factor, 4)))
                     .unwrap_or_default()
             );
         }

@@ -166,6 +166,23 @@ pub fn line_and_column(text: &str, offset: usize) -> (usize, usize) {
     (line, column)
 }
 
+/// A data file a problem file names under `key` (e.g. `kinematics.file`) that cannot be read
+/// becomes an error of that key, so that it is located on the key's line with the missing
+/// path; errors in the data file's content stay errors of the data file.
+pub fn unreadable_data_file(key: &str, error: Error) -> Error {
+    match error {
+        Error::Io { path, source } => Error::invalid(
+            key,
+            format!(
+                "cannot read the data file `{}`: {source}; a relative path is taken from the \
+                 problem file's directory",
+                path.display()
+            ),
+        ),
+        other => other,
+    }
+}
+
 /// Resolves a path written in a problem file relative to that file's directory.
 pub fn resolve_relative(problem_path: &Path, written: &Path) -> PathBuf {
     if written.is_absolute() {

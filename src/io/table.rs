@@ -11,11 +11,14 @@ pub fn read_columns(path: &Path, names: &[&String]) -> Result<Vec<Vec<f64>>> {
         line,
         message,
     };
+    let file = std::fs::File::open(path).map_err(|source| Error::Io {
+        path: path.to_path_buf(),
+        source,
+    })?;
     let mut reader = csv::ReaderBuilder::new()
         .comment(Some(b'#'))
         .trim(csv::Trim::All)
-        .from_path(path)
-        .map_err(|e| data_error(None, e.to_string()))?;
+        .from_reader(file);
     let headers = reader
         .headers()
         .map_err(|e| data_error(Some(1), e.to_string()))?

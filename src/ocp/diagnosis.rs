@@ -5,6 +5,7 @@
 //! the capacity reachable from a fixed initial activation through the activation dynamics
 //! (each stage driven at its bound, the trapezoidal recursion of [`crate::ocp::transcription::convex`]).
 
+use crate::error::{fixed, number};
 use crate::ocp::problem::{Boundary, Problem};
 use crate::ocp::transcription::convex::MeshData;
 
@@ -109,9 +110,11 @@ fn describe(
             format!("the {group} ({})", members.join(", "))
         };
         sentences.push(format!(
-            "{when} {who} can deliver {verb} {available:.1} N·m{cause}; {:.1} N·m is required \
+            "{when} {who} can deliver {verb} {} N·m{cause}; {} N·m is required \
              (at t = {:.3} s)",
-            data.required_moment[worst], data.times[worst]
+            fixed(available, 1),
+            fixed(data.required_moment[worst], 1),
+            data.times[worst]
         ));
     }
     if sentences.is_empty() {
@@ -152,10 +155,13 @@ pub fn diagnose(problem: &Problem, data: &MeshData) -> String {
         if angle_gap > 1e-9 || moment_gap > 1e-9 * (1.0 + first_moment.abs()) {
             return format!(
                 "the boundary is periodic but the motion is not: θ = {first_angle:.6} rad and \
-                 M = {first_moment:.4} N·m at t = {:.3} s, θ = {last_angle:.6} rad and \
-                 M = {last_moment:.4} N·m at t = {:.3} s, while the activations must be equal; \
+                 M = {} N·m at t = {:.3} s, θ = {last_angle:.6} rad and \
+                 M = {} N·m at t = {:.3} s, while the activations must be equal; \
                  use [boundary] kind = \"free\" or a periodic trajectory",
-                data.times[0], data.times[last]
+                fixed(first_moment, 4),
+                data.times[0],
+                fixed(last_moment, 4),
+                data.times[last]
             );
         }
     }
@@ -165,7 +171,7 @@ pub fn diagnose(problem: &Problem, data: &MeshData) -> String {
             problem,
             data,
             &capacity(data, &reachable),
-            &format!(" with activations starting at {activation}"),
+            &format!(" with activations starting at {}", number(activation)),
         ) {
             return format!("{text}{ADVICE}, or free the initial activation");
         }
@@ -231,7 +237,8 @@ pub fn crossed_kinks(problem: &Problem, data: &MeshData) -> Vec<String> {
                 warnings.push(format!(
                     "muscle `{}`: the Hill force-velocity curve has a kink at v = 0 (eccentric \
                      slope_factor = {}) and the fibre velocity changes sign",
-                    muscle.name, hill.eccentric.slope_factor
+                    muscle.name,
+                    number(hill.eccentric.slope_factor)
                 ));
             }
         }

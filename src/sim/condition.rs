@@ -95,7 +95,10 @@ impl LengthHistory {
                 if !(amplitude.is_finite() && phase.is_finite()) || amplitude.abs() >= mean {
                     return Err(Error::invalid(
                         format!("{prefix}.amplitude"),
-                        format!("must be finite and smaller than the mean length, got {amplitude}"),
+                        format!(
+                            "must be finite and smaller than the mean length, got {}",
+                            crate::error::number(amplitude)
+                        ),
                     ));
                 }
                 Ok(())
@@ -112,7 +115,10 @@ impl LengthHistory {
                 if !velocity.is_finite() || initial + velocity * duration <= 0.0 {
                     return Err(Error::invalid(
                         format!("{prefix}.velocity"),
-                        format!("the ramp would end at a non-positive length ({velocity} m/s)"),
+                        format!(
+                            "the ramp would end at a non-positive length ({} m/s)",
+                            crate::error::number(velocity)
+                        ),
                     ));
                 }
                 Ok(())

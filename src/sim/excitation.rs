@@ -225,7 +225,8 @@ impl Excitation {
         } = self
         {
             let path = crate::io::problem_file::resolve_relative(problem_path, file);
-            let columns = crate::io::table::read_columns(&path, &[time_column, excitation_column])?;
+            let columns = crate::io::table::read_columns(&path, &[time_column, excitation_column])
+                .map_err(|e| crate::io::problem_file::unreadable_data_file("excitation.file", e))?;
             *times = columns[0].clone();
             *values = columns[1].clone();
             if times.len() < 2 {
@@ -240,7 +241,11 @@ impl Excitation {
                     return Err(Error::DataFile {
                         path,
                         line: Some(i + 3),
-                        message: format!("time must increase; {} follows {}", w[1], w[0]),
+                        message: format!(
+                            "time must increase; {} follows {}",
+                            crate::error::number(w[1]),
+                            crate::error::number(w[0])
+                        ),
                     });
                 }
             }
@@ -250,7 +255,8 @@ impl Excitation {
                         path,
                         line: Some(i + 2),
                         message: format!(
-                            "excitation {u} in column `{excitation_column}` is outside [0, 1]"
+                            "excitation {} in column `{excitation_column}` is outside [0, 1]",
+                            crate::error::number(u)
                         ),
                     });
                 }
@@ -299,7 +305,11 @@ impl Excitation {
                 if *pulse_width >= 1.0 / frequency {
                     return Err(Error::invalid(
                         format!("{prefix}.pulse_width"),
-                        format!("{pulse_width} s is not shorter than the period 1/{frequency} Hz"),
+                        format!(
+                            "{} s is not shorter than the period 1/{} Hz",
+                            crate::error::number(*pulse_width),
+                            crate::error::number(*frequency)
+                        ),
                     ));
                 }
                 Ok(())

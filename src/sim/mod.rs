@@ -348,8 +348,9 @@ impl Simulation {
                 let tendon_force =
                     solve_bracketed(balance, low.min(0.0), load, 1e-12).ok_or_else(|| {
                         Error::NoSolution(format!(
-                            "no tendon force balances the load of {load} N with the passive \
-                             element across the unit"
+                            "no tendon force balances the load of {} N with the passive \
+                             element across the unit",
+                            number(load)
                         ))
                     })?;
                 (tendon_force, 0.0)

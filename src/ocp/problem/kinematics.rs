@@ -195,7 +195,9 @@ pub fn read_table(path: &Path, time_column: &str, column: &str) -> Result<TableC
                 return Err(data_error(
                     Some(line_number),
                     format!(
-                        "column `{time_column}`: time {time} s does not increase (previous row: {previous} s)"
+                        "column `{time_column}`: time {} s does not increase (previous row: {} s)",
+                        crate::error::number(time),
+                        crate::error::number(previous)
                     ),
                 ));
             }

@@ -3,7 +3,7 @@
 //! TOML schema of [`mod@file`] (`docs/problem-format.md`), resolved to SI units and radians, and
 //! validated.
 
-use crate::error::{require_positive, Error, Result};
+use crate::error::{number, require_positive, Error, Result};
 use crate::limits::Limits;
 use crate::muscle::{
     ActivationDynamics, ActiveStateRelation, HillTypeMuscle, MusclePath, TendonCompliance,
@@ -150,12 +150,13 @@ impl PrescribedMotion {
                 (false, false) => return,
             };
             warnings.push(format!(
-                "{key}: the mesh ({initial_time} s to {final_time} s) reaches {which} of the \
-                 table ({} s to {} s), where θ̇ and θ̈ come from the spline's end conditions \
-                 rather than from data on both sides; a table a few samples longer than the \
-                 mesh avoids the end effects",
-                knots[0],
-                knots[n - 1]
+                "{key}: the mesh ({} s to {} s) reaches {which} of the table ({} s to {} s), \
+                 where θ̇ and θ̈ come from the spline's end conditions rather than from data on \
+                 both sides; a table a few samples longer than the mesh avoids the end effects",
+                number(initial_time),
+                number(final_time),
+                number(knots[0]),
+                number(knots[n - 1])
             ));
         };
         if let Trajectory::Spline(spline) = &self.trajectory {
@@ -248,13 +249,17 @@ impl Problem {
             if !(lower.is_finite() && upper.is_finite() && 0.0 <= lower && upper <= 1.0) {
                 return Err(Error::invalid(
                     format!("{prefix}.excitation_bounds"),
-                    format!("must lie within [0, 1], got [{lower}, {upper}]"),
+                    format!("must lie within [0, 1], got [{}, {}]", number(lower), number(upper)),
                 ));
             }
             if lower > upper {
                 return Err(Error::invalid(
                     format!("{prefix}.excitation_bounds"),
-                    format!("lower bound {lower} is above upper bound {upper}"),
+                    format!(
+                        "lower bound {} is above upper bound {}",
+                        number(lower),
+                        number(upper)
+                    ),
                 ));
             }
             muscle.model.validate(&format!("{prefix}.model"))?;
@@ -273,7 +278,8 @@ impl Problem {
                 "mesh.final_time",
                 format!(
                     "must be after mesh.initial_time = {} s, got {} s",
-                    self.initial_time, self.final_time
+                    number(self.initial_time),
+                    number(self.final_time)
                 ),
             ));
         }
@@ -301,7 +307,10 @@ impl Problem {
                 if !(exponent.is_finite() && exponent >= 1.0) {
                     return Err(Error::invalid(
                         "objective.exponent",
-                        format!("must be ≥ 1 (the problem is convex only then), got {exponent}"),
+                        format!(
+                            "must be ≥ 1 (the problem is convex only then), got {}",
+                            number(exponent)
+                        ),
                     ));
                 }
             }
@@ -365,7 +374,7 @@ impl Problem {
                 if !v.is_finite() {
                     return Err(Error::invalid(
                         format!("joint.passive_torque.{key}"),
-                        format!("must be finite, got {v}"),
+                        format!("must be finite, got {}", number(v)),
                     ));
                 }
             }
@@ -448,13 +457,13 @@ impl Problem {
             if !(free.upper > free.lower && free.upper.is_finite()) {
                 return Err(Error::invalid(
                     "free_final_time.upper",
-                    format!("must be finite and above lower = {}", free.lower),
+                    format!("must be finite and above lower = {}", number(free.lower)),
                 ));
             }
             if !(free.weight >= 0.0 && free.weight.is_finite()) {
                 return Err(Error::invalid(
                     "free_final_time.weight",
-                    format!("must be finite and ≥ 0, not {}", free.weight),
+                    format!("must be finite and ≥ 0, not {}", number(free.weight)),
                 ));
             }
             if !(free.lower..=free.upper).contains(&self.final_time) {
@@ -462,7 +471,9 @@ impl Problem {
                     "mesh.final_time",
                     format!(
                         "{} s lies outside free_final_time [{}, {}] s",
-                        self.final_time, free.lower, free.upper
+                        number(self.final_time),
+                        number(free.lower),
+                        number(free.upper)
                     ),
                 ));
             }
@@ -535,7 +546,7 @@ fn check_longer_than_tendon(i: usize, muscle: &Muscle, skeleton: &Skeleton) -> R
     for (which, q) in [("lower", bounds.lower), ("upper", bounds.upper)] {
         let length = muscle.path.length(q);
         if !(length > slack) {
-            let n = crate::error::number;
+            let n = number;
             return Err(Error::invalid(
                 format!("muscles[{i}].model.tendon_slack_length"),
                 format!(
@@ -560,8 +571,11 @@ fn check_covers(spline: &CubicSpline, problem: &Problem, key: &str) -> Result<()
         return Err(Error::invalid(
             key,
             format!(
-                "the table covers t = {first} s to {last} s but the mesh runs from {} s to {} s",
-                problem.initial_time, problem.final_time
+                "the table covers t = {} s to {} s but the mesh runs from {} s to {} s",
+                number(first),
+                number(last),
+                number(problem.initial_time),
+                number(problem.final_time)
             ),
         ));
     }
@@ -581,7 +595,8 @@ pub fn linear_stages(activation: &ActivationDynamics, prefix: &str) -> Result<Ve
                         "Winters–Stark activation with τ_a = {} s ≠ τ_d = {} s switches its time \
                          constant with the state, a nonlinear problem that `musco solve` cannot \
                          pose as a convex program; set them equal or use kind = \"first-order\"",
-                        ws.activation_time_constant, ws.deactivation_time_constant
+                        number(ws.activation_time_constant),
+                        number(ws.deactivation_time_constant)
                     ),
                 ));
             }

@@ -116,7 +116,8 @@ fn resolve_prescribed(
         } => {
             crate::error::require_non_negative("kinematics.smoothing", *smoothing)?;
             let data_path = problem_file::resolve_relative(path, data);
-            let table = read_table(&data_path, time_column, column)?;
+            let table = read_table(&data_path, time_column, column)
+                .map_err(|e| problem_file::unreadable_data_file("kinematics.file", e))?;
             let unit = match table.in_degrees {
                 Some(true) => AngleUnit::Deg.to_radians(),
                 Some(false) => 1.0,
@@ -186,7 +187,8 @@ fn resolve_prescribed(
             time_column,
         } => {
             let data_path = problem_file::resolve_relative(path, data);
-            let table = read_table(&data_path, time_column, column)?;
+            let table = read_table(&data_path, time_column, column)
+                .map_err(|e| problem_file::unreadable_data_file("moment.file", e))?;
             RequiredMoment::Table(CubicSpline::smoothing(&table.times, &table.values, 0.0))
         }
     };

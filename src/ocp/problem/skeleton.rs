@@ -5,7 +5,7 @@
 
 use serde::{Deserialize, Serialize};
 
-use crate::error::{require_positive, Error, Result};
+use crate::error::{number, require_positive, Error, Result};
 
 /// Bounds and boundary values of one variable, as written in a problem file.
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
@@ -31,7 +31,8 @@ impl Bounds {
                 format!("{field}.lower"),
                 format!(
                     "lower bound {} is above the upper bound {}",
-                    self.lower, self.upper
+                    number(self.lower),
+                    number(self.upper)
                 ),
             ));
         }
@@ -40,7 +41,12 @@ impl Bounds {
                 if !ok(v) {
                     return Err(Error::invalid(
                         format!("{field}.{name}"),
-                        format!("{v} is outside the bounds [{}, {}]", self.lower, self.upper),
+                        format!(
+                            "{} is outside the bounds [{}, {}]",
+                            number(v),
+                            number(self.lower),
+                            number(self.upper)
+                        ),
                     ));
                 }
             }

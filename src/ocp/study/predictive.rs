@@ -60,7 +60,7 @@ impl Predictive<'_> {
         if first.0.status != SolveStatus::Solved {
             return Err(Error::NoSolution(format!(
                 "free final time: the problem at the first T = {} s ended {}",
-                self.problem.final_time,
+                crate::error::number(self.problem.final_time),
                 first.0.status.name()
             )));
         }
@@ -75,7 +75,8 @@ impl Predictive<'_> {
                 evaluations += 1;
                 if solution.status != SolveStatus::Solved {
                     return Err(Error::NoSolution(format!(
-                        "free final time: the problem at T = {final_time} s ended {}",
+                        "free final time: the problem at T = {} s ended {}",
+                        crate::error::number(final_time),
                         solution.status.name()
                     )));
                 }
