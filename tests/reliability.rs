@@ -243,3 +243,133 @@ fn a_predictive_problem_with_a_duplicated_muscle_name_is_refused() {
     assert!(stderr.contains("problem.toml"), "{stderr}");
     assert!(!stderr.contains("panicked"), "{stderr}");
 }
+
+/// No run of more than 20 digits: numbers in messages are printed shortest round-trip or in
+/// exponent form, never as Rust's 309-digit `{}` of 1e308.
+fn assert_short_numbers(text: &str) {
+    let longest = text
+        .split(|c: char| !c.is_ascii_digit())
+        .map(str::len)
+        .max()
+        .unwrap_or(0);
+    assert!(longest <= 20, "a run of {longest} digits in {text}");
+}
+
+#[test]
+fn physically_meaningless_magnitudes_are_refused_at_load() {
+    let cases = [
+        (
+            "elbow_effort.toml",
+            "max_isometric_force",
+            "muscles[0].model.max_isometric_force",
+            "1e308",
+        ),
+        (
+            "hanging-mass.toml",
+            "activation_time_constant",
+            "muscles[0].activation.activation_time_constant",
+            "1e-300",
+        ),
+        (
+            "elbow_effort.toml",
+            "time_constant",
+            "muscles[0].activation.time_constant",
+            "1e-300",
+        ),
+        (
+            "elbow-point-to-point.toml",
+            "final_time",
+            "mesh.final_time",
+            "1e300",
+        ),
+    ];
+    for (file, start, key, value) in cases {
+        let text = bundled(file);
+        let line = line_of(&text, start);
+        let set = format!("{key}={value}");
+        let err = refused("solve", &text, &["--set", &set], key, line);
+        assert!(err.contains(value), "{err}");
+        assert_short_numbers(&err);
+    }
+    // The floor of activation time constants is the one `musco simulate` states, 1e-4 s.
+    let text = bundled("elbow_effort.toml");
+    let line = line_of(&text, "time_constant");
+    let err = refused(
+        "solve",
+        &text,
+        &["--set", "muscles[0].activation.time_constant=5e-5"],
+        "muscles[0].activation.time_constant",
+        line,
+    );
+    assert!(err.contains("0.0001"), "{err}");
+}
+
+#[test]
+fn a_budget_names_the_flag_that_raises_it() {
+    let text = bundled("hanging-mass.toml");
+    let line = line_of(&text, "intervals");
+    let edited = edit(&text, "intervals", "intervals = 200000");
+    let err = refused("solve", &edited, &[], "mesh.intervals", line);
+    assert!(err.contains("--max-work"), "{err}");
+    let text = bundled("twitch.toml");
+    let line = line_of(&text, "step =");
+    let edited = edit(&text, "step =", "step = 1e-12");
+    let err = refused("simulate", &edited, &[], "simulation.step", line);
+    assert!(err.contains("--max-work"), "{err}");
+    assert_short_numbers(&err);
+}
+
+#[test]
+fn a_missing_table_names_its_key_line_and_path() {
+    let text = bundled("elbow_effort.toml");
+    let start = text.find("[kinematics]").unwrap();
+    let end = text.find("[moment]").unwrap();
+    let edited = format!(
+        "{}[kinematics]\nkind = \"table\"\nfile = \"no-such-table.csv\"\ncolumn = \"angle\"\n\n{}",
+        &text[..start],
+        &text[end..]
+    );
+    let line = line_of(&edited, "file = \"no-such-table.csv\"");
+    let err = refused("solve", &edited, &[], "kinematics.file", line);
+    assert!(err.contains("no-such-table.csv"), "{err}");
+}
+
+#[test]
+fn a_tendon_longer_than_the_muscle_is_refused_with_its_lengths() {
+    let text = bundled("hanging-mass.toml");
+    let line = line_of(&text, "tendon_slack_length");
+    let err = refused(
+        "solve",
+        &text,
+        &["--set", "muscles[0].model.tendon_slack_length=0.12"],
+        "muscles[0].model.tendon_slack_length",
+        line,
+    );
+    // The muscle, the coordinate where it happens, both lengths and the keys to change.
+    for part in ["`muscle`", "skeleton.position", "0.1 m", "0.12 m", "muscles[0].path"] {
+        assert!(err.contains(part), "{part}: {err}");
+    }
+}
+
+#[test]
+fn a_non_finite_rate_names_the_state_and_the_time() {
+    let dir = tempfile::tempdir().unwrap();
+    let path = dir.path().join("problem.toml");
+    std::fs::write(&path, bundled("hanging-mass.toml")).unwrap();
+    let output = Command::new(env!("CARGO_BIN_EXE_musco"))
+        .args(["solve", path.to_str().unwrap(), "--out"])
+        .arg(dir.path().join("out"))
+        .args([
+            "--set",
+            "muscles[0].model.passive.strain_at_one_norm_force=1e-300",
+        ])
+        .output()
+        .unwrap();
+    let stderr = String::from_utf8_lossy(&output.stderr);
+    assert_eq!(output.status.code(), Some(2), "{stderr}");
+    assert!(stderr.contains("non-finite value in the rate of state `/"), "{stderr}");
+    assert!(!stderr.contains("NaN s"), "{stderr}");
+    assert!(stderr.contains("at t = 0"), "{stderr}");
+    assert!(!stderr.contains("panicked"), "{stderr}");
+    assert_short_numbers(&stderr);
+}

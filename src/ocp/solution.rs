@@ -534,7 +534,7 @@ impl Solution {
     /// Applies [`Solution::failed_check`]: a `solved` result that fails a check becomes
     /// `solved-inaccurate` (`numerical-error` when a number is not finite), and the failed
     /// check is added to the warnings of any result that claimed to be solved.
-    pub(crate) fn apply_checks(&mut self, problem: &Problem) {
+    pub fn apply_checks(&mut self, problem: &Problem) {
         if !matches!(
             self.status,
             SolveStatus::Solved | SolveStatus::SolvedInaccurate
