@@ -397,7 +397,7 @@ impl Solution {
 /// bound violations (normalised quantities) and its scaled KKT residual below it. A solver
 /// tolerance asked for looser than `CHECK_TOLERANCE / 100` loosens the checks to 100 times
 /// that tolerance, so the checks never refuse what the user asked the solver for. The bundled
-/// problems pass by at least three orders of magnitude (largest: a KKT residual of 8e-9).
+/// problems pass by at least two orders of magnitude (largest: a KKT residual of 8e-9).
 pub const CHECK_TOLERANCE: f64 = 1e-6;
 
 impl Solution {
