@@ -346,7 +346,13 @@ fn a_tendon_longer_than_the_muscle_is_refused_with_its_lengths() {
         line,
     );
     // The muscle, the coordinate where it happens, both lengths and the keys to change.
-    for part in ["`muscle`", "skeleton.position", "0.1 m", "0.12 m", "muscles[0].path"] {
+    for part in [
+        "`muscle`",
+        "skeleton.position",
+        "0.1 m",
+        "0.12 m",
+        "muscles[0].path",
+    ] {
         assert!(err.contains(part), "{part}: {err}");
     }
 }
@@ -367,7 +373,10 @@ fn a_non_finite_rate_names_the_state_and_the_time() {
         .unwrap();
     let stderr = String::from_utf8_lossy(&output.stderr);
     assert_eq!(output.status.code(), Some(2), "{stderr}");
-    assert!(stderr.contains("non-finite value in the rate of state `/"), "{stderr}");
+    assert!(
+        stderr.contains("non-finite value in the rate of state `/"),
+        "{stderr}"
+    );
     assert!(!stderr.contains("NaN s"), "{stderr}");
     assert!(stderr.contains("at t = 0"), "{stderr}");
     assert!(!stderr.contains("panicked"), "{stderr}");

@@ -33,11 +33,17 @@ fn the_moment_scale_is_the_required_moment_plus_every_muscles_capacity() {
         .iter()
         .fold(0.0_f64, |m, v| m.max(v.abs()));
     for (muscle, spec) in solution.muscles.iter().zip(&problem.muscles) {
-        let arm = muscle.moment_arm.iter().fold(0.0_f64, |m, r| m.max(r.abs()));
+        let arm = muscle
+            .moment_arm
+            .iter()
+            .fold(0.0_f64, |m, r| m.max(r.abs()));
         expected += spec.model.max_isometric_force * arm;
     }
     let scale = solution.moment_scale(&problem);
-    assert!((scale - expected).abs() <= 1e-12 * expected, "{scale} vs {expected}");
+    assert!(
+        (scale - expected).abs() <= 1e-12 * expected,
+        "{scale} vs {expected}"
+    );
     assert!(scale > 10.0, "{scale}");
 }
 
@@ -59,13 +65,21 @@ fn each_check_fails_just_beyond_its_tolerance() {
         );
     };
     let inaccurate = SolveStatus::SolvedInaccurate;
-    fails(&|s| s.max_defect = 2.0 * CHECK_TOLERANCE, "collocation defect", inaccurate);
+    fails(
+        &|s| s.max_defect = 2.0 * CHECK_TOLERANCE,
+        "collocation defect",
+        inaccurate,
+    );
     fails(
         &|s| s.max_moment_error = 2.0 * CHECK_TOLERANCE * scale,
         "moment-balance error",
         inaccurate,
     );
-    fails(&|s| s.max_bound_violation = 2.0 * CHECK_TOLERANCE, "bound", inaccurate);
+    fails(
+        &|s| s.max_bound_violation = 2.0 * CHECK_TOLERANCE,
+        "bound",
+        inaccurate,
+    );
     fails(
         &|s| s.muscles[2].force[5] = f64::NAN,
         "the force of muscle `brachialis` at t = ",

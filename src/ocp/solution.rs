@@ -433,9 +433,12 @@ impl Solution {
             .muscles
             .iter()
             .flat_map(|m| m.states.iter().flatten().chain(&m.normalized_tendon_force))
-            .chain(self.coordinate.label.iter().flat_map(|_| {
-                self.coordinate.value.iter().chain(&self.coordinate.speed)
-            }));
+            .chain(
+                self.coordinate
+                    .label
+                    .iter()
+                    .flat_map(|_| self.coordinate.value.iter().chain(&self.coordinate.speed)),
+            );
         let state_scale = states.fold(1.0_f64, |m, v| m.max(v.abs()));
         let n = crate::error::number;
         if self.max_defect > tolerance * state_scale {

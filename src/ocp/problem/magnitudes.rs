@@ -42,7 +42,13 @@ pub fn check(problem: &Problem) -> Result<()> {
         let model = &muscle.model;
         let key = |name: &str| format!("muscles[{i}].model.{name}");
         let (low, high) = MAX_ISOMETRIC_FORCE;
-        require_magnitude(&key("max_isometric_force"), model.max_isometric_force, low, high, "N")?;
+        require_magnitude(
+            &key("max_isometric_force"),
+            model.max_isometric_force,
+            low,
+            high,
+            "N",
+        )?;
         for (name, value) in [
             ("optimal_fiber_length", model.optimal_fiber_length),
             ("tendon_slack_length", model.tendon_slack_length),
@@ -100,7 +106,13 @@ fn check_skeleton(skeleton: &Skeleton) -> Result<()> {
     match *skeleton {
         Skeleton::Slider { mass, gravity, .. } => {
             require_magnitude("skeleton.mass", mass, MASS.0, MASS.1, "kg")?;
-            require_magnitude("skeleton.gravity", gravity, -MAX_GRAVITY, MAX_GRAVITY, "m/s²")
+            require_magnitude(
+                "skeleton.gravity",
+                gravity,
+                -MAX_GRAVITY,
+                MAX_GRAVITY,
+                "m/s²",
+            )
         }
         Skeleton::Hinge {
             inertia,
@@ -110,7 +122,13 @@ fn check_skeleton(skeleton: &Skeleton) -> Result<()> {
         } => {
             require_magnitude("skeleton.inertia", inertia, INERTIA.0, INERTIA.1, "kg·m²")?;
             let moment = MAX_JOINT_MOMENT;
-            require_magnitude("skeleton.gravity_moment", gravity_moment, -moment, moment, "N·m")?;
+            require_magnitude(
+                "skeleton.gravity_moment",
+                gravity_moment,
+                -moment,
+                moment,
+                "N·m",
+            )?;
             require_magnitude("skeleton.damping", damping, 0.0, moment, "N·m·s/rad")
         }
     }

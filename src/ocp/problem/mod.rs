@@ -249,7 +249,11 @@ impl Problem {
             if !(lower.is_finite() && upper.is_finite() && 0.0 <= lower && upper <= 1.0) {
                 return Err(Error::invalid(
                     format!("{prefix}.excitation_bounds"),
-                    format!("must lie within [0, 1], got [{}, {}]", number(lower), number(upper)),
+                    format!(
+                        "must lie within [0, 1], got [{}, {}]",
+                        number(lower),
+                        number(upper)
+                    ),
                 ));
             }
             if lower > upper {
@@ -545,7 +549,7 @@ fn check_longer_than_tendon(i: usize, muscle: &Muscle, skeleton: &Skeleton) -> R
     let slack = muscle.model.tendon_slack_length;
     for (which, q) in [("lower", bounds.lower), ("upper", bounds.upper)] {
         let length = muscle.path.length(q);
-        if !(length > slack) {
+        if length.is_nan() || length <= slack {
             let n = number;
             return Err(Error::invalid(
                 format!("muscles[{i}].model.tendon_slack_length"),
