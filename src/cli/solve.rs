@@ -10,12 +10,12 @@ use std::process::ExitCode;
 use std::sync::atomic::{AtomicUsize, Ordering};
 use std::sync::Mutex;
 
-use crate::cli::{report_error, EXIT_BAD_INPUT, EXIT_NOT_SOLVED};
+use crate::cli::{report_error, WorkArgs, EXIT_BAD_INPUT, EXIT_NOT_SOLVED};
 use musco::error::{Error, Result};
 use musco::io::output::{self, OutputSet};
 use musco::io::problem_file::line_of_key;
 use musco::ocp::observer::{Event, Observer};
-use musco::ocp::problem::{load_with_overrides, Override, Problem};
+use musco::ocp::problem::{load_with_limits, Override, Problem};
 use musco::ocp::{self, report, Solution, SolveStatus};
 
 /// Arguments of `musco solve`.
@@ -48,6 +48,9 @@ pub struct Args {
     /// balance) for every solved muscle-redundancy problem into this directory.
     #[arg(long, value_name = "DIR")]
     pub plot: Option<PathBuf>,
+    /// The work budget.
+    #[command(flatten)]
+    pub work: WorkArgs,
 }
 
 /// The outcome of one problem of a batch.
@@ -81,9 +84,9 @@ pub fn run(args: Args) -> ExitCode {
     let prepared = overrides.and_then(|overrides| {
         let files = problem_files(&args.problems)?;
         check_output_paths(&args)?;
-        Ok((overrides, files))
+        Ok((overrides, files, args.work.limits()?))
     });
-    let (overrides, files) = match prepared {
+    let (overrides, files, limits) = match prepared {
         Ok(prepared) => prepared,
         Err(error) => {
             report_error(&error);
@@ -93,7 +96,7 @@ pub fn run(args: Args) -> ExitCode {
     let batch = files.len() > 1 || args.problems.iter().any(|p| p.is_dir());
     let loaded: Vec<Result<Problem>> = files
         .iter()
-        .map(|file| load_with_overrides(file, &overrides))
+        .map(|file| load_with_limits(file, &overrides, limits))
         .collect();
     // Clashing names or outputs that may not be replaced: nothing is solved, nothing written.
     let conflicts = name_clashes(&files, &loaded, &overrides, batch)

@@ -3,7 +3,8 @@
 //! TOML schema of [`mod@file`] (`docs/problem-format.md`), resolved to SI units and radians, and
 //! validated.
 
-use crate::error::{require_positive, Error, Result};
+use crate::error::{number, require_positive, Error, Result};
+use crate::limits::Limits;
 use crate::muscle::{
     ActivationDynamics, ActiveStateRelation, HillTypeMuscle, MusclePath, TendonCompliance,
 };
@@ -13,6 +14,7 @@ use crate::ocp::problem::kinematics::{AngleSample, Trajectory};
 pub mod equilibrium;
 pub mod file;
 pub mod kinematics;
+pub mod magnitudes;
 pub mod overrides;
 mod resolve;
 pub mod skeleton;
@@ -22,7 +24,7 @@ pub use file::{
     ScpSettings, SolverOptions,
 };
 pub use overrides::{parse_with_overrides, Override};
-pub use resolve::{load, load_with_overrides, resolve};
+pub use resolve::{load, load_with_limits, load_with_overrides, resolve};
 pub use skeleton::{Bounds, Skeleton};
 
 /// A muscle of the resolved problem.
@@ -149,12 +151,13 @@ impl PrescribedMotion {
                 (false, false) => return,
             };
             warnings.push(format!(
-                "{key}: the mesh ({initial_time} s to {final_time} s) reaches {which} of the \
-                 table ({} s to {} s), where θ̇ and θ̈ come from the spline's end conditions \
-                 rather than from data on both sides; a table a few samples longer than the \
-                 mesh avoids the end effects",
-                knots[0],
-                knots[n - 1]
+                "{key}: the mesh ({} s to {} s) reaches {which} of the table ({} s to {} s), \
+                 where θ̇ and θ̈ come from the spline's end conditions rather than from data on \
+                 both sides; a table a few samples longer than the mesh avoids the end effects",
+                number(initial_time),
+                number(final_time),
+                number(knots[0]),
+                number(knots[n - 1])
             ));
         };
         if let Trajectory::Spline(spline) = &self.trajectory {
@@ -257,10 +260,6 @@ pub struct Problem {
     pub solver: SolverOptions,
 }
 
-/// The most mesh intervals a problem file may ask for: the transcription's memory and the
-/// solver's time grow with the mesh, and 100,000 intervals is far beyond any bundled problem.
-pub const MAX_MESH_INTERVALS: usize = 100_000;
-
 /// The largest `initial_tendon_force` (normalised by F0) a muscle of a predictive problem may
 /// start from; `initial_activation` lies in [0, 1].
 pub const MAX_INITIAL_TENDON_FORCE: f64 = 5.0;
@@ -291,13 +290,21 @@ impl Problem {
             if !(lower.is_finite() && upper.is_finite() && 0.0 <= lower && upper <= 1.0) {
                 return Err(Error::invalid(
                     format!("{prefix}.excitation_bounds"),
-                    format!("must lie within [0, 1], got [{lower}, {upper}]"),
+                    format!(
+                        "must lie within [0, 1], got [{}, {}]",
+                        number(lower),
+                        number(upper)
+                    ),
                 ));
             }
             if lower > upper {
                 return Err(Error::invalid(
                     format!("{prefix}.excitation_bounds"),
-                    format!("lower bound {lower} is above upper bound {upper}"),
+                    format!(
+                        "lower bound {} is above upper bound {}",
+                        number(lower),
+                        number(upper)
+                    ),
                 ));
             }
             muscle.model.validate(&format!("{prefix}.model"))?;
@@ -316,23 +323,27 @@ impl Problem {
                 "mesh.final_time",
                 format!(
                     "must be after mesh.initial_time = {} s, got {} s",
-                    self.initial_time, self.final_time
+                    number(self.initial_time),
+                    number(self.final_time)
                 ),
             ));
         }
+        magnitudes::check(self)?;
         if self.intervals == 0 {
             return Err(Error::invalid(
                 "mesh.intervals",
                 "must be at least 1, got 0",
             ));
         }
-        if self.intervals > MAX_MESH_INTERVALS {
+        let limit = self.solver.limits.mesh_intervals;
+        if self.intervals > limit {
             return Err(Error::invalid(
                 "mesh.intervals",
                 format!(
-                    "{} exceeds the limit of {MAX_MESH_INTERVALS} mesh intervals \
-                     (the memory and time a solve needs grow with the mesh)",
-                    self.intervals
+                    "{} exceeds the limit of {limit} mesh intervals (the memory and time a \
+                     solve needs grow with the mesh: `Limits::mesh_intervals`); {}",
+                    self.intervals,
+                    Limits::how_to_raise()
                 ),
             ));
         }
@@ -341,7 +352,10 @@ impl Problem {
                 if !(exponent.is_finite() && exponent >= 1.0) {
                     return Err(Error::invalid(
                         "objective.exponent",
-                        format!("must be ≥ 1 (the problem is convex only then), got {exponent}"),
+                        format!(
+                            "must be ≥ 1 (the problem is convex only then), got {}",
+                            number(exponent)
+                        ),
                     ));
                 }
             }
@@ -405,7 +419,7 @@ impl Problem {
                 if !v.is_finite() {
                     return Err(Error::invalid(
                         format!("joint.passive_torque.{key}"),
-                        format!("must be finite, got {v}"),
+                        format!("must be finite, got {}", number(v)),
                     ));
                 }
             }
@@ -480,6 +494,7 @@ impl Problem {
                      (kind = \"constant-moment-arm\" or \"linear\")",
                 ));
             }
+            check_longer_than_tendon(i, muscle, skeleton)?;
         }
         if let Some(free) = free {
             require_positive("free_final_time.lower", free.lower)?;
@@ -487,13 +502,13 @@ impl Problem {
             if !(free.upper > free.lower && free.upper.is_finite()) {
                 return Err(Error::invalid(
                     "free_final_time.upper",
-                    format!("must be finite and above lower = {}", free.lower),
+                    format!("must be finite and above lower = {}", number(free.lower)),
                 ));
             }
             if !(free.weight >= 0.0 && free.weight.is_finite()) {
                 return Err(Error::invalid(
                     "free_final_time.weight",
-                    format!("must be finite and ≥ 0, not {}", free.weight),
+                    format!("must be finite and ≥ 0, not {}", number(free.weight)),
                 ));
             }
             if !(free.lower..=free.upper).contains(&self.final_time) {
@@ -501,7 +516,9 @@ impl Problem {
                     "mesh.final_time",
                     format!(
                         "{} s lies outside free_final_time [{}, {}] s",
-                        self.final_time, free.lower, free.upper
+                        number(self.final_time),
+                        number(free.lower),
+                        number(free.upper)
                     ),
                 ));
             }
@@ -561,14 +578,49 @@ impl Problem {
     }
 }
 
+/// A skeleton's muscle must be longer than its tendon's slack length over the whole range of
+/// the coordinate the solver may explore (its bounds): the fibre's projection
+/// `l_MT − l_T ≤ l_MT − l_ts` is positive only there (the fibre geometry of eq. 3.5). The path
+/// is linear in the coordinate (a constant moment arm, validated), so both bounds suffice.
+fn check_longer_than_tendon(i: usize, muscle: &Muscle, skeleton: &Skeleton) -> Result<()> {
+    let (key, bounds, unit) = match skeleton {
+        Skeleton::Slider { position, .. } => ("skeleton.position", position, "m"),
+        Skeleton::Hinge { angle, .. } => ("skeleton.angle", angle, "rad"),
+    };
+    let slack = muscle.model.tendon_slack_length;
+    for (which, q) in [("lower", bounds.lower), ("upper", bounds.upper)] {
+        let length = muscle.path.length(q);
+        if length.is_nan() || length <= slack {
+            let n = number;
+            return Err(Error::invalid(
+                format!("muscles[{i}].model.tendon_slack_length"),
+                format!(
+                    "muscle `{}` at the {which} bound of {key} ({} {unit}) is {} m long \
+                     (muscle-tendon length), not longer than its tendon slack length {} m, so \
+                     it has no fibre there; shorten muscles[{i}].model.tendon_slack_length, \
+                     lengthen muscles[{i}].path, or narrow {key}",
+                    muscle.name,
+                    n(q),
+                    n(length),
+                    n(slack)
+                ),
+            ));
+        }
+    }
+    Ok(())
+}
+
 fn check_covers(spline: &CubicSpline, problem: &Problem, key: &str) -> Result<()> {
     let (first, last) = spline.range();
     if problem.initial_time < first - 1e-12 || problem.final_time > last + 1e-12 {
         return Err(Error::invalid(
             key,
             format!(
-                "the table covers t = {first} s to {last} s but the mesh runs from {} s to {} s",
-                problem.initial_time, problem.final_time
+                "the table covers t = {} s to {} s but the mesh runs from {} s to {} s",
+                number(first),
+                number(last),
+                number(problem.initial_time),
+                number(problem.final_time)
             ),
         ));
     }
@@ -588,7 +640,8 @@ pub fn linear_stages(activation: &ActivationDynamics, prefix: &str) -> Result<Ve
                         "Winters–Stark activation with τ_a = {} s ≠ τ_d = {} s switches its time \
                          constant with the state, a nonlinear problem that `musco solve` cannot \
                          pose as a convex program; set them equal or use kind = \"first-order\"",
-                        ws.activation_time_constant, ws.deactivation_time_constant
+                        number(ws.activation_time_constant),
+                        number(ws.deactivation_time_constant)
                     ),
                 ));
             }

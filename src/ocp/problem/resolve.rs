@@ -7,6 +7,7 @@ use std::path::Path;
 
 use crate::error::{require_positive, Error, Result};
 use crate::io::problem_file;
+use crate::limits::Limits;
 use crate::numerics::spline::CubicSpline;
 use crate::muscle::TendonCompliance;
 use crate::ocp::problem::equilibrium::static_equilibrium;
@@ -26,6 +27,12 @@ pub fn load(path: &Path) -> Result<Problem> {
 /// [`load`] with `--set` overrides applied before the file is interpreted. A file in an older
 /// dialect is refused with the renames that bring it to this one.
 pub fn load_with_overrides(path: &Path, overrides: &[Override]) -> Result<Problem> {
+    load_with_limits(path, overrides, Limits::default())
+}
+
+/// [`load_with_overrides`] checked against the work budget `limits` instead of the default
+/// one (`--max-work`); the problem keeps it in `solver.limits`.
+pub fn load_with_limits(path: &Path, overrides: &[Override], limits: Limits) -> Result<Problem> {
     let text = std::fs::read_to_string(path).map_err(|source| Error::Io {
         path: path.to_path_buf(),
         source,
@@ -38,7 +45,8 @@ pub fn load_with_overrides(path: &Path, overrides: &[Override]) -> Result<Proble
             message: format!("line {at}: {hint}"),
         });
     }
-    let file: ProblemFile = parse_with_overrides(&text, path, overrides)?;
+    let mut file: ProblemFile = parse_with_overrides(&text, path, overrides)?;
+    file.solver.limits = limits;
     resolve(file, path).map_err(|error| {
         let overridden = match &error {
             Error::InvalidParameter { field, .. } => overrides
@@ -110,7 +118,8 @@ fn resolve_prescribed(
         } => {
             crate::error::require_non_negative("kinematics.smoothing", *smoothing)?;
             let data_path = problem_file::resolve_relative(path, data);
-            let table = read_table(&data_path, time_column, column)?;
+            let table = read_table(&data_path, time_column, column)
+                .map_err(|e| problem_file::unreadable_data_file("kinematics.file", e))?;
             let unit = match table.in_degrees {
                 Some(true) => AngleUnit::Deg.to_radians(),
                 Some(false) => 1.0,
@@ -180,7 +189,8 @@ fn resolve_prescribed(
             time_column,
         } => {
             let data_path = problem_file::resolve_relative(path, data);
-            let table = read_table(&data_path, time_column, column)?;
+            let table = read_table(&data_path, time_column, column)
+                .map_err(|e| problem_file::unreadable_data_file("moment.file", e))?;
             RequiredMoment::Table(CubicSpline::smoothing(&table.times, &table.values, 0.0))
         }
     };
