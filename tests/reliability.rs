@@ -390,3 +390,16 @@ fn a_non_finite_rate_names_the_state_and_the_time() {
     assert!(!stderr.contains("panicked"), "{stderr}");
     assert_short_numbers(&stderr);
 }
+
+#[test]
+fn subnormal_cross_bridge_rates_are_refused_promptly() {
+    // 1e-308 /s took a Huxley run from 0.3 s to minutes (subnormal arithmetic); 1e-7 is also
+    // below the floor, and 0 switches the optional overstretch rate off.
+    let text = bundled("huxley_isotonic.toml");
+    let line = line_of(&text, "attachment_rate");
+    for value in ["1e-308", "1e-7"] {
+        let edited = edit(&text, "attachment_rate", &format!("attachment_rate = {value}"));
+        let err = refused("huxley", &edited, &[], "attachment_rate", line);
+        assert!(err.contains("smallest rate"), "{err}");
+    }
+}
