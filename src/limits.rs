@@ -17,6 +17,12 @@ pub struct Limits {
     /// Integration steps of `musco simulate`, counted as duration / step and duration / the
     /// fastest activation time constant (default 10⁷: seconds to minutes of Runge–Kutta).
     pub simulation_steps: f64,
+    /// Points of each steady force-velocity branch of `musco huxley` (`steady.points`,
+    /// `steady.lengthening_points`; default 10⁴, each a steady solve over the whole x-grid).
+    pub steady_points: usize,
+    /// Time steps of a `musco huxley` transient, duration / time_step (default 10⁷: each step
+    /// advances n(x) over the whole grid, minutes at the limit).
+    pub transient_steps: f64,
 }
 
 impl Default for Limits {
@@ -24,6 +30,8 @@ impl Default for Limits {
         Self {
             mesh_intervals: 100_000,
             simulation_steps: 1e7,
+            steady_points: 10_000,
+            transient_steps: 1e7,
         }
     }
 }
@@ -41,6 +49,8 @@ impl Limits {
         Ok(Self {
             mesh_intervals: (base.mesh_intervals as f64 * factor).min(usize::MAX as f64) as usize,
             simulation_steps: base.simulation_steps * factor,
+            steady_points: (base.steady_points as f64 * factor).min(usize::MAX as f64) as usize,
+            transient_steps: base.transient_steps * factor,
         })
     }
 

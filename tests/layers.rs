@@ -28,7 +28,7 @@ const ALLOWED: &[(&str, Allowed)] = &[
     ),
     (
         "huxley",
-        Allowed::Only(&["error", "fit", "io", "muscle", "numerics"]),
+        Allowed::Only(&["error", "fit", "io", "limits", "muscle", "numerics"]),
     ),
     (
         "ocp",

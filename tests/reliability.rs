@@ -213,6 +213,7 @@ fn oversized_crossbridge_transients_are_refused() {
     let edited = edit(&text, "time_step", "time_step = 1e-12");
     let err = refused("huxley", &edited, &[], "transient.time_step", line);
     assert!(err.contains("1e7"), "{err}");
+    assert!(err.contains("--max-work"), "{err}");
     let edited = edit(&text, "duration", "duration = 1e9");
     let err = refused("huxley", &edited, &[], "transient.time_step", line);
     assert!(err.contains("duration"), "{err}");
@@ -225,6 +226,9 @@ fn oversized_steady_curves_are_refused() {
     let edited = edit(&text, "points =", "points = 1000000000");
     let err = refused("huxley", &edited, &[], "steady.points", line);
     assert!(err.contains("10000"), "{err}");
+    // A raised budget raises the limit the message states.
+    let err = refused("huxley", &edited, &["--max-work", "10"], "steady.points", line);
+    assert!(err.contains("100000 steady points"), "{err}");
     let line = line_of(&text, "lengthening_points");
     let edited = edit(&text, "lengthening_points", "lengthening_points = 10000000");
     refused("huxley", &edited, &[], "steady.lengthening_points", line);

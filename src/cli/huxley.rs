@@ -5,7 +5,7 @@
 use std::path::PathBuf;
 use std::process::ExitCode;
 
-use crate::cli::{exit_code, report_error};
+use crate::cli::{exit_code, report_error, WorkArgs};
 use musco::error::Result;
 use musco::huxley::output::{
     force_velocity_csv, snapshots_csv, steady_distributions_csv, steady_state_csv, summary,
@@ -29,6 +29,9 @@ pub struct Args {
     /// Overwrite existing output files.
     #[arg(long)]
     pub force: bool,
+    /// The work budget.
+    #[command(flatten)]
+    pub work: WorkArgs,
 }
 
 /// Runs `musco huxley`.
@@ -44,7 +47,8 @@ pub fn run(args: Args) -> ExitCode {
 
 fn execute(args: &Args) -> Result<()> {
     output::check_directory(&args.out)?;
-    let problem: HuxleyProblem = problem_file::load(&args.problem)?;
+    let mut problem: HuxleyProblem = problem_file::load(&args.problem)?;
+    problem.limits = args.work.limits()?;
     // Outputs that may not be replaced are refused before the model runs.
     let mut files = vec![
         "force_velocity.csv",

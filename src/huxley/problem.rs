@@ -15,6 +15,8 @@ use crate::muscle::crossbridge::steady::{
     force_velocity_curve, steady_distribution, SteadyCurve, SteadyCurveSpec,
 };
 use crate::muscle::crossbridge::transient::{simulate, Transient, TransientSpec};
+use crate::error::number;
+use crate::limits::Limits;
 use crate::muscle::crossbridge::zahalak::{self, steady_moments, DistributionMoments};
 
 /// The problem file.
@@ -38,6 +40,9 @@ pub struct HuxleyProblem {
     /// An optional transient run.
     #[serde(default)]
     pub transient: Option<TransientSpec>,
+    /// The work budget the run is checked against (not a file key: `--max-work`).
+    #[serde(skip)]
+    pub limits: Limits,
 }
 
 impl HuxleyProblem {
@@ -100,13 +105,52 @@ impl HuxleyReport {
     }
 }
 
-/// Solves a problem.
-pub fn run(problem: &HuxleyProblem) -> Result<HuxleyReport> {
-    let model = CrossBridgeModel::new(problem.rates.clone(), problem.stiffness)?;
-    let grid = model.grid(&problem.grid)?;
+/// Checks the steady curve's points and the transient's time steps against the problem's
+/// work budget, naming the key and how to raise it.
+fn check_budget(problem: &HuxleyProblem) -> Result<()> {
+    let limits = &problem.limits;
+    let steady = &problem.steady;
+    for (key, count) in [
+        ("points", steady.points),
+        ("lengthening_points", steady.lengthening_points),
+    ] {
+        if count > limits.steady_points {
+            return Err(crate::Error::invalid(
+                format!("steady.{key}"),
+                format!(
+                    "{count} exceeds the limit of {} steady points (each is a steady solve \
+                     over the whole grid); {}",
+                    limits.steady_points,
+                    Limits::how_to_raise()
+                ),
+            ));
+        }
+    }
     if let Some(transient) = &problem.transient {
         transient.validate("transient")?;
+        let steps = transient.duration / transient.time_step;
+        if steps > limits.transient_steps {
+            return Err(crate::Error::invalid(
+                "transient.time_step",
+                format!(
+                    "{} s gives duration / time_step = {steps:.3e} steps (duration = {} s), \
+                     above the limit of {:e}; {}",
+                    number(transient.time_step),
+                    number(transient.duration),
+                    limits.transient_steps,
+                    Limits::how_to_raise()
+                ),
+            ));
+        }
     }
+    Ok(())
+}
+
+/// Solves a problem.
+pub fn run(problem: &HuxleyProblem) -> Result<HuxleyReport> {
+    check_budget(problem)?;
+    let model = CrossBridgeModel::new(problem.rates.clone(), problem.stiffness)?;
+    let grid = model.grid(&problem.grid)?;
     for (i, &nu) in problem.snapshot_velocities.iter().enumerate() {
         if !nu.is_finite() {
             return Err(crate::Error::invalid(

@@ -258,10 +258,6 @@ pub struct SteadyCurveSpec {
     pub max_lengthening: f64,
 }
 
-/// The most points `steady.points` and `steady.lengthening_points` may each ask for: 10⁴,
-/// each point being a steady solve over the whole x-grid.
-pub const MAX_STEADY_POINTS: usize = 10_000;
-
 impl SteadyCurveSpec {
     fn default_points() -> usize {
         100
@@ -277,20 +273,6 @@ impl SteadyCurveSpec {
                 format!("{prefix}.points"),
                 format!("needs at least 2 points, got {}", self.points),
             ));
-        }
-        for (key, count) in [
-            ("points", self.points),
-            ("lengthening_points", self.lengthening_points),
-        ] {
-            if count > MAX_STEADY_POINTS {
-                return Err(Error::invalid(
-                    format!("{prefix}.{key}"),
-                    format!(
-                        "{count} exceeds the limit of {MAX_STEADY_POINTS} steady points (each \
-                         is a steady solve over the whole grid)"
-                    ),
-                ));
-            }
         }
         crate::error::require_positive(&format!("{prefix}.max_lengthening"), self.max_lengthening)
     }

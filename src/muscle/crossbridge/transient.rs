@@ -122,9 +122,6 @@ pub struct TransientSpec {
     pub snapshot_times: Vec<f64>,
 }
 
-/// The most time steps (duration / time_step) a transient run may need: 10⁷.
-pub const MAX_TRANSIENT_STEPS: f64 = 1e7;
-
 impl TransientSpec {
     /// Checks the run, naming fields under `prefix`.
     pub fn validate(&self, prefix: &str) -> Result<()> {
@@ -136,17 +133,6 @@ impl TransientSpec {
                 format!(
                     "must not exceed the duration {}, got {}",
                     self.duration, self.time_step
-                ),
-            ));
-        }
-        let steps = self.duration / self.time_step;
-        if steps > MAX_TRANSIENT_STEPS {
-            return Err(Error::invalid(
-                format!("{prefix}.time_step"),
-                format!(
-                    "{} s gives duration / time_step = {steps:.3e} steps (duration = {} s), \
-                     above the limit of {MAX_TRANSIENT_STEPS:e}",
-                    self.time_step, self.duration
                 ),
             ));
         }
