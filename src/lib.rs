@@ -14,7 +14,8 @@
 //! - [`fit`]: Hill's a, b, F0 from force-velocity data by least squares, with uncertainties
 //!   and an identifiability verdict; [`sim`]: forward simulation; [`huxley`]: the cross-bridge
 //!   study; [`io`]: problem files, data sets and tables; [`numerics`]: the small numerical
-//!   tools below the models.
+//!   tools below the models; [`opensim`]: OpenSim models (`.osim`) and their function-based
+//!   muscle paths.
 //!
 //! Load a bundled problem, solve it and read the excitations:
 //!
@@ -44,6 +45,7 @@ pub mod io;
 pub mod muscle;
 pub mod numerics;
 pub mod ocp;
+pub mod opensim;
 pub mod plot;
 pub mod sim;
 
