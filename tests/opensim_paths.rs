@@ -242,7 +242,11 @@ fn a_path_on_a_coupled_coordinate_has_its_moment_arm_through_the_coupler() {
     let (a, b, s) = (0.8, 0.05, 1.25);
     let mut set = path_set();
     let coefficients = [0.31, -0.02, 0.013, 0.004];
-    let path = set.paths.iter_mut().find(|p| p.muscle == "recfem_r").unwrap();
+    let path = set
+        .paths
+        .iter_mut()
+        .find(|p| p.muscle == "recfem_r")
+        .unwrap();
     path.coordinate_paths = vec![
         "/jointset/hip_r/hip_flexion_r".into(),
         "/jointset/patellofemoral_r/knee_angle_r_beta".into(),
@@ -251,7 +255,14 @@ fn a_path_on_a_coupled_coordinate_has_its_moment_arm_through_the_coupler() {
     path.length = MultivariatePolynomial::new(
         2,
         2,
-        &[coefficients[0], coefficients[1], coefficients[2], coefficients[3], 0.0, 0.0],
+        &[
+            coefficients[0],
+            coefficients[1],
+            coefficients[2],
+            coefficients[3],
+            0.0,
+            0.0,
+        ],
     )
     .unwrap();
     let geometry = MuscleGeometry::new(&model, &set).unwrap();
@@ -262,14 +273,20 @@ fn a_path_on_a_coupled_coordinate_has_its_moment_arm_through_the_coupler() {
         .collect();
     let knee = free.iter().position(|n| n == "knee_angle_r").unwrap();
     let hip = free.iter().position(|n| n == "hip_flexion_r").unwrap();
-    let muscle = geometry.muscle_names().iter().position(|m| m == "recfem_r").unwrap();
+    let muscle = geometry
+        .muscle_names()
+        .iter()
+        .position(|m| m == "recfem_r")
+        .unwrap();
     assert_eq!(geometry.spanned(muscle), [hip.min(knee), hip.max(knee)]);
     let mut q = vec![0.0; free.len()];
     let mut speeds = vec![0.0; free.len()];
     (q[knee], q[hip], speeds[knee], speeds[hip]) = (-0.9, 0.4, 2.0, -1.5);
     let state = geometry.evaluate(muscle, &q, &speeds);
     let beta = s * (a * q[knee] + b);
-    let length = coefficients[0] + coefficients[1] * beta + coefficients[2] * beta * beta
+    let length = coefficients[0]
+        + coefficients[1] * beta
+        + coefficients[2] * beta * beta
         + coefficients[3] * q[hip];
     assert!((state.length - length).abs() < 1e-15);
     let dl_dbeta = coefficients[1] + 2.0 * coefficients[2] * beta;

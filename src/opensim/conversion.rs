@@ -156,8 +156,14 @@ fn check(
         ("optimal_fiber_length", base.optimal_fiber_length),
         ("tendon_slack_length", base.tendon_slack_length),
         ("max_contraction_velocity", base.max_contraction_velocity),
-        ("activation_time_constant", properties.activation_time_constant),
-        ("deactivation_time_constant", properties.deactivation_time_constant),
+        (
+            "activation_time_constant",
+            properties.activation_time_constant,
+        ),
+        (
+            "deactivation_time_constant",
+            properties.deactivation_time_constant,
+        ),
         ("default_activation", properties.default_activation),
         (
             "activation_dynamics_smoothing",
@@ -174,7 +180,10 @@ fn check(
     ];
     for (key, value) in positive {
         require_positive(key, value).map_err(|e| {
-            model.error_at(line, format!("muscle '{name}': {e}; correct it in the model"))
+            model.error_at(
+                line,
+                format!("muscle '{name}': {e}; correct it in the model"),
+            )
         })?;
     }
     let ranged = [

@@ -489,7 +489,11 @@ impl Model {
                 }
             }
         }
-        for joint in self.joints.iter_mut().filter(|j| joints.contains(&j.name.as_str())) {
+        for joint in self
+            .joints
+            .iter_mut()
+            .filter(|j| joints.contains(&j.name.as_str()))
+        {
             joint.class_name = "WeldJoint".into();
         }
         self.coordinates
@@ -567,7 +571,11 @@ fn read_joint(source: &Source, joint: Node, model: &mut Model) -> Result<()> {
                 ),
             ));
         }
-        listed.iter().copied().zip(motions.iter().copied()).collect()
+        listed
+            .iter()
+            .copied()
+            .zip(motions.iter().copied())
+            .collect()
     } else {
         return Err(source.error(
             joint,
@@ -603,8 +611,8 @@ fn read_joint(source: &Source, joint: Node, model: &mut Model) -> Result<()> {
                 ))
             }
         };
-        let has_function = child(element, "prescribed_function")
-            .is_some_and(|f| elements(f).next().is_some());
+        let has_function =
+            child(element, "prescribed_function").is_some_and(|f| elements(f).next().is_some());
         model.coordinates.push(Coordinate {
             name: coordinate_name.to_string(),
             joint: name.to_string(),
@@ -651,22 +659,28 @@ fn custom_joint_motions<'n, 'a>(
         "translation3",
     ];
     let transform = child(joint, "SpatialTransform").ok_or_else(|| {
-        source.error(joint, format!("{} has no <SpatialTransform>", describe(joint)))
+        source.error(
+            joint,
+            format!("{} has no <SpatialTransform>", describe(joint)),
+        )
     })?;
     let mut axes: Vec<(Vec<String>, Option<Node>)> = vec![(Vec::new(), None); 6];
     for axis in elements(transform).filter(|a| a.tag_name().name() == "TransformAxis") {
         let Some(k) = AXES.iter().position(|n| Some(*n) == axis.attribute("name")) else {
             return Err(source.error(
                 axis,
-                format!("{}: a TransformAxis is named rotation1–3 or translation1–3", describe(axis)),
+                format!(
+                    "{}: a TransformAxis is named rotation1–3 or translation1–3",
+                    describe(axis)
+                ),
             ));
         };
         let names = source
             .text(axis, "coordinates")
             .map(|(t, _)| t.split_whitespace().map(String::from).collect())
             .unwrap_or_default();
-        let function = elements(axis)
-            .find(|e| !matches!(e.tag_name().name(), "coordinates" | "axis"));
+        let function =
+            elements(axis).find(|e| !matches!(e.tag_name().name(), "coordinates" | "axis"));
         axes[k] = (names, function);
     }
     let mut order: Vec<String> = Vec::new();
@@ -721,10 +735,11 @@ fn custom_joint_motions<'n, 'a>(
         })?;
         result.push((*element, motion));
     }
-    if let Some(extra) = listed
-        .iter()
-        .find(|c| !order.iter().any(|n| Some(n.as_str()) == c.attribute("name")))
-    {
+    if let Some(extra) = listed.iter().find(|c| {
+        !order
+            .iter()
+            .any(|n| Some(n.as_str()) == c.attribute("name"))
+    }) {
         return Err(source.error(
             *extra,
             format!(
@@ -750,7 +765,10 @@ fn parent_is_ground(source: &Source, joint: Node) -> Result<bool> {
             ),
         )
     })?;
-    let offsets: Vec<Node> = child(joint, "frames").into_iter().flat_map(elements).collect();
+    let offsets: Vec<Node> = child(joint, "frames")
+        .into_iter()
+        .flat_map(elements)
+        .collect();
     for _ in 0..=offsets.len() {
         let local = frame.trim_start_matches("./");
         match offsets.iter().find(|f| f.attribute("name") == Some(local)) {
@@ -762,7 +780,10 @@ fn parent_is_ground(source: &Source, joint: Node) -> Result<bool> {
     }
     Err(source.error(
         joint,
-        format!("the offset frames of {} name each other in a loop", describe(joint)),
+        format!(
+            "the offset frames of {} name each other in a loop",
+            describe(joint)
+        ),
     ))
 }
 
@@ -796,7 +817,12 @@ fn read_coupler(source: &Source, element: Node, model: &Model) -> Result<Coupler
     let independent = coordinate("independent_coordinate_names")?;
     let function = child(element, "coupled_coordinates_function")
         .and_then(|f| elements(f).next())
-        .ok_or_else(|| source.error(element, format!("{what} has no <coupled_coordinates_function>")))?;
+        .ok_or_else(|| {
+            source.error(
+                element,
+                format!("{what} has no <coupled_coordinates_function>"),
+            )
+        })?;
     if function.tag_name().name() != "LinearFunction" {
         return Err(source.error(
             function,
@@ -837,7 +863,10 @@ fn read_force(source: &Source, element: Node, model: &mut Model) -> Result<()> {
     match class_name {
         "CoordinateActuator" => {
             let (coordinate, node) = source.text(element, "coordinate").ok_or_else(|| {
-                source.error(element, format!("{} names no <coordinate>", describe(element)))
+                source.error(
+                    element,
+                    format!("{} names no <coordinate>", describe(element)),
+                )
             })?;
             if model.coordinate(coordinate).is_none() {
                 return Err(source.error(
@@ -980,7 +1009,8 @@ fn read_muscle(source: &Source, element: Node) -> Result<Muscle> {
         }
     };
     // OpenSim refuses these in extendFinalizeFromProperties.
-    if !matches!(class, MuscleClass::DeGrooteFregly2016(_)) && base.min_control < minimum_activation {
+    if !matches!(class, MuscleClass::DeGrooteFregly2016(_)) && base.min_control < minimum_activation
+    {
         return Err(source.error(
             element,
             format!(

@@ -28,6 +28,8 @@ pub struct FunctionBasedPath {
     pub muscle: String,
     /// `coordinate_paths`: the polynomial's variables, in order.
     pub coordinate_paths: Vec<String>,
+    /// The line of `<coordinate_paths>`.
+    pub coordinate_paths_line: usize,
     /// `length_function` [m].
     pub length: MultivariatePolynomial,
     /// The line of its element.
@@ -98,10 +100,16 @@ impl FunctionBasedPathSet {
                     ));
                 }
             }
-            let coordinate_paths: Vec<String> = source
-                .text(element, "coordinate_paths")
-                .map(|(t, _)| t.split_whitespace().map(String::from).collect())
-                .unwrap_or_default();
+            let (coordinate_paths, coordinate_paths_line) =
+                match source.text(element, "coordinate_paths") {
+                    Some((text, node)) => (
+                        text.split_whitespace()
+                            .map(String::from)
+                            .collect::<Vec<_>>(),
+                        source.line(node),
+                    ),
+                    None => (Vec::new(), source.line(element)),
+                };
             if coordinate_paths.is_empty() {
                 return Err(source.error(
                     element,
@@ -165,6 +173,7 @@ impl FunctionBasedPathSet {
             paths.push(FunctionBasedPath {
                 muscle: muscle.to_string(),
                 coordinate_paths,
+                coordinate_paths_line,
                 length,
                 line: source.line(element),
             });
@@ -231,7 +240,11 @@ impl MuscleGeometry {
             .iter()
             .find(|p| !model.muscles.iter().any(|m| m.name == p.muscle))
         {
-            let kind = if model.coordinate_actuators.iter().any(|a| a.name == orphan.muscle) {
+            let kind = if model
+                .coordinate_actuators
+                .iter()
+                .any(|a| a.name == orphan.muscle)
+            {
                 "is a coordinate actuator, which has no path"
             } else {
                 "is not a muscle of the model"
@@ -258,7 +271,8 @@ impl MuscleGeometry {
                 return Err(model.error_at(
                     line,
                     format!(
-                        "muscle '{}' ({}) has a {element} and no path in {}; musco reads \
+                        "muscle '{}' ({}) has a {element}, which musco does not evaluate, and no \
+                         path in {}; musco reads \
                          muscle paths as functions of the coordinates: export a \
                          FunctionBasedPath for it (OpenSim's PolynomialPathFitter writes a \
                          FunctionBasedPathSet file), or OpenSim's MuscleAnalysis tables \
@@ -273,7 +287,7 @@ impl MuscleGeometry {
             for coordinate_path in &path.coordinate_paths {
                 let index = model.coordinate(coordinate_path).ok_or_else(|| {
                     at(
-                        path.line,
+                        path.coordinate_paths_line,
                         format!(
                             "the path of muscle '{}' depends on coordinate '{coordinate_path}', \
                              which is not in the model {} (or is in a welded joint); use the \
@@ -293,7 +307,7 @@ impl MuscleGeometry {
                     Dependence::Locked(value) => (None, value, 0.0),
                     Dependence::Unmodelled => {
                         return Err(at(
-                            path.line,
+                            path.coordinate_paths_line,
                             format!(
                                 "the path of muscle '{}' depends on coordinate \
                                  '{coordinate_path}', which is prescribed (or free to \
