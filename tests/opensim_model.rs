@@ -483,3 +483,146 @@ fn welding_an_unknown_joint_changes_nothing() {
     assert!(error.to_string().contains("no_such_joint"), "{error}");
     assert_eq!(model.coordinates.len(), before);
 }
+
+/// A model whose only joint is a `CustomJoint` to ground with these transform axes.
+fn custom_joint_model(axes: &str) -> String {
+    format!(
+        r#"<?xml version="1.0" encoding="UTF-8" ?>
+<OpenSimDocument Version="40600">
+  <Model name="custom">
+    <JointSet>
+      <objects>
+        <CustomJoint name="slide">
+          <socket_parent_frame>ground_offset</socket_parent_frame>
+          <coordinates>
+            <Coordinate name="x"/>
+            <Coordinate name="angle"><locked>true</locked><default_value>0.3</default_value></Coordinate>
+          </coordinates>
+          <frames>
+            <PhysicalOffsetFrame name="ground_offset"><socket_parent>/ground</socket_parent></PhysicalOffsetFrame>
+          </frames>
+          <SpatialTransform>
+{axes}
+          </SpatialTransform>
+        </CustomJoint>
+      </objects>
+    </JointSet>
+  </Model>
+</OpenSimDocument>
+"#
+    )
+}
+
+fn axis(name: &str, coordinate: &str, function: &str) -> String {
+    format!(
+        "<TransformAxis name=\"{name}\"><coordinates>{coordinate}</coordinates><axis>1 0 0</axis>{function}</TransformAxis>"
+    )
+}
+
+#[test]
+fn custom_joint_motion_types_follow_opensims_rule_and_residuals_refuse_coupled_ones() {
+    let dir = tempfile::tempdir().unwrap();
+    let linear = |slope: f64| {
+        format!("<LinearFunction><coefficients>{slope} 0</coefficients></LinearFunction>")
+    };
+    let spline = "<SimmSpline><x>0 1</x><y>0 1</y></SimmSpline>";
+    // `angle` listed second but first on the transform: OpenSim's order follows the
+    // transform. `x` moves a translation with slope −1 (translational) and a rotation through
+    // a spline, which does not make it coupled once a unit-slope axis claims it.
+    let axes = [
+        axis("rotation1", "angle", &linear(1.0)),
+        axis("rotation2", "x", spline),
+        axis("translation1", "x", &linear(-1.0)),
+    ]
+    .join("\n");
+    let path = write(&dir, "slide.osim", &custom_joint_model(&axes));
+    let mut model = Model::read(&path).unwrap();
+    let names: Vec<&str> = model.coordinates.iter().map(|c| c.name.as_str()).collect();
+    assert_eq!(names, ["angle", "x"]);
+    assert_eq!(model.coordinates[0].motion, MotionType::Rotational);
+    assert_eq!(model.coordinates[1].motion, MotionType::Translational);
+    assert!(model.coordinates.iter().all(|c| c.parent_is_ground));
+    // The locked angle gets no residual and no reserve.
+    add_residuals(&mut model, 100.0, 10.0, None).unwrap();
+    add_reserves(&mut model, 1.0, Some(2.0), false).unwrap();
+    assert_eq!(
+        model.coordinate_actuators.len(),
+        1,
+        "x has its residual, so no reserve"
+    );
+    let residual = &model.coordinate_actuators[0];
+    assert_eq!(residual.name, "residual_jointset_slide_x");
+    assert_eq!(residual.optimal_force, 10.0);
+    assert_eq!(
+        (residual.min_control, residual.max_control),
+        (f64::NEG_INFINITY, f64::INFINITY)
+    );
+
+    // A slope of 2 is not a pure translation: x is coupled, and a residual cannot be sized.
+    let axes = [
+        axis("rotation1", "angle", &linear(1.0)),
+        axis("translation1", "x", &linear(2.0)),
+    ]
+    .join("\n");
+    let text = custom_joint_model(&axes);
+    let path = write(&dir, "coupled.osim", &text);
+    let mut model = Model::read(&path).unwrap();
+    assert_eq!(model.coordinates[1].motion, MotionType::Coupled);
+    let (file, line, message) = fault(add_residuals(&mut model, 100.0, 10.0, None).unwrap_err());
+    assert_eq!(file, path);
+    assert_eq!(line, line_of(&text, "<Coordinate name=\"x\""));
+    assert!(
+        message.contains("/jointset/slide/x")
+            && message.contains("neither rotational nor translational"),
+        "{message}"
+    );
+    assert!(
+        model.coordinate_actuators.is_empty(),
+        "a refused call adds nothing"
+    );
+    // Reserves skip ground joints on request, and take the bound.
+    add_reserves(&mut model, 1.0, Some(2.0), true).unwrap();
+    assert!(model.coordinate_actuators.is_empty());
+    add_reserves(&mut model, 1.0, Some(2.0), false).unwrap();
+    let reserve = &model.coordinate_actuators[0];
+    assert_eq!(reserve.name, "reserve_jointset_slide_x");
+    assert_eq!((reserve.min_control, reserve.max_control), (-2.0, 2.0));
+}
+
+#[test]
+fn malformed_and_old_files_and_bad_properties_name_the_line() {
+    let dir = tempfile::tempdir().unwrap();
+    let good = tiny_model("Thelen2003Muscle", "");
+    let old = good.replace("Version=\"40000\"", "Version=\"30000\"");
+    let path = write(&dir, "old.osim", &old);
+    let (_, line, message) = fault(Model::read(&path).unwrap_err());
+    assert_eq!(line, 2);
+    assert!(message.contains("OpenSim 4"), "{message}");
+
+    let broken = good.replace("</ForceSet>", "");
+    let path = write(&dir, "broken.osim", &broken);
+    let (_, _, message) = fault(Model::read(&path).unwrap_err());
+    assert!(message.contains("not well-formed XML"), "{message}");
+
+    let text = tiny_model(
+        "Thelen2003Muscle",
+        "<optimal_fiber_length>0.1m</optimal_fiber_length>",
+    );
+    let path = write(&dir, "unit.osim", &text);
+    let (_, line, message) = fault(Model::read(&path).unwrap_err());
+    assert_eq!(line, line_of(&text, "<optimal_fiber_length>"));
+    assert!(
+        message.contains("<optimal_fiber_length>") && message.contains("'0.1m'"),
+        "{message}"
+    );
+
+    // OpenSim refuses a min_control below minimum_activation.
+    let text = tiny_model("Thelen2003Muscle", "<min_control>0.001</min_control>");
+    let path = write(&dir, "low.osim", &text);
+    let (_, line, message) = fault(Model::read(&path).unwrap_err());
+    assert_eq!(line, line_of(&text, "<Thelen2003Muscle"));
+    assert!(
+        message.contains("min_control") && message.contains("biceps"),
+        "{message}"
+    );
+}
