@@ -296,3 +296,67 @@ fn a_path_on_a_coupled_coordinate_has_its_moment_arm_through_the_coupler() {
     let speed = dl_dbeta * s * a * speeds[knee] + coefficients[3] * speeds[hip];
     assert!((state.lengthening_speed - speed).abs() < 1e-15);
 }
+
+/// A model that holds the function-based paths itself (as OpenSim saves a processed model)
+/// gives the same geometry as the model with the path set file.
+#[test]
+fn paths_held_by_the_model_itself_give_the_same_geometry() {
+    let osim = std::fs::read_to_string(walking("subject_walk_scaled.osim")).unwrap();
+    let set_text =
+        std::fs::read_to_string(walking("subject_walk_scaled_FunctionBasedPathSet.xml")).unwrap();
+    let mut text = osim.clone();
+    let model = model();
+    for muscle in &model.muscles {
+        let opening = format!("<FunctionBasedPath name=\"/forceset/{}\">", muscle.name);
+        let start = set_text.find(&opening).unwrap();
+        let end = start + set_text[start..].find("</FunctionBasedPath>").unwrap();
+        let inline = format!(
+            "<FunctionBasedPath name=\"path\">{}</FunctionBasedPath>",
+            &set_text[start + opening.len()..end]
+        );
+        let at = text
+            .find(&format!(
+                "<Millard2012EquilibriumMuscle name=\"{}\">",
+                muscle.name
+            ))
+            .unwrap();
+        let path_start = at + text[at..].find("<GeometryPath name=\"path\">").unwrap();
+        let path_end = path_start
+            + text[path_start..].find("</GeometryPath>").unwrap()
+            + "</GeometryPath>".len();
+        text.replace_range(path_start..path_end, &inline);
+    }
+    let dir = tempfile::tempdir().unwrap();
+    let file = dir.path().join("inline.osim");
+    std::fs::write(&file, &text).unwrap();
+    let mut inline_model = Model::read(&file).unwrap();
+    inline_model.weld_joints(&["mtp_r", "mtp_l"]).unwrap();
+    let own = FunctionBasedPathSet::read_from_model(&file).unwrap();
+    assert_eq!(own.paths.len(), 80);
+    let from_model = MuscleGeometry::new(&inline_model, &own).unwrap();
+    let from_file = MuscleGeometry::new(&model, &path_set()).unwrap();
+    let kinematics = kinematics();
+    let free: Vec<String> = model
+        .free_coordinates()
+        .iter()
+        .map(|&i| model.coordinates[i].name.clone())
+        .collect();
+    let q: Vec<f64> = free.iter().map(|n| kinematics["0.8"][n].0).collect();
+    let speeds: Vec<f64> = free.iter().map(|n| kinematics["0.8"][n].1).collect();
+    for muscle in 0..80 {
+        assert_eq!(
+            from_model.evaluate(muscle, &q, &speeds),
+            from_file.evaluate(muscle, &q, &speeds)
+        );
+    }
+    // Paths from a set file that lacks a muscle the model holds a path for: say so.
+    let mut partial = path_set();
+    partial.paths.retain(|p| p.muscle != "soleus_r");
+    let error = MuscleGeometry::new(&inline_model, &partial).unwrap_err();
+    assert!(
+        error
+            .to_string()
+            .contains("'soleus_r' has its own FunctionBasedPath"),
+        "{error}"
+    );
+}

@@ -529,8 +529,10 @@ impl Model {
                     ),
                 ));
             }
-            let independent = self.coordinate(&k.independent).expect("checked on reading");
-            if self.is_constrained(independent) {
+            let constrained = self
+                .coordinate(&k.independent)
+                .is_some_and(|i| self.is_constrained(i));
+            if constrained {
                 return Err(self.error_at(
                     k.line,
                     format!(

@@ -18,7 +18,9 @@ use std::path::{Path, PathBuf};
 
 use super::model::{Dependence, Model};
 use super::polynomial::{MultivariatePolynomial, MAX_DIMENSION};
-use super::xml::{child, describe, elements, set_objects, XmlFile};
+use roxmltree::Node;
+
+use super::xml::{child, describe, elements, set_objects, Source, XmlFile};
 use crate::error::{Error, Result};
 
 /// One `FunctionBasedPath` of the file.
@@ -89,100 +91,130 @@ impl FunctionBasedPathSet {
                     ),
                 ));
             }
-            for tag in ["moment_arm_functions", "lengthening_speed_function"] {
-                if let Some(node) = child(element, tag).filter(|n| elements(*n).next().is_some()) {
-                    return Err(source.error(
-                        node,
-                        format!(
-                            "{what} gives <{tag}>; musco derives moment arms and lengthening \
-                             speeds from <length_function> exactly, so remove <{tag}>"
-                        ),
-                    ));
-                }
-            }
-            let (coordinate_paths, coordinate_paths_line) =
-                match source.text(element, "coordinate_paths") {
-                    Some((text, node)) => (
-                        text.split_whitespace()
-                            .map(String::from)
-                            .collect::<Vec<_>>(),
-                        source.line(node),
-                    ),
-                    None => (Vec::new(), source.line(element)),
-                };
-            if coordinate_paths.is_empty() {
-                return Err(source.error(
-                    element,
-                    format!("{what} names no <coordinate_paths>; a path depends on at least one coordinate"),
-                ));
-            }
-            if let Some((_, twice)) = coordinate_paths
-                .iter()
-                .enumerate()
-                .find(|(i, c)| coordinate_paths[..*i].contains(c))
-            {
-                return Err(source.error(
-                    element,
-                    format!("<coordinate_paths> of {what} names '{twice}' twice"),
-                ));
-            }
-            let function = child(element, "length_function")
-                .and_then(|f| elements(f).next())
-                .ok_or_else(|| source.error(element, format!("{what} has no <length_function>")))?;
-            if function.tag_name().name() != "MultivariatePolynomialFunction" {
-                return Err(source.error(
-                    function,
-                    format!(
-                        "the length function of {what} is a {}; musco reads \
-                         MultivariatePolynomialFunction length functions",
-                        function.tag_name().name()
-                    ),
-                ));
-            }
-            let dimension = source.integer(function, "dimension", 0)?;
-            let order = source.integer(function, "order", 0)?;
-            let coefficients = source.numbers(function, "coefficients")?;
-            let fault = |tag: &str, message: String| {
-                let node = child(function, tag).unwrap_or(function);
-                source.error(
-                    node,
-                    format!("<{tag}> of the length function of {what}: {message}"),
-                )
-            };
-            if dimension != coordinate_paths.len() as i64 {
-                return Err(fault(
-                    "dimension",
-                    format!(
-                        "the polynomial has dimension {dimension} but the path names {} \
-                         coordinates ({}); make them agree",
-                        coordinate_paths.len(),
-                        coordinate_paths.join(" ")
-                    ),
-                ));
-            }
-            let (Ok(dimension), Ok(order)) = (usize::try_from(dimension), usize::try_from(order))
-            else {
-                return Err(fault("order", format!("must not be negative, got {order}")));
-            };
-            let length = MultivariatePolynomial::new(dimension, order, &coefficients).map_err(
-                |e| match e {
-                    Error::InvalidParameter { field, reason } => fault(&field, reason),
-                    other => other,
-                },
-            )?;
-            paths.push(FunctionBasedPath {
-                muscle: muscle.to_string(),
-                coordinate_paths,
-                coordinate_paths_line,
-                length,
-                line: source.line(element),
-            });
+            paths.push(read_path(&source, element, muscle)?);
         }
         Ok(FunctionBasedPathSet {
             path: path.to_path_buf(),
             paths,
         })
     }
+
+    /// The `FunctionBasedPath`s that the muscles of an `.osim` file hold themselves (a model
+    /// that `ModOpReplacePathsWithFunctionBasedPaths` processed and OpenSim saved); muscles
+    /// with other paths are left out.
+    pub fn read_from_model(path: &Path) -> Result<Self> {
+        let file = XmlFile::read(path)?;
+        let source = file.parse()?;
+        let forces = child(source.document.root_element(), "Model")
+            .and_then(|model| child(model, "ForceSet"));
+        let mut paths = Vec::new();
+        for force in forces.into_iter().flat_map(set_objects) {
+            let inline = elements(force).find(|e| e.tag_name().name() == "FunctionBasedPath");
+            if let Some(element) = inline {
+                let muscle = force.attribute("name").unwrap_or("");
+                paths.push(read_path(&source, element, muscle)?);
+            }
+        }
+        Ok(FunctionBasedPathSet {
+            path: path.to_path_buf(),
+            paths,
+        })
+    }
+}
+
+/// One `FunctionBasedPath` element, the path of `muscle`.
+fn read_path(source: &Source, element: Node, muscle: &str) -> Result<FunctionBasedPath> {
+    let what = match element.attribute("name") {
+        Some(name) if name.ends_with(muscle) => describe(element),
+        _ => format!("{} of muscle '{muscle}'", describe(element)),
+    };
+    for tag in ["moment_arm_functions", "lengthening_speed_function"] {
+        if let Some(node) = child(element, tag).filter(|n| elements(*n).next().is_some()) {
+            return Err(source.error(
+                node,
+                format!(
+                    "{what} gives <{tag}>; musco derives moment arms and lengthening \
+                         speeds from <length_function> exactly, so remove <{tag}>"
+                ),
+            ));
+        }
+    }
+    let (coordinate_paths, coordinate_paths_line) = match source.text(element, "coordinate_paths") {
+        Some((text, node)) => (
+            text.split_whitespace()
+                .map(String::from)
+                .collect::<Vec<_>>(),
+            source.line(node),
+        ),
+        None => (Vec::new(), source.line(element)),
+    };
+    if coordinate_paths.is_empty() {
+        return Err(source.error(
+            element,
+            format!(
+                "{what} names no <coordinate_paths>; a path depends on at least one coordinate"
+            ),
+        ));
+    }
+    if let Some((_, twice)) = coordinate_paths
+        .iter()
+        .enumerate()
+        .find(|(i, c)| coordinate_paths[..*i].contains(c))
+    {
+        return Err(source.error(
+            element,
+            format!("<coordinate_paths> of {what} names '{twice}' twice"),
+        ));
+    }
+    let function = child(element, "length_function")
+        .and_then(|f| elements(f).next())
+        .ok_or_else(|| source.error(element, format!("{what} has no <length_function>")))?;
+    if function.tag_name().name() != "MultivariatePolynomialFunction" {
+        return Err(source.error(
+            function,
+            format!(
+                "the length function of {what} is a {}; musco reads \
+                     MultivariatePolynomialFunction length functions",
+                function.tag_name().name()
+            ),
+        ));
+    }
+    let dimension = source.integer(function, "dimension", 0)?;
+    let order = source.integer(function, "order", 0)?;
+    let coefficients = source.numbers(function, "coefficients")?;
+    let fault = |tag: &str, message: String| {
+        let node = child(function, tag).unwrap_or(function);
+        source.error(
+            node,
+            format!("<{tag}> of the length function of {what}: {message}"),
+        )
+    };
+    if dimension != coordinate_paths.len() as i64 {
+        return Err(fault(
+            "dimension",
+            format!(
+                "the polynomial has dimension {dimension} but the path names {} \
+                     coordinates ({}); make them agree",
+                coordinate_paths.len(),
+                coordinate_paths.join(" ")
+            ),
+        ));
+    }
+    let (Ok(dimension), Ok(order)) = (usize::try_from(dimension), usize::try_from(order)) else {
+        return Err(fault("order", format!("must not be negative, got {order}")));
+    };
+    let length =
+        MultivariatePolynomial::new(dimension, order, &coefficients).map_err(|e| match e {
+            Error::InvalidParameter { field, reason } => fault(&field, reason),
+            other => other,
+        })?;
+    Ok(FunctionBasedPath {
+        muscle: muscle.to_string(),
+        coordinate_paths,
+        coordinate_paths_line,
+        length,
+        line: source.line(element),
+    })
 }
 
 /// A polynomial variable: intercept + slope · q_free (no free coordinate: a constant).
@@ -225,8 +257,9 @@ pub struct MuscleGeometry {
 }
 
 impl MuscleGeometry {
-    /// Each muscle of `model` with its path from `set`, as
-    /// `ModOpReplacePathsWithFunctionBasedPaths` assigns them. Every muscle needs a path and
+    /// Each muscle of `model` with its path from `set` (a path set file, as
+    /// `ModOpReplacePathsWithFunctionBasedPaths` assigns them, or the model's own paths,
+    /// [`FunctionBasedPathSet::read_from_model`]). Every muscle needs a path and
     /// every path a muscle; each path's coordinates must be coordinates of the model that are
     /// free, coupled to a free one, or locked.
     pub fn new(model: &Model, set: &FunctionBasedPathSet) -> Result<Self> {
@@ -268,6 +301,17 @@ impl MuscleGeometry {
                     .path_element
                     .clone()
                     .unwrap_or_else(|| ("no path element".into(), muscle.line));
+                if element == "FunctionBasedPath" {
+                    return Err(model.error_at(
+                        line,
+                        format!(
+                            "muscle '{}' has its own FunctionBasedPath in the model but none in \
+                             {}; use the model's own paths, or add this muscle's to that file",
+                            muscle.name,
+                            set.path.display()
+                        ),
+                    ));
+                }
                 return Err(model.error_at(
                     line,
                     format!(
