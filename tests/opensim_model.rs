@@ -9,7 +9,8 @@
 use std::path::{Path, PathBuf};
 
 use musco::opensim::conversion::{replace_muscles, ConversionOptions};
-use musco::opensim::model::{Model, MotionType, MuscleClass};
+use musco::opensim::model::{Model, MotionType};
+use musco::opensim::muscles::MuscleClass;
 use musco::opensim::paths::{FunctionBasedPathSet, MuscleGeometry};
 use musco::opensim::reserves::{add_reserves, add_residuals};
 use musco::Error;

@@ -8,7 +8,8 @@
 //! direct collocation optimal control problem formulations for solving the muscle redundancy
 //! problem", Ann. Biomed. Eng. 44:2922–2936.
 
-use super::model::{DeGrooteFreglyProperties, Model, MuscleBase, MuscleClass};
+use super::model::Model;
+use super::muscles::{DeGrooteFreglyProperties, MuscleBase, MuscleClass};
 use crate::error::{require_positive, Error, Result};
 
 /// A muscle converted to OpenSim's `DeGrooteFregly2016Muscle`.
