@@ -20,9 +20,9 @@ use crate::error::{Error, Result};
 /// How a coordinate moves its joint (OpenSim's `Coordinate::MotionType`).
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub enum MotionType {
-    /// An angle [rad].
+    /// An angle (rad).
     Rotational,
-    /// A distance [m].
+    /// A distance (m).
     Translational,
     /// Neither: a `CustomJoint` axis that is a nonlinear function of the coordinate.
     Coupled,
@@ -39,9 +39,9 @@ pub struct Coordinate {
     pub path: String,
     /// Rotational or translational, from the joint (see [`MotionType`]).
     pub motion: MotionType,
-    /// `default_value` [rad or m] (the value it keeps when locked).
+    /// `default_value` (rad or m) (the value it keeps when locked).
     pub default_value: f64,
-    /// `range` [rad or m].
+    /// `range` (rad or m).
     pub range: [f64; 2],
     /// `clamped`: whether the value is limited to the range.
     pub clamped: bool,

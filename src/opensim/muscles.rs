@@ -19,13 +19,13 @@ pub struct MuscleBase {
     pub min_control: f64,
     /// `max_control` (default 1).
     pub max_control: f64,
-    /// `max_isometric_force` [N] (default 1000).
+    /// `max_isometric_force` (N, default 1000).
     pub max_isometric_force: f64,
-    /// `optimal_fiber_length` [m] (default 0.1).
+    /// `optimal_fiber_length` (m, default 0.1).
     pub optimal_fiber_length: f64,
-    /// `tendon_slack_length` [m] (default 0.2).
+    /// `tendon_slack_length` (m, default 0.2).
     pub tendon_slack_length: f64,
-    /// `pennation_angle_at_optimal` [rad] (default 0).
+    /// `pennation_angle_at_optimal` (rad, default 0).
     pub pennation_angle_at_optimal: f64,
     /// `max_contraction_velocity` [optimal fibre lengths/s] (default 10).
     pub max_contraction_velocity: f64,
@@ -39,9 +39,9 @@ pub struct MuscleBase {
 /// defaults (`DeGrooteFregly2016Muscle::constructProperties`).
 #[derive(Debug, Clone, PartialEq)]
 pub struct DeGrooteFreglyProperties {
-    /// `activation_time_constant` [s] (default 0.015).
+    /// `activation_time_constant` (s, default 0.015).
     pub activation_time_constant: f64,
-    /// `deactivation_time_constant` [s] (default 0.060).
+    /// `deactivation_time_constant` (s, default 0.060).
     pub deactivation_time_constant: f64,
     /// `default_activation` (default 0.5).
     pub default_activation: f64,
@@ -84,9 +84,9 @@ pub enum MuscleClass {
     Millard2012Equilibrium {
         /// `default_activation` (default 0.05).
         default_activation: f64,
-        /// `activation_time_constant` [s] (default 0.010).
+        /// `activation_time_constant` (s, default 0.010).
         activation_time_constant: f64,
-        /// `deactivation_time_constant` [s] (default 0.040).
+        /// `deactivation_time_constant` (s, default 0.040).
         deactivation_time_constant: f64,
         /// `fiber_damping` (default 0.1).
         fiber_damping: f64,
@@ -102,9 +102,9 @@ pub enum MuscleClass {
     Thelen2003 {
         /// `default_activation` (default 0.05).
         default_activation: f64,
-        /// `activation_time_constant` [s] (default 0.015).
+        /// `activation_time_constant` (s, default 0.015).
         activation_time_constant: f64,
-        /// `deactivation_time_constant` [s] (default 0.050).
+        /// `deactivation_time_constant` (s, default 0.050).
         deactivation_time_constant: f64,
         /// `minimum_activation` (default 0.01).
         minimum_activation: f64,

@@ -32,7 +32,7 @@ pub struct FunctionBasedPath {
     pub coordinate_paths: Vec<String>,
     /// The line of `<coordinate_paths>`.
     pub coordinate_paths_line: usize,
-    /// `length_function` [m].
+    /// `length_function` (m).
     pub length: MultivariatePolynomial,
     /// The line of its element.
     pub line: usize,
@@ -238,7 +238,7 @@ struct MusclePath {
 /// A muscle's path at one configuration.
 #[derive(Debug, Clone, Copy, Default, PartialEq)]
 pub struct PathState {
-    /// Muscle–tendon length l [m].
+    /// Muscle–tendon length l (m).
     pub length: f64,
     /// Lengthening speed dl/dt [m/s].
     pub lengthening_speed: f64,
