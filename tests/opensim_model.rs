@@ -617,6 +617,15 @@ fn malformed_and_old_files_and_bad_properties_name_the_line() {
         "{message}"
     );
 
+    let text = tiny_model(
+        "Thelen2003Muscle",
+        "<tendon_slack_length>NaN</tendon_slack_length>",
+    );
+    let path = write(&dir, "nan.osim", &text);
+    let (_, line, message) = fault(Model::read(&path).unwrap_err());
+    assert_eq!(line, line_of(&text, "<tendon_slack_length>"));
+    assert!(message.contains("must be a number, got 'NaN'"), "{message}");
+
     // OpenSim refuses a min_control below minimum_activation.
     let text = tiny_model("Thelen2003Muscle", "<min_control>0.001</min_control>");
     let path = write(&dir, "low.osim", &text);

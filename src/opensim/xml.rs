@@ -93,7 +93,7 @@ impl<'a> Source<'a> {
     pub fn number(&self, element: Node, tag: &str, default: f64) -> Result<f64> {
         match self.text(element, tag) {
             None => Ok(default),
-            Some((text, node)) => text.parse::<f64>().map_err(|_| {
+            Some((text, node)) => parse_number(text).ok_or_else(|| {
                 self.error(
                     node,
                     format!(
@@ -112,7 +112,7 @@ impl<'a> Source<'a> {
         };
         text.split_whitespace()
             .map(|word| {
-                word.parse::<f64>().map_err(|_| {
+                parse_number(word).ok_or_else(|| {
                     self.error(
                         node,
                         format!(
@@ -159,6 +159,11 @@ impl<'a> Source<'a> {
             },
         }
     }
+}
+
+/// A number as OpenSim writes it (`inf` and `-inf` included), never NaN.
+fn parse_number(text: &str) -> Option<f64> {
+    text.parse::<f64>().ok().filter(|x| !x.is_nan())
 }
 
 /// The first element child of `node` named `tag`.
