@@ -14,7 +14,12 @@
 //! - [`fit`]: Hill's a, b, F0 from force-velocity data by least squares, with uncertainties
 //!   and an identifiability verdict; [`sim`]: forward simulation; [`huxley`]: the cross-bridge
 //!   study; [`io`]: problem files, data sets and tables; [`numerics`]: the small numerical
+<<<<<<< HEAD
 //!   tools below the models; [`limits`]: the stated work budgets a problem may ask for.
+=======
+//!   tools below the models; [`opensim`]: OpenSim models (`.osim`) and their function-based
+//!   muscle paths.
+>>>>>>> osim11
 //!
 //! Load a bundled problem, solve it and read the excitations:
 //!
@@ -45,6 +50,7 @@ pub mod limits;
 pub mod muscle;
 pub mod numerics;
 pub mod ocp;
+pub mod opensim;
 pub mod plot;
 pub mod sim;
 

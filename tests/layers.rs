@@ -31,8 +31,12 @@ const ALLOWED: &[(&str, Allowed)] = &[
         Allowed::Only(&["error", "fit", "io", "limits", "muscle", "numerics"]),
     ),
     (
+        "opensim",
+        Allowed::Only(&["error", "io", "muscle", "numerics"]),
+    ),
+    (
         "ocp",
-        Allowed::Only(&["error", "io", "limits", "muscle", "numerics", "plot"]),
+        Allowed::Only(&["error", "io", "limits", "muscle", "numerics", "opensim", "plot"]),
     ),
     ("cli", Allowed::Anything),
 ];
