@@ -14,12 +14,8 @@
 //! - [`fit`]: Hill's a, b, F0 from force-velocity data by least squares, with uncertainties
 //!   and an identifiability verdict; [`sim`]: forward simulation; [`huxley`]: the cross-bridge
 //!   study; [`io`]: problem files, data sets and tables; [`numerics`]: the small numerical
-<<<<<<< HEAD
-//!   tools below the models; [`limits`]: the stated work budgets a problem may ask for.
-=======
-//!   tools below the models; [`opensim`]: OpenSim models (`.osim`) and their function-based
-//!   muscle paths.
->>>>>>> osim11
+//!   tools below the models; [`limits`]: the stated work budgets a problem may ask for;
+//!   [`opensim`]: OpenSim models (`.osim`) and their function-based muscle paths.
 //!
 //! Load a bundled problem, solve it and read the excitations:
 //!

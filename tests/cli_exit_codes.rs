@@ -70,3 +70,20 @@ fn fit_gives_1_on_a_malformed_data_file() {
         &["fit", "{file}", "--json", "--plot", "{dir}/plots"],
     );
 }
+
+#[test]
+fn simulate_and_huxley_name_a_directory_given_for_their_one_file() {
+    for command in ["simulate", "huxley"] {
+        let dir = tempfile::tempdir().unwrap();
+        let output = Command::new(env!("CARGO_BIN_EXE_musco"))
+            .args([command, dir.path().to_str().unwrap(), "--out"])
+            .arg(dir.path().join("out"))
+            .output()
+            .unwrap();
+        let stderr = String::from_utf8_lossy(&output.stderr);
+        assert_eq!(output.status.code(), Some(1), "{command}: {stderr}");
+        assert!(stderr.contains("is a directory"), "{command}: {stderr}");
+        assert!(stderr.contains("one problem file"), "{command}: {stderr}");
+        assert!(!stderr.contains("os error"), "{command}: {stderr}");
+    }
+}

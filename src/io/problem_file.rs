@@ -12,11 +12,24 @@ use crate::error::{Error, Result};
 
 /// Reads and parses a TOML problem file into `T`.
 pub fn load<T: DeserializeOwned>(path: &Path) -> Result<T> {
-    let text = std::fs::read_to_string(path).map_err(|source| Error::Io {
+    parse(&read_text(path)?, path)
+}
+
+/// The text of a problem file; a directory is named as such (these commands take one file).
+fn read_text(path: &Path) -> Result<String> {
+    if path.is_dir() {
+        return Err(Error::Io {
+            path: path.to_path_buf(),
+            source: std::io::Error::other(
+                "is a directory: this command takes one problem file (only `musco solve` and \
+                 `musco fit` take directories)",
+            ),
+        });
+    }
+    std::fs::read_to_string(path).map_err(|source| Error::Io {
         path: path.to_path_buf(),
         source,
-    })?;
-    parse(&text, path)
+    })
 }
 
 /// Reads a problem file, parses it into `T` and checks it with `validate`; validation errors
@@ -25,10 +38,7 @@ pub fn load_validated<T: DeserializeOwned>(
     path: &Path,
     validate: impl FnOnce(&mut T) -> Result<()>,
 ) -> Result<T> {
-    let text = std::fs::read_to_string(path).map_err(|source| Error::Io {
-        path: path.to_path_buf(),
-        source,
-    })?;
+    let text = read_text(path)?;
     let mut value: T = parse(&text, path)?;
     validate(&mut value).map_err(|e| locate_error(e, &text, path))?;
     Ok(value)
