@@ -6,8 +6,13 @@
 //! * [`dense`]: fixed-size 3×3 dense algebra (pivoted Gaussian elimination, symmetric
 //!   eigenvalues).
 //! * [`spline`]: the natural cubic smoothing spline and its pentadiagonal solve.
+//! * [`quintic_spline`]: the natural quintic interpolating spline (OpenSim's `GCVSplineSet`
+//!   of degree 5 with zero error variance).
+//! * [`banded`]: band matrices and their LU factorisation with partial pivoting.
 
+pub mod banded;
 pub mod dense;
 pub mod minimize;
+pub mod quintic_spline;
 pub mod roots;
 pub mod spline;
