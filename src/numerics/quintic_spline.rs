@@ -72,13 +72,18 @@ impl QuinticSpline {
                 ),
             ));
         }
-        if let Some(i) = (1..n).find(|&i| !(times[i] > times[i - 1]) || !times[i].is_finite()) {
+        let bad_time = |i: usize| !times[i].is_finite() || (i > 0 && times[i] <= times[i - 1]);
+        if let Some(i) = (0..n).find(|&i| bad_time(i)) {
             return Err(Error::invalid(
                 "spline data",
                 format!(
-                    "times must be finite and strictly increasing; time {i} is {} after {}",
+                    "times must be finite and strictly increasing; time {i} is {}{}",
                     times[i],
-                    times[i - 1]
+                    if i > 0 {
+                        format!(" after {}", times[i - 1])
+                    } else {
+                        String::new()
+                    }
                 ),
             ));
         }
@@ -165,6 +170,19 @@ impl QuinticSpline {
         &self.knots
     }
 
+    /// The interval [tᵢ, tᵢ₊₁] holding `time` (inside the knots): the guess of evenly spaced
+    /// knots (tables are mostly sampled evenly), else a binary search.
+    fn interval(&self, time: f64) -> usize {
+        let n = self.knots.len();
+        let (first, last) = (self.knots[0], self.knots[n - 1]);
+        let guess = (((time - first) / (last - first) * (n - 1) as f64) as usize).min(n - 2);
+        if self.knots[guess] <= time && time <= self.knots[guess + 1] {
+            guess
+        } else {
+            self.knots.partition_point(|&k| k <= time).clamp(1, n - 1) - 1
+        }
+    }
+
     /// s, s′, s″ at `time`; outside the knots the natural continuation (the quadratic with
     /// the end knot's s, s′, s″). No allocation.
     pub fn sample(&self, time: f64) -> SplineSample {
@@ -179,7 +197,7 @@ impl QuinticSpline {
                 second_derivative: end.second_derivative,
             };
         }
-        let i = self.knots.partition_point(|&k| k <= time).clamp(1, n - 1) - 1;
+        let i = self.interval(time);
         let h = self.knots[i + 1] - self.knots[i];
         let u = (time - self.knots[i]) / h;
         let a = &self.coefficients[i];
@@ -293,6 +311,32 @@ mod tests {
             (end.1, scale.1),
         ] {
             assert!(value.abs() < 1e-9 * peak, "{value} vs {peak}");
+        }
+    }
+
+    #[test]
+    fn derivatives_do_not_depend_on_an_offset_of_the_data() {
+        // Only differences of the data enter s′ and s″: adding 1024 to data on a grid of
+        // 2⁻³⁰ (exact in floating point, so the data's differences stay the same) leaves them
+        // as they were, where an evaluation from B-spline coefficients of the data's size
+        // would lose about 20·ε·1024/h² ≈ 5·10⁻⁶ in s″.
+        let times: Vec<f64> = (0..=1000).map(|i| i as f64 * 1e-3).collect();
+        let grid = (30.0f64).exp2();
+        let wave: Vec<f64> = times
+            .iter()
+            .map(|t| ((7.0 * t).sin() * grid).round() / grid)
+            .collect();
+        let lifted: Vec<f64> = wave.iter().map(|v| v + 1024.0).collect();
+        let a = QuinticSpline::natural_interpolant(&times, &wave).unwrap();
+        let b = QuinticSpline::natural_interpolant(&times, &lifted).unwrap();
+        for t in [0.1234, 0.5, 0.8765] {
+            let (sa, sb) = (a.sample(t), b.sample(t));
+            let speed = (sa.first_derivative - sb.first_derivative).abs();
+            let acceleration = (sa.second_derivative - sb.second_derivative).abs();
+            assert!(
+                speed < 1e-12 && acceleration < 1e-10,
+                "{speed:e} {acceleration:e}"
+            );
         }
     }
 
