@@ -44,6 +44,7 @@ pub mod io;
 pub mod muscle;
 pub mod numerics;
 pub mod ocp;
+pub mod opensim;
 pub mod plot;
 pub mod sim;
 

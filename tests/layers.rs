@@ -30,8 +30,12 @@ const ALLOWED: &[(&str, Allowed)] = &[
         Allowed::Only(&["error", "fit", "io", "muscle", "numerics"]),
     ),
     (
+        "opensim",
+        Allowed::Only(&["error", "io", "muscle", "numerics"]),
+    ),
+    (
         "ocp",
-        Allowed::Only(&["error", "io", "muscle", "numerics", "plot"]),
+        Allowed::Only(&["error", "io", "muscle", "numerics", "opensim", "plot"]),
     ),
     ("cli", Allowed::Anything),
 ];
