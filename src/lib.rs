@@ -15,7 +15,8 @@
 //!   and an identifiability verdict; [`sim`]: forward simulation; [`huxley`]: the cross-bridge
 //!   study; [`io`]: problem files, data sets and tables; [`numerics`]: the small numerical
 //!   tools below the models; [`limits`]: the stated work budgets a problem may ask for;
-//!   [`opensim`]: OpenSim models (`.osim`) and their function-based muscle paths.
+//!   [`opensim`]: OpenSim models (`.osim`), their function-based muscle paths, motions and
+//!   generalized forces.
 //!
 //! Load a bundled problem, solve it and read the excitations:
 //!
