@@ -1,5 +1,6 @@
-//! The motion side of OpenSim's walking case (`tests/data/opensim-walking/`, copied unchanged
-//! from OpenSim's exampleMocoInverse, Apache-2.0; see docs/opensim-motion.md): coordinates
+//! The motion side of OpenSim's walking case (`datasets/opensim-walking/` and
+//! `tests/data/opensim-walking/`, copied unchanged from OpenSim's exampleMocoInverse,
+//! Apache-2.0; see docs/opensim-motion.md): coordinates
 //! from `coordinates.sto` as MocoInverse sees them, against `opensim_kinematics.csv` (OpenSim
 //! 4.6's own GCV quintic splines, exported by `export_from_opensim.py`), and the required
 //! generalized forces from `id_walk.sto` and `opensim_generalized_forces.csv`.
@@ -9,10 +10,14 @@ use std::path::{Path, PathBuf};
 use musco::opensim::generalized_forces::{Coupling, GeneralizedForces};
 use musco::opensim::motion::{Motion, TimeWindow};
 
+/// A file of the walking case: the bundled inputs under `datasets/opensim-walking/`, OpenSim's
+/// own outputs (the test vectors) under `tests/data/opensim-walking/`.
 fn data(name: &str) -> PathBuf {
-    Path::new(env!("CARGO_MANIFEST_DIR"))
-        .join("tests/data/opensim-walking")
-        .join(name)
+    let folder = match name {
+        "coordinates.sto" | "id_walk.sto" => "datasets/opensim-walking",
+        _ => "tests/data/opensim-walking",
+    };
+    Path::new(env!("CARGO_MANIFEST_DIR")).join(folder).join(name)
 }
 
 /// A CSV table parsed independently of musco: labels and rows.
