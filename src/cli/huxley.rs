@@ -6,7 +6,7 @@ use std::path::PathBuf;
 use std::process::ExitCode;
 
 use crate::cli::{exit_code, report_error, WorkArgs};
-use musco::error::Result;
+use musco::error::{fixed, number, Result};
 use musco::huxley::output::{
     force_velocity_csv, snapshots_csv, steady_distributions_csv, steady_state_csv, summary,
     transient_csv,
@@ -84,27 +84,27 @@ fn execute(args: &Args) -> Result<()> {
         let fit = &report.hill_fit;
         println!(
             "v_max = {} (closed form: {}), F0 = {}",
-            report.curve.max_shortening_velocity,
+            number(report.curve.max_shortening_velocity),
             report
                 .closed_form_max_velocity
-                .map(|v| v.to_string())
+                .map(number)
                 .unwrap_or_else(|| "n/a".into()),
-            report.curve.isometric_force
+            number(report.curve.isometric_force)
         );
         // Half-widths of the symmetric t intervals.
         let half = |ci: [f64; 2]| 0.5 * (ci[1] - ci[0]);
         println!(
-            "Hill fit (musco::fit; v in units of v_max, F in F0): a/F0 = {:.4} ± {:.4}, \
-             b = {:.4} ± {:.4}, v0 = {:.4} ± {:.4}, F0 = {:.4} ± {:.4} (95 %), RMSE {:.2e}, \
+            "Hill fit (musco::fit; v in units of v_max, F in F0): a/F0 = {} ± {}, \
+             b = {} ± {}, v0 = {} ± {}, F0 = {} ± {} (95 %), RMSE {:.2e}, \
              largest residual {:.2e}{}",
-            fit.curvature.value,
-            half(fit.curvature.ci95),
-            fit.constants.b,
-            half(fit.ci95[1]),
-            fit.v0.value,
-            half(fit.v0.ci95),
-            fit.constants.f0,
-            half(fit.ci95[2]),
+            fixed(fit.curvature.value, 4),
+            fixed(half(fit.curvature.ci95), 4),
+            fixed(fit.constants.b, 4),
+            fixed(half(fit.ci95[1]), 4),
+            fixed(fit.v0.value, 4),
+            fixed(half(fit.v0.ci95), 4),
+            fixed(fit.constants.f0, 4),
+            fixed(half(fit.ci95[2]), 4),
             fit.rmse,
             report.hill_fit_max_residual(),
             if fit.identifiability.identifiable() {

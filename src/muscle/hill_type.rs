@@ -21,7 +21,7 @@
 
 use serde::{Deserialize, Serialize};
 
-use crate::error::{require_non_negative, require_positive, Error, Result};
+use crate::error::{number, require_non_negative, require_positive, Error, Result};
 use crate::muscle::{
     ActiveForceLengthCurve, ForceVelocityCurve, PassiveForceLengthCurve, TendonForceLengthCurve,
 };
@@ -247,8 +247,9 @@ impl HillTypeMuscle {
     pub fn fiber_geometry(&self, projected_length: f64) -> Result<FiberGeometry> {
         if !(projected_length.is_finite() && projected_length > 0.0) {
             return Err(Error::NoSolution(format!(
-                "the fibre's projection on the line of pull is {projected_length} m: the \
-                 muscle-tendon length is shorter than the tendon"
+                "the fibre's projection on the line of pull is {} m: the muscle-tendon \
+                 length is shorter than the tendon",
+                number(projected_length)
             )));
         }
         let w = self.fiber_width();

@@ -7,7 +7,7 @@ use std::path::Path;
 
 use serde::{Deserialize, Serialize};
 
-use crate::error::{Error, Result};
+use crate::error::{number, Error, Result};
 use crate::io::problem_file;
 use crate::limits::Limits;
 use crate::muscle::{ActivationDynamics, HillTypeMuscle};
@@ -175,7 +175,7 @@ impl SimulationProblem {
                 let mut simulation = base.clone();
                 set_parameter(&mut simulation, sweep.parameter, value)?;
                 Ok(Run {
-                    label: format!("{}_{}_{}", self.name, sweep.parameter.label(), value),
+                    label: format!("{}_{}_{}", self.name, sweep.parameter.label(), number(value)),
                     value: Some(value),
                     simulation,
                 })
