@@ -11,7 +11,7 @@ does (same processed model, getLength / getLengtheningSpeed / computeMomentArm, 
 InverseDynamicsSolver with every actuator switched off, the patella's beta force folded into the
 knee through the coupler).
 Usage: python export_mocoinverse_grid.py DATA_DIR SOLUTION.sto OUT_DIR
-DATA_DIR as for mocoinverse_walking.py; writes OUT_DIR/opensim_{kinematics,muscles,generalized_forces}_grid.csv
+DATA_DIR as for mocoinverse_walking.py (a writable copy: OpenSim writes opensim.log there); writes OUT_DIR/opensim_{kinematics,muscles,generalized_forces}_grid.csv
 at the .sto's times."""
 import csv, os, sys
 import numpy as np

@@ -8,13 +8,14 @@ Writes the MocoSolution (.sto, its time column is the 115-point Hermite-Simpson 
 objective, IPOPT status, iterations and wall time as '# key = value' lines.
 Usage: python mocoinverse_walking.py DATA_DIR [TOL [OUT.sto]]
 DATA_DIR holds subject_walk_scaled.osim, subject_walk_scaled_FunctionBasedPathSet.xml,
-coordinates.sto, grf_walk.xml, grf_walk.mot (e.g. shared/opensim/example3DWalking)."""
+coordinates.sto, grf_walk.xml, grf_walk.mot: a writable copy of shared/opensim/example3DWalking, since
+OpenSim writes opensim.log and a delete_this_to_stop_optimization_*.txt file into its working directory."""
 import os, sys, time
 import opensim as osim
 
 data = os.path.abspath(sys.argv[1])
 tol = float(sys.argv[2]) if len(sys.argv) > 2 else 1e-6
-out = os.path.abspath(sys.argv[3]) if len(sys.argv) > 3 else "mocoinverse_solution.sto"
+out = os.path.abspath(sys.argv[3] if len(sys.argv) > 3 else "mocoinverse_solution.sto")  # before the chdir
 os.chdir(data)  # grf_walk.xml names grf_walk.mot relative to the working directory
 
 
