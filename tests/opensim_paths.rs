@@ -51,9 +51,10 @@ fn read_csv(path: &Path) -> (Vec<String>, Vec<Vec<String>>) {
     (header, rows)
 }
 
-/// time → (values, speeds) of every coordinate by name, from `opensim_kinematics.csv`.
-fn kinematics() -> HashMap<String, HashMap<String, (f64, f64)>> {
-    let (header, rows) = read_csv(&vectors("opensim_kinematics.csv"));
+/// time → (values, speeds) of every coordinate by name, from a kinematics file of OpenSim's
+/// (`opensim_kinematics.csv` or its grid version).
+fn kinematics(file: &str) -> HashMap<String, HashMap<String, (f64, f64)>> {
+    let (header, rows) = read_csv(&vectors(file));
     let mut result = HashMap::new();
     for row in rows {
         let mut coordinates = HashMap::new();
@@ -103,6 +104,22 @@ fn coefficients_are_in_ascending_powers_from_the_last_variable() {
 
 #[test]
 fn lengths_speeds_and_moment_arms_equal_opensims_for_all_muscles_and_times() {
+    compare_with_opensim("opensim_kinematics.csv", "opensim_muscles.csv", 227);
+}
+
+#[test]
+fn the_geometry_on_mocoinverses_own_grid_equals_opensims() {
+    // The 115 Hermite–Simpson points of MocoInverse's mesh (57 intervals over 0.48–1.61 s).
+    compare_with_opensim(
+        "opensim_kinematics_grid.csv",
+        "opensim_muscles_grid.csv",
+        115,
+    );
+}
+
+/// Every length, lengthening speed and moment arm of `muscles_file` against musco's, with the
+/// coordinates of `kinematics_file`, at its `time_count` times.
+fn compare_with_opensim(kinematics_file: &str, muscles_file: &str, time_count: usize) {
     let model = model();
     let geometry = MuscleGeometry::new(&model, &path_set()).unwrap();
     let free: Vec<String> = model
@@ -110,13 +127,13 @@ fn lengths_speeds_and_moment_arms_equal_opensims_for_all_muscles_and_times() {
         .iter()
         .map(|&i| model.coordinates[i].name.clone())
         .collect();
-    let (header, rows) = read_csv(&vectors("opensim_muscles.csv"));
+    let (header, rows) = read_csv(&vectors(muscles_file));
     let csv_free: Vec<&str> = header[4..]
         .iter()
         .map(|h| h.strip_prefix("moment_arm_").unwrap())
         .collect();
     assert_eq!(free, csv_free, "free coordinates in OpenSim's order");
-    let kinematics = kinematics();
+    let kinematics = kinematics(kinematics_file);
     let mut q = vec![0.0; free.len()];
     let mut speeds = vec![0.0; free.len()];
     let mut compared = 0;
@@ -152,8 +169,8 @@ fn lengths_speeds_and_moment_arms_equal_opensims_for_all_muscles_and_times() {
         }
         times.insert(row[0].clone());
     }
-    assert_eq!(rows.len(), 80 * 227);
-    assert_eq!(times.len(), 227);
+    assert_eq!(rows.len(), 80 * time_count);
+    assert_eq!(times.len(), time_count);
     assert_eq!(compared, rows.len() * 31);
     println!("{compared} values, worst relative difference {worst:.2e}");
 }
@@ -161,7 +178,7 @@ fn lengths_speeds_and_moment_arms_equal_opensims_for_all_muscles_and_times() {
 #[test]
 fn the_coupler_gives_the_dependent_coordinates_of_opensims_kinematics() {
     let model = model();
-    let kinematics = kinematics();
+    let kinematics = kinematics("opensim_kinematics.csv");
     let mut checked = 0;
     for coupler in model.couplers.iter().filter(|k| k.enforced) {
         for state in kinematics.values() {
@@ -181,7 +198,7 @@ fn the_coupler_gives_the_dependent_coordinates_of_opensims_kinematics() {
 fn moment_arms_and_speeds_are_the_derivatives_of_the_length() {
     let model = model();
     let geometry = MuscleGeometry::new(&model, &path_set()).unwrap();
-    let kinematics = kinematics();
+    let kinematics = kinematics("opensim_kinematics.csv");
     let free: Vec<String> = model
         .free_coordinates()
         .iter()
@@ -335,7 +352,7 @@ fn paths_held_by_the_model_itself_give_the_same_geometry() {
     assert_eq!(own.paths.len(), 80);
     let from_model = MuscleGeometry::new(&inline_model, &own).unwrap();
     let from_file = MuscleGeometry::new(&model, &path_set()).unwrap();
-    let kinematics = kinematics();
+    let kinematics = kinematics("opensim_kinematics.csv");
     let free: Vec<String> = model
         .free_coordinates()
         .iter()
