@@ -10,8 +10,13 @@ use musco::ocp::problem::{load_with_overrides, Override};
 use musco::ocp::report::sto_table;
 
 fn problem(name: &str, overrides: &[&str]) -> musco::ocp::Problem {
-    let path = Path::new(env!("CARGO_MANIFEST_DIR")).join("problems").join(name);
-    let overrides: Vec<Override> = overrides.iter().map(|o| Override::parse(o).unwrap()).collect();
+    let path = Path::new(env!("CARGO_MANIFEST_DIR"))
+        .join("problems")
+        .join(name);
+    let overrides: Vec<Override> = overrides
+        .iter()
+        .map(|o| Override::parse(o).unwrap())
+        .collect();
     load_with_overrides(&path, &overrides).unwrap()
 }
 
@@ -25,9 +30,13 @@ fn header(table: &musco::io::sto::StoTable, key: &str) -> usize {
 }
 
 fn column<'a>(table: &'a musco::io::sto::StoTable, label: &str) -> Vec<f64> {
-    let index = table.labels.iter().position(|l| l == label).unwrap_or_else(|| {
-        panic!("no column {label} in {:?}", table.labels);
-    });
+    let index = table
+        .labels
+        .iter()
+        .position(|l| l == label)
+        .unwrap_or_else(|| {
+            panic!("no column {label} in {:?}", table.labels);
+        });
     table.rows.iter().map(|row| row[index]).collect()
 }
 
@@ -48,7 +57,11 @@ fn prescribed_kinematics_write_the_coordinate_and_the_reserve_control() {
     let t = &table.times;
     let j = t.len() / 2;
     let slope = (value[j + 1] - value[j - 1]) / (t[j + 1] - t[j - 1]);
-    assert!((slope - speed[j]).abs() < 1e-3 * speed[j].abs().max(1.0), "{slope} vs {}", speed[j]);
+    assert!(
+        (slope - speed[j]).abs() < 1e-3 * speed[j].abs().max(1.0),
+        "{slope} vs {}",
+        speed[j]
+    );
     // The reserve's control times its optimal moment is the reserve moment in N·m.
     let control = column(&table, "/forceset/reserve_jointset_elbow_elbow_flexion");
     assert!(solution.reserve_moment.iter().any(|m| m.abs() > 1e-3));
@@ -68,7 +81,10 @@ fn prescribed_kinematics_write_the_coordinate_and_the_reserve_control() {
 fn the_default_coordinate_path_and_the_compliant_hanging_mass_counts() {
     let solution = musco::solve(&problem("elbow_effort.toml", &[])).unwrap();
     let table = sto_table(&solution);
-    assert_eq!(column(&table, "/jointset/joint/angle/value"), solution.coordinate.value);
+    assert_eq!(
+        column(&table, "/jointset/joint/angle/value"),
+        solution.coordinate.value
+    );
     // The compliant hanging mass: Moco counts f̃_T as a state, the excitation as the one
     // control and the tendon-force rate as the one derivative.
     let solution = musco::solve(&problem("hanging-mass-compliant.toml", &[])).unwrap();
@@ -85,10 +101,20 @@ fn the_default_coordinate_path_and_the_compliant_hanging_mass_counts() {
 #[test]
 fn a_coordinate_that_is_not_an_opensim_path_is_refused() {
     let path = Path::new(env!("CARGO_MANIFEST_DIR")).join("problems/elbow_effort.toml");
-    for bad in ["elbow_flexion", "/jointset/elbow", "/jointset/elbow/elbow flexion", "/bodyset/a/b"] {
+    for bad in [
+        "elbow_flexion",
+        "/jointset/elbow",
+        "/jointset/elbow/elbow flexion",
+        "/bodyset/a/b",
+    ] {
         let overrides = [Override::parse(&format!("coordinate={bad}")).unwrap()];
-        let message = load_with_overrides(&path, &overrides).unwrap_err().to_string();
+        let message = load_with_overrides(&path, &overrides)
+            .unwrap_err()
+            .to_string();
         assert!(message.contains("coordinate"), "{message}");
-        assert!(message.contains("/jointset/<joint>/<coordinate>"), "{message}");
+        assert!(
+            message.contains("/jointset/<joint>/<coordinate>"),
+            "{message}"
+        );
     }
 }
