@@ -32,6 +32,10 @@ const KNOWN_PANICS: &[KnownPanic] = &[];
 /// Loaded problems larger than this (mesh intervals × muscles) are skipped before solving, so
 /// that a solve stays well within `CASE_LIMIT`.
 const MAX_SOLVE_SIZE: usize = 2_000;
+/// The same for nonlinear problems (sequential convex programming solves one conic program per
+/// subproblem): the bundled compliant elbow is 300; a mutation of it at 253 intervals × 6
+/// muscles used more than `CASE_LIMIT` of CPU time in its 15 subproblems.
+const MAX_NONLINEAR_SOLVE_SIZE: usize = 600;
 /// Sequential convex programming is capped at this many subproblems before solving (the
 /// bundled compliant elbow needs 13 of about 0.3 s each; an infeasible mutation of it needs up
 /// to 2 s each, at the conic iteration limit); a problem needing more ends with status
@@ -700,7 +704,12 @@ fn execute_solve(dir: &Path, _: &Case) -> Result<Outcome, String> {
     solver.scp.max_iterations = solver.scp.max_iterations.min(MAX_SCP_ITERATIONS);
     solver.max_iterations = solver.max_iterations.min(MAX_CONIC_ITERATIONS);
     let size = problem.intervals * problem.muscles.len();
-    if size > MAX_SOLVE_SIZE {
+    let limit = if problem.is_nonlinear() {
+        MAX_NONLINEAR_SOLVE_SIZE
+    } else {
+        MAX_SOLVE_SIZE
+    };
+    if size > limit {
         return Ok(Outcome::Skipped);
     }
     match musco::solve(&problem) {
