@@ -235,6 +235,12 @@ struct MusclePath {
     spanned: Vec<usize>,
 }
 
+/// The most free coordinates a muscle's path can span, from either source: a polynomial has
+/// at most [`MAX_DIMENSION`] variables, but OpenSim's MuscleAnalysis gives wrapping paths
+/// moment arms about more (the walking model's `gaslat_r`: eight, pelvis and hip included;
+/// `docs/opensim.md`).
+pub const MAX_SPANNED: usize = 16;
+
 /// A muscle's path at one configuration.
 #[derive(Debug, Clone, Copy, Default, PartialEq)]
 pub struct PathState {
@@ -244,7 +250,7 @@ pub struct PathState {
     pub lengthening_speed: f64,
     /// Moment arms about the spanned free coordinates ([`MuscleGeometry::spanned`], same
     /// order) [m per rad or m per m]; the rest are zero.
-    pub moment_arms: [f64; MAX_DIMENSION],
+    pub moment_arms: [f64; MAX_SPANNED],
 }
 
 /// The paths of every muscle of a model, evaluated from the values and speeds of its free
