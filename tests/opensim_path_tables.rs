@@ -464,5 +464,8 @@ fn either_source_through_one_interface() {
     println!("tables vs function-based paths: worst length {length:e} m, moment arm {arm:e} m, speed {speed:e} m/s");
     // The polynomials are PolynomialPathFitter's fit of these GeometryPaths, so the two sources
     // agree to the fit's accuracy (measured: 7.2e-4 m, 3.6e-3 m, 1.1e-2 m/s), not to rounding.
-    assert!(length < 1e-3 && arm < 5e-3 && speed < 2e-2, "{length} {arm} {speed}");
+    assert!(
+        length < 1e-3 && arm < 5e-3 && speed < 2e-2,
+        "{length} {arm} {speed}"
+    );
 }
