@@ -36,7 +36,9 @@ const ALLOWED: &[(&str, Allowed)] = &[
     ),
     (
         "ocp",
-        Allowed::Only(&["error", "io", "limits", "muscle", "numerics", "opensim", "plot"]),
+        Allowed::Only(&[
+            "error", "io", "limits", "muscle", "numerics", "opensim", "plot",
+        ]),
     ),
     ("cli", Allowed::Anything),
 ];

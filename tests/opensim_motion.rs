@@ -17,7 +17,9 @@ fn data(name: &str) -> PathBuf {
         "coordinates.sto" | "id_walk.sto" => "datasets/opensim-walking",
         _ => "tests/data/opensim-walking",
     };
-    Path::new(env!("CARGO_MANIFEST_DIR")).join(folder).join(name)
+    Path::new(env!("CARGO_MANIFEST_DIR"))
+        .join(folder)
+        .join(name)
 }
 
 /// A CSV table parsed independently of musco: labels and rows.

@@ -71,8 +71,8 @@ fn the_same_vocabulary_reads_both_kinds() {
     // written as a constant moment arm (r = −1 about the slider) is the same problem (with a
     // typed start: the longer unit has no static equilibrium at x = 0.15 m).
     let written = "path = { kind = \"linear\", offset = 0.0, direction = 1.0 }";
-    let hanging = bundled("hanging-mass.toml")
-        .replace("\"static-equilibrium\"", "0.14527117617992852");
+    let hanging =
+        bundled("hanging-mass.toml").replace("\"static-equilibrium\"", "0.14527117617992852");
     let linear = load_text(&hanging.replace(
         written,
         "path = { kind = \"linear\", offset = 0.05, direction = 1.0 }",
@@ -127,7 +127,10 @@ fn a_static_equilibrium_start_is_refused_where_it_is_not_unique_or_conflicts() {
         1,
     );
     let message = load_text(&elbow).unwrap_err();
-    assert!(message.contains("muscles[0].initial_activation"), "{message}");
+    assert!(
+        message.contains("muscles[0].initial_activation"),
+        "{message}"
+    );
     assert!(message.contains("one muscle"), "{message}");
     // The equilibrium fixes the tendon force, so a typed one conflicts.
     let compliant = bundled("hanging-mass-compliant.toml").replace(
@@ -135,7 +138,10 @@ fn a_static_equilibrium_start_is_refused_where_it_is_not_unique_or_conflicts() {
         "initial_activation = \"static-equilibrium\"\ninitial_tendon_force = 0.2",
     );
     let message = load_text(&compliant).unwrap_err();
-    assert!(message.contains("muscles[0].initial_tendon_force"), "{message}");
+    assert!(
+        message.contains("muscles[0].initial_tendon_force"),
+        "{message}"
+    );
     // Not at rest: no static equilibrium.
     let moving = bundled("hanging-mass.toml").replace(
         "velocity = { lower = -1.0, upper = 1.0, initial = 0.0,",

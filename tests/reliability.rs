@@ -227,7 +227,13 @@ fn oversized_steady_curves_are_refused() {
     let err = refused("huxley", &edited, &[], "steady.points", line);
     assert!(err.contains("10000"), "{err}");
     // A raised budget raises the limit the message states.
-    let err = refused("huxley", &edited, &["--max-work", "10"], "steady.points", line);
+    let err = refused(
+        "huxley",
+        &edited,
+        &["--max-work", "10"],
+        "steady.points",
+        line,
+    );
     assert!(err.contains("100000 steady points"), "{err}");
     let line = line_of(&text, "lengthening_points");
     let edited = edit(&text, "lengthening_points", "lengthening_points = 10000000");
@@ -402,7 +408,11 @@ fn subnormal_cross_bridge_rates_are_refused_promptly() {
     let text = bundled("huxley_isotonic.toml");
     let line = line_of(&text, "attachment_rate");
     for value in ["1e-308", "1e-7"] {
-        let edited = edit(&text, "attachment_rate", &format!("attachment_rate = {value}"));
+        let edited = edit(
+            &text,
+            "attachment_rate",
+            &format!("attachment_rate = {value}"),
+        );
         let err = refused("huxley", &edited, &[], "attachment_rate", line);
         assert!(err.contains("smallest rate"), "{err}");
     }

@@ -10,8 +10,8 @@ use musco::muscle::{
 use musco::ocp::backend::scp::{solve, ScpSettings};
 use musco::ocp::model::predictive::PredictiveModel;
 use musco::ocp::model::{ContinuousModel, JacobianEntry, PointEvaluation, VariableInfo};
-use musco::ocp::problem::Muscle;
 use musco::ocp::problem::equilibrium::static_equilibrium;
+use musco::ocp::problem::Muscle;
 use musco::ocp::problem::{Bounds, Skeleton};
 use musco::ocp::transcription::collocation::Transcription;
 use musco::ocp::Scheme;
@@ -407,7 +407,11 @@ fn compliant_hanging_mass_starts_at_its_equilibrium_and_matches_ipopt() {
     let (solution, rms) = solve_against("hanging-mass-compliant.toml", &reference);
     assert!(rms < 1e-4, "integrated RMS difference {rms:e}");
     let j = values["J"];
-    assert!((solution.objective - j).abs() < 1e-7 * j, "J {} vs {j}", solution.objective);
+    assert!(
+        (solution.objective - j).abs() < 1e-7 * j,
+        "J {} vs {j}",
+        solution.objective
+    );
     // The start the script computed on its own: f̃_T = m·g/F_max, the activation from the
     // isometric fibre balance at the stretched tendon's fibre length.
     let muscle = &solution.muscles[0];

@@ -23,7 +23,11 @@ pub fn install() {
             return;
         };
         let removed = abandon_staged();
-        let name = if signal == SIGINT { "SIGINT" } else { "SIGTERM" };
+        let name = if signal == SIGINT {
+            "SIGINT"
+        } else {
+            "SIGTERM"
+        };
         eprintln!(
             "interrupted by {name}: removed {removed} unfinished output file(s); outputs \
              already written are kept"

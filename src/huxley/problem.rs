@@ -7,16 +7,16 @@ use std::path::Path;
 
 use serde::{Deserialize, Serialize};
 
+use crate::error::number;
 use crate::error::{Error, Result};
 use crate::fit::{fit_hill, FitOptions, HillFit, Points};
+use crate::limits::Limits;
 use crate::muscle::crossbridge::distribution::{CrossBridgeModel, Distribution, GridSpec};
 use crate::muscle::crossbridge::rates::RateFunctions;
 use crate::muscle::crossbridge::steady::{
     force_velocity_curve, steady_distribution, SteadyCurve, SteadyCurveSpec,
 };
 use crate::muscle::crossbridge::transient::{simulate, Transient, TransientSpec};
-use crate::error::number;
-use crate::limits::Limits;
 use crate::muscle::crossbridge::zahalak::{self, steady_moments, DistributionMoments};
 
 /// The problem file.

@@ -175,7 +175,12 @@ impl SimulationProblem {
                 let mut simulation = base.clone();
                 set_parameter(&mut simulation, sweep.parameter, value)?;
                 Ok(Run {
-                    label: format!("{}_{}_{}", self.name, sweep.parameter.label(), number(value)),
+                    label: format!(
+                        "{}_{}_{}",
+                        self.name,
+                        sweep.parameter.label(),
+                        number(value)
+                    ),
                     value: Some(value),
                     simulation,
                 })

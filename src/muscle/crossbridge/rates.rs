@@ -72,8 +72,16 @@ impl HuxleyRates {
     /// Checks every constant, naming fields under `prefix`.
     pub fn validate(&self, prefix: &str) -> Result<()> {
         require_positive(&format!("{prefix}.attachment_range"), self.attachment_range)?;
-        require_rate(&format!("{prefix}.attachment_rate"), self.attachment_rate, false)?;
-        require_rate(&format!("{prefix}.detachment_rate"), self.detachment_rate, false)?;
+        require_rate(
+            &format!("{prefix}.attachment_rate"),
+            self.attachment_rate,
+            false,
+        )?;
+        require_rate(
+            &format!("{prefix}.detachment_rate"),
+            self.detachment_rate,
+            false,
+        )?;
         require_rate(
             &format!("{prefix}.compressed_detachment_rate"),
             self.compressed_detachment_rate,
@@ -109,7 +117,11 @@ fn require_rate(field: &str, value: f64, zero_allowed: bool) -> Result<()> {
             format!(
                 "{value:e} /s is below the smallest rate {MIN_RATE:e} /s (less than one cycle in \
                  11 days){}",
-                if zero_allowed { ": write 0 to switch it off" } else { "" }
+                if zero_allowed {
+                    ": write 0 to switch it off"
+                } else {
+                    ""
+                }
             ),
         ));
     }

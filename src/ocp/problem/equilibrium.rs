@@ -72,7 +72,10 @@ pub fn static_equilibrium(
             format!("no static equilibrium at the skeleton's start: {error}"),
         )
     };
-    let (at_zero, at_one) = (residual(0.0).map_err(no_fibre)?, residual(1.0).map_err(no_fibre)?);
+    let (at_zero, at_one) = (
+        residual(0.0).map_err(no_fibre)?,
+        residual(1.0).map_err(no_fibre)?,
+    );
     let activation = at_zero / (at_zero - at_one);
     if !(0.0..=1.0).contains(&activation) {
         return Err(Error::invalid(

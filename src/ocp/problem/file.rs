@@ -449,12 +449,16 @@ pub enum InitialActivation {
 
 const STATIC_EQUILIBRIUM: &str = "static-equilibrium";
 
-fn static_equilibrium_name<S: serde::Serializer>(serializer: S) -> std::result::Result<S::Ok, S::Error> {
+fn static_equilibrium_name<S: serde::Serializer>(
+    serializer: S,
+) -> std::result::Result<S::Ok, S::Error> {
     serializer.serialize_str(STATIC_EQUILIBRIUM)
 }
 
 impl<'de> Deserialize<'de> for InitialActivation {
-    fn deserialize<D: serde::Deserializer<'de>>(deserializer: D) -> std::result::Result<Self, D::Error> {
+    fn deserialize<D: serde::Deserializer<'de>>(
+        deserializer: D,
+    ) -> std::result::Result<Self, D::Error> {
         struct Visitor;
         impl serde::de::Visitor<'_> for Visitor {
             type Value = InitialActivation;
@@ -470,7 +474,10 @@ impl<'de> Deserialize<'de> for InitialActivation {
             fn visit_u64<E: serde::de::Error>(self, v: u64) -> std::result::Result<Self::Value, E> {
                 Ok(InitialActivation::Value(v as f64))
             }
-            fn visit_str<E: serde::de::Error>(self, v: &str) -> std::result::Result<Self::Value, E> {
+            fn visit_str<E: serde::de::Error>(
+                self,
+                v: &str,
+            ) -> std::result::Result<Self::Value, E> {
                 if v == STATIC_EQUILIBRIUM {
                     Ok(InitialActivation::StaticEquilibrium)
                 } else {

@@ -20,8 +20,8 @@ mod resolve;
 pub mod skeleton;
 
 pub use file::{
-    AngleUnit, Boundary, FreeFinalTime, InitialActivation, InitialGuess, Objective, PeakQuantity, Reserve, Scheme,
-    ScpSettings, SolverOptions,
+    AngleUnit, Boundary, FreeFinalTime, InitialActivation, InitialGuess, Objective, PeakQuantity,
+    Reserve, Scheme, ScpSettings, SolverOptions,
 };
 pub use overrides::{parse_with_overrides, Override};
 pub use resolve::{load, load_with_limits, load_with_overrides, resolve};

@@ -8,14 +8,17 @@ use std::path::Path;
 use crate::error::{require_positive, Error, Result};
 use crate::io::problem_file;
 use crate::limits::Limits;
-use crate::numerics::spline::CubicSpline;
 use crate::muscle::TendonCompliance;
+use crate::numerics::spline::CubicSpline;
 use crate::ocp::problem::equilibrium::static_equilibrium;
-use crate::ocp::problem::file::{self, InitialActivation, JointSpec, KinematicsSpec, MomentSpec, ProblemFile};
+use crate::ocp::problem::file::{
+    self, InitialActivation, JointSpec, KinematicsSpec, MomentSpec, ProblemFile,
+};
 use crate::ocp::problem::kinematics::{read_table, Trajectory};
 use crate::ocp::problem::overrides::{self, parse_with_overrides, Override};
 use crate::ocp::problem::{
-    default_coordinate, linear_stages, MAX_INITIAL_TENDON_FORCE, AngleUnit, Boundary, Motion, Muscle, PrescribedMotion, Problem, RequiredMoment,
+    default_coordinate, linear_stages, AngleUnit, Boundary, Motion, Muscle, PrescribedMotion,
+    Problem, RequiredMoment, MAX_INITIAL_TENDON_FORCE,
 };
 
 /// Reads, resolves and validates a problem file. Every error names the file, and where the

@@ -113,7 +113,10 @@ pub fn csv_text(solution: &Solution) -> String {
 /// The label of the reserve actuator on the coordinate at `path` as OpenSim's
 /// `ModOpAddReserves` names it: `/jointset/elbow/flexion` → `/forceset/reserve_jointset_elbow_flexion`.
 fn reserve_label(path: &str) -> String {
-    format!("/forceset/reserve_{}", path.trim_start_matches('/').replace('/', "_"))
+    format!(
+        "/forceset/reserve_{}",
+        path.trim_start_matches('/').replace('/', "_")
+    )
 }
 
 /// The `.sto` table with Moco's labels and header keys: the states (the coordinate's value and
