@@ -669,11 +669,11 @@ fn check_solution(solution: &Solution) -> Result<(), String> {
     if let Some((name, x)) = scalars.iter().find(|(_, x)| !x.is_finite()) {
         return Err(format!("{}: {name} = {x}", solution.status.name()));
     }
-    let mut series: Vec<(&str, &[f64])> = vec![
-        ("times", &solution.times),
-        ("required_moment", &solution.required_moment),
-        ("produced_moment", &solution.produced_moment),
-    ];
+    let mut series: Vec<(&str, &[f64])> = vec![("times", &solution.times)];
+    for c in &solution.coordinates {
+        series.push(("required", &c.required));
+        series.push(("produced", &c.produced));
+    }
     for m in &solution.muscles {
         series.push(("excitation", &m.excitation));
         series.push(("force", &m.force));

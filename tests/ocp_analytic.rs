@@ -244,7 +244,7 @@ fn reserve_actuator_takes_the_optimal_share() {
         for j in 0..solution.times.len() {
             let q = solution.muscles[0].activation()[j];
             assert!((q - expected_q).abs() < 1e-6, "w = {weight}: q = {q}");
-            assert!((solution.reserve_moment[j] - expected_reserve).abs() < 1e-5);
+            assert!((solution.coordinates[0].actuated[j] - expected_reserve).abs() < 1e-5);
         }
         assert!(solution.max_moment_error < 1e-8);
     }

@@ -245,20 +245,21 @@ fn infeasible_problem_is_diagnosed_with_exit_status_2() {
         musco::ocp::load(&problems_dir().join("elbow_infeasible_heavy_load.toml")).unwrap();
     let data = musco::ocp::transcription::convex::MeshData::new(&problem).unwrap();
     let j = 7; // t = 0.07 s, the worst point of the first stretch
-    let capacity: f64 = data.passive_torque[j]
+    let capacity: f64 = data.coordinates[0].passive[j]
         + data
             .muscles
             .iter()
             .map(|m| {
-                let c = m.moment_arm[j] * m.active_force[j];
-                m.moment_arm[j] * m.passive_force[j] + c.max(0.0)
+                let r = m.moment_arms[0].1[j];
+                let c = r * m.active_force[j];
+                r * m.passive_force[j] + c.max(0.0)
             })
             .sum::<f64>();
     assert!(
         stderr.contains(&format!("at most {capacity:.1} N·m")),
         "{capacity} in {stderr}"
     );
-    assert!(data.required_moment[j] > capacity);
+    assert!(data.coordinates[0].required[j] > capacity);
 }
 
 #[test]
@@ -314,13 +315,14 @@ fn moment_table_file_sets_the_required_moment() {
     let problem = musco::ocp::load(&problem_path).unwrap();
     let solution = musco::ocp::solve(&problem).unwrap();
     assert_eq!(solution.status, musco::ocp::SolveStatus::Solved);
-    for (k, required) in solution.required_moment.iter().enumerate() {
+    let coordinate = &solution.coordinates[0];
+    for (k, required) in coordinate.required.iter().enumerate() {
         // The interpolating spline passes through the table's values at its knots.
         assert!(
             (required - (5.0 + (k % 5) as f64)).abs() < 1e-12,
             "node {k}: {required}"
         );
-        assert!((solution.produced_moment[k] - required).abs() < 1e-8);
+        assert!((coordinate.produced[k] - required).abs() < 1e-8);
     }
 }
 

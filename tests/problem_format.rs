@@ -83,7 +83,10 @@ fn the_same_vocabulary_reads_both_kinds() {
         "path = { kind = \"constant-moment-arm\", moment_arm = -1.0, length_at_reference = 0.05 }",
     );
     let arm = load_text(&text).unwrap();
-    let (a, b) = (&linear.muscles[0].path, &arm.muscles[0].path);
+    let (a, b) = (
+        linear.muscles[0].path.as_ref().unwrap(),
+        arm.muscles[0].path.as_ref().unwrap(),
+    );
     assert_ne!(a, b);
     for x in [0.1, 0.13, 0.2] {
         assert_eq!(a.length(x), b.length(x));

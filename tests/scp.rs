@@ -248,19 +248,19 @@ fn predictive_model_jacobians_match_finite_differences() {
     // switch, one elastic tendon.
     let mut flexor = hanging_mass().muscles.remove(0);
     flexor.name = "flexor".into();
-    flexor.path = MusclePath::ConstantMomentArm {
+    flexor.path = Some(MusclePath::ConstantMomentArm {
         moment_arm: 0.03,
         length_at_reference: 0.16,
         reference_angle: 0.5,
-    };
+    });
     flexor.activation = ActivationDynamics::WintersStark(musco::muscle::WintersStark::default());
     let mut extensor = compliant_hanging_mass().muscles.remove(0);
     extensor.name = "extensor".into();
-    extensor.path = MusclePath::ConstantMomentArm {
+    extensor.path = Some(MusclePath::ConstantMomentArm {
         moment_arm: -0.025,
         length_at_reference: 0.155,
         reference_angle: 0.5,
-    };
+    });
     let hinge = Skeleton::Hinge {
         inertia: 0.1,
         gravity_moment: 2.0,
@@ -433,7 +433,10 @@ fn elbow_point_to_point_converges() {
         solution.history.len()
     );
     // The motion reaches its end points at rest.
-    let (angle, speed) = (&solution.coordinate.value, &solution.coordinate.speed);
+    let (angle, speed) = (
+        &solution.coordinates[0].value,
+        &solution.coordinates[0].speed,
+    );
     let (first, last) = (angle[0], angle[angle.len() - 1]);
     assert!(
         (first - 0.3).abs() < 1e-12

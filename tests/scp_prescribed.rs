@@ -189,9 +189,10 @@ fn asymmetric_winters_stark_elbow_satisfies_the_exact_dynamics() {
         let muscles: f64 = solution
             .muscles
             .iter()
-            .map(|m| m.moment_arm[j] * m.force[j])
+            .map(|m| m.moment_arms[0].1[j] * m.force[j])
             .sum();
-        let error = muscles + solution.passive_torque[j] - solution.required_moment[j];
+        let coordinate = &solution.coordinates[0];
+        let error = muscles + coordinate.passive[j] - coordinate.required[j];
         assert!(
             error.abs() <= 1e-6,
             "t = {}: {error:e} N·m",
@@ -218,11 +219,10 @@ fn compliant_tendon_elbow_satisfies_the_tendon_equilibrium() {
     for (muscle, s) in p.muscles.iter().zip(&solution.muscles) {
         assert_eq!(s.normalized_tendon_force.len(), solution.times.len());
         for j in 0..solution.times.len() {
-            let angle = solution.coordinate.value[j];
-            let length = muscle.path.length(angle);
-            let velocity = muscle
-                .path
-                .lengthening_velocity(angle, solution.coordinate.speed[j]);
+            let angle = solution.coordinates[0].value[j];
+            let path = muscle.path.as_ref().unwrap();
+            let length = path.length(angle);
+            let velocity = path.lengthening_velocity(angle, solution.coordinates[0].speed[j]);
             let q = muscle.activation.activation(&[s.states[0][j]]);
             let e = muscle
                 .model

@@ -28,13 +28,13 @@ fn solved(name: &str) -> (Problem, Solution) {
 fn the_moment_scale_is_the_required_moment_plus_every_muscles_capacity() {
     let (problem, solution) = solved("elbow_effort.toml");
     // Independently: max |M| plus Σ F_max·max|r| over the muscles (no reserve here).
-    let mut expected = solution
-        .required_moment
+    let mut expected = solution.coordinates[0]
+        .required
         .iter()
         .fold(0.0_f64, |m, v| m.max(v.abs()));
     for (muscle, spec) in solution.muscles.iter().zip(&problem.muscles) {
-        let arm = muscle
-            .moment_arm
+        let arm = muscle.moment_arms[0]
+            .1
             .iter()
             .fold(0.0_f64, |m, r| m.max(r.abs()));
         expected += spec.model.max_isometric_force * arm;

@@ -51,8 +51,8 @@ fn prescribed_kinematics_write_the_coordinate_and_the_reserve_control() {
     let table = sto_table(&solution);
     let value = column(&table, "/jointset/elbow/elbow_flexion/value");
     let speed = column(&table, "/jointset/elbow/elbow_flexion/speed");
-    assert_eq!(value, solution.coordinate.value);
-    assert_eq!(speed, solution.coordinate.speed);
+    assert_eq!(value, solution.coordinates[0].value);
+    assert_eq!(speed, solution.coordinates[0].speed);
     // The speed is the derivative of the value (the prescribed motion is smooth).
     let t = &table.times;
     let j = t.len() / 2;
@@ -64,8 +64,9 @@ fn prescribed_kinematics_write_the_coordinate_and_the_reserve_control() {
     );
     // The reserve's control times its optimal moment is the reserve moment in N·m.
     let control = column(&table, "/forceset/reserve_jointset_elbow_elbow_flexion");
-    assert!(solution.reserve_moment.iter().any(|m| m.abs() > 1e-3));
-    for (c, m) in control.iter().zip(&solution.reserve_moment) {
+    let reserve_moment = &solution.coordinates[0].actuated;
+    assert!(reserve_moment.iter().any(|m| m.abs() > 1e-3));
+    for (c, m) in control.iter().zip(reserve_moment) {
         assert!((c * optimal_moment - m).abs() <= 1e-12 * m.abs().max(1.0));
     }
     // Counts: coordinate value and speed plus one activation per muscle; excitations and the
@@ -83,7 +84,7 @@ fn the_default_coordinate_path_and_the_compliant_hanging_mass_counts() {
     let table = sto_table(&solution);
     assert_eq!(
         column(&table, "/jointset/joint/angle/value"),
-        solution.coordinate.value
+        solution.coordinates[0].value
     );
     // The compliant hanging mass: Moco counts f̃_T as a state, the excitation as the one
     // control and the tendon-force rate as the one derivative.

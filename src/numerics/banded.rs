@@ -10,7 +10,7 @@
 use crate::error::{Error, Result};
 
 /// A square band matrix being assembled: `lower` sub-diagonals, `upper` super-diagonals.
-#[derive(Debug, Clone)]
+#[derive(Debug, Clone, PartialEq)]
 pub struct BandMatrix {
     size: usize,
     lower: usize,
@@ -20,7 +20,7 @@ pub struct BandMatrix {
 }
 
 /// The LU factors of a [`BandMatrix`] with the row interchanges of partial pivoting.
-#[derive(Debug, Clone)]
+#[derive(Debug, Clone, PartialEq)]
 pub struct BandLu {
     size: usize,
     lower: usize,

@@ -7,16 +7,25 @@
 
 use crate::error::{fixed, number};
 use crate::ocp::problem::{Boundary, Problem};
-use crate::ocp::transcription::convex::MeshData;
+use crate::ocp::transcription::convex::{MeshData, MuscleMesh};
 
-/// Moment range \[N·m\] at each point when activation i lies in `range[i][j]`.
-fn capacity(data: &MeshData, ranges: &[Vec<[f64; 2]>]) -> Vec<[f64; 2]> {
+/// The moment arm of muscle `mesh` about coordinate `c` at point j (0 if it does not span c).
+fn arm(mesh: &MuscleMesh, c: usize, j: usize) -> f64 {
+    mesh.moment_arms
+        .iter()
+        .find(|(k, _)| *k == c)
+        .map_or(0.0, |(_, r)| r[j])
+}
+
+/// The force range \[N·m or N\] of the muscles on coordinate `c` at each point when
+/// activation i lies in `range[i][j]`.
+fn capacity(data: &MeshData, c: usize, ranges: &[Vec<[f64; 2]>]) -> Vec<[f64; 2]> {
     (0..data.times.len())
         .map(|j| {
-            let mut low = data.passive_torque[j];
+            let mut low = data.coordinates[c].passive[j];
             let mut high = low;
             for (mesh, range) in data.muscles.iter().zip(ranges) {
-                let r = mesh.moment_arm[j];
+                let r = arm(mesh, c, j);
                 let base = r * mesh.passive_force[j];
                 let per_activation = r * mesh.active_force[j];
                 let (a, b) = (per_activation * range[j][0], per_activation * range[j][1]);
@@ -28,18 +37,42 @@ fn capacity(data: &MeshData, ranges: &[Vec<[f64; 2]>]) -> Vec<[f64; 2]> {
         .collect()
 }
 
-/// Describes the stretches of time where the required moment lies outside `capacity`.
+/// Describes, for every coordinate, the stretches of time where the required force lies
+/// outside the capacity that `ranges` of activation give.
+fn describe_all(
+    problem: &Problem,
+    data: &MeshData,
+    ranges: &[Vec<[f64; 2]>],
+    cause: &str,
+) -> Option<String> {
+    let texts: Vec<String> = (0..data.coordinates.len())
+        .filter_map(|c| {
+            let text = describe(problem, data, c, &capacity(data, c, ranges), cause)?;
+            Some(if data.coordinates.len() == 1 {
+                text
+            } else {
+                format!("coordinate `{}`: {text}", data.coordinates[c].label)
+            })
+        })
+        .collect();
+    (!texts.is_empty()).then(|| texts.join("; "))
+}
+
+/// Describes the stretches of time where coordinate `c`'s required force lies outside
+/// `capacity`.
 fn describe(
     problem: &Problem,
     data: &MeshData,
+    c: usize,
     capacity: &[[f64; 2]],
     cause: &str,
 ) -> Option<String> {
     let points = data.times.len();
+    let coordinate = &data.coordinates[c];
     // +1: more positive moment needed than available, −1: more negative.
     let shortfall: Vec<i8> = (0..points)
         .map(|j| {
-            let required = data.required_moment[j];
+            let required = coordinate.required[j];
             let tolerance = 1e-9 * (1.0 + required.abs());
             if required > capacity[j][1] + tolerance {
                 1
@@ -68,25 +101,25 @@ fn describe(
             .max_by(|&a, &b| {
                 let gap = |k: usize| {
                     if sign > 0 {
-                        data.required_moment[k] - capacity[k][1]
+                        coordinate.required[k] - capacity[k][1]
                     } else {
-                        capacity[k][0] - data.required_moment[k]
+                        capacity[k][0] - coordinate.required[k]
                     }
                 };
                 gap(a).total_cmp(&gap(b))
             })
             .unwrap_or(start);
-        let group = &data.groups[usize::from(sign <= 0)];
+        let group = &coordinate.groups[usize::from(sign <= 0)];
         let members: Vec<&str> = problem
             .muscles
             .iter()
             .zip(&data.muscles)
             .filter(|(_, mesh)| {
-                let c = mesh.moment_arm[worst] * mesh.active_force[worst];
+                let turning = arm(mesh, c, worst) * mesh.active_force[worst];
                 if sign > 0 {
-                    c > 0.0
+                    turning > 0.0
                 } else {
-                    c < 0.0
+                    turning < 0.0
                 }
             })
             .map(|(m, _)| m.name.as_str())
@@ -113,7 +146,7 @@ fn describe(
             "{when} {who} can deliver {verb} {} N·m{cause}; {} N·m is required \
              (at t = {:.3} s)",
             fixed(available, 1),
-            fixed(data.required_moment[worst], 1),
+            fixed(coordinate.required[worst], 1),
             data.times[worst]
         ));
     }
@@ -137,7 +170,7 @@ pub fn static_shortfall(problem: &Problem, data: &MeshData) -> Option<String> {
         .iter()
         .map(|m| vec![m.excitation_bounds; points])
         .collect();
-    describe(problem, data, &capacity(data, &static_ranges), "").map(|text| text + ADVICE)
+    describe_all(problem, data, &static_ranges, "").map(|text| text + ADVICE)
 }
 
 /// A sentence explaining the infeasibility, with a suggestion.
@@ -148,29 +181,36 @@ pub fn diagnose(problem: &Problem, data: &MeshData) -> String {
     }
     if problem.boundary == Boundary::Periodic {
         let last = points - 1;
-        let (first_angle, last_angle) = (data.kinematics[0].angle, data.kinematics[last].angle);
-        let (first_moment, last_moment) = (data.required_moment[0], data.required_moment[last]);
-        let angle_gap = (first_angle - last_angle).abs();
-        let moment_gap = (first_moment - last_moment).abs();
-        if angle_gap > 1e-9 || moment_gap > 1e-9 * (1.0 + first_moment.abs()) {
-            return format!(
-                "the boundary is periodic but the motion is not: θ = {first_angle:.6} rad and \
-                 M = {} N·m at t = {:.3} s, θ = {last_angle:.6} rad and \
-                 M = {} N·m at t = {:.3} s, while the activations must be equal; \
-                 use [boundary] kind = \"free\" or a periodic trajectory",
-                fixed(first_moment, 4),
-                data.times[0],
-                fixed(last_moment, 4),
-                data.times[last]
-            );
+        for coordinate in &data.coordinates {
+            let (first_angle, last_angle) = (coordinate.value[0], coordinate.value[last]);
+            let (first_moment, last_moment) = (coordinate.required[0], coordinate.required[last]);
+            let angle_gap = (first_angle - last_angle).abs();
+            let moment_gap = (first_moment - last_moment).abs();
+            if angle_gap > 1e-9 || moment_gap > 1e-9 * (1.0 + first_moment.abs()) {
+                let which = if data.coordinates.len() == 1 {
+                    String::new()
+                } else {
+                    format!(" (coordinate `{}`)", coordinate.label)
+                };
+                return format!(
+                    "the boundary is periodic but the motion is not{which}: θ = {first_angle:.6} \
+                     rad and M = {} N·m at t = {:.3} s, θ = {last_angle:.6} rad and \
+                     M = {} N·m at t = {:.3} s, while the activations must be equal; \
+                     use [boundary] kind = \"free\" or a periodic trajectory",
+                    fixed(first_moment, 4),
+                    data.times[0],
+                    fixed(last_moment, 4),
+                    data.times[last]
+                );
+            }
         }
     }
     if let Boundary::Fixed { activation } = problem.boundary {
         let reachable = reachable_ranges(problem, data, activation);
-        if let Some(text) = describe(
+        if let Some(text) = describe_all(
             problem,
             data,
-            &capacity(data, &reachable),
+            &reachable,
             &format!(" with activations starting at {}", number(activation)),
         ) {
             return format!("{text}{ADVICE}, or free the initial activation");

@@ -6,7 +6,7 @@ use serde::Serialize;
 
 use crate::ocp::backend::clarabel::ConicSolution;
 use crate::ocp::backend::scp::ScpIteration;
-use crate::ocp::problem::{Objective, PeakQuantity, Problem, Reserve};
+use crate::ocp::problem::{Objective, PeakQuantity, Problem};
 use crate::ocp::status::SolveStatus;
 use crate::ocp::transcription::convex::{Layout, MeshData};
 use crate::ocp::transcription::program::ConicProgram;
@@ -30,8 +30,8 @@ pub struct MuscleSolution {
     pub fiber_velocity: Vec<f64>,
     /// Force at the unit's ends \[N\] per point.
     pub force: Vec<f64>,
-    /// Moment arm \[m\] per point.
-    pub moment_arm: Vec<f64>,
+    /// (coordinate, moment arm per point \[m or m/m\]) for every coordinate the muscle spans.
+    pub moment_arms: Vec<(usize, Vec<f64>)>,
     /// Normalised tendon force f̃_T per point (elastic tendon; empty for a rigid one).
     pub normalized_tendon_force: Vec<f64>,
     /// Its rate df̃_T/dt \[1/s\] per point (elastic tendon; empty for a rigid one).
@@ -60,20 +60,12 @@ pub struct Solution {
     pub times: Vec<f64>,
     /// Times of the excitation values \[s\] (interval midpoints for trapezoidal).
     pub excitation_times: Vec<f64>,
-    /// The joint's coordinate per point: prescribed, or solved for with a skeleton.
-    pub coordinate: Coordinate,
-    /// Required joint moment \[N·m\] (prescribed kinematics; empty for a skeleton, whose
-    /// dynamics are collocated rather than balanced).
-    pub required_moment: Vec<f64>,
-    /// Moment of the muscles and the passive joint torque \[N·m\] (prescribed kinematics).
-    pub produced_moment: Vec<f64>,
-    /// Passive joint torque \[N·m\] (prescribed kinematics).
-    pub passive_torque: Vec<f64>,
-    /// Reserve moment \[N·m\] (prescribed kinematics; zeros without a reserve).
-    pub reserve_moment: Vec<f64>,
-    /// The reserve actuator, if the problem has one (its control is the moment over its
-    /// optimal moment, as a Moco `CoordinateActuator`'s).
-    pub reserve: Option<Reserve>,
+    /// The coordinates per point: prescribed with their balance, or the skeleton's one, solved
+    /// for.
+    pub coordinates: Vec<Coordinate>,
+    /// The coordinate actuators (reserves, residuals): each control is the generalized force
+    /// over the optimal force, as a Moco `CoordinateActuator`'s.
+    pub actuators: Vec<ActuatorSolution>,
     /// The muscles.
     pub muscles: Vec<MuscleSolution>,
     /// Objective, evaluated by musco from the trajectories.
@@ -110,7 +102,7 @@ pub struct Solution {
     pub final_time: FinalTime,
 }
 
-/// The joint's coordinate q along the collocation points.
+/// A coordinate q along the collocation points, and its balance (prescribed kinematics).
 #[derive(Debug, Clone, PartialEq)]
 pub struct Coordinate {
     /// OpenSim's path of the coordinate (`/jointset/hinge/angle`, [`Problem::coordinate`]).
@@ -121,6 +113,97 @@ pub struct Coordinate {
     pub value: Vec<f64>,
     /// q̇ per point.
     pub speed: Vec<f64>,
+    /// The required generalized force \[N·m or N\] (prescribed kinematics; empty for a
+    /// skeleton, whose dynamics are collocated rather than balanced).
+    pub required: Vec<f64>,
+    /// The force of the muscles and the passive joint force (prescribed kinematics).
+    pub produced: Vec<f64>,
+    /// The passive joint force (prescribed kinematics).
+    pub passive: Vec<f64>,
+    /// The actuators' generalized force (prescribed kinematics; zeros without one).
+    pub actuated: Vec<f64>,
+}
+
+impl Coordinate {
+    /// A coordinate without a balance (a skeleton's).
+    pub fn unbalanced(label: String, rotational: bool, value: Vec<f64>, speed: Vec<f64>) -> Self {
+        Self {
+            label,
+            rotational,
+            value,
+            speed,
+            required: Vec::new(),
+            produced: Vec::new(),
+            passive: Vec::new(),
+            actuated: Vec::new(),
+        }
+    }
+
+    /// The coordinate's name: the last part of its path.
+    pub fn name(&self) -> &str {
+        self.label.rsplit('/').next().unwrap_or(&self.label)
+    }
+
+    /// The largest balance error |produced + actuated − required| over the points.
+    pub fn max_balance_error(&self) -> f64 {
+        (0..self.required.len())
+            .map(|j| (self.produced[j] + self.actuated[j] - self.required[j]).abs())
+            .fold(0.0, f64::max)
+    }
+}
+
+/// A coordinate actuator's trajectory.
+#[derive(Debug, Clone, PartialEq)]
+pub struct ActuatorSolution {
+    /// Its `.sto` label (`/forceset/<name>`).
+    pub label: String,
+    /// The coordinate it drives (index into [`Solution::coordinates`]).
+    pub coordinate: usize,
+    /// F_opt.
+    pub optimal_force: f64,
+    /// Its control u per point.
+    pub control: Vec<f64>,
+}
+
+impl ActuatorSolution {
+    /// Its generalized force F_opt·u per point.
+    pub fn force(&self) -> impl Iterator<Item = f64> + '_ {
+        self.control.iter().map(|u| self.optimal_force * u)
+    }
+}
+
+/// The balance of prescribed coordinates from the muscles' forces and the actuators'
+/// controls: fills each coordinate's `produced` (muscles and passive force) and `actuated`.
+pub(crate) fn balance(
+    coordinates: &mut [Coordinate],
+    muscles: &[MuscleSolution],
+    actuators: &[ActuatorSolution],
+) {
+    for c in coordinates.iter_mut() {
+        c.produced = c.passive.clone();
+        c.actuated = vec![0.0; c.passive.len()];
+    }
+    for muscle in muscles {
+        for (c, arms) in &muscle.moment_arms {
+            for ((p, r), f) in coordinates[*c]
+                .produced
+                .iter_mut()
+                .zip(arms)
+                .zip(&muscle.force)
+            {
+                *p += r * f;
+            }
+        }
+    }
+    for actuator in actuators {
+        for (a, f) in coordinates[actuator.coordinate]
+            .actuated
+            .iter_mut()
+            .zip(actuator.force())
+        {
+            *a += f;
+        }
+    }
 }
 
 /// The final time of a solution, and how it was chosen.
@@ -186,9 +269,14 @@ pub struct Summary<'a> {
     pub constraints: usize,
     /// Muscle names.
     pub muscles: Vec<&'a str>,
-    /// Peak reserve moment \[N·m\] (prescribed kinematics).
+    /// Peak reserve moment \[N·m\] (prescribed kinematics): the largest actuator force on
+    /// any coordinate.
     #[serde(skip_serializing_if = "Option::is_none")]
     pub max_reserve_moment: Option<f64>,
+    /// Per coordinate, its actuators' largest and RMS force and its largest balance error
+    /// (prescribed kinematics).
+    #[serde(skip_serializing_if = "Vec::is_empty")]
+    pub coordinates: Vec<ActuatorSummary<'a>>,
     /// Diagnosis of an infeasible problem.
     pub diagnosis: Option<&'a str>,
     /// Warnings.
@@ -212,6 +300,19 @@ pub struct Summary<'a> {
     pub total_objective: f64,
 }
 
+/// One coordinate's actuator forces in the summary.
+#[derive(Debug, Clone, Serialize)]
+pub struct ActuatorSummary<'a> {
+    /// The coordinate's path.
+    pub coordinate: &'a str,
+    /// The largest |Σ F_opt·u| of its actuators \[N·m or N\].
+    pub max: f64,
+    /// Its RMS over the collocation points.
+    pub rms: f64,
+    /// The largest |produced + actuated − required| \[N·m or N\].
+    pub max_balance_error: f64,
+}
+
 impl Solution {
     /// Extracts and checks the solution.
     pub fn new(
@@ -229,16 +330,18 @@ impl Solution {
             Scheme::Trapezoidal => data.times.windows(2).map(|w| 0.5 * (w[0] + w[1])).collect(),
             Scheme::HermiteSimpson => data.times.clone(),
         };
-        let reserve_moment: Vec<f64> = match problem.reserve {
-            Some(reserve) => layout
-                .reserve
-                .iter()
-                .map(|&v| reserve.optimal_moment * x[v])
-                .collect(),
-            None => vec![0.0; points],
-        };
+        let actuators: Vec<ActuatorSolution> = data
+            .actuators
+            .iter()
+            .zip(&layout.actuators)
+            .map(|(a, controls)| ActuatorSolution {
+                label: a.label.clone(),
+                coordinate: a.coordinate,
+                optimal_force: a.optimal_force,
+                control: controls.iter().map(|&v| x[v]).collect(),
+            })
+            .collect();
         let mut muscles = Vec::with_capacity(problem.muscles.len());
-        let mut produced_moment = data.passive_torque.clone();
         for (i, muscle) in problem.muscles.iter().enumerate() {
             let stages = muscle.stage_time_constants.len();
             let states: Vec<Vec<f64>> = (0..stages)
@@ -255,12 +358,12 @@ impl Solution {
                 fiber_length: Vec::with_capacity(points),
                 fiber_velocity: Vec::with_capacity(points),
                 force: Vec::with_capacity(points),
-                moment_arm: mesh.moment_arm.clone(),
+                moment_arms: mesh.moment_arms.clone(),
                 states,
                 normalized_tendon_force: Vec::new(),
                 tendon_force_rate: Vec::new(),
             };
-            for (j, moment) in produced_moment.iter_mut().enumerate() {
+            for j in 0..points {
                 let q = solution.states[stages - 1][j];
                 // The model itself, at the solved activation (not the affine coefficients).
                 match muscle
@@ -278,12 +381,27 @@ impl Solution {
                         solution.force.push(f64::NAN);
                     }
                 }
-                *moment += mesh.moment_arm[j] * solution.force[j];
             }
             muscles.push(solution);
         }
-        let max_moment_error = (0..points)
-            .map(|j| (produced_moment[j] + reserve_moment[j] - data.required_moment[j]).abs())
+        let mut coordinates: Vec<Coordinate> = data
+            .coordinates
+            .iter()
+            .map(|c| Coordinate {
+                required: c.required.clone(),
+                passive: c.passive.clone(),
+                ..Coordinate::unbalanced(
+                    c.label.clone(),
+                    c.rotational,
+                    c.value.clone(),
+                    c.speed.clone(),
+                )
+            })
+            .collect();
+        balance(&mut coordinates, &muscles, &actuators);
+        let max_moment_error = coordinates
+            .iter()
+            .map(Coordinate::max_balance_error)
             .fold(0.0, f64::max);
         let max_defect = problem
             .muscles
@@ -302,7 +420,7 @@ impl Solution {
                 u.chain(states).fold(0.0, f64::max)
             })
             .fold(0.0, f64::max);
-        let objective = evaluate_objective(problem, layout, &muscles, &reserve_moment);
+        let objective = evaluate_objective(problem, layout, &muscles, &actuators, data);
         Self {
             name: problem.name.clone(),
             status: result.status,
@@ -310,17 +428,8 @@ impl Solution {
             intervals: problem.intervals,
             times: data.times.clone(),
             excitation_times,
-            coordinate: Coordinate {
-                label: problem.coordinate.clone(),
-                rotational: true,
-                value: data.kinematics.iter().map(|k| k.angle).collect(),
-                speed: data.kinematics.iter().map(|k| k.velocity).collect(),
-            },
-            required_moment: data.required_moment.clone(),
-            produced_moment,
-            passive_torque: data.passive_torque.clone(),
-            reserve_moment,
-            reserve: problem.reserve,
+            coordinates,
+            actuators,
             muscles,
             objective,
             solver_objective: result.objective / program.objective_scale
@@ -352,7 +461,27 @@ impl Solution {
 
     /// Whether the solution carries a moment balance (prescribed kinematics).
     pub fn has_moment_balance(&self) -> bool {
-        !self.required_moment.is_empty()
+        self.coordinates.iter().any(|c| !c.required.is_empty())
+    }
+
+    /// Each coordinate's largest and RMS actuator force (reserves, residuals), over the
+    /// collocation points.
+    pub fn actuator_summaries(&self) -> Vec<ActuatorSummary<'_>> {
+        if !self.has_moment_balance() {
+            return Vec::new();
+        }
+        self.coordinates
+            .iter()
+            .map(|c| {
+                let n = c.actuated.len().max(1) as f64;
+                ActuatorSummary {
+                    coordinate: &c.label,
+                    max: c.actuated.iter().fold(0.0_f64, |m, v| m.max(v.abs())),
+                    rms: (c.actuated.iter().map(|v| v * v).sum::<f64>() / n).sqrt(),
+                    max_balance_error: c.max_balance_error(),
+                }
+            })
+            .collect()
     }
 
     /// The summary for JSON output.
@@ -376,10 +505,12 @@ impl Solution {
             constraints: self.size.1,
             muscles: self.muscles.iter().map(|m| m.name.as_str()).collect(),
             max_reserve_moment: self.has_moment_balance().then(|| {
-                self.reserve_moment
+                self.coordinates
                     .iter()
+                    .flat_map(|c| &c.actuated)
                     .fold(0.0_f64, |m, r| m.max(r.abs()))
             }),
+            coordinates: self.actuator_summaries(),
             diagnosis: self.diagnosis.as_deref(),
             warnings: &self.warnings,
             scp_iterations: self.scp_iterations(),
@@ -414,9 +545,20 @@ impl Solution {
             .muscles
             .iter()
             .zip(&self.muscles)
-            .map(|(m, s)| m.model.max_isometric_force * largest(&s.moment_arm))
+            .map(|(m, s)| {
+                let arm = s
+                    .moment_arms
+                    .iter()
+                    .fold(0.0_f64, |a, (_, r)| a.max(largest(r)));
+                m.model.max_isometric_force * arm
+            })
             .sum();
-        largest(&self.required_moment) + muscles + largest(&self.reserve_moment)
+        let over_coordinates = |f: &dyn Fn(&Coordinate) -> &[f64]| -> f64 {
+            self.coordinates
+                .iter()
+                .fold(0.0, |m, c| m.max(largest(f(c))))
+        };
+        over_coordinates(&|c| &c.required) + muscles + over_coordinates(&|c| &c.actuated)
     }
 
     /// The first of musco's own checks that fails at the problem's scale, described with the
@@ -438,10 +580,10 @@ impl Solution {
             .flat_map(|m| m.states.iter().flatten().chain(&m.normalized_tendon_force))
             // A skeleton's coordinate is a state too; prescribed kinematics are data.
             .chain(
-                (!self.has_moment_balance())
-                    .then(|| self.coordinate.value.iter().chain(&self.coordinate.speed))
-                    .into_iter()
-                    .flatten(),
+                self.coordinates
+                    .iter()
+                    .filter(|c| c.required.is_empty())
+                    .flat_map(|c| c.value.iter().chain(&c.speed)),
             );
         let state_scale = states.fold(1.0_f64, |m, v| m.max(v.abs()));
         let n = crate::error::number;
@@ -526,13 +668,20 @@ impl Solution {
                 }
             }
         }
-        for (what, values) in [
-            ("coordinate", &self.coordinate.value),
-            ("coordinate's speed", &self.coordinate.speed),
-            ("produced moment", &self.produced_moment),
-        ] {
-            if let Some(j) = bad(values) {
-                return Some(format!("the {what}{}", at(j)));
+        for c in &self.coordinates {
+            for (what, values) in [
+                ("value", &c.value),
+                ("speed", &c.speed),
+                ("produced force", &c.produced),
+            ] {
+                if let Some(j) = bad(values) {
+                    return Some(format!("the {what} of coordinate `{}`{}", c.label, at(j)));
+                }
+            }
+        }
+        for a in &self.actuators {
+            if let Some(j) = bad(&a.control) {
+                return Some(format!("the control of actuator `{}`{}", a.label, at(j)));
             }
         }
         None
@@ -583,7 +732,8 @@ fn evaluate_objective(
     problem: &Problem,
     layout: &Layout,
     muscles: &[MuscleSolution],
-    reserve_moment: &[f64],
+    actuators: &[ActuatorSolution],
+    data: &MeshData,
 ) -> f64 {
     let point_weights = layout.point_weights();
     let excitation_weights = layout.excitation_weights();
@@ -623,13 +773,25 @@ fn evaluate_objective(
             })
             .fold(f64::NEG_INFINITY, f64::max);
     }
-    if let Some(reserve) = problem.reserve {
-        total += reserve.weight
-            * point_weights
-                .iter()
-                .zip(reserve_moment)
-                .map(|(w, m)| w * (m / reserve.optimal_moment).powi(2))
-                .sum::<f64>();
-    }
-    total
+    total + actuator_effort(&data.actuators, actuators, &point_weights)
+}
+
+/// The actuators' effort Σ_k w_k ∫ u_k² dt by the quadrature `weights`.
+pub(crate) fn actuator_effort(
+    actuators: &[crate::ocp::problem::Actuator],
+    solutions: &[ActuatorSolution],
+    weights: &[f64],
+) -> f64 {
+    actuators
+        .iter()
+        .zip(solutions)
+        .map(|(a, s)| {
+            a.weight
+                * weights
+                    .iter()
+                    .zip(&s.control)
+                    .map(|(w, u)| w * u * u)
+                    .sum::<f64>()
+        })
+        .sum()
 }

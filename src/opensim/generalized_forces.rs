@@ -35,7 +35,7 @@ pub struct Coupling<'a> {
 }
 
 /// The required generalized forces \[N·m or N\] of free coordinates, by name.
-#[derive(Debug, Clone)]
+#[derive(Debug, Clone, PartialEq)]
 pub struct GeneralizedForces {
     names: Vec<String>,
     splines: Vec<QuinticSpline>,

@@ -29,7 +29,7 @@ pub enum MotionType {
 }
 
 /// A generalized coordinate of the model.
-#[derive(Debug, Clone)]
+#[derive(Debug, Clone, PartialEq)]
 pub struct Coordinate {
     /// Its name (unique in the model), e.g. `knee_angle_r`.
     pub name: String,
@@ -61,7 +61,7 @@ pub struct Coordinate {
 /// A `CoordinateCouplerConstraint`: q_dependent = scale_factor · (slope · q_independent +
 /// intercept) (OpenSim's `CoordinateCouplerConstraint` with a `LinearFunction`, whose
 /// `coefficients` are slope and intercept).
-#[derive(Debug, Clone)]
+#[derive(Debug, Clone, PartialEq)]
 pub struct Coupler {
     /// The constraint's name.
     pub name: String,
@@ -155,7 +155,7 @@ pub struct Joint {
 }
 
 /// An OpenSim model as musco reads it.
-#[derive(Debug, Clone)]
+#[derive(Debug, Clone, PartialEq)]
 pub struct Model {
     /// The `.osim` file.
     pub path: PathBuf,

@@ -71,7 +71,7 @@ pub struct CoordinateSample {
 }
 
 /// The prescribed coordinates of a motion, by name, over a time window inside the data.
-#[derive(Debug, Clone)]
+#[derive(Debug, Clone, PartialEq)]
 pub struct Motion {
     names: Vec<String>,
     splines: Vec<QuinticSpline>,

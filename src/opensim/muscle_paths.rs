@@ -9,7 +9,7 @@ use super::path_tables::TableGeometry;
 use super::paths::{MuscleGeometry, PathState};
 
 /// A model's muscle paths.
-#[derive(Debug, Clone)]
+#[derive(Debug, Clone, PartialEq)]
 pub enum MusclePaths {
     /// From a `FunctionBasedPathSet` (`docs/opensim.md`, "Muscle geometry").
     Functions(MuscleGeometry),

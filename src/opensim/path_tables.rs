@@ -42,7 +42,7 @@ const LENGTH_SUFFIX: &str = "_MuscleAnalysis_Length.sto";
 pub const ZERO_MOMENT_ARM: f64 = 1e-12;
 
 /// One `<prefix>_MuscleAnalysis_MomentArm_<coordinate>.sto`.
-#[derive(Debug, Clone)]
+#[derive(Debug, Clone, PartialEq)]
 pub struct MomentArmTable {
     /// The coordinate, from the file's name.
     pub coordinate: String,
@@ -51,7 +51,7 @@ pub struct MomentArmTable {
 }
 
 /// The files of one MuscleAnalysis.
-#[derive(Debug, Clone)]
+#[derive(Debug, Clone, PartialEq)]
 pub struct MuscleAnalysisTables {
     /// The folder of the files.
     pub folder: PathBuf,
@@ -146,7 +146,7 @@ fn data_error(path: &Path, message: String) -> Error {
 }
 
 /// A muscle's splines.
-#[derive(Debug, Clone)]
+#[derive(Debug, Clone, PartialEq)]
 struct TablePath {
     length: QuinticSpline,
     /// The free coordinates with a nonzero moment-arm column, ascending.
@@ -157,7 +157,7 @@ struct TablePath {
 
 /// The paths of every muscle of a model from MuscleAnalysis tables, evaluated along the motion
 /// they were computed from.
-#[derive(Debug, Clone)]
+#[derive(Debug, Clone, PartialEq)]
 pub struct TableGeometry {
     names: Vec<String>,
     paths: Vec<TablePath>,

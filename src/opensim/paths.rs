@@ -24,7 +24,7 @@ use super::xml::{child, describe, elements, set_objects, Source, XmlFile};
 use crate::error::{Error, Result};
 
 /// One `FunctionBasedPath` of the file.
-#[derive(Debug, Clone)]
+#[derive(Debug, Clone, PartialEq)]
 pub struct FunctionBasedPath {
     /// The muscle it belongs to (its `name`, `/forceset/<muscle>`, without the prefix).
     pub muscle: String,
@@ -39,7 +39,7 @@ pub struct FunctionBasedPath {
 }
 
 /// A `FunctionBasedPathSet` file (what `ModOpReplacePathsWithFunctionBasedPaths` reads).
-#[derive(Debug, Clone)]
+#[derive(Debug, Clone, PartialEq)]
 pub struct FunctionBasedPathSet {
     /// The file.
     pub path: PathBuf,
@@ -218,7 +218,7 @@ fn read_path(source: &Source, element: Node, muscle: &str) -> Result<FunctionBas
 }
 
 /// A polynomial variable: intercept + slope · q_free (no free coordinate: a constant).
-#[derive(Debug, Clone, Copy)]
+#[derive(Debug, Clone, Copy, PartialEq)]
 struct Argument {
     free: Option<usize>,
     intercept: f64,
@@ -227,7 +227,7 @@ struct Argument {
     slot: usize,
 }
 
-#[derive(Debug, Clone)]
+#[derive(Debug, Clone, PartialEq)]
 struct MusclePath {
     length: MultivariatePolynomial,
     arguments: Vec<Argument>,
@@ -255,7 +255,7 @@ pub struct PathState {
 
 /// The paths of every muscle of a model, evaluated from the values and speeds of its free
 /// coordinates ([`Model::free_coordinates`] order).
-#[derive(Debug, Clone)]
+#[derive(Debug, Clone, PartialEq)]
 pub struct MuscleGeometry {
     names: Vec<String>,
     paths: Vec<MusclePath>,

@@ -13,6 +13,7 @@
 //! (`HillTypeMuscle::tendon_equilibrium`). Every Jacobian entry is exact.
 
 use crate::error::{require_positive, Error, Result};
+use crate::muscle::MusclePath;
 use crate::ocp::model::muscle_block::{
     lay_out, muscle_switching_methods, Indices, Modes, MuscleBlock, MusclePoint, PathPartial,
     TENDON_FORCE_RATE_BOUND,
@@ -30,6 +31,8 @@ pub struct PredictiveModel {
     pub muscles: Vec<Muscle>,
     /// Bounds of the tendon-force rate control (Moco: ±1000 /s).
     pub tendon_force_rate_bound: f64,
+    /// Each muscle's path about the skeleton's coordinate.
+    pub(crate) joint_paths: Vec<MusclePath>,
     layout: Vec<MuscleBlock>,
     states: usize,
     paths: usize,
@@ -69,9 +72,14 @@ impl PredictiveModel {
             path: 0,
         };
         let (layout, next) = lay_out(&muscles, first, PATH_COLUMNS);
+        let joint_paths = muscles
+            .iter()
+            .map(|m| m.joint_path().cloned())
+            .collect::<Result<Vec<_>>>()?;
         let mut model = Self {
             skeleton,
             muscles,
+            joint_paths,
             tendon_force_rate_bound: TENDON_FORCE_RATE_BOUND,
             layout,
             states: next.state,
@@ -214,9 +222,9 @@ impl PredictiveModel {
         let mut jacobian = Vec::with_capacity(self.pattern.len());
         jacobian.extend([1.0, 0.0, 0.0]); // placeholders for (0,1), (1,0), (1,1)
         out.dynamics[0] = v;
-        for (muscle, l) in self.muscles.iter().zip(&self.layout) {
+        for ((muscle, path), l) in self.muscles.iter().zip(&self.joint_paths).zip(&self.layout) {
             // Constant moment arms (validated): l_MT(q) and dl_MT/dq = −r.
-            let (length, slope) = (muscle.path.length(q), -muscle.path.moment_arm(q));
+            let (length, slope) = (path.length(q), -path.moment_arm(q));
             let velocity = slope * v;
             let (activation, activation_slope) = l.activation(muscle, x);
             // The muscle pulls against its own lengthening: Q_i = −(dl/dq)·F_i.

@@ -1,14 +1,16 @@
 //! The muscle-redundancy problem of `musco solve` with nonlinear muscle dynamics, as a
-//! [`ContinuousModel`] for sequential convex programming: the joint angle θ(t) is prescribed
-//! (an [`crate::ocp::Problem`]'s kinematics), the muscles must produce the required moment.
+//! [`ContinuousModel`] for sequential convex programming: the coordinates q(t) are prescribed
+//! (an [`crate::ocp::Problem`]'s kinematics: one joint, or an OpenSim model's), the muscles
+//! must produce the required generalized forces.
 //!
 //! * States, per muscle: its activation states (eq. 3.6 Winters–Stark, De Groote et al. 2016,
 //!   first order) and, with an elastic tendon, the normalised tendon force f̃_T.
 //! * Controls, per muscle: the excitation u and, with an elastic tendon, the tendon-force rate
-//!   ḟ_T (weight 0, free at Hermite–Simpson midpoints, as Moco's derivative variables); the
-//!   reserve control a_r if the problem has one (weight w_r).
-//! * Path equalities at every collocation point: the moment balance
-//!   `(Σ_i r_i(θ)·F_i + R·a_r + τ_passive − M_required)/M_scale = 0` (fig. 3.11) with
+//!   ḟ_T (weight 0, free at Hermite–Simpson midpoints, as Moco's derivative variables).
+//! * Controls of the coordinate actuators (the reserve of a joint, an OpenSim model's
+//!   residuals and reserves), weights w_k.
+//! * Path equalities at every collocation point: the balance of every coordinate c,
+//!   `(Σ_i r_ic(q)·F_i + Σ_k F_opt,k·u_k + τ_passive,c − τ_c)/τ_scale,c = 0` (fig. 3.11) with
 //!   `F_i = F_mus(q_i, l_MT, v_MT)` (rigid tendon, eq. 3.5) or `F_max·f̃_T` (elastic), and each
 //!   elastic muscle's implicit tendon equilibrium (De Groote et al. 2016,
 //!   [`crate::muscle::HillTypeMuscle::tendon_equilibrium`]).
@@ -23,31 +25,23 @@ use crate::ocp::model::muscle_block::{
     TENDON_FORCE_RATE_BOUND,
 };
 use crate::ocp::model::{ContinuousModel, JacobianEntry, PointEvaluation, VariableInfo};
-use crate::ocp::problem::kinematics::AngleSample;
-use crate::ocp::problem::{Boundary, PrescribedMotion, Problem};
+use crate::ocp::problem::{Actuator, Boundary, PrescribedPoint, Problem};
 
 /// The prescribed-motion muscle-redundancy problem as a continuous model.
 #[derive(Debug, Clone)]
 pub struct PrescribedModel<'a> {
     pub(crate) problem: &'a Problem,
-    pub(crate) motion: &'a PrescribedMotion,
-    /// Divisor of the moment-balance row \[N·m\]: the largest |M_required| on the mesh (≥ 1).
-    pub moment_scale: f64,
+    /// Divisor of each coordinate's balance row \[N·m or N\]: the largest |required force| on
+    /// the mesh (≥ 1).
+    pub moment_scales: Vec<f64>,
     pub(crate) layout: Vec<MuscleBlock>,
-    pub(crate) reserve: Option<usize>,
+    /// The coordinate actuators, whose controls follow the muscles'.
+    pub(crate) actuators: Vec<Actuator>,
+    /// The control index of the first actuator.
+    pub(crate) first_actuator: usize,
     pub(crate) states: usize,
     controls: usize,
     pattern: Vec<JacobianEntry>,
-}
-
-/// The kinematics of one muscle at one time.
-pub(crate) struct MuscleKinematics {
-    /// l_MT \[m\].
-    pub length: f64,
-    /// dl_MT/dt \[m/s\].
-    pub velocity: f64,
-    /// r \[m\].
-    pub moment_arm: f64,
 }
 
 impl<'a> PrescribedModel<'a> {
@@ -66,52 +60,61 @@ impl<'a> PrescribedModel<'a> {
                 ));
             }
         }
-        // Path row 0 is the moment balance; l_MT and v_MT are known functions of time.
+        // Path rows 0..C are the coordinates' balances; l_MT and v_MT are known functions of
+        // time.
+        let coordinates = problem.coordinate_infos().len();
         let first = Indices {
             state: 0,
             control: 0,
-            path: 1,
+            path: coordinates,
         };
         let (layout, next) = lay_out(&problem.muscles, first, &[]);
-        let reserve = problem.reserve.map(|_| next.control);
-        let controls = next.control + usize::from(reserve.is_some());
-        let motion = problem.prescribed()?;
+        let actuators = problem.actuators();
+        let controls = next.control + actuators.len();
         let duration = problem.final_time - problem.initial_time;
         let points = 2 * problem.intervals + 1;
-        let moment_scale = (0..points)
-            .map(|j| {
-                let t = problem.initial_time + duration * j as f64 / (points - 1) as f64;
-                motion
-                    .required_moment_at(t, &motion.trajectory.sample(t))
-                    .abs()
-            })
-            .fold(1.0, f64::max);
+        let mut moment_scales = vec![1.0_f64; coordinates];
+        let mut point = PrescribedPoint::default();
+        for j in 0..points {
+            let t = problem.initial_time + duration * j as f64 / (points - 1) as f64;
+            problem.prescribed_point_into(t, &mut point)?;
+            for (scale, c) in moment_scales.iter_mut().zip(&point.coordinates) {
+                *scale = scale.max(c.required.abs());
+            }
+        }
         let mut model = Self {
             problem,
-            motion,
-            moment_scale,
+            moment_scales,
             layout,
-            reserve,
+            actuators,
+            first_actuator: next.control,
             states: next.state,
             controls,
             pattern: Vec::new(),
         };
-        model.pattern = model.build_pattern();
+        model.pattern = model.build_pattern(&point);
         Ok(model)
     }
 
-    fn build_pattern(&self) -> Vec<JacobianEntry> {
+    /// The pattern: the muscle blocks', then per muscle its force column in the balance of
+    /// every coordinate it spans (as `point` lists them), then each actuator's control.
+    fn build_pattern(&self, point: &PrescribedPoint) -> Vec<JacobianEntry> {
         let nx = self.states;
         let entry = |row: usize, column: usize| JacobianEntry { row, column };
         let mut pattern = Vec::new();
         for l in &self.layout {
             l.pattern(&mut pattern);
         }
-        for l in &self.layout {
-            pattern.push(entry(nx, l.force_column()));
+        for (l, path) in self.layout.iter().zip(&point.muscles) {
+            for &(c, _) in &path.moment_arms {
+                pattern.push(entry(nx + c, l.force_column()));
+            }
         }
-        if let Some(r) = self.reserve {
-            pattern.push(entry(nx, nx + r));
+        for (k, actuator) in self.actuators.iter().enumerate() {
+            pattern.push(entry(
+                nx + actuator.coordinate,
+                nx + self.first_actuator + k,
+            ));
         }
         pattern
     }
@@ -121,24 +124,19 @@ impl<'a> PrescribedModel<'a> {
         self.problem.initial_time + t
     }
 
-    pub(crate) fn kinematics(&self, t: f64) -> AngleSample {
-        self.motion.trajectory.sample(self.absolute_time(t))
+    /// The prescribed kinematics at model time t.
+    pub(crate) fn kinematics(&self, t: f64) -> Result<PrescribedPoint> {
+        self.problem.prescribed_point(self.absolute_time(t))
     }
 
-    pub(crate) fn muscle_kinematics(&self, i: usize, sample: &AngleSample) -> MuscleKinematics {
-        let path = &self.problem.muscles[i].path;
-        MuscleKinematics {
-            length: path.length(sample.angle),
-            velocity: path.lengthening_velocity(sample.angle, sample.velocity),
-            moment_arm: path.moment_arm(sample.angle),
-        }
-    }
-
-    /// Moment the reserve's control bounds allow: a hundred times the moment scale.
-    fn reserve_bound(&self) -> f64 {
-        self.problem
-            .reserve
-            .map_or(0.0, |r| 100.0 * self.moment_scale / r.optimal_moment)
+    /// The bounds of actuator k's control: its own, or a hundred times its coordinate's
+    /// moment scale over its optimal force.
+    fn actuator_bounds(&self, k: usize) -> [f64; 2] {
+        let actuator = &self.actuators[k];
+        actuator.bounds.unwrap_or_else(|| {
+            let bound = 100.0 * self.moment_scales[actuator.coordinate] / actuator.optimal_force;
+            [-bound, bound]
+        })
     }
 
     /// Evaluates the model on the Winters–Stark branches `modes` gives (held, or the states'
@@ -151,23 +149,29 @@ impl<'a> PrescribedModel<'a> {
         mut modes: Modes,
         out: &mut PointEvaluation,
     ) -> Result<()> {
-        let sample = self.kinematics(t);
+        let point = self.kinematics(t)?;
         let absolute = self.absolute_time(t);
         let mut jacobian = Vec::with_capacity(self.pattern.len());
-        let mut moment_partials = Vec::with_capacity(self.layout.len() + 1);
-        let mut moment = self
-            .motion
-            .passive_joint_torque(sample.angle, sample.velocity)
-            - self.motion.required_moment_at(absolute, &sample);
-        for (i, (muscle, l)) in self.problem.muscles.iter().zip(&self.layout).enumerate() {
-            let k = self.muscle_kinematics(i, &sample);
+        let mut balance: Vec<f64> = point
+            .coordinates
+            .iter()
+            .map(|c| c.passive - c.required)
+            .collect();
+        let mut force_partials = Vec::with_capacity(self.pattern.len());
+        for ((muscle, l), path) in self
+            .problem
+            .muscles
+            .iter()
+            .zip(&self.layout)
+            .zip(&point.muscles)
+        {
             let (activation, activation_slope) = l.activation(muscle, x);
-            let point = MusclePoint {
+            let muscle_point = MusclePoint {
                 x,
                 u,
                 activation: (activation, activation_slope),
-                length: k.length,
-                velocity: k.velocity,
+                length: path.length,
+                velocity: path.velocity,
                 path_partials: &[],
             };
             let locate = |e: Error| match e {
@@ -177,30 +181,35 @@ impl<'a> PrescribedModel<'a> {
                 )),
                 other => other,
             };
-            l.evaluate(muscle, &point, &mut modes, out, &mut jacobian)
+            l.evaluate(muscle, &muscle_point, &mut modes, out, &mut jacobian)
                 .map_err(locate)?;
-            match l.tendon_state {
+            // The unit's force F and ∂F/∂(its force column).
+            let (force, d_force) = match l.tendon_state {
                 Some(s) => {
                     let f_max = muscle.model.max_isometric_force;
-                    moment += k.moment_arm * f_max * x[s];
-                    moment_partials.push(k.moment_arm * f_max);
+                    (f_max * x[s], f_max)
                 }
                 None => {
                     let f = muscle
                         .model
-                        .rigid_tendon_force(activation, k.length, k.velocity)
+                        .rigid_tendon_force(activation, path.length, path.velocity)
                         .map_err(locate)?;
-                    moment += k.moment_arm * f.force;
-                    moment_partials.push(k.moment_arm * f.d_activation * activation_slope);
+                    (f.force, f.d_activation * activation_slope)
                 }
+            };
+            for &(c, r) in &path.moment_arms {
+                balance[c] += r * force;
+                force_partials.push(r * d_force / self.moment_scales[c]);
             }
         }
-        if let (Some(r), Some(reserve)) = (self.reserve, self.problem.reserve) {
-            moment += reserve.optimal_moment * u[r];
-            moment_partials.push(reserve.optimal_moment);
+        for (actuator, &control) in self.actuators.iter().zip(&u[self.first_actuator..]) {
+            balance[actuator.coordinate] += actuator.optimal_force * control;
+            force_partials.push(actuator.optimal_force / self.moment_scales[actuator.coordinate]);
         }
-        out.path[0] = moment / self.moment_scale;
-        jacobian.extend(moment_partials.iter().map(|d| d / self.moment_scale));
+        for ((row, b), scale) in out.path.iter_mut().zip(&balance).zip(&self.moment_scales) {
+            *row = b / scale;
+        }
+        jacobian.extend(force_partials);
         out.jacobian.copy_from_slice(&jacobian);
         Ok(())
     }
@@ -220,18 +229,17 @@ impl ContinuousModel for PrescribedModel<'_> {
         for (muscle, l) in self.problem.muscles.iter().zip(&self.layout) {
             l.control_labels(muscle, &mut names);
         }
-        if self.reserve.is_some() {
-            names.push("/forceset/reserve".into());
-        }
+        names.extend(self.actuators.iter().map(|a| a.label.clone()));
         names
     }
 
     fn path_count(&self) -> usize {
-        1 + self
-            .layout
-            .iter()
-            .filter(|l| l.tendon_path.is_some())
-            .count()
+        self.moment_scales.len()
+            + self
+                .layout
+                .iter()
+                .filter(|l| l.tendon_path.is_some())
+                .count()
     }
 
     fn state_info(&self) -> Vec<VariableInfo> {
@@ -254,9 +262,9 @@ impl ContinuousModel for PrescribedModel<'_> {
         for (muscle, l) in self.problem.muscles.iter().zip(&self.layout) {
             l.control_info(muscle, TENDON_FORCE_RATE_BOUND, Some(0.0), &mut info);
         }
-        if self.reserve.is_some() {
-            let bound = self.reserve_bound();
-            info.push(VariableInfo::bounded(-bound, bound));
+        for k in 0..self.actuators.len() {
+            let [lower, upper] = self.actuator_bounds(k);
+            info.push(VariableInfo::bounded(lower, upper));
         }
         info
     }
@@ -266,9 +274,7 @@ impl ContinuousModel for PrescribedModel<'_> {
         for (muscle, l) in self.problem.muscles.iter().zip(&self.layout) {
             l.control_weights(muscle, &mut weights);
         }
-        if let Some(reserve) = self.problem.reserve {
-            weights.push(reserve.weight);
-        }
+        weights.extend(self.actuators.iter().map(|a| a.weight));
         weights
     }
 
@@ -282,9 +288,11 @@ impl ContinuousModel for PrescribedModel<'_> {
         for l in &self.layout {
             l.control_scales(&mut scales);
         }
-        if let Some(reserve) = self.problem.reserve {
-            scales.push(self.moment_scale / reserve.optimal_moment);
-        }
+        scales.extend(
+            self.actuators
+                .iter()
+                .map(|a| self.moment_scales[a.coordinate] / a.optimal_force),
+        );
         scales
     }
 

@@ -40,8 +40,9 @@ pub fn static_equilibrium(
              coordinate's `initial` and the speed's `initial = 0`",
         ));
     };
-    let length = muscle.path.length(q0);
-    let slope = -muscle.path.moment_arm(q0);
+    let path = muscle.joint_path()?;
+    let length = path.length(q0);
+    let slope = -path.moment_arm(q0);
     let (passive, _, _) = skeleton.passive_generalized_force(q0, 0.0);
     let force = passive / slope;
     let model = &muscle.model;

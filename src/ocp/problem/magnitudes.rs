@@ -99,6 +99,7 @@ pub fn check(problem: &Problem) -> Result<()> {
             }
             RequiredMoment::Table(_) => Ok(()),
         },
+        Motion::Model(_) => Ok(()),
     }
 }
 

@@ -15,7 +15,9 @@ pub mod equilibrium;
 pub mod file;
 pub mod kinematics;
 pub mod magnitudes;
+pub mod model_motion;
 pub mod overrides;
+pub mod prescribed;
 mod resolve;
 pub mod skeleton;
 
@@ -23,7 +25,9 @@ pub use file::{
     AngleUnit, Boundary, FreeFinalTime, InitialActivation, InitialGuess, Objective, PeakQuantity,
     Reserve, Scheme, ScpSettings, SolverOptions,
 };
+pub use model_motion::ModelMotion;
 pub use overrides::{parse_with_overrides, Override};
+pub use prescribed::{Actuator, CoordinateInfo, CoordinatePoint, PathPoint, PrescribedPoint};
 pub use resolve::{load, load_with_limits, load_with_overrides, resolve};
 pub use skeleton::{Bounds, Skeleton};
 
@@ -38,8 +42,9 @@ pub struct Muscle {
     pub excitation_bounds: [f64; 2],
     /// The Hill-type unit.
     pub model: HillTypeMuscle,
-    /// Its path, angles in radians.
-    pub path: MusclePath,
+    /// Its path about the joint or skeleton coordinate, angles in radians; `None` for a
+    /// muscle of an OpenSim model, whose paths the [`ModelMotion`] holds.
+    pub path: Option<MusclePath>,
     /// The activation dynamics as written.
     pub activation: ActivationDynamics,
     /// The activation dynamics as a chain of linear first-order stages
@@ -62,7 +67,7 @@ impl Muscle {
             weight: 1.0,
             excitation_bounds: [0.0, 1.0],
             model,
-            path,
+            path: Some(path),
             activation: ActivationDynamics::FirstOrder(crate::muscle::FirstOrderActivation {
                 time_constant: tau,
             }),
@@ -71,6 +76,17 @@ impl Muscle {
             initial_activation: None,
             initial_tendon_force: None,
         }
+    }
+
+    /// Its path about the joint or skeleton coordinate (validated to exist for those
+    /// problems), or an error naming the muscle.
+    pub fn joint_path(&self) -> Result<&MusclePath> {
+        self.path.as_ref().ok_or_else(|| {
+            Error::invalid(
+                format!("muscle `{}`", self.name),
+                "has no path about a joint; its problem needs one",
+            )
+        })
     }
 
     /// Whether the muscle keeps a prescribed-kinematics problem convex: a rigid tendon and
@@ -181,8 +197,10 @@ impl PrescribedMotion {
 /// How the body moves: prescribed, or predicted with the muscles' excitations.
 #[derive(Debug, Clone, PartialEq)]
 pub enum Motion {
-    /// Prescribed kinematics (muscle redundancy).
+    /// Prescribed kinematics of one joint (muscle redundancy).
     Prescribed(PrescribedMotion),
+    /// Prescribed kinematics of an OpenSim model's coordinates (MocoInverse's problem).
+    Model(ModelMotion),
     /// A skeleton whose motion is unknown (predictive), with an optional free final time.
     Skeleton {
         /// The skeleton.
@@ -196,7 +214,7 @@ pub enum Motion {
 /// their `.sto` files always called them, and a generic joint for prescribed kinematics.
 pub fn default_coordinate(motion: &Motion) -> &'static str {
     match motion {
-        Motion::Prescribed(_) => "/jointset/joint/angle",
+        Motion::Prescribed(_) | Motion::Model(_) => "/jointset/joint/angle",
         Motion::Skeleton {
             skeleton: Skeleton::Slider { .. },
             ..
@@ -308,7 +326,19 @@ impl Problem {
                 ));
             }
             muscle.model.validate(&format!("{prefix}.model"))?;
-            muscle.path.validate(&format!("{prefix}.path"))?;
+            match (&muscle.path, &self.motion) {
+                (Some(path), Motion::Prescribed(_) | Motion::Skeleton { .. }) => {
+                    path.validate(&format!("{prefix}.path"))?
+                }
+                (None, Motion::Model(_)) => {}
+                (None, _) => return Err(Error::invalid(format!("{prefix}.path"), "is missing")),
+                (Some(_), Motion::Model(_)) => {
+                    return Err(Error::invalid(
+                        format!("{prefix}.path"),
+                        "an OpenSim model's muscles take their paths from the model",
+                    ))
+                }
+            }
             muscle
                 .activation
                 .validate(&format!("{prefix}.activation"))?;
@@ -365,7 +395,8 @@ impl Problem {
             crate::error::require_in_range("boundary.activation", activation, 0.0, 1.0)?;
         }
         match &self.motion {
-            Motion::Prescribed(motion) => self.validate_prescribed(motion)?,
+            Motion::Prescribed(motion) => self.validate_prescribed(Some(motion))?,
+            Motion::Model(_) => self.validate_prescribed(None)?,
             Motion::Skeleton {
                 skeleton,
                 free_final_time,
@@ -381,8 +412,9 @@ impl Problem {
         self.solver.scp.validate("solver.scp")
     }
 
-    /// What only prescribed kinematics need.
-    fn validate_prescribed(&self, motion: &PrescribedMotion) -> Result<()> {
+    /// What only prescribed kinematics need: of one joint (`joint`), or of an OpenSim model
+    /// (`None`).
+    fn validate_prescribed(&self, joint: Option<&PrescribedMotion>) -> Result<()> {
         for (i, muscle) in self.muscles.iter().enumerate() {
             for (key, value) in [
                 ("initial_activation", muscle.initial_activation),
@@ -414,6 +446,9 @@ impl Problem {
             require_positive("reserve.optimal_moment", reserve.optimal_moment)?;
             require_positive("reserve.weight", reserve.weight)?;
         }
+        let Some(motion) = joint else {
+            return self.validate_model();
+        };
         if let Some((k, rest, b)) = motion.passive_torque {
             for (key, v) in [("stiffness", k), ("rest_angle", rest), ("damping", b)] {
                 if !v.is_finite() {
@@ -440,6 +475,51 @@ impl Problem {
         }
         if let RequiredMoment::Table(spline) = &motion.required_moment {
             check_covers(spline, self, "moment.file")?;
+        }
+        Ok(())
+    }
+
+    /// What only an OpenSim model's motion needs: no joint-level reserve (the model's
+    /// actuators play its part), muscles without joint paths, and actuators on the model's
+    /// coordinates with positive forces and weights.
+    fn validate_model(&self) -> Result<()> {
+        let Motion::Model(model) = &self.motion else {
+            return Ok(());
+        };
+        if self.reserve.is_some() {
+            return Err(Error::invalid(
+                "reserve",
+                "an OpenSim model's reserves are set in [opensim] (reserves, residuals)",
+            ));
+        }
+        if model.paths.muscle_names().len() != self.muscles.len() {
+            return Err(Error::invalid(
+                "opensim",
+                format!(
+                    "{} muscle paths for {} muscles",
+                    model.paths.muscle_names().len(),
+                    self.muscles.len()
+                ),
+            ));
+        }
+        for (k, actuator) in model.actuators.iter().enumerate() {
+            let key = format!("opensim.actuators[{k}] ({})", actuator.label);
+            if actuator.coordinate >= model.coordinates.len() {
+                return Err(Error::invalid(
+                    key,
+                    "drives no free coordinate of the model",
+                ));
+            }
+            require_positive(&format!("{key}.optimal_force"), actuator.optimal_force)?;
+            require_positive(&format!("{key}.weight"), actuator.weight)?;
+            if let Some([lower, upper]) = actuator.bounds {
+                if lower.is_nan() || upper.is_nan() || lower > upper {
+                    return Err(Error::invalid(
+                        format!("{key}.bounds"),
+                        format!("[{}, {}] is empty", number(lower), number(upper)),
+                    ));
+                }
+            }
         }
         Ok(())
     }
@@ -487,7 +567,7 @@ impl Problem {
                     MAX_INITIAL_TENDON_FORCE,
                 )?;
             }
-            if !muscle.path.has_constant_moment_arm() {
+            if !muscle.joint_path()?.has_constant_moment_arm() {
                 return Err(Error::invalid(
                     format!("muscles[{i}].path.kind"),
                     "a problem with a [skeleton] needs a path with a constant moment arm \
@@ -530,6 +610,10 @@ impl Problem {
     pub fn prescribed(&self) -> Result<&PrescribedMotion> {
         match &self.motion {
             Motion::Prescribed(motion) => Ok(motion),
+            Motion::Model(_) => Err(Error::invalid(
+                "opensim",
+                "this problem moves an OpenSim model, not one joint",
+            )),
             Motion::Skeleton { .. } => Err(Error::invalid(
                 "kinematics",
                 "this problem has a [skeleton], not prescribed kinematics",
@@ -589,7 +673,7 @@ fn check_longer_than_tendon(i: usize, muscle: &Muscle, skeleton: &Skeleton) -> R
     };
     let slack = muscle.model.tendon_slack_length;
     for (which, q) in [("lower", bounds.lower), ("upper", bounds.upper)] {
-        let length = muscle.path.length(q);
+        let length = muscle.joint_path()?.length(q);
         if length.is_nan() || length <= slack {
             let n = number;
             return Err(Error::invalid(

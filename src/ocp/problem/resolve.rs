@@ -351,7 +351,7 @@ pub fn resolve(file: ProblemFile, path: &Path) -> Result<Problem> {
             weight: spec.weight,
             excitation_bounds: spec.excitation_bounds,
             model: spec.model.clone(),
-            path: spec.path.with_angle_scale(scale),
+            path: Some(spec.path.with_angle_scale(scale)),
             activation: spec.activation,
             stage_time_constants: stages,
             state_names: spec

@@ -8,7 +8,7 @@ use crate::io::sto::StoTable;
 use crate::ocp::model::muscle_block::{
     excitation_label, state_labels, tendon_force_derivative_label,
 };
-use crate::ocp::solution::Solution;
+use crate::ocp::solution::{Coordinate, Solution};
 use crate::ocp::status::SolveStatus;
 use crate::ocp::transcription::Scheme;
 use crate::plot::{stack, LinePlot, Series, Style};
@@ -33,18 +33,48 @@ pub fn format_csv(value: f64) -> String {
     }
 }
 
+/// The CSV column names of coordinate `c`'s value and speed, and of its balance (required,
+/// produced by the muscles and the passive force, passive, actuators). One coordinate keeps
+/// the joint's names (`angle_rad`, `required_moment_Nm`, …); several are prefixed with their
+/// names, with N·m or N by their kind.
+fn coordinate_columns(c: &Coordinate, only: bool) -> ([String; 2], [String; 4]) {
+    let (value, speed, force) = if c.rotational {
+        ("angle_rad", "angular_velocity_rad_s", "Nm")
+    } else {
+        ("position_m", "velocity_m_s", "N")
+    };
+    if only {
+        let balance = [
+            "required_moment_Nm",
+            "produced_moment_Nm",
+            "passive_joint_torque_Nm",
+            "reserve_moment_Nm",
+        ];
+        return ([value, speed].map(String::from), balance.map(String::from));
+    }
+    let name = c.name();
+    (
+        [format!("{name}_{value}"), format!("{name}_{speed}")],
+        ["required", "produced", "passive", "actuators"]
+            .map(|what| format!("{name}_{what}_{force}")),
+    )
+}
+
 /// The CSV text: one row per collocation point, unit-suffixed column names: time, the
-/// coordinate, per muscle its excitation, states, activation, tendon force and rate (elastic
-/// tendon), fibre length and velocity and force, then the moment balance (prescribed
+/// coordinates, per muscle its excitation, states, activation, tendon force and rate (elastic
+/// tendon), fibre length and velocity and force, then each coordinate's balance (prescribed
 /// kinematics).
 pub fn csv_text(solution: &Solution) -> String {
-    let coordinate = if solution.coordinate.rotational {
-        ["angle_rad", "angular_velocity_rad_s"]
-    } else {
-        ["position_m", "velocity_m_s"]
-    };
+    let only = solution.coordinates.len() == 1;
+    let columns: Vec<_> = solution
+        .coordinates
+        .iter()
+        .map(|c| coordinate_columns(c, only))
+        .collect();
     let mut header = vec!["time_s".to_string()];
-    header.extend(coordinate.map(String::from));
+    for (kinematics, _) in &columns {
+        header.extend(kinematics.iter().cloned());
+    }
     for m in &solution.muscles {
         header.push(format!("{}_excitation", m.name));
         for state in &m.state_names {
@@ -63,24 +93,18 @@ pub fn csv_text(solution: &Solution) -> String {
     }
     let balance = solution.has_moment_balance();
     if balance {
-        header.extend(
-            [
-                "required_moment_Nm",
-                "produced_moment_Nm",
-                "passive_joint_torque_Nm",
-                "reserve_moment_Nm",
-            ]
-            .map(String::from),
-        );
+        for (_, forces) in &columns {
+            header.extend(forces.iter().cloned());
+        }
     }
     let mut text = header.join(",");
     text.push('\n');
     for j in 0..solution.times.len() {
-        let mut row = vec![
-            solution.times[j],
-            solution.coordinate.value[j],
-            solution.coordinate.speed[j],
-        ];
+        let mut row = vec![solution.times[j]];
+        for c in &solution.coordinates {
+            row.push(c.value[j]);
+            row.push(c.speed[j]);
+        }
         for (i, m) in solution.muscles.iter().enumerate() {
             row.push(excitation_at(solution, i, j));
             for state in &m.states {
@@ -98,10 +122,12 @@ pub fn csv_text(solution: &Solution) -> String {
             row.push(m.force[j]);
         }
         if balance {
-            row.push(solution.required_moment[j]);
-            row.push(solution.produced_moment[j]);
-            row.push(solution.passive_torque[j]);
-            row.push(solution.reserve_moment[j]);
+            for c in &solution.coordinates {
+                row.push(c.required[j]);
+                row.push(c.produced[j]);
+                row.push(c.passive[j]);
+                row.push(c.actuated[j]);
+            }
         }
         let fields: Vec<String> = row.iter().map(|&v| format_csv(v)).collect();
         text.push_str(&fields.join(","));
@@ -110,30 +136,22 @@ pub fn csv_text(solution: &Solution) -> String {
     text
 }
 
-/// The label of the reserve actuator on the coordinate at `path` as OpenSim's
-/// `ModOpAddReserves` names it: `/jointset/elbow/flexion` → `/forceset/reserve_jointset_elbow_flexion`.
-fn reserve_label(path: &str) -> String {
-    format!(
-        "/forceset/reserve_{}",
-        path.trim_start_matches('/').replace('/', "_")
-    )
-}
-
 /// The `.sto` table with Moco's labels and header keys: the states (the coordinate's value and
 /// speed, `<path>/value|speed` — states of a skeleton, the prescribed data otherwise, as
 /// MocoInverse puts its kinematics into its solution — then per muscle its activation states and
-/// normalised tendon force), the controls (`/forceset/<m>`, and a reserve actuator's control,
-/// its moment over its optimal moment), then the derivatives
+/// normalised tendon force), the controls (`/forceset/<m>`, and each coordinate actuator's
+/// control, its generalized force over its optimal force), then the derivatives
 /// (`/forceset/<m>/implicitderiv_normalized_tendon_force`), counted as Moco counts them.
 pub fn sto_table(solution: &Solution) -> StoTable {
     let points = solution.times.len();
     let mut labels = Vec::new();
     let mut columns: Vec<Vec<f64>> = Vec::new();
-    let coordinate = &solution.coordinate;
-    labels.push(format!("{}/value", coordinate.label));
-    labels.push(format!("{}/speed", coordinate.label));
-    columns.push(coordinate.value.clone());
-    columns.push(coordinate.speed.clone());
+    for coordinate in &solution.coordinates {
+        labels.push(format!("{}/value", coordinate.label));
+        labels.push(format!("{}/speed", coordinate.label));
+        columns.push(coordinate.value.clone());
+        columns.push(coordinate.speed.clone());
+    }
     for m in &solution.muscles {
         let elastic = !m.normalized_tendon_force.is_empty();
         labels.extend(state_labels(&m.name, &m.state_names, elastic));
@@ -147,15 +165,9 @@ pub fn sto_table(solution: &Solution) -> StoTable {
         labels.push(excitation_label(&m.name));
         columns.push((0..points).map(|j| excitation_at(solution, i, j)).collect());
     }
-    if let Some(reserve) = solution.reserve {
-        labels.push(reserve_label(&coordinate.label));
-        columns.push(
-            solution
-                .reserve_moment
-                .iter()
-                .map(|m| m / reserve.optimal_moment)
-                .collect(),
-        );
+    for actuator in &solution.actuators {
+        labels.push(actuator.label.clone());
+        columns.push(actuator.control.clone());
     }
     let num_controls = labels.len() - num_states;
     for m in &solution.muscles {
@@ -277,19 +289,38 @@ pub fn solution_svg(solution: &Solution) -> String {
             dashed,
         },
     };
-    // The moment balance (prescribed kinematics), or the coordinate a skeleton followed.
-    let last = if solution.has_moment_balance() {
+    // The moment balance (one prescribed coordinate), the actuators' forces (several), or
+    // the coordinate a skeleton followed.
+    let coordinate = &solution.coordinates[0];
+    let last = if solution.coordinates.len() > 1 {
+        LinePlot {
+            title: "coordinate actuators (reserves, residuals)".into(),
+            x_label: "time [s]".into(),
+            y_label: "generalized force [N·m or N]".into(),
+            series: solution
+                .actuators
+                .iter()
+                .enumerate()
+                .map(|(k, a)| Series {
+                    name: a.label.trim_start_matches("/forceset/").to_string(),
+                    x: times.clone(),
+                    y: a.force().collect(),
+                    style: Style::line(PALETTE[k % PALETTE.len()]),
+                })
+                .collect(),
+        }
+    } else if solution.has_moment_balance() {
         let mut moments = vec![
-            line("required", &solution.required_moment, "#000000", false),
+            line("required", &coordinate.required, "#000000", false),
             line(
                 "produced by the muscles",
-                &solution.produced_moment,
+                &coordinate.produced,
                 "#d62728",
                 true,
             ),
         ];
-        if solution.reserve_moment.iter().any(|&r| r != 0.0) {
-            moments.push(line("reserve", &solution.reserve_moment, "#7f7f7f", false));
+        if coordinate.actuated.iter().any(|&r| r != 0.0) {
+            moments.push(line("reserve", &coordinate.actuated, "#7f7f7f", false));
         }
         LinePlot {
             title: "moment balance".into(),
@@ -298,7 +329,7 @@ pub fn solution_svg(solution: &Solution) -> String {
             series: moments,
         }
     } else {
-        let (name, unit) = if solution.coordinate.rotational {
+        let (name, unit) = if coordinate.rotational {
             ("angle", "angle [rad]")
         } else {
             ("position", "position [m]")
@@ -307,7 +338,7 @@ pub fn solution_svg(solution: &Solution) -> String {
             title: "coordinate".into(),
             x_label: "time [s]".into(),
             y_label: unit.into(),
-            series: vec![line(name, &solution.coordinate.value, "#000000", false)],
+            series: vec![line(name, &coordinate.value, "#000000", false)],
         }
     };
     stack(&[excitation, activation, force, last], 800.0, 260.0)

@@ -16,8 +16,9 @@ use crate::ocp::transcription::{convex, Scheme};
 /// times the size of the required moment.
 fn accurate(solution: &Solution, tolerance: f64) -> bool {
     let moment_scale = solution
-        .required_moment
+        .coordinates
         .iter()
+        .flat_map(|c| &c.required)
         .fold(1.0_f64, |m, r| m.max(r.abs()));
     solution.max_defect <= tolerance && solution.max_moment_error <= tolerance * moment_scale
 }

@@ -26,10 +26,10 @@ pub fn solve_observed(problem: &Problem, observer: &mut dyn Observer) -> Result<
     problem.validate()?;
     let mut solution = match problem.motion {
         Motion::Skeleton { .. } => predictive::solve_skeleton_observed(problem, observer),
-        Motion::Prescribed(_) if problem.is_nonlinear() => {
+        Motion::Prescribed(_) | Motion::Model(_) if problem.is_nonlinear() => {
             prescribed::solve_observed(problem, observer)
         }
-        Motion::Prescribed(_) => convex::solve(problem),
+        Motion::Prescribed(_) | Motion::Model(_) => convex::solve(problem),
     }?;
     solution.apply_checks(problem);
     Ok(solution)

@@ -11,10 +11,10 @@ use crate::ocp::backend::scp::{solve_observed, ScpResult};
 use crate::ocp::model::predictive::PredictiveModel;
 use crate::ocp::model::{ContinuousModel, PointEvaluation};
 use crate::ocp::observer::{NullObserver, Observer};
-use crate::ocp::problem::{FreeFinalTime, InitialGuess, Motion, Problem, Skeleton};
+use crate::ocp::problem::{FreeFinalTime, InitialGuess, Motion, PathPoint, Problem, Skeleton};
 use crate::ocp::solution::{Coordinate, Solution};
 use crate::ocp::status::SolveStatus;
-use crate::ocp::study::trajectories::{muscle_trajectories, scp_solution, PathAt};
+use crate::ocp::study::trajectories::{muscle_trajectories, scp_solution};
 use crate::ocp::transcription::collocation::Transcription;
 
 /// Trial final times allowed in the search for a free final time.
@@ -39,7 +39,7 @@ pub fn solve_skeleton_observed(problem: &Problem, observer: &mut dyn Observer) -
         Motion::Skeleton {
             free_final_time, ..
         } => free_final_time,
-        Motion::Prescribed(_) => None,
+        Motion::Prescribed(_) | Motion::Model(_) => None,
     };
     Predictive {
         problem,
@@ -145,7 +145,7 @@ pub fn model(problem: &Problem) -> Result<PredictiveModel> {
         Motion::Skeleton { skeleton, .. } => {
             PredictiveModel::new(*skeleton, problem.muscles.clone())
         }
-        Motion::Prescribed(_) => Err(Error::invalid(
+        Motion::Prescribed(_) | Motion::Model(_) => Err(Error::invalid(
             "skeleton",
             "missing: this problem has prescribed kinematics",
         )),
@@ -166,12 +166,12 @@ fn extract(
     let q: Vec<f64> = (0..points).map(|j| z[t.state_index(j, 0)]).collect();
     let speed: Vec<f64> = (0..points).map(|j| z[t.state_index(j, 1)]).collect();
     let found = muscle_trajectories(&model.muscles, model.blocks(), t, z, |i, j| {
-        let path = &model.muscles[i].path;
+        let path = &model.joint_paths[i];
         let moment_arm = path.moment_arm(q[j]);
-        PathAt {
+        PathPoint {
             length: path.length(q[j]),
             velocity: -moment_arm * speed[j],
-            moment_arm,
+            moment_arms: vec![(0, moment_arm)],
         }
     });
     // The skeleton's own rows: q̇ and q̈ from the model at each point.
@@ -195,14 +195,9 @@ fn extract(
         .map(|(x, f)| t.scheme.max_defect(h, x, |_, j| f[j]))
         .fold(0.0, f64::max);
     let rotational = matches!(model.skeleton, Skeleton::Hinge { .. });
-    let coordinate = Coordinate {
-        label: problem.coordinate.clone(),
-        rotational,
-        value: q,
-        speed,
-    };
+    let coordinate = Coordinate::unbalanced(problem.coordinate.clone(), rotational, q, speed);
     let defect = found.max_defect.max(skeleton_defect);
-    let mut solution = scp_solution(problem, t, result, times, coordinate, found);
+    let mut solution = scp_solution(problem, t, result, times, vec![coordinate], found);
     solution.max_defect = defect;
     solution
 }

@@ -14,11 +14,14 @@ use crate::ocp::backend::scp::{solve_observed as scp_solve, ScpResult, ScpSettin
 use crate::ocp::model::muscle_block::TENDON_FORCE_BOUNDS;
 use crate::ocp::model::prescribed::PrescribedModel;
 use crate::ocp::observer::{NullObserver, Observer};
-use crate::ocp::problem::kinematics::AngleSample;
-use crate::ocp::problem::{linear_stages, Boundary, InitialGuess, Problem};
-use crate::ocp::solution::{Coordinate, FinalTime, Solution};
+use crate::ocp::problem::{
+    linear_stages, Boundary, CoordinatePoint, InitialGuess, PathPoint, PrescribedPoint, Problem,
+};
+use crate::ocp::solution::{
+    actuator_effort, balance, ActuatorSolution, Coordinate, FinalTime, Solution,
+};
 use crate::ocp::status::SolveStatus;
-use crate::ocp::study::trajectories::{muscle_trajectories, scp_solution, PathAt};
+use crate::ocp::study::trajectories::{muscle_trajectories, scp_solution};
 use crate::ocp::transcription::collocation::Transcription;
 use crate::ocp::transcription::Scheme;
 
@@ -62,12 +65,12 @@ pub fn midpoint_guess(model: &PrescribedModel, transcription: &Transcription) ->
     for (i, (muscle, l)) in model.problem.muscles.iter().zip(&model.layout).enumerate() {
         let Some(s) = l.tendon_state else { continue };
         for (j, &t) in times.iter().enumerate() {
-            let k = model.muscle_kinematics(i, &model.kinematics(t));
+            let length = model.kinematics(t)?.muscles[i].length;
             let activation = muscle
                 .activation
                 .activation(&muscle.activation.steady_state(0.5));
             z[transcription.state_index(j, s)] =
-                equilibrium_force(&muscle.model, activation, k.length).map_err(|e| {
+                equilibrium_force(&muscle.model, activation, length).map_err(|e| {
                     Error::invalid(
                         format!("muscles[{i}].path"),
                         format!(
@@ -148,9 +151,9 @@ fn convex_guess(model: &PrescribedModel, t: &Transcription) -> Result<Option<Vec
             }
         }
     }
-    if let (Some(r), Some(reserve)) = (model.reserve, model.problem.reserve) {
-        for j in 0..points {
-            z[t.control_index(j, r)] = solution.reserve_moment[j] / reserve.optimal_moment;
+    for (k, actuator) in solution.actuators.iter().enumerate() {
+        for (j, &u) in actuator.control.iter().enumerate() {
+            z[t.control_index(j, model.first_actuator + k)] = u;
         }
     }
     Ok(Some(z))
@@ -263,69 +266,78 @@ fn extract(
         .map(|&s| model.absolute_time(s))
         .collect();
     let points = times.len();
-    let samples: Vec<AngleSample> = model_times.iter().map(|&s| model.kinematics(s)).collect();
-    let required_moment: Vec<f64> = samples
+    let samples: Vec<PrescribedPoint> = match times
         .iter()
-        .zip(&times)
-        .map(|(k, &time)| model.motion.required_moment_at(time, k))
-        .collect();
-    let passive_torque: Vec<f64> = samples
-        .iter()
-        .map(|k| model.motion.passive_joint_torque(k.angle, k.velocity))
-        .collect();
-    let reserve_moment: Vec<f64> = match (model.reserve, problem.reserve) {
-        (Some(r), Some(reserve)) => (0..points)
-            .map(|j| reserve.optimal_moment * z[t.control_index(j, r)])
-            .collect(),
-        _ => vec![0.0; points],
+        .map(|&time| problem.prescribed_point(time))
+        .collect::<Result<Vec<_>>>()
+    {
+        Ok(samples) => samples,
+        // The model evaluated at these points during the solve, so this is unreachable in
+        // practice; a solution without kinematics would fail its checks.
+        Err(_) => vec![PrescribedPoint::default(); points],
     };
+    let actuators: Vec<ActuatorSolution> = model
+        .actuators
+        .iter()
+        .enumerate()
+        .map(|(k, a)| ActuatorSolution {
+            label: a.label.clone(),
+            coordinate: a.coordinate,
+            optimal_force: a.optimal_force,
+            control: (0..points)
+                .map(|j| z[t.control_index(j, model.first_actuator + k)])
+                .collect(),
+        })
+        .collect();
     let weights = t.quadrature_weights();
     let found = muscle_trajectories(&problem.muscles, &model.layout, t, z, |i, j| {
-        let k = model.muscle_kinematics(i, &samples[j]);
-        PathAt {
-            length: k.length,
-            velocity: k.velocity,
-            moment_arm: k.moment_arm,
-        }
+        samples[j].muscles.get(i).cloned().unwrap_or(PathPoint {
+            length: f64::NAN,
+            velocity: f64::NAN,
+            moment_arms: Vec::new(),
+        })
     });
-    let mut produced_moment = passive_torque.clone();
-    for muscle in &found.muscles {
-        for (j, moment) in produced_moment.iter_mut().enumerate() {
-            *moment += muscle.moment_arm[j] * muscle.force[j];
-        }
-    }
-    let mut objective = found.effort;
-    if let Some(reserve) = problem.reserve {
-        objective += reserve.weight
-            * weights
-                .iter()
-                .zip(&reserve_moment)
-                .map(|(w, m)| w * (m / reserve.optimal_moment).powi(2))
-                .sum::<f64>();
-    }
-    let max_moment_error = (0..points)
-        .map(|j| (produced_moment[j] + reserve_moment[j] - required_moment[j]).abs())
+    let mut coordinates: Vec<Coordinate> = problem
+        .coordinate_infos()
+        .into_iter()
+        .enumerate()
+        .map(|(c, info)| {
+            let at = |f: &dyn Fn(&CoordinatePoint) -> f64| -> Vec<f64> {
+                samples
+                    .iter()
+                    .map(|p| p.coordinates.get(c).map_or(f64::NAN, f))
+                    .collect()
+            };
+            Coordinate {
+                required: at(&|p| p.required),
+                passive: at(&|p| p.passive),
+                ..Coordinate::unbalanced(
+                    info.label,
+                    info.rotational,
+                    at(&|p| p.value),
+                    at(&|p| p.speed),
+                )
+            }
+        })
+        .collect();
+    balance(&mut coordinates, &found.muscles, &actuators);
+    let objective = found.effort + actuator_effort(&model.actuators, &actuators, &weights);
+    let max_moment_error = coordinates
+        .iter()
+        .map(Coordinate::max_balance_error)
         .fold(0.0, f64::max);
-    let coordinate = Coordinate {
-        label: problem.coordinate.clone(),
-        rotational: true,
-        value: samples.iter().map(|k| k.angle).collect(),
-        speed: samples.iter().map(|k| k.velocity).collect(),
+    let warnings = match problem.prescribed() {
+        Ok(motion) => motion.table_end_warnings(problem.initial_time, problem.final_time),
+        Err(_) => Vec::new(),
     };
     Solution {
-        required_moment,
-        produced_moment,
-        passive_torque,
-        reserve_moment,
-        reserve: problem.reserve,
+        actuators,
         objective,
         solve_time,
         assembly_time,
         max_moment_error,
-        warnings: model
-            .motion
-            .table_end_warnings(problem.initial_time, problem.final_time),
+        warnings,
         final_time: FinalTime::fixed(problem.final_time, objective),
-        ..scp_solution(problem, t, result, times, coordinate, found)
+        ..scp_solution(problem, t, result, times, coordinates, found)
     }
 }

@@ -6,20 +6,9 @@
 
 use crate::ocp::backend::scp::ScpResult;
 use crate::ocp::model::muscle_block::MuscleBlock;
-use crate::ocp::problem::{Muscle, Problem};
+use crate::ocp::problem::{Muscle, PathPoint, Problem};
 use crate::ocp::solution::{Coordinate, FinalTime, MuscleSolution, Solution};
 use crate::ocp::transcription::collocation::Transcription;
-
-/// A muscle's path at one point.
-#[derive(Debug, Clone, Copy, PartialEq)]
-pub(crate) struct PathAt {
-    /// l_MT \[m\].
-    pub length: f64,
-    /// dl_MT/dt \[m/s\].
-    pub velocity: f64,
-    /// r = −∂l_MT/∂q \[m, or dimensionless for a slider\].
-    pub moment_arm: f64,
-}
 
 /// The muscles' trajectories and what musco's checks found.
 #[derive(Debug, Clone, PartialEq)]
@@ -35,13 +24,13 @@ pub(crate) struct MuscleTrajectories {
 }
 
 /// The trajectories of `muscles` laid out as `blocks` in the iterate `z` of `t`; `path(i, j)`
-/// gives muscle i's path at point j.
+/// gives muscle i's path at point j (the same spanned coordinates at every point).
 pub(crate) fn muscle_trajectories(
     muscles: &[Muscle],
     blocks: &[MuscleBlock],
     t: &Transcription,
     z: &[f64],
-    path: impl Fn(usize, usize) -> PathAt,
+    path: impl Fn(usize, usize) -> PathPoint,
 ) -> MuscleTrajectories {
     let points = t.point_count();
     let h = t.interval();
@@ -95,12 +84,22 @@ pub(crate) fn muscle_trajectories(
             fiber_length: Vec::with_capacity(points),
             fiber_velocity: Vec::with_capacity(points),
             force: Vec::with_capacity(points),
-            moment_arm: Vec::with_capacity(points),
+            moment_arms: Vec::new(),
             normalized_tendon_force: tendon_force,
             tendon_force_rate: tendon_rate,
         };
         for j in 0..points {
             let k = path(i, j);
+            if j == 0 {
+                solution.moment_arms = k
+                    .moment_arms
+                    .iter()
+                    .map(|&(c, _)| (c, Vec::with_capacity(points)))
+                    .collect();
+            }
+            for ((_, values), &(_, r)) in solution.moment_arms.iter_mut().zip(&k.moment_arms) {
+                values.push(r);
+            }
             let x: Vec<f64> = solution.states.iter().map(|s| s[j]).collect();
             let activation = muscle.activation.activation(&x);
             let state = if solution.normalized_tendon_force.is_empty() {
@@ -134,7 +133,6 @@ pub(crate) fn muscle_trajectories(
             solution.fiber_length.push(fiber_length);
             solution.fiber_velocity.push(fiber_velocity);
             solution.force.push(force);
-            solution.moment_arm.push(k.moment_arm);
         }
         let [lower, upper] = muscle.excitation_bounds;
         let u = solution
@@ -159,16 +157,16 @@ pub(crate) fn muscle_trajectories(
     }
 }
 
-/// The solution of an SCP run: its status, iterate statistics and history, the coordinate
+/// The solution of an SCP run: its status, iterate statistics and history, the coordinates
 /// and the muscles' trajectories with musco's checks (`found`), at the collocation `times`;
-/// the objective is the effort of `found`, and there is no moment balance (callers with
-/// prescribed kinematics add it).
+/// the objective is the effort of `found`, and there are no actuators and no balance (callers
+/// with prescribed kinematics add them).
 pub(crate) fn scp_solution(
     problem: &Problem,
     t: &Transcription,
     result: &ScpResult,
     times: Vec<f64>,
-    coordinate: Coordinate,
+    coordinates: Vec<Coordinate>,
     found: MuscleTrajectories,
 ) -> Solution {
     Solution {
@@ -178,12 +176,8 @@ pub(crate) fn scp_solution(
         intervals: problem.intervals,
         excitation_times: times.clone(),
         times,
-        coordinate,
-        required_moment: Vec::new(),
-        produced_moment: Vec::new(),
-        passive_torque: Vec::new(),
-        reserve_moment: Vec::new(),
-        reserve: None,
+        coordinates,
+        actuators: Vec::new(),
         muscles: found.muscles,
         objective: found.effort,
         solver_objective: result.objective,

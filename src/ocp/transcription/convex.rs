@@ -22,8 +22,9 @@
 //!   constraints.
 
 use crate::error::{Error, Result};
-use crate::ocp::problem::kinematics::AngleSample;
-use crate::ocp::problem::{Boundary, Objective, PeakQuantity, Problem};
+use crate::ocp::problem::{
+    Actuator, Boundary, Motion, Objective, PeakQuantity, PrescribedPoint, Problem,
+};
 use crate::ocp::transcription::hermite_simpson::{self, MIDPOINT, MIDPOINT_DEFECT, SIMPSON_DEFECT};
 use crate::ocp::transcription::program::{ConicProgram, LinExpr, ProgramBuilder, Slot};
 use crate::ocp::transcription::{solve_for, trapezoidal, Quantity, Scheme, Term};
@@ -35,24 +36,39 @@ pub struct MeshData {
     pub times: Vec<f64>,
     /// Mesh interval h \[s\].
     pub interval: f64,
-    /// θ, θ̇, θ̈ at each point.
-    pub kinematics: Vec<AngleSample>,
-    /// Required joint moment \[N·m\].
-    pub required_moment: Vec<f64>,
-    /// Passive joint torque \[N·m\].
-    pub passive_torque: Vec<f64>,
+    /// Per coordinate of the balance.
+    pub coordinates: Vec<CoordinateMesh>,
     /// Per muscle.
     pub muscles: Vec<MuscleMesh>,
-    /// Names of the muscle groups turning the joint towards larger and smaller θ (from
-    /// `[joint]`, for diagnoses).
+    /// The coordinate actuators ([`Problem::actuators`]).
+    pub actuators: Vec<Actuator>,
+}
+
+/// One coordinate's known quantities at the collocation points.
+#[derive(Debug, Clone, PartialEq)]
+pub struct CoordinateMesh {
+    /// OpenSim's path of the coordinate.
+    pub label: String,
+    /// An angle (true) or a translation.
+    pub rotational: bool,
+    /// q.
+    pub value: Vec<f64>,
+    /// q̇.
+    pub speed: Vec<f64>,
+    /// The generalized force the motion requires \[N·m or N\].
+    pub required: Vec<f64>,
+    /// Passive joint force \[N·m or N\].
+    pub passive: Vec<f64>,
+    /// Names of the muscle groups turning the coordinate towards larger and smaller values
+    /// (from `[joint]`, or named after the coordinate), for diagnoses.
     pub groups: [String; 2],
 }
 
 /// One muscle's known quantities at the collocation points.
 #[derive(Debug, Clone, PartialEq)]
 pub struct MuscleMesh {
-    /// r(θ) \[m\].
-    pub moment_arm: Vec<f64>,
+    /// (coordinate, r per point \[m or m/m\]) for every coordinate the muscle spans.
+    pub moment_arms: Vec<(usize, Vec<f64>)>,
     /// l_MT \[m\].
     pub length: Vec<f64>,
     /// dl_MT/dt \[m/s\].
@@ -64,52 +80,88 @@ pub struct MuscleMesh {
 }
 
 impl MeshData {
-    /// Evaluates kinematics, required moment and muscle coefficients on the problem's grid.
+    /// Evaluates kinematics, required forces and muscle coefficients on the problem's grid.
     pub fn new(problem: &Problem) -> Result<Self> {
-        let motion = problem.prescribed()?;
         let n = problem.intervals;
         let duration = problem.final_time - problem.initial_time;
         let interval = duration / n as f64;
         let points = problem.scheme.point_count(n);
         let times = problem.scheme.times(n, problem.initial_time, duration);
-        let kinematics: Vec<AngleSample> =
-            times.iter().map(|&t| motion.trajectory.sample(t)).collect();
-        let required_moment = kinematics
-            .iter()
-            .zip(&times)
-            .map(|(k, &t)| motion.required_moment_at(t, k))
+        let groups = match &problem.motion {
+            Motion::Prescribed(motion) => vec![motion.groups.clone()],
+            _ => Vec::new(),
+        };
+        let mut coordinates: Vec<CoordinateMesh> = problem
+            .coordinate_infos()
+            .into_iter()
+            .enumerate()
+            .map(|(c, info)| {
+                let name = info
+                    .label
+                    .rsplit('/')
+                    .next()
+                    .unwrap_or_default()
+                    .to_string();
+                CoordinateMesh {
+                    groups: groups.get(c).cloned().unwrap_or_else(|| {
+                        [
+                            format!("muscles increasing {name}"),
+                            format!("muscles decreasing {name}"),
+                        ]
+                    }),
+                    label: info.label,
+                    rotational: info.rotational,
+                    value: Vec::with_capacity(points),
+                    speed: Vec::with_capacity(points),
+                    required: Vec::with_capacity(points),
+                    passive: Vec::with_capacity(points),
+                }
+            })
             .collect();
-        let passive_torque = kinematics
-            .iter()
-            .map(|k| motion.passive_joint_torque(k.angle, k.velocity))
-            .collect();
-        let mut muscles = Vec::with_capacity(problem.muscles.len());
-        for (i, muscle) in problem.muscles.iter().enumerate() {
-            let mut mesh = MuscleMesh {
-                moment_arm: Vec::with_capacity(points),
+        let mut muscles: Vec<MuscleMesh> = (0..problem.muscles.len())
+            .map(|_| MuscleMesh {
+                moment_arms: Vec::new(),
                 length: Vec::with_capacity(points),
                 velocity: Vec::with_capacity(points),
                 active_force: Vec::with_capacity(points),
                 passive_force: Vec::with_capacity(points),
-            };
-            for (k, &t) in kinematics.iter().zip(&times) {
-                let length = muscle.path.length(k.angle);
-                let velocity = muscle.path.lengthening_velocity(k.angle, k.velocity);
+            })
+            .collect();
+        let mut point = PrescribedPoint::default();
+        for (j, &t) in times.iter().enumerate() {
+            problem.prescribed_point_into(t, &mut point)?;
+            for (mesh, c) in coordinates.iter_mut().zip(&point.coordinates) {
+                mesh.value.push(c.value);
+                mesh.speed.push(c.speed);
+                mesh.required.push(c.required);
+                mesh.passive.push(c.passive);
+            }
+            for (i, ((muscle, mesh), path)) in problem
+                .muscles
+                .iter()
+                .zip(&mut muscles)
+                .zip(&point.muscles)
+                .enumerate()
+            {
+                let (length, velocity) = (path.length, path.velocity);
                 let state = |q: f64| {
                     muscle
                         .model
                         .rigid_tendon_state(q, length, velocity)
                         .map_err(|e| {
                             let n = crate::error::number;
+                            let key = match muscle.path {
+                                Some(_) => format!("muscles[{i}].path"),
+                                None => format!("muscle `{}`", muscle.name),
+                            };
                             Error::invalid(
-                                format!("muscles[{i}].path"),
+                                key.clone(),
                                 format!(
-                                    "muscle `{}` at t = {} s (θ = {:.4} rad, muscle-tendon \
-                                     length {} m, tendon slack length {} m): {e}; change \
-                                     muscles[{i}].path or muscles[{i}].model.tendon_slack_length",
+                                    "muscle `{}` at t = {} s (muscle-tendon length {} m, tendon \
+                                     slack length {} m): {e}; change {key} or its \
+                                     model.tendon_slack_length",
                                     muscle.name,
                                     n(t),
-                                    k.angle,
                                     n(length),
                                     n(muscle.model.tendon_slack_length)
                                 ),
@@ -125,22 +177,28 @@ impl MeshData {
                         time: t,
                     });
                 }
-                mesh.moment_arm.push(muscle.path.moment_arm(k.angle));
+                if j == 0 {
+                    mesh.moment_arms = path
+                        .moment_arms
+                        .iter()
+                        .map(|&(c, _)| (c, Vec::with_capacity(points)))
+                        .collect();
+                }
+                for ((_, values), &(_, r)) in mesh.moment_arms.iter_mut().zip(&path.moment_arms) {
+                    values.push(r);
+                }
                 mesh.length.push(length);
                 mesh.velocity.push(velocity);
                 mesh.active_force.push(active);
                 mesh.passive_force.push(passive);
             }
-            muscles.push(mesh);
         }
         Ok(Self {
             times,
             interval,
-            kinematics,
-            required_moment,
-            passive_torque,
+            coordinates,
             muscles,
-            groups: motion.groups.clone(),
+            actuators: problem.actuators(),
         })
     }
 }
@@ -160,8 +218,8 @@ pub struct Layout {
     pub slopes: Vec<Vec<Slot>>,
     /// Stage time constants `[muscle][stage]`.
     pub time_constants: Vec<Vec<f64>>,
-    /// Reserve control at each collocation point.
-    pub reserve: Vec<usize>,
+    /// Each actuator's control at each collocation point, `[actuator][point]`.
+    pub actuators: Vec<Vec<usize>>,
     /// The peak of a min–max objective.
     pub peak: Option<usize>,
     /// Number of variables.
@@ -357,10 +415,11 @@ pub fn transcribe(problem: &Problem, data: &MeshData) -> (ConicProgram, Layout) 
         }
     }
     let points = data.times.len();
-    let reserve: Vec<usize> = match problem.reserve {
-        Some(_) => (0..points).map(|_| builder.variable()).collect(),
-        None => Vec::new(),
-    };
+    let actuators: Vec<Vec<usize>> = data
+        .actuators
+        .iter()
+        .map(|_| (0..points).map(|_| builder.variable()).collect())
+        .collect();
     let peak = match problem.objective {
         Objective::MinMax { .. } => Some(builder.variable()),
         _ => None,
@@ -376,23 +435,32 @@ pub fn transcribe(problem: &Problem, data: &MeshData) -> (ConicProgram, Layout) 
             .iter()
             .map(|m| m.stage_time_constants.clone())
             .collect(),
-        reserve,
+        actuators,
         peak,
         variable_count: builder.variable_count(),
     };
 
-    // Moment balance at every collocation point: Σ r·(a·q + p) + τ_passive + R·a_r = M_req.
+    // The balance of every coordinate c at every collocation point:
+    // Σ_i r_ic·(a_i·q_i + p_i) + τ_passive,c + Σ_k F_opt,k·u_k = τ_c.
     for j in 0..points {
-        let mut e = LinExpr::constant(data.passive_torque[j] - data.required_moment[j]);
+        let mut rows: Vec<LinExpr> = data
+            .coordinates
+            .iter()
+            .map(|c| LinExpr::constant(c.passive[j] - c.required[j]))
+            .collect();
         for (i, mesh) in data.muscles.iter().enumerate() {
-            let r = mesh.moment_arm[j];
-            e.add(&layout.activation(i, j), r * mesh.active_force[j]);
-            e.constant += r * mesh.passive_force[j];
+            let activation = layout.activation(i, j);
+            for (c, r) in &mesh.moment_arms {
+                rows[*c].add(&activation, r[j] * mesh.active_force[j]);
+                rows[*c].constant += r[j] * mesh.passive_force[j];
+            }
         }
-        if let Some(reserve) = problem.reserve {
-            e.add_slot(Slot::Var(layout.reserve[j]), reserve.optimal_moment);
+        for (actuator, controls) in data.actuators.iter().zip(&layout.actuators) {
+            rows[actuator.coordinate].add_slot(Slot::Var(controls[j]), actuator.optimal_force);
         }
-        builder.equal_zero(e);
+        for e in rows {
+            builder.equal_zero(e);
+        }
     }
 
     // Dynamics of the later stages.
@@ -493,12 +561,13 @@ pub fn transcribe(problem: &Problem, data: &MeshData) -> (ConicProgram, Layout) 
             builder.add_linear(&LinExpr::slot(peak, 1.0), 1.0);
         }
     }
-    if let Some(reserve) = problem.reserve {
-        for (j, &w) in point_weights.iter().enumerate() {
-            builder.add_square(
-                LinExpr::slot(Slot::Var(layout.reserve[j]), 1.0),
-                reserve.weight * w,
-            );
+    for (actuator, controls) in data.actuators.iter().zip(&layout.actuators) {
+        for (&u, &w) in controls.iter().zip(&point_weights) {
+            let control = LinExpr::slot(Slot::Var(u), 1.0);
+            if let Some([lower, upper]) = actuator.bounds {
+                builder.between(&control, lower, upper);
+            }
+            builder.add_square(control, actuator.weight * w);
         }
     }
     let layout = Layout {
