@@ -416,7 +416,8 @@ impl Solution {
             .map(|(m, s)| {
                 let [lower, upper] = m.excitation_bounds;
                 let u = s.excitation.iter().map(|&u| (lower - u).max(u - upper));
-                let states = s.states.iter().flatten().map(|&v| (-v).max(v - 1.0));
+                let [low, high] = m.activation_bounds;
+                let states = s.states.iter().flatten().map(|&v| (low - v).max(v - high));
                 u.chain(states).fold(0.0, f64::max)
             })
             .fold(0.0, f64::max);

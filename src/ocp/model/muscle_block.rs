@@ -168,12 +168,14 @@ impl MuscleBlock {
     /// `initial_activation`, f̃_T in [`TENDON_FORCE_BOUNDS`] starting at `initial_tendon_force`.
     pub fn state_info(
         &self,
+        muscle: &Muscle,
         initial_activation: Option<f64>,
         initial_tendon_force: Option<f64>,
         out: &mut Vec<VariableInfo>,
     ) {
         for _ in 0..self.activation.states {
-            let mut info = VariableInfo::bounded(0.0, 1.0);
+            let [lower, upper] = muscle.activation_bounds;
+            let mut info = VariableInfo::bounded(lower, upper);
             info.initial = initial_activation;
             out.push(info);
         }

@@ -150,6 +150,7 @@ impl ContinuousModel for PredictiveModel {
         let mut info = vec![variable_info(&q), variable_info(&v)];
         for (muscle, l) in self.muscles.iter().zip(&self.layout) {
             l.state_info(
+                muscle,
                 muscle.initial_activation,
                 muscle.initial_tendon_force,
                 &mut info,

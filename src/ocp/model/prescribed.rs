@@ -245,11 +245,11 @@ impl ContinuousModel for PrescribedModel<'_> {
     fn state_info(&self) -> Vec<VariableInfo> {
         let initial = match self.problem.boundary {
             Boundary::Fixed { activation } => Some(activation),
-            Boundary::Free | Boundary::Periodic => None,
+            Boundary::Free | Boundary::Periodic | Boundary::ExcitationEquilibrium => None,
         };
         let mut info = Vec::with_capacity(self.states);
-        for l in &self.layout {
-            l.state_info(initial, None, &mut info);
+        for (muscle, l) in self.problem.muscles.iter().zip(&self.layout) {
+            l.state_info(muscle, initial, None, &mut info);
         }
         info
     }

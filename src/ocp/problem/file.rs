@@ -11,6 +11,7 @@ use serde::{Deserialize, Serialize};
 use crate::error::{require_positive, Error, Result};
 use crate::limits::Limits;
 use crate::muscle::{ActivationDynamics, FirstOrderActivation, HillTypeMuscle, MusclePath};
+use crate::ocp::problem::opensim_file::OpenSimSpec;
 use crate::ocp::problem::skeleton::Skeleton;
 
 /// The format version this schema reads.
@@ -43,6 +44,9 @@ pub struct ProblemFile {
     pub joint: Option<JointSpec>,
     /// The skeleton whose motion is unknown (predictive).
     pub skeleton: Option<Skeleton>,
+    /// An OpenSim model moving as prescribed (MocoInverse's problem); its muscles replace
+    /// `[[muscles]]`.
+    pub opensim: Option<OpenSimSpec>,
     /// Makes the final time free within bounds (predictive).
     pub free_final_time: Option<FreeFinalTime>,
     /// What to minimise.
@@ -56,7 +60,8 @@ pub struct ProblemFile {
     /// Solver settings.
     #[serde(default)]
     pub solver: SolverOptions,
-    /// The muscles.
+    /// The muscles (none with `[opensim]`, whose model has them).
+    #[serde(default)]
     pub muscles: Vec<MuscleSpec>,
 }
 
@@ -104,7 +109,10 @@ pub struct MeshSpec {
     /// End time \[s\]; with `free_final_time`, the first T solved.
     pub final_time: f64,
     /// Number of mesh intervals N.
-    pub intervals: usize,
+    pub intervals: Option<usize>,
+    /// Or the longest mesh interval \[s\]: N = ⌈(final_time − initial_time)/interval⌉, as
+    /// Moco's `mesh_interval`.
+    pub interval: Option<f64>,
     /// Collocation scheme (default Hermite–Simpson, as in Moco).
     #[serde(default = "default_scheme")]
     pub scheme: Scheme,
@@ -328,6 +336,9 @@ pub enum Boundary {
     },
     /// Every activation state ends where it started.
     Periodic,
+    /// Every activation state starts in equilibrium with the initial excitation,
+    /// x(0) = u(0) (MocoInverse's `MocoInitialActivationGoal`: a(0) = e(0)).
+    ExcitationEquilibrium,
 }
 
 /// A reserve actuator: an ideal joint torque `R·a` with a dimensionless control a, penalised by

@@ -16,6 +16,7 @@ pub mod file;
 pub mod kinematics;
 pub mod magnitudes;
 pub mod model_motion;
+pub mod opensim_file;
 pub mod overrides;
 pub mod prescribed;
 mod resolve;
@@ -40,6 +41,9 @@ pub struct Muscle {
     pub weight: f64,
     /// Excitation bounds \[lower, upper\] ⊂ \[0, 1\].
     pub excitation_bounds: [f64; 2],
+    /// Bounds of every activation state, \[0, 1\] or (an OpenSim model's muscles, Moco's
+    /// `bound_activation_from_excitation`) the excitation bounds.
+    pub activation_bounds: [f64; 2],
     /// The Hill-type unit.
     pub model: HillTypeMuscle,
     /// Its path about the joint or skeleton coordinate, angles in radians; `None` for a
@@ -66,6 +70,7 @@ impl Muscle {
             name: name.into(),
             weight: 1.0,
             excitation_bounds: [0.0, 1.0],
+            activation_bounds: [0.0, 1.0],
             model,
             path: Some(path),
             activation: ActivationDynamics::FirstOrder(crate::muscle::FirstOrderActivation {
@@ -540,6 +545,12 @@ impl Problem {
         }
         if self.boundary == Boundary::Periodic {
             return unsupported("boundary.kind", "a periodic boundary");
+        }
+        if self.boundary == Boundary::ExcitationEquilibrium {
+            return unsupported(
+                "boundary.kind",
+                "\"excitation-equilibrium\" (give each muscle's initial_activation)",
+            );
         }
         if self.objective != (Objective::Effort { exponent: 2.0 }) {
             return unsupported(

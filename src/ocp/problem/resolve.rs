@@ -5,16 +5,17 @@
 
 use std::path::Path;
 
-use crate::error::{require_positive, Error, Result};
+use crate::error::{number, require_positive, Error, Result};
 use crate::io::problem_file;
 use crate::limits::Limits;
 use crate::muscle::TendonCompliance;
 use crate::numerics::spline::CubicSpline;
 use crate::ocp::problem::equilibrium::static_equilibrium;
 use crate::ocp::problem::file::{
-    self, InitialActivation, JointSpec, KinematicsSpec, MomentSpec, ProblemFile,
+    self, InitialActivation, JointSpec, KinematicsSpec, MeshSpec, MomentSpec, ProblemFile,
 };
 use crate::ocp::problem::kinematics::{read_table, Trajectory};
+use crate::ocp::problem::opensim_file::{resolve_opensim, OpenSimSpec};
 use crate::ocp::problem::overrides::{self, parse_with_overrides, Override};
 use crate::ocp::problem::{
     default_coordinate, linear_stages, AngleUnit, Boundary, Motion, Muscle, PrescribedMotion,
@@ -332,6 +333,16 @@ pub fn resolve(file: ProblemFile, path: &Path) -> Result<Problem> {
             format!("must be a non-empty file-name stem, got `{name}`"),
         ));
     }
+    let intervals = mesh_intervals(&file.mesh)?;
+    if let Some(spec) = &file.opensim {
+        return resolve_model(&file, spec, path, name, intervals);
+    }
+    if file.muscles.is_empty() {
+        return Err(Error::invalid(
+            "muscles",
+            "missing: give the muscles as [[muscles]] tables, or an OpenSim model as [opensim]",
+        ));
+    }
     let motion = resolve_motion(&file, path, scale)?;
     // A skeleton's muscles start where [boundary] fixes them unless they say otherwise.
     let fixed_start = match (&motion, file.boundary) {
@@ -350,6 +361,7 @@ pub fn resolve(file: ProblemFile, path: &Path) -> Result<Problem> {
             name: spec.name.clone(),
             weight: spec.weight,
             excitation_bounds: spec.excitation_bounds,
+            activation_bounds: [0.0, 1.0],
             model: spec.model.clone(),
             path: Some(spec.path.with_angle_scale(scale)),
             activation: spec.activation,
@@ -379,7 +391,7 @@ pub fn resolve(file: ProblemFile, path: &Path) -> Result<Problem> {
         coordinate,
         initial_time: file.mesh.initial_time,
         final_time: file.mesh.final_time,
-        intervals: file.mesh.intervals,
+        intervals,
         scheme: file.mesh.scheme,
         objective: file.objective,
         boundary: file.boundary,
@@ -388,5 +400,93 @@ pub fn resolve(file: ProblemFile, path: &Path) -> Result<Problem> {
     };
     problem.validate()?;
     start_at_static_equilibrium(&file, &mut problem)?;
+    Ok(problem)
+}
+
+/// The number of mesh intervals: `mesh.intervals`, or ⌈duration/`mesh.interval`⌉ (Moco's
+/// `MocoTool::updateTimeInfo`).
+fn mesh_intervals(mesh: &MeshSpec) -> Result<usize> {
+    match (mesh.intervals, mesh.interval) {
+        (Some(n), None) => Ok(n),
+        (None, Some(interval)) => {
+            require_positive("mesh.interval", interval)?;
+            let count = ((mesh.final_time - mesh.initial_time) / interval).ceil();
+            if !(count.is_finite() && count >= 1.0 && count <= usize::MAX as f64) {
+                return Err(Error::invalid(
+                    "mesh.interval",
+                    format!(
+                        "{} s gives no mesh between mesh.initial_time = {} s and \
+                         mesh.final_time = {} s",
+                        number(interval),
+                        number(mesh.initial_time),
+                        number(mesh.final_time)
+                    ),
+                ));
+            }
+            Ok(count as usize)
+        }
+        (Some(_), Some(_)) => Err(Error::invalid(
+            "mesh.interval",
+            "give either mesh.intervals (a count) or mesh.interval (a duration), not both",
+        )),
+        (None, None) => Err(Error::invalid(
+            "mesh.intervals",
+            "missing: give mesh.intervals (the number of mesh intervals) or mesh.interval \
+             (the longest interval in seconds)",
+        )),
+    }
+}
+
+/// A problem file with `[opensim]`: the model's muscles and motion, nothing of the joint.
+fn resolve_model(
+    file: &ProblemFile,
+    spec: &OpenSimSpec,
+    path: &Path,
+    name: String,
+    intervals: usize,
+) -> Result<Problem> {
+    for (key, given) in [
+        ("kinematics", file.kinematics.is_some()),
+        ("moment", file.moment.is_some()),
+        ("joint", file.joint.is_some()),
+        ("skeleton", file.skeleton.is_some()),
+        ("free_final_time", file.free_final_time.is_some()),
+        ("reserve", file.reserve.is_some()),
+        ("coordinate", file.coordinate.is_some()),
+        ("muscles", !file.muscles.is_empty()),
+    ] {
+        if given {
+            return Err(Error::invalid(
+                key,
+                format!(
+                    "`{key}` belongs to one joint's problem; with [opensim] the model gives the \
+                     muscles, coordinates and actuators (reserves and residuals are \
+                     opensim.reserves and opensim.residuals)"
+                ),
+            ));
+        }
+    }
+    let (muscles, motion) =
+        resolve_opensim(spec, path, file.mesh.initial_time, file.mesh.final_time)?;
+    let problem = Problem {
+        name,
+        description: file.description.clone(),
+        muscles,
+        coordinate: motion
+            .coordinates
+            .first()
+            .cloned()
+            .unwrap_or_else(|| "/jointset/joint/angle".into()),
+        motion: Motion::Model(motion),
+        initial_time: file.mesh.initial_time,
+        final_time: file.mesh.final_time,
+        intervals,
+        scheme: file.mesh.scheme,
+        objective: file.objective,
+        boundary: file.boundary,
+        reserve: None,
+        solver: file.solver,
+    };
+    problem.validate()?;
     Ok(problem)
 }

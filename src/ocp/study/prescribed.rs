@@ -36,11 +36,21 @@ pub fn transcription<'m>(
         problem.intervals,
         problem.final_time - problem.initial_time,
     )?;
-    // A periodic movement repeats its activation (and tendon) states: x(T) = x(0).
-    if problem.boundary == Boundary::Periodic {
-        transcription.with_periodic_states((0..model.states).collect())
-    } else {
-        Ok(transcription)
+    match problem.boundary {
+        // A periodic movement repeats its activation (and tendon) states: x(T) = x(0).
+        Boundary::Periodic => transcription.with_periodic_states((0..model.states).collect()),
+        // Every activation state starts at the first excitation.
+        Boundary::ExcitationEquilibrium => transcription.with_initial_links(
+            model
+                .layout
+                .iter()
+                .flat_map(|l| {
+                    (0..l.activation.states)
+                        .map(move |s| (l.activation.first_state + s, l.excitation))
+                })
+                .collect(),
+        ),
+        Boundary::Free | Boundary::Fixed { .. } => Ok(transcription),
     }
 }
 

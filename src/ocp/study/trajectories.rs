@@ -139,7 +139,12 @@ pub(crate) fn muscle_trajectories(
             .excitation
             .iter()
             .map(|&u| (lower - u).max(u - upper));
-        let bounded = solution.states.iter().flatten().map(|&v| (-v).max(v - 1.0));
+        let [low, high] = muscle.activation_bounds;
+        let bounded = solution
+            .states
+            .iter()
+            .flatten()
+            .map(|&v| (low - v).max(v - high));
         max_bound_violation = u.chain(bounded).fold(max_bound_violation, f64::max);
         effort += muscle.weight
             * weights

@@ -34,6 +34,8 @@ pub struct Transcription<'a> {
     interpolated: Vec<usize>,
     /// States with x(T) = x(0) (periodic boundary rows after the path rows).
     periodic: Vec<usize>,
+    /// (state s, control c) with x_s(0) = u_c(0) (rows after the periodic ones).
+    initial_links: Vec<(usize, usize)>,
     pattern: Vec<(usize, usize)>,
 }
 
@@ -106,6 +108,7 @@ impl<'a> Transcription<'a> {
                 .filter_map(|(c, &tied)| tied.then_some(c))
                 .collect(),
             periodic: Vec::new(),
+            initial_links: Vec::new(),
             pattern: Vec::new(),
         };
         transcription.pattern = transcription.build_pattern();
@@ -125,6 +128,27 @@ impl<'a> Transcription<'a> {
             ));
         }
         self.periodic = states;
+        self.pattern = self.build_pattern();
+        Ok(self)
+    }
+
+    /// Adds the initial condition x_s(0) = u_c(0) for each (s, c) in `links` (one linear row
+    /// each, after the periodic ones): a state that starts in equilibrium with a control.
+    pub fn with_initial_links(mut self, links: Vec<(usize, usize)>) -> Result<Self> {
+        if let Some(&(s, c)) = links
+            .iter()
+            .find(|&&(s, c)| s >= self.states || c >= self.controls)
+        {
+            return Err(Error::invalid(
+                "boundary",
+                format!(
+                    "initial link of state {s} and control {c} in a model with {} states and {} \
+                     controls",
+                    self.states, self.controls
+                ),
+            ));
+        }
+        self.initial_links = links;
         self.pattern = self.build_pattern();
         Ok(self)
     }
@@ -180,7 +204,12 @@ impl<'a> Transcription<'a> {
 
     /// Number of equality constraints.
     pub fn constraint_count(&self) -> usize {
-        self.periodic_row(0) + self.periodic.len()
+        self.link_row(0) + self.initial_links.len()
+    }
+
+    /// Row of the k-th initial link.
+    fn link_row(&self, k: usize) -> usize {
+        self.periodic_row(0) + self.periodic.len() + k
     }
 
     /// Row of the k-th periodic boundary condition.
@@ -197,6 +226,9 @@ impl<'a> Transcription<'a> {
     /// interpolation of control `c`, or a path constraint.
     pub fn row_kind(&self, row: usize) -> RowKind {
         let defect_rows = self.intervals * self.interval_rows();
+        if row >= self.link_row(0) {
+            return RowKind::InitialLink(self.initial_links[row - self.link_row(0)].0);
+        }
         if row >= self.periodic_row(0) {
             return RowKind::Periodic(self.periodic[row - self.periodic_row(0)]);
         }
@@ -270,6 +302,11 @@ impl<'a> Transcription<'a> {
             let row = self.periodic_row(k);
             term(linear(row, self.state_index(last, s), 1.0));
             term(linear(row, self.state_index(0, s), -1.0));
+        }
+        for (k, &(s, c)) in self.initial_links.iter().enumerate() {
+            let row = self.link_row(k);
+            term(linear(row, self.state_index(0, s), 1.0));
+            term(linear(row, self.control_index(0, c), -1.0));
         }
     }
 
@@ -510,6 +547,8 @@ pub enum RowKind {
     Path(usize),
     /// The periodic boundary condition x_s(T) = x_s(0) of state s.
     Periodic(usize),
+    /// The initial condition x_s(0) = u_c(0) of state s.
+    InitialLink(usize),
 }
 
 fn midpoint(lower: f64, upper: f64) -> f64 {

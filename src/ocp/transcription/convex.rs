@@ -487,6 +487,18 @@ pub fn transcribe(problem: &Problem, data: &MeshData) -> (ConicProgram, Layout) 
         }
     }
 
+    // Every state starts in equilibrium with the first excitation: x_s(0) = u(0).
+    if problem.boundary == Boundary::ExcitationEquilibrium {
+        for (i, taus) in layout.time_constants.iter().enumerate() {
+            let first = layout.excitation(i, 0);
+            for s in 0..taus.len() {
+                let mut e = layout.state(i, s, 0);
+                e.add(&first, -1.0);
+                builder.equal_zero(e);
+            }
+        }
+    }
+
     // Bounds.
     for (i, muscle) in problem.muscles.iter().enumerate() {
         let [lower, upper] = muscle.excitation_bounds;
@@ -498,12 +510,14 @@ pub fn transcribe(problem: &Problem, data: &MeshData) -> (ConicProgram, Layout) 
                 Scheme::Trapezoidal if tau / h >= 0.5 => {
                     // Implied by the excitation bounds except for a free start.
                     if problem.boundary == Boundary::Free {
-                        builder.between(&layout.node(i, s, 0), 0.0, 1.0);
+                        let [lower, upper] = muscle.activation_bounds;
+                        builder.between(&layout.node(i, s, 0), lower, upper);
                     }
                 }
                 _ => {
                     for j in 0..points {
-                        builder.between(&layout.state(i, s, j), 0.0, 1.0);
+                        let [lower, upper] = muscle.activation_bounds;
+                        builder.between(&layout.state(i, s, j), lower, upper);
                     }
                 }
             }

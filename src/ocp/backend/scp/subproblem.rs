@@ -63,7 +63,9 @@ impl Subproblem {
         let states = t.model.state_names().len();
         let row_scale: Vec<f64> = (0..m)
             .map(|r| match t.row_kind(r) {
-                RowKind::Defect(s) | RowKind::Periodic(s) => 1.0 / point_scales[s],
+                RowKind::Defect(s) | RowKind::Periodic(s) | RowKind::InitialLink(s) => {
+                    1.0 / point_scales[s]
+                }
                 RowKind::ControlInterpolation(c) => 1.0 / point_scales[states + c],
                 RowKind::Path(_) => 1.0,
             })
