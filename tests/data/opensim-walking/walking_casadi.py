@@ -38,11 +38,16 @@ ap.add_argument("--mu-min", type=float, default=None,
 ap.add_argument("--bound-slack", type=float, default=0.0,
                 help="widen every finite bound b by this times max(1, |b|) (1e-8 reproduces what Moco's IPOPT, "
                      "bound_relax_factor 1e-8, returns; default 0: the exact bounds)")
-ap.add_argument("--out", default=os.path.join(HERE, "walking_casadi_solution.csv"))
+ap.add_argument("--activation", choices=["de-groote-2016", "first-order"], default="de-groote-2016",
+                help="De Groote activation (MocoInverse's; default) or musco's convex variant, "
+                     "tau da/dt = e - a with tau = sqrt(tau_a tau_d)")
+ap.add_argument("--out", default=None,
+                help="default walking_casadi_solution.csv (first-order: walking_casadi_convex_solution.csv)")
 args = ap.parse_args()
 TOL = args.tol
 MU_MIN = args.mu_min if args.mu_min is not None else min(1e-11, TOL / 10)
-OUT = args.out
+OUT = args.out or os.path.join(HERE, "walking_casadi_solution.csv" if args.activation == "de-groote-2016"
+                               else "walking_casadi_convex_solution.csv")
 
 # De Groote et al. (2016) curves with OpenSim's constants (DeGrooteFregly2016Muscle.h)
 B = [(0.8150671134243542, 1.055033428970575, 0.162384573599574, 0.063303448465465),
@@ -123,6 +128,8 @@ q = Fmax * damping * vt * cosa                                       # P x NM [N
 # ---- NLP --------------------------------------------------------------------------------
 a = ca.SX.sym("a", NM, P); e = ca.SX.sym("e", NM, P); u = ca.SX.sym("u", NA, P)
 def dadt(a, e):
+    if args.activation == "first-order":
+        return (e - a) / np.sqrt(tau_a[0] * tau_d[0])
     f = 0.5 * ca.tanh(smooth[0] * (e - a)); z = 0.5 + 1.5 * a
     return ((f + 0.5) / (tau_a[0] * z) + (0.5 - f) * z / tau_d[0]) * (e - a)
 adot = dadt(a, e)
@@ -163,7 +170,8 @@ ao = xo[:NM * P].reshape(P, NM); eo = xo[NM * P:2 * NM * P].reshape(P, NM); uo =
 Fo = p * ao + q
 bal = np.einsum("kij,ki->kj", R, Fo) + uo @ A.T - tau                 # P x NC [N m or N]
 ad = (lambda a, e: ((0.5 * np.tanh(smooth[0] * (e - a)) + 0.5) / (tau_a[0] * (0.5 + 1.5 * a)) +
-                    (0.5 - 0.5 * np.tanh(smooth[0] * (e - a))) * (0.5 + 1.5 * a) / tau_d[0]) * (e - a))(ao, eo)
+                    (0.5 - 0.5 * np.tanh(smooth[0] * (e - a))) * (0.5 + 1.5 * a) / tau_d[0]) * (e - a))(ao, eo) \
+    if args.activation == "de-groote-2016" else (eo - ao) / np.sqrt(tau_a[0] * tau_d[0])
 dmax = 0.0
 for k in range(N):
     i, m, j = 2 * k, 2 * k + 1, 2 * k + 2
@@ -171,7 +179,7 @@ for k in range(N):
                np.abs(ao[j] - ao[i] - hs[k] / 6 * (ad[i] + 4 * ad[m] + ad[j])).max())
 Jn = float(w_quad @ ((eo ** 2).sum(1) + (uo ** 2).sum(1)))
 info = [("objective", repr(float(sol["f"]))), ("objective_numpy", repr(Jn)),
-        ("ipopt_status", st["return_status"]), ("iterations", st["iter_count"]),
+        ("activation", args.activation), ("ipopt_status", st["return_status"]), ("iterations", st["iter_count"]),
         ("tolerance", repr(TOL)), ("mu_min", repr(MU_MIN)), ("bound_relax_factor", "0"), ("bound_slack", repr(args.bound_slack)),
         ("build_time_s", f"{t1 - t0:.2f}"), ("solve_time_s", f"{t2 - t1:.2f}"),
         ("casadi", ca.__version__), ("grid_points", P), ("mesh_intervals", N),

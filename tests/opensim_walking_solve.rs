@@ -1,0 +1,262 @@
+//! exampleMocoInverse's walking problem posed by an `[opensim]` problem file and solved by
+//! musco: the convex variant (first-order activation, one conic program) on MocoInverse's own
+//! grid data (`tests/data/opensim-walking/walking_grid_convex.toml`) against an independent
+//! CasADi + IPOPT transcription of the same discrete problem
+//! (`walking_casadi.py --activation first-order`, its output checked in), the balance of all 29
+//! coordinates recomputed here through musco's OpenSim chain at every collocation point, and
+//! bad `[opensim]` input refused with the file, the key or column, and nothing written.
+
+use std::path::{Path, PathBuf};
+use std::process::Command;
+
+use musco::ocp::SolveStatus;
+
+fn root() -> PathBuf {
+    Path::new(env!("CARGO_MANIFEST_DIR")).to_path_buf()
+}
+
+fn data() -> PathBuf {
+    root().join("tests/data/opensim-walking")
+}
+
+/// `# key = value` of a CasADi output file.
+fn header_value(path: &Path, key: &str) -> String {
+    let text = std::fs::read_to_string(path).unwrap();
+    text.lines()
+        .find_map(|l| l.strip_prefix(&format!("# {key} = ")))
+        .unwrap_or_else(|| panic!("no {key} in {}", path.display()))
+        .to_string()
+}
+
+#[test]
+fn the_convex_walking_problem_reaches_the_casadi_optimum_and_balances_every_coordinate() {
+    let problem = musco::ocp::load(&data().join("walking_grid_convex.toml")).unwrap();
+    assert_eq!(problem.muscles.len(), 80);
+    assert_eq!(problem.intervals, 57, "⌈1.13 s / 0.02 s⌉ mesh intervals");
+    assert!(
+        !problem.is_nonlinear(),
+        "first-order activation, rigid tendons"
+    );
+    let solution = musco::ocp::solve(&problem).unwrap();
+    assert_eq!(
+        solution.status,
+        SolveStatus::Solved,
+        "{:?}",
+        solution.warnings
+    );
+    assert_eq!(solution.coordinates.len(), 29);
+    assert_eq!(solution.actuators.len(), 29);
+    assert_eq!(solution.times.len(), 115);
+
+    // The independent optimum of the same discrete problem.
+    let reference: f64 = header_value(
+        &data().join("walking_casadi_convex_solution.csv"),
+        "objective",
+    )
+    .parse()
+    .unwrap();
+    let relative = (solution.objective - reference).abs() / reference;
+    assert!(
+        relative < 1e-6,
+        "musco J = {} vs CasADi + IPOPT J = {reference} ({relative:e} relative)",
+        solution.objective
+    );
+
+    // The balance of every coordinate at every point, from the reported muscle forces and
+    // OpenSim's own moment arms and generalized forces on this grid.
+    let grid = |name: &str| {
+        let text = std::fs::read_to_string(data().join(name)).unwrap();
+        let mut lines = text.lines().filter(|l| !l.starts_with('#'));
+        let header: Vec<String> = lines.next().unwrap().split(',').map(String::from).collect();
+        let rows: Vec<Vec<String>> = lines
+            .map(|l| l.split(',').map(String::from).collect())
+            .collect();
+        (header, rows)
+    };
+    let (f_header, forces) = grid("opensim_generalized_forces_grid.csv");
+    let (m_header, muscles) = grid("opensim_muscles_grid.csv");
+    let muscle_column = m_header.iter().position(|h| h == "muscle").unwrap();
+    let mut worst = 0.0_f64;
+    for (c, coordinate) in solution.coordinates.iter().enumerate() {
+        let name = coordinate.name();
+        let f_column = f_header.iter().position(|h| h == name).unwrap();
+        let arm_column = m_header
+            .iter()
+            .position(|h| *h == format!("moment_arm_{name}"))
+            .unwrap();
+        for j in 0..solution.times.len() {
+            let required: f64 = forces[j][f_column].parse().unwrap();
+            let mut produced = 0.0;
+            for (i, muscle) in solution.muscles.iter().enumerate() {
+                let row = &muscles[j * 80 + i];
+                assert_eq!(row[muscle_column], muscle.name);
+                let arm: f64 = row[arm_column].parse().unwrap();
+                produced += arm * muscle.force[j];
+            }
+            for a in solution.actuators.iter().filter(|a| a.coordinate == c) {
+                produced += a.optimal_force * a.control[j];
+            }
+            let error = (produced - required).abs();
+            assert!(
+                error < 1e-6,
+                "{name} at t = {}: Σ r·F + actuators − τ = {error:e}",
+                solution.times[j]
+            );
+            worst = worst.max(error);
+        }
+    }
+    // MocoInverse's initial condition, a(0) = e(0), and the activation bounds [0.01, 1].
+    for m in &solution.muscles {
+        assert!(
+            (m.activation()[0] - m.excitation[0]).abs() < 1e-9,
+            "{}",
+            m.name
+        );
+        assert!(
+            m.activation().iter().all(|&a| a >= 0.01 - 1e-9),
+            "{}",
+            m.name
+        );
+    }
+    println!(
+        "J = {} (CasADi {reference}, {relative:e}); largest balance error {worst:e}",
+        solution.objective
+    );
+}
+
+/// Runs `musco solve` on the convex grid problem with `edit` applied to its text, in a
+/// directory holding copies of `files` (name, contents); returns exit code, stderr and the
+/// number of files written.
+fn run(edit: &dyn Fn(String) -> String, files: &[(&str, String)]) -> (i32, String, usize) {
+    let dir = tempfile::tempdir().unwrap();
+    let base = std::fs::read_to_string(data().join("walking_grid_convex.toml")).unwrap();
+    // Absolute paths, so that the copy reads the repository's data.
+    let text = base
+        .replace(
+            "\"../../../datasets/",
+            &format!("\"{}/datasets/", root().display()),
+        )
+        .replace(
+            "\"mocoinverse_coordinates.sto\"",
+            &format!(
+                "\"{}\"",
+                data().join("mocoinverse_coordinates.sto").display()
+            ),
+        )
+        .replace(
+            "\"opensim_generalized_forces_grid.csv\"",
+            &format!(
+                "\"{}\"",
+                data().join("opensim_generalized_forces_grid.csv").display()
+            ),
+        );
+    let problem = dir.path().join("walking.toml");
+    std::fs::write(&problem, edit(text)).unwrap();
+    for (name, contents) in files {
+        std::fs::write(dir.path().join(name), contents).unwrap();
+    }
+    let out = dir.path().join("out");
+    let output = Command::new(env!("CARGO_BIN_EXE_musco"))
+        .args([
+            "solve",
+            problem.to_str().unwrap(),
+            "--out",
+            out.to_str().unwrap(),
+        ])
+        .output()
+        .unwrap();
+    let written = if out.exists() {
+        std::fs::read_dir(&out)
+            .unwrap()
+            .filter(|e| e.as_ref().unwrap().file_name() != musco::io::output::MANIFEST)
+            .count()
+    } else {
+        0
+    };
+    (
+        output.status.code().unwrap(),
+        String::from_utf8_lossy(&output.stderr).into_owned(),
+        written,
+    )
+}
+
+fn refused(edit: &dyn Fn(String) -> String, files: &[(&str, String)], expected: &[&str]) {
+    let (code, stderr, written) = run(edit, files);
+    assert_eq!(code, 1, "exit code for: {stderr}");
+    assert_eq!(written, 0, "files written for: {stderr}");
+    for text in expected {
+        assert!(stderr.contains(text), "`{text}` missing from: {stderr}");
+    }
+}
+
+#[test]
+fn bad_opensim_input_is_refused_with_the_file_and_the_column_and_nothing_written() {
+    let grid_forces = data().join("opensim_generalized_forces_grid.csv");
+    let forces = std::fs::read_to_string(&grid_forces).unwrap();
+    let original = grid_forces.display().to_string();
+    let set_forces = |name: &'static str| {
+        let original = original.clone();
+        move |text: String| text.replace(&original, name)
+    };
+    // A time window outside the data.
+    refused(
+        &|t| t.replace("final_time = 1.61", "final_time = 2.5"),
+        &[],
+        &["mocoinverse_coordinates.sto", "2.5"],
+    );
+    // A coordinate missing from the forces table.
+    let without_knee = forces.replace("knee_angle_r,", "knee_angle_x,");
+    refused(
+        &set_forces("forces.csv"),
+        &[("forces.csv", without_knee)],
+        &["forces.csv", "knee_angle_r"],
+    );
+    // NaN in a table.
+    let mut lines: Vec<String> = forces.lines().map(String::from).collect();
+    let mut cells: Vec<String> = lines[5].split(',').map(String::from).collect();
+    cells[3] = "nan".into();
+    lines[5] = cells.join(",");
+    refused(
+        &set_forces("nan.csv"),
+        &[("nan.csv", lines.join("\n"))],
+        &["nan.csv", "line 6"],
+    );
+    // A muscle without a path.
+    let paths_file =
+        root().join("datasets/opensim-walking/subject_walk_scaled_FunctionBasedPathSet.xml");
+    let paths = std::fs::read_to_string(&paths_file).unwrap();
+    let start = paths
+        .find("<FunctionBasedPath name=\"/forceset/soleus_r\"")
+        .unwrap();
+    let end =
+        start + paths[start..].find("</FunctionBasedPath>").unwrap() + "</FunctionBasedPath>".len();
+    let without_soleus = format!("{}{}", &paths[..start], &paths[end..]);
+    refused(
+        &|t| t.replace(&paths_file.display().to_string(), "paths.xml"),
+        &[("paths.xml", without_soleus)],
+        &["soleus_r"],
+    );
+    // No paths at all, and both kinds at once.
+    refused(
+        &|t| {
+            t.lines()
+                .filter(|l| !l.starts_with("function_based_paths"))
+                .collect::<Vec<_>>()
+                .join("\n")
+        },
+        &[],
+        &["function_based_paths", "muscle_analysis"],
+    );
+    // One joint's keys do not belong with a model.
+    refused(
+        &|t| format!("{t}\n[reserve]\noptimal_moment = 1.0\nweight = 1.0\n"),
+        &[],
+        &["reserve", "opensim.reserves"],
+    );
+    // A model file that does not exist is named on its key's line.
+    refused(
+        &|t| t.replace("subject_walk_scaled.osim", "missing.osim"),
+        &[],
+        &["opensim.model", "missing.osim"],
+    );
+}
