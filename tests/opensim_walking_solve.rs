@@ -260,3 +260,36 @@ fn bad_opensim_input_is_refused_with_the_file_and_the_column_and_nothing_written
         &["opensim.model", "missing.osim"],
     );
 }
+
+#[test]
+fn mesh_refinement_of_the_walking_problem_converges() {
+    // Halving the mesh interval twice: the objective's change must shrink by more than 2.5
+    // each time (Hermite–Simpson's order shows as about 4 here), every solve solved.
+    let path = root().join("problems/walking-mocoinverse-convex.toml");
+    let objectives: Vec<f64> = [57, 114, 228]
+        .iter()
+        .map(|&intervals| {
+            let mut problem = musco::ocp::load(&path).unwrap();
+            problem.intervals = intervals;
+            let solution = musco::ocp::solve(&problem).unwrap();
+            assert_eq!(
+                solution.status,
+                SolveStatus::Solved,
+                "{intervals} intervals"
+            );
+            solution.objective
+        })
+        .collect();
+    let (first, second) = (
+        (objectives[0] - objectives[1]).abs(),
+        (objectives[1] - objectives[2]).abs(),
+    );
+    assert!(
+        first > 2.5 * second,
+        "J = {objectives:?}: changes {first:e} then {second:e}"
+    );
+    println!(
+        "J at 57, 114, 228 intervals: {objectives:?} (ratio {})",
+        first / second
+    );
+}

@@ -1,0 +1,132 @@
+//! exampleMocoInverse's walking problem (80 muscles, 29 coordinates, 0.48–1.61 s,
+//! Hermite–Simpson): musco's median solve time beside an independent CasADi + IPOPT
+//! transcription of the same discrete problem measured in the same run
+//! (`tests/data/opensim-walking/walking_casadi.py`, exact Hessian, MUMPS; skipped when Python
+//! with CasADi is not installed), the cost per halving of the mesh interval, and the peak
+//! memory of the process.
+//!
+//! Run: `cargo bench --bench walking` (`-- --quick` for 1 run per case and no mesh study).
+
+use std::path::{Path, PathBuf};
+use std::process::Command;
+use std::time::Instant;
+
+use musco::ocp::{solve, Problem};
+
+fn root() -> PathBuf {
+    Path::new(env!("CARGO_MANIFEST_DIR")).to_path_buf()
+}
+
+fn load(path: &Path) -> Problem {
+    musco::ocp::problem::load(path).expect("the walking problem loads")
+}
+
+/// Median of `runs` wall times of `work` [s].
+fn median_seconds(runs: usize, mut work: impl FnMut()) -> f64 {
+    let mut times: Vec<f64> = (0..runs)
+        .map(|_| {
+            let start = Instant::now();
+            work();
+            start.elapsed().as_secs_f64()
+        })
+        .collect();
+    times.sort_by(f64::total_cmp);
+    times[times.len() / 2]
+}
+
+/// The peak resident memory of this process so far \[MB\] (Linux `VmHWM`).
+fn peak_memory_mb() -> Option<f64> {
+    let status = std::fs::read_to_string("/proc/self/status").ok()?;
+    let line = status.lines().find(|l| l.starts_with("VmHWM:"))?;
+    let kb: f64 = line.split_whitespace().nth(1)?.parse().ok()?;
+    Some(kb / 1024.0)
+}
+
+/// The CasADi twin's solve time \[s\] and objective, if Python with CasADi runs it.
+fn casadi(activation: &str) -> Option<(f64, f64)> {
+    let script = root().join("tests/data/opensim-walking/walking_casadi.py");
+    let out = std::env::temp_dir().join(format!("musco_bench_walking_{activation}.csv"));
+    let output = Command::new("python3")
+        .arg(&script)
+        .args(["--activation", activation, "--out"])
+        .arg(&out)
+        .output()
+        .ok()?;
+    if !output.status.success() {
+        return None;
+    }
+    let text = String::from_utf8_lossy(&output.stdout);
+    let value = |key: &str| -> Option<f64> {
+        text.lines()
+            .find_map(|l| l.strip_prefix(&format!("# {key} = ")))?
+            .parse()
+            .ok()
+    };
+    Some((value("solve_time_s")?, value("objective")?))
+}
+
+fn main() {
+    let quick = std::env::args().any(|a| a == "--quick");
+    let runs = if quick { 1 } else { 5 };
+    let cases = [
+        (
+            "walking_grid_convex (first-order activation, one conic program)",
+            root().join("tests/data/opensim-walking/walking_grid_convex.toml"),
+            "first-order",
+        ),
+        (
+            "walking_grid (De Groote activation, sequential convex programming)",
+            root().join("tests/data/opensim-walking/walking_grid.toml"),
+            "de-groote-2016",
+        ),
+    ];
+    for (title, path, activation) in cases {
+        let problem = load(&path);
+        let solution = solve(&problem).expect("solves");
+        let median = median_seconds(runs, || {
+            solve(&problem).expect("solves");
+        });
+        println!(
+            "{title}: musco median {median:.3} s over {runs} runs, {} ({} Clarabel iterations{}), \
+             J = {:.12e}",
+            solution.status.name(),
+            solution.iterations,
+            solution
+                .scp_iterations()
+                .map(|n| format!(", {n} SCP iterations"))
+                .unwrap_or_default(),
+            solution.objective
+        );
+        match casadi(activation) {
+            Some((seconds, objective)) => println!(
+                "    CasADi + IPOPT (exact Hessian, MUMPS, tol 1e-12) in the same run: {seconds:.2} \
+                 s in the solver, J = {objective:.12e} ({:.1}× musco's time)",
+                seconds / median
+            ),
+            None => println!("    CasADi + IPOPT: not run (python3 with casadi not available)"),
+        }
+    }
+    if !quick {
+        // Cost per halving of the mesh interval (the bundled convex problem from the user's
+        // IK and ID files).
+        let path = root().join("problems/walking-mocoinverse-convex.toml");
+        let mut previous: Option<f64> = None;
+        for intervals in [57, 114, 228] {
+            let mut problem = load(&path);
+            problem.intervals = intervals;
+            let median = median_seconds(3, || {
+                solve(&problem).expect("solves");
+            });
+            let ratio = previous.map_or(String::new(), |p| {
+                format!(", {:.2}× the coarser mesh", median / p)
+            });
+            println!(
+                "walking-mocoinverse-convex, {intervals} intervals: median {median:.3} s{ratio}"
+            );
+            previous = Some(median);
+        }
+    }
+    if let Some(mb) = peak_memory_mb() {
+        println!("peak resident memory of the benchmark process: {mb:.0} MB");
+    }
+}
