@@ -78,6 +78,7 @@ fn peer_problem(muscle_count: usize, intervals: usize) -> Problem {
         objective: Objective::Effort { exponent: 2.0 },
         boundary: Boundary::Free,
         reserve: None,
+        tracking: None,
         solver: SolverOptions::default(),
     }
 }

@@ -30,7 +30,67 @@ fn header_value(path: &Path, key: &str) -> String {
 
 #[test]
 fn the_convex_walking_problem_reaches_the_casadi_optimum_and_balances_every_coordinate() {
-    let problem = musco::ocp::load(&data().join("walking_grid_convex.toml")).unwrap();
+    the_grid_problem_reaches_the_casadi_optimum(
+        "walking_grid_convex.toml",
+        "walking_casadi_convex_solution.csv",
+    );
+}
+
+#[test]
+fn emg_tracking_reaches_the_casadi_optimum_and_pulls_the_tracked_excitations_to_the_emg() {
+    let solution = the_grid_problem_reaches_the_casadi_optimum(
+        "walking_grid_emg_convex.toml",
+        "walking_casadi_convex_emg_solution.csv",
+    );
+    let untracked =
+        musco::ocp::solve(&musco::ocp::load(&data().join("walking_grid_convex.toml")).unwrap())
+            .unwrap();
+    // Optimality of both: with E the effort and T the tracking cost, E + T is least at the
+    // tracking solution and E at the untracked one, so T(tracked) ≤ T(untracked) and
+    // E(tracked) ≥ E(untracked) (up to the solvers' tolerance).
+    let problem = musco::ocp::load(&data().join("walking_grid_emg_convex.toml")).unwrap();
+    let tracking = problem.tracking.as_ref().unwrap();
+    assert_eq!(tracking.controls.len(), 4);
+    let weights = musco::ocp::Scheme::HermiteSimpson.quadrature_weights(57, 1.13 / 57.0);
+    let tracking_cost = |s: &musco::ocp::Solution| -> f64 {
+        tracking
+            .controls
+            .iter()
+            .map(|c| {
+                let u = &s.muscles[c.muscle].excitation;
+                tracking.weight
+                    * u.iter()
+                        .zip(&s.times)
+                        .zip(&weights)
+                        .map(|((u, &t), w)| w * (u - c.target(t)).powi(2))
+                        .sum::<f64>()
+            })
+            .sum()
+    };
+    let (with, without) = (tracking_cost(&solution), tracking_cost(&untracked));
+    let effort = solution.objective - with;
+    assert!(
+        with < without,
+        "T = {with} with tracking, {without} without"
+    );
+    assert!(
+        effort >= untracked.objective - 1e-7,
+        "E = {effort} with tracking, {} without",
+        untracked.objective
+    );
+    println!(
+        "tracking cost {with} (untracked {without}); effort {effort} (untracked {})",
+        untracked.objective
+    );
+}
+
+/// Solves the grid problem `toml` and checks it against the CasADi + IPOPT optimum in
+/// `reference` (objective to 1e-6 relative) and OpenSim's own balance on the grid.
+fn the_grid_problem_reaches_the_casadi_optimum(
+    toml: &str,
+    reference: &str,
+) -> musco::ocp::Solution {
+    let problem = musco::ocp::load(&data().join(toml)).unwrap();
     assert_eq!(problem.muscles.len(), 80);
     assert_eq!(problem.intervals, 57, "⌈1.13 s / 0.02 s⌉ mesh intervals");
     assert!(
@@ -49,12 +109,9 @@ fn the_convex_walking_problem_reaches_the_casadi_optimum_and_balances_every_coor
     assert_eq!(solution.times.len(), 115);
 
     // The independent optimum of the same discrete problem.
-    let reference: f64 = header_value(
-        &data().join("walking_casadi_convex_solution.csv"),
-        "objective",
-    )
-    .parse()
-    .unwrap();
+    let reference: f64 = header_value(&data().join(reference), "objective")
+        .parse()
+        .unwrap();
     let relative = (solution.objective - reference).abs() / reference;
     assert!(
         relative < 1e-6,
@@ -119,9 +176,10 @@ fn the_convex_walking_problem_reaches_the_casadi_optimum_and_balances_every_coor
         );
     }
     println!(
-        "J = {} (CasADi {reference}, {relative:e}); largest balance error {worst:e}",
+        "{toml}: J = {} (CasADi {reference}, {relative:e}); largest balance error {worst:e}",
         solution.objective
     );
+    solution
 }
 
 /// Runs `musco solve` on the convex grid problem with `edit` applied to its text, in a

@@ -326,10 +326,7 @@ impl Solution {
         let x = &result.x;
         let points = data.times.len();
         let h = data.interval;
-        let excitation_times: Vec<f64> = match problem.scheme {
-            Scheme::Trapezoidal => data.times.windows(2).map(|w| 0.5 * (w[0] + w[1])).collect(),
-            Scheme::HermiteSimpson => data.times.clone(),
-        };
+        let excitation_times = layout.excitation_times(&data.times);
         let actuators: Vec<ActuatorSolution> = data
             .actuators
             .iter()
@@ -421,7 +418,13 @@ impl Solution {
                 u.chain(states).fold(0.0, f64::max)
             })
             .fold(0.0, f64::max);
-        let objective = evaluate_objective(problem, layout, &muscles, &actuators, data);
+        let objective = evaluate_objective(problem, layout, &muscles, &actuators, data)
+            + tracking_cost(
+                problem,
+                &layout.excitation_weights(),
+                &excitation_times,
+                &muscles,
+            );
         Self {
             name: problem.name.clone(),
             status: result.status,
@@ -775,6 +778,32 @@ fn evaluate_objective(
             .fold(f64::NEG_INFINITY, f64::max);
     }
     total + actuator_effort(&data.actuators, actuators, &point_weights)
+}
+
+/// The control-tracking goal w·Σ_i ∫ (u_i − s_i·r_i)² dt by the quadrature `weights` of the
+/// excitation values at `times`.
+pub(crate) fn tracking_cost(
+    problem: &Problem,
+    weights: &[f64],
+    times: &[f64],
+    muscles: &[MuscleSolution],
+) -> f64 {
+    let Some(tracking) = &problem.tracking else {
+        return 0.0;
+    };
+    tracking.weight
+        * tracking
+            .controls
+            .iter()
+            .map(|c| {
+                weights
+                    .iter()
+                    .zip(times)
+                    .zip(&muscles[c.muscle].excitation)
+                    .map(|((w, &t), u)| w * (u - c.target(t)).powi(2))
+                    .sum::<f64>()
+            })
+            .sum::<f64>()
 }
 
 /// The actuators' effort Σ_k w_k ∫ u_k² dt by the quadrature `weights`.

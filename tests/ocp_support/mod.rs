@@ -72,6 +72,7 @@ pub fn isometric_problem(
         objective,
         boundary,
         reserve: None,
+        tracking: None,
         solver: SolverOptions::default(),
     }
 }

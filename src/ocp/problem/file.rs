@@ -13,6 +13,7 @@ use crate::limits::Limits;
 use crate::muscle::{ActivationDynamics, FirstOrderActivation, HillTypeMuscle, MusclePath};
 use crate::ocp::problem::opensim_file::OpenSimSpec;
 use crate::ocp::problem::skeleton::Skeleton;
+use crate::ocp::problem::tracking::TrackingSpec;
 
 /// The format version this schema reads.
 pub const FORMAT: u32 = 2;
@@ -57,6 +58,8 @@ pub struct ProblemFile {
     pub boundary: Boundary,
     /// Optional reserve actuator (with `kinematics`).
     pub reserve: Option<Reserve>,
+    /// Control tracking, a goal beside the effort.
+    pub tracking: Option<TrackingSpec>,
     /// Solver settings.
     #[serde(default)]
     pub solver: SolverOptions,

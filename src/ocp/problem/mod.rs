@@ -21,6 +21,7 @@ pub mod overrides;
 pub mod prescribed;
 mod resolve;
 pub mod skeleton;
+pub mod tracking;
 
 pub use file::{
     AngleUnit, Boundary, FreeFinalTime, InitialActivation, InitialGuess, Objective, PeakQuantity,
@@ -31,6 +32,7 @@ pub use overrides::{parse_with_overrides, Override};
 pub use prescribed::{Actuator, CoordinateInfo, CoordinatePoint, PathPoint, PrescribedPoint};
 pub use resolve::{load, load_with_limits, load_with_overrides, resolve};
 pub use skeleton::{Bounds, Skeleton};
+pub use tracking::{ControlTracking, TrackedControl};
 
 /// A muscle of the resolved problem.
 #[derive(Debug, Clone, PartialEq)]
@@ -279,6 +281,8 @@ pub struct Problem {
     pub boundary: Boundary,
     /// Reserve actuator.
     pub reserve: Option<Reserve>,
+    /// Control tracking (`[tracking]`), a goal beside the effort.
+    pub tracking: Option<ControlTracking>,
     /// Solver settings.
     pub solver: SolverOptions,
 }
@@ -398,6 +402,27 @@ impl Problem {
         }
         if let Boundary::Fixed { activation } = self.boundary {
             crate::error::require_in_range("boundary.activation", activation, 0.0, 1.0)?;
+        }
+        if let Some(tracking) = &self.tracking {
+            require_positive("tracking.weight", tracking.weight)?;
+            if let Some(k) = tracking
+                .controls
+                .iter()
+                .position(|c| c.muscle >= self.muscles.len())
+            {
+                return Err(Error::invalid(
+                    format!("tracking.controls[{k}].muscle"),
+                    "is not a muscle of the problem",
+                ));
+            }
+            if self.is_nonlinear() {
+                return Err(Error::invalid(
+                    "tracking",
+                    "control tracking is solved for convex problems (prescribed kinematics, \
+                     rigid tendons, linear activation: e.g. [opensim.muscles] activation = \
+                     \"first-order\"); sequential convex programming does not take it yet",
+                ));
+            }
         }
         match &self.motion {
             Motion::Prescribed(motion) => self.validate_prescribed(Some(motion))?,

@@ -17,6 +17,7 @@ use crate::ocp::problem::file::{
 use crate::ocp::problem::kinematics::{read_table, Trajectory};
 use crate::ocp::problem::opensim_file::{resolve_opensim, OpenSimSpec};
 use crate::ocp::problem::overrides::{self, parse_with_overrides, Override};
+use crate::ocp::problem::tracking::{resolve_tracking, ControlTracking};
 use crate::ocp::problem::{
     default_coordinate, linear_stages, AngleUnit, Boundary, Motion, Muscle, PrescribedMotion,
     Problem, RequiredMoment, MAX_INITIAL_TENDON_FORCE,
@@ -396,8 +397,10 @@ pub fn resolve(file: ProblemFile, path: &Path) -> Result<Problem> {
         objective: file.objective,
         boundary: file.boundary,
         reserve: file.reserve,
+        tracking: None,
         solver: file.solver,
     };
+    problem.tracking = tracking(&file, path, &problem)?;
     problem.validate()?;
     start_at_static_equilibrium(&file, &mut problem)?;
     Ok(problem)
@@ -437,6 +440,22 @@ fn mesh_intervals(mesh: &MeshSpec) -> Result<usize> {
     }
 }
 
+/// The problem's `[tracking]` goal, resolved against its muscles and mesh.
+fn tracking(file: &ProblemFile, path: &Path, problem: &Problem) -> Result<Option<ControlTracking>> {
+    file.tracking
+        .as_ref()
+        .map(|spec| {
+            resolve_tracking(
+                spec,
+                path,
+                &problem.muscles,
+                problem.initial_time,
+                problem.final_time,
+            )
+        })
+        .transpose()
+}
+
 /// A problem file with `[opensim]`: the model's muscles and motion, nothing of the joint.
 fn resolve_model(
     file: &ProblemFile,
@@ -468,7 +487,7 @@ fn resolve_model(
     }
     let (muscles, motion) =
         resolve_opensim(spec, path, file.mesh.initial_time, file.mesh.final_time)?;
-    let problem = Problem {
+    let mut problem = Problem {
         name,
         description: file.description.clone(),
         muscles,
@@ -485,8 +504,10 @@ fn resolve_model(
         objective: file.objective,
         boundary: file.boundary,
         reserve: None,
+        tracking: None,
         solver: file.solver,
     };
+    problem.tracking = tracking(file, path, &problem)?;
     problem.validate()?;
     Ok(problem)
 }

@@ -368,6 +368,15 @@ impl Layout {
             .quadrature_weights(self.intervals, self.interval)
     }
 
+    /// Times of the excitation values: the interval midpoints (trapezoidal) or the
+    /// collocation points `times`.
+    pub fn excitation_times(&self, times: &[f64]) -> Vec<f64> {
+        match self.scheme {
+            Scheme::Trapezoidal => times.windows(2).map(|w| 0.5 * (w[0] + w[1])).collect(),
+            Scheme::HermiteSimpson => times.to_vec(),
+        }
+    }
+
     /// Quadrature weights of the excitation values: h per interval (exact for a
     /// piecewise-constant excitation), or Simpson's.
     pub fn excitation_weights(&self) -> Vec<f64> {
@@ -573,6 +582,17 @@ pub fn transcribe(problem: &Problem, data: &MeshData) -> (ConicProgram, Layout) 
                 }
             }
             builder.add_linear(&LinExpr::slot(peak, 1.0), 1.0);
+        }
+    }
+    // Control tracking: w·Σ_e w_e (u_e − s·r(t_e))² over the tracked excitations.
+    if let Some(tracking) = &problem.tracking {
+        let times = layout.excitation_times(&data.times);
+        for control in &tracking.controls {
+            for (e, &w) in excitation_weights.iter().enumerate() {
+                let mut u = layout.excitation(control.muscle, e);
+                u.constant -= control.target(times[e]);
+                builder.add_square(u, tracking.weight * w);
+            }
         }
     }
     for (actuator, controls) in data.actuators.iter().zip(&layout.actuators) {

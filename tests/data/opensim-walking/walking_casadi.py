@@ -41,13 +41,17 @@ ap.add_argument("--bound-slack", type=float, default=0.0,
 ap.add_argument("--activation", choices=["de-groote-2016", "first-order"], default="de-groote-2016",
                 help="De Groote activation (MocoInverse's; default) or musco's convex variant, "
                      "tau da/dt = e - a with tau = sqrt(tau_a tau_d)")
+ap.add_argument("--emg", action="store_true",
+                help="add exampleMocoInverse's EMG tracking: 50 * integral of (e - s*EMG)^2 for soleus_r (0.77 soleus), "
+                     "gasmed_r and gaslat_r (0.87 gastrocnemius), tibant_r (0.37 tibialis_anterior); the EMG "
+                     "table through a quintic interpolating spline (scipy)")
 ap.add_argument("--out", default=None,
                 help="default walking_casadi_solution.csv (first-order: walking_casadi_convex_solution.csv)")
 args = ap.parse_args()
 TOL = args.tol
 MU_MIN = args.mu_min if args.mu_min is not None else min(1e-11, TOL / 10)
-OUT = args.out or os.path.join(HERE, "walking_casadi_solution.csv" if args.activation == "de-groote-2016"
-                               else "walking_casadi_convex_solution.csv")
+OUT = args.out or os.path.join(HERE, "walking_casadi" + ("_convex" if args.activation == "first-order" else "")
+                               + ("_emg" if args.emg else "") + "_solution.csv")
 
 # De Groote et al. (2016) curves with OpenSim's constants (DeGrooteFregly2016Muscle.h)
 B = [(0.8150671134243542, 1.055033428970575, 0.162384573599574, 0.063303448465465),
@@ -146,6 +150,21 @@ w_quad = np.zeros(P)
 for k in range(N):
     w_quad[2 * k] += hs[k] / 6; w_quad[2 * k + 1] += 4 * hs[k] / 6; w_quad[2 * k + 2] += hs[k] / 6
 J = ca.dot(ca.DM(w_quad), (ca.sum1(e ** 2) + ca.sum1(u ** 2)).T)
+tracked = []                                                       # (muscle index, reference at the points)
+if args.emg:
+    from scipy.interpolate import make_interp_spline
+    emg_path = os.path.join(HERE, "..", "..", "..", "datasets", "opensim-walking", "electromyography.sto")
+    with open(emg_path) as f:
+        lines = f.read().splitlines()
+    start = lines.index("endheader") + 1
+    labels = lines[start].split("\t")
+    emg = np.array([[float(v) for v in l.split("\t")] for l in lines[start + 1:] if l.strip()])
+    for muscle, column, scale in [("soleus_r", "soleus", 0.77), ("gasmed_r", "gastrocnemius", 0.87),
+                                  ("gaslat_r", "gastrocnemius", 0.87), ("tibant_r", "tibialis_anterior", 0.37)]:
+        spline = make_interp_spline(emg[:, 0], emg[:, labels.index(column)], k=5)
+        tracked.append((names.index(muscle), scale * spline(times)))
+    for i, ref in tracked:
+        J = J + 50.0 * ca.dot(ca.DM(w_quad), ((e[i, :] - ca.DM(ref).T) ** 2).T)
 x = ca.vertcat(ca.vec(a), ca.vec(e), ca.vec(u))
 lbx = np.concatenate([np.tile(emin, P), np.tile(emin, P), np.tile(umin, P)])
 ubx = np.concatenate([np.tile(emax, P), np.tile(emax, P), np.tile(umax, P)])
@@ -178,8 +197,9 @@ for k in range(N):
     dmax = max(dmax, np.abs(ao[m] - 0.5 * (ao[i] + ao[j]) - hs[k] / 8 * (ad[i] - ad[j])).max(),
                np.abs(ao[j] - ao[i] - hs[k] / 6 * (ad[i] + 4 * ad[m] + ad[j])).max())
 Jn = float(w_quad @ ((eo ** 2).sum(1) + (uo ** 2).sum(1)))
+Jn += sum(50.0 * float(w_quad @ (eo[:, i] - ref) ** 2) for i, ref in tracked)
 info = [("objective", repr(float(sol["f"]))), ("objective_numpy", repr(Jn)),
-        ("activation", args.activation), ("ipopt_status", st["return_status"]), ("iterations", st["iter_count"]),
+        ("activation", args.activation), ("emg_tracking", args.emg), ("ipopt_status", st["return_status"]), ("iterations", st["iter_count"]),
         ("tolerance", repr(TOL)), ("mu_min", repr(MU_MIN)), ("bound_relax_factor", "0"), ("bound_slack", repr(args.bound_slack)),
         ("build_time_s", f"{t1 - t0:.2f}"), ("solve_time_s", f"{t2 - t1:.2f}"),
         ("casadi", ca.__version__), ("grid_points", P), ("mesh_intervals", N),
