@@ -351,3 +351,75 @@ fn mesh_refinement_of_the_walking_problem_converges() {
         first / second
     );
 }
+
+#[test]
+fn the_sto_has_mocoinverses_own_labels_and_kinematics() {
+    // MocoInverse's own solution of this problem (OpenSim 4.6, checked in): musco's `.sto`
+    // must carry the same states (31 coordinates' value and speed, the knees' coupled β
+    // included, and 80 activations) and controls (80 excitations, 29 actuators), and the same
+    // prescribed kinematics at the same times.
+    let problem = musco::ocp::load(&data().join("walking_grid_convex.toml")).unwrap();
+    let solution = musco::ocp::solve(&problem).unwrap();
+    let table = musco::ocp::report::sto_table(&solution);
+    let moco = musco::io::sto::read(&data().join("mocoinverse_solution.sto")).unwrap();
+    let header = |key: &str| -> usize {
+        table
+            .header
+            .iter()
+            .find(|(k, _)| k == key)
+            .map(|(_, v)| v.parse().unwrap())
+            .unwrap()
+    };
+    assert_eq!(header("num_states"), 142);
+    assert_eq!(header("num_controls"), 109);
+    let mut ours: Vec<&str> = table.labels.iter().map(String::as_str).collect();
+    let mut theirs: Vec<&str> = moco
+        .labels
+        .iter()
+        .map(String::as_str)
+        .filter(|l| !l.starts_with("lambda_"))
+        .collect();
+    ours.sort_unstable();
+    theirs.sort_unstable();
+    assert_eq!(
+        ours, theirs,
+        "the .sto's labels are Moco's (its multipliers aside)"
+    );
+    // The kinematics: OpenSim's own values and speeds of MocoInverse's position motion on this
+    // grid (`opensim_kinematics_grid.csv`, every coordinate, the coupled β included).
+    let grid = musco::io::sto::read(&data().join("opensim_kinematics_grid.csv")).unwrap();
+    let mut worst = [0.0_f64; 2];
+    for (k, label) in table.labels.iter().enumerate() {
+        let (path, kind) = match label.rsplit_once('/') {
+            Some((path, kind @ ("value" | "speed"))) => (path, kind),
+            _ => continue,
+        };
+        let name = path.rsplit('/').next().unwrap();
+        let column = format!("{name}/{kind}");
+        let g = grid.labels.iter().position(|l| *l == column).unwrap();
+        for (j, row) in table.rows.iter().enumerate() {
+            assert!((table.times[j] - grid.times[j]).abs() < 1e-12);
+            let difference = (row[k] - grid.rows[j][g]).abs();
+            // MocoInverse's position motion splines its own assembly of the coordinates, which
+            // differs from `mocoinverse_coordinates.sto` by OpenSim's assembly accuracy (about
+            // 1e-9 rad); the 1 ms knots turn that into about 1e-6 in q̇ (tests/data/README.md).
+            let (tolerance, slot) = if kind == "value" {
+                (1e-8, 0)
+            } else {
+                (1e-5, 1)
+            };
+            assert!(
+                difference < tolerance,
+                "{label} at t = {}: musco {} vs OpenSim {}",
+                table.times[j],
+                row[k],
+                grid.rows[j][g]
+            );
+            worst[slot] = worst[slot].max(difference);
+        }
+    }
+    println!(
+        "largest differences from OpenSim's kinematics: values {:e}, speeds {:e}",
+        worst[0], worst[1]
+    );
+}

@@ -172,6 +172,21 @@ impl ActuatorSolution {
     }
 }
 
+/// Appends the coordinates that follow the balanced ones (an OpenSim model's coupled
+/// coordinates), without a balance of their own.
+pub(crate) fn append_dependent(problem: &Problem, coordinates: &mut Vec<Coordinate>) {
+    let values: Vec<Vec<f64>> = coordinates.iter().map(|c| c.value.clone()).collect();
+    let speeds: Vec<Vec<f64>> = coordinates.iter().map(|c| c.speed.clone()).collect();
+    for (info, value, speed) in problem.dependent_coordinates(&values, &speeds) {
+        coordinates.push(Coordinate::unbalanced(
+            info.label,
+            info.rotational,
+            value,
+            speed,
+        ));
+    }
+}
+
 /// The balance of prescribed coordinates from the muscles' forces and the actuators'
 /// controls: fills each coordinate's `produced` (muscles and passive force) and `actuated`.
 pub(crate) fn balance(
@@ -396,6 +411,7 @@ impl Solution {
             })
             .collect();
         balance(&mut coordinates, &muscles, &actuators);
+        append_dependent(problem, &mut coordinates);
         let max_moment_error = coordinates
             .iter()
             .map(Coordinate::max_balance_error)
@@ -476,6 +492,7 @@ impl Solution {
         }
         self.coordinates
             .iter()
+            .filter(|c| !c.required.is_empty())
             .map(|c| {
                 let n = c.actuated.len().max(1) as f64;
                 ActuatorSummary {

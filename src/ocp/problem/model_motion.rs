@@ -7,6 +7,7 @@
 
 use crate::ocp::problem::prescribed::Actuator;
 use crate::opensim::generalized_forces::GeneralizedForces;
+use crate::opensim::model::Coupler;
 use crate::opensim::motion::Motion as CoordinateMotion;
 use crate::opensim::muscle_paths::MusclePaths;
 
@@ -28,4 +29,20 @@ pub struct ModelMotion {
     pub forces: GeneralizedForces,
     /// The model's coordinate actuators (its own, residuals and reserves).
     pub actuators: Vec<Actuator>,
+    /// The coordinates a `CoordinateCouplerConstraint` couples to a free one (the knees' β),
+    /// which no balance row has but a complete trajectory (Moco's) reports.
+    pub dependent: Vec<DependentCoordinate>,
+}
+
+/// A coordinate that follows a free one linearly: q = c(q_free), q̇ = c'·q̇_free.
+#[derive(Debug, Clone, PartialEq)]
+pub struct DependentCoordinate {
+    /// Its OpenSim path.
+    pub label: String,
+    /// An angle (true) or a translation.
+    pub rotational: bool,
+    /// The free coordinate it follows (index into [`ModelMotion::coordinates`]).
+    pub independent: usize,
+    /// The coupling.
+    pub coupler: Coupler,
 }

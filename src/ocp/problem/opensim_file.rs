@@ -16,6 +16,7 @@ use crate::muscle::{
     ForceVelocityCurve, HillTypeMuscle, PassiveArrangement, PassiveForceLengthCurve,
     TendonCompliance, TendonForceLengthCurve,
 };
+use crate::ocp::problem::model_motion::DependentCoordinate;
 use crate::ocp::problem::prescribed::Actuator;
 use crate::ocp::problem::{linear_stages, ModelMotion, Muscle};
 use crate::opensim::conversion::{replace_muscles, ConversionOptions, DeGrooteFregly2016Muscle};
@@ -323,6 +324,21 @@ pub fn resolve_opensim(
         .iter()
         .map(|m| muscle(m, spec))
         .collect::<Result<Vec<_>>>()?;
+    let dependent = model
+        .couplers
+        .iter()
+        .filter(|c| c.enforced)
+        .filter_map(|c| {
+            let independent = names.iter().position(|n| *n == c.independent)?;
+            let coordinate = model.coordinates.iter().find(|k| k.name == c.dependent)?;
+            Some(DependentCoordinate {
+                label: coordinate.path.clone(),
+                rotational: coordinate.motion != MotionType::Translational,
+                independent,
+                coupler: c.clone(),
+            })
+        })
+        .collect();
     let motion = ModelMotion {
         model_file,
         coordinates: free
@@ -334,6 +350,7 @@ pub fn resolve_opensim(
         paths,
         forces,
         actuators,
+        dependent,
     };
     Ok((muscles, motion))
 }

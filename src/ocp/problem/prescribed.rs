@@ -115,6 +115,34 @@ impl Problem {
         }
     }
 
+    /// The coordinates that follow the balanced ones (an OpenSim model's coupled coordinates),
+    /// with their values and speeds at `times` from the balanced coordinates' `values` and
+    /// `speeds` there (`[coordinate][point]`).
+    pub fn dependent_coordinates(
+        &self,
+        values: &[Vec<f64>],
+        speeds: &[Vec<f64>],
+    ) -> Vec<(CoordinateInfo, Vec<f64>, Vec<f64>)> {
+        let Motion::Model(model) = &self.motion else {
+            return Vec::new();
+        };
+        model
+            .dependent
+            .iter()
+            .map(|d| {
+                let (q, q_dot) = (&values[d.independent], &speeds[d.independent]);
+                (
+                    CoordinateInfo {
+                        label: d.label.clone(),
+                        rotational: d.rotational,
+                    },
+                    q.iter().map(|&q| d.coupler.value(q)).collect(),
+                    q_dot.iter().map(|&v| d.coupler.derivative() * v).collect(),
+                )
+            })
+            .collect()
+    }
+
     /// The prescribed kinematics at absolute time `t` into `out` (buffers reused).
     pub fn prescribed_point_into(&self, t: f64, out: &mut PrescribedPoint) -> Result<()> {
         out.muscles

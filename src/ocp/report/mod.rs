@@ -91,11 +91,12 @@ pub fn csv_text(solution: &Solution) -> String {
         header.push(format!("{}_fiber_velocity_m_s", m.name));
         header.push(format!("{}_force_N", m.name));
     }
-    let balance = solution.has_moment_balance();
-    if balance {
-        for (_, forces) in &columns {
-            header.extend(forces.iter().cloned());
-        }
+    // The balanced coordinates (a model's coupled ones follow them and have no balance).
+    let balanced: Vec<usize> = (0..solution.coordinates.len())
+        .filter(|&c| !solution.coordinates[c].required.is_empty())
+        .collect();
+    for &c in &balanced {
+        header.extend(columns[c].1.iter().cloned());
     }
     let mut text = header.join(",");
     text.push('\n');
@@ -121,13 +122,11 @@ pub fn csv_text(solution: &Solution) -> String {
             row.push(m.fiber_velocity[j]);
             row.push(m.force[j]);
         }
-        if balance {
-            for c in &solution.coordinates {
-                row.push(c.required[j]);
-                row.push(c.produced[j]);
-                row.push(c.passive[j]);
-                row.push(c.actuated[j]);
-            }
+        for c in balanced.iter().map(|&c| &solution.coordinates[c]) {
+            row.push(c.required[j]);
+            row.push(c.produced[j]);
+            row.push(c.passive[j]);
+            row.push(c.actuated[j]);
         }
         let fields: Vec<String> = row.iter().map(|&v| format_csv(v)).collect();
         text.push_str(&fields.join(","));

@@ -18,7 +18,7 @@ use crate::ocp::problem::{
     linear_stages, Boundary, CoordinatePoint, InitialGuess, PathPoint, PrescribedPoint, Problem,
 };
 use crate::ocp::solution::{
-    actuator_effort, balance, ActuatorSolution, Coordinate, FinalTime, Solution,
+    actuator_effort, append_dependent, balance, ActuatorSolution, Coordinate, FinalTime, Solution,
 };
 use crate::ocp::status::SolveStatus;
 use crate::ocp::study::trajectories::{muscle_trajectories, scp_solution};
@@ -331,6 +331,7 @@ fn extract(
         })
         .collect();
     balance(&mut coordinates, &found.muscles, &actuators);
+    append_dependent(problem, &mut coordinates);
     let objective = found.effort + actuator_effort(&model.actuators, &actuators, &weights);
     let max_moment_error = coordinates
         .iter()
