@@ -104,7 +104,14 @@ fn the_grid_problem_reaches_the_casadi_optimum(
         "{:?}",
         solution.warnings
     );
-    assert_eq!(solution.coordinates.len(), 29);
+    // 29 free coordinates with their balance, then the knees' coupled β without one.
+    assert_eq!(solution.coordinates.len(), 31);
+    assert!(solution.coordinates[..29]
+        .iter()
+        .all(|c| c.required.len() == 115));
+    assert!(solution.coordinates[29..]
+        .iter()
+        .all(|c| c.required.is_empty()));
     assert_eq!(solution.actuators.len(), 29);
     assert_eq!(solution.times.len(), 115);
 
@@ -134,7 +141,7 @@ fn the_grid_problem_reaches_the_casadi_optimum(
     let (m_header, muscles) = grid("opensim_muscles_grid.csv");
     let muscle_column = m_header.iter().position(|h| h == "muscle").unwrap();
     let mut worst = 0.0_f64;
-    for (c, coordinate) in solution.coordinates.iter().enumerate() {
+    for (c, coordinate) in solution.coordinates[..29].iter().enumerate() {
         let name = coordinate.name();
         let f_column = f_header.iter().position(|h| h == name).unwrap();
         let arm_column = m_header
