@@ -25,7 +25,7 @@ use crate::ocp::model::muscle_block::{
     TENDON_FORCE_RATE_BOUND,
 };
 use crate::ocp::model::{ContinuousModel, JacobianEntry, PointEvaluation, VariableInfo};
-use crate::ocp::problem::{Actuator, Boundary, PrescribedPoint, Problem};
+use crate::ocp::problem::{Actuator, Boundary, PrescribedPoint, Problem, TrackedControl};
 
 /// The prescribed-motion muscle-redundancy problem as a continuous model.
 #[derive(Debug, Clone)]
@@ -39,6 +39,11 @@ pub struct PrescribedModel<'a> {
     pub(crate) actuators: Vec<Actuator>,
     /// The control index of the first actuator.
     pub(crate) first_actuator: usize,
+    /// The control index of the first tracking deviation d_k = u_k − s_k·r_k(t), one per
+    /// tracked excitation (after the actuators), whose weight carries the tracking goal.
+    pub(crate) first_deviation: usize,
+    /// The path row of the first tracking row u_k − d_k − s_k·r_k(t) = 0.
+    first_tracking_row: usize,
     pub(crate) states: usize,
     controls: usize,
     pattern: Vec<JacobianEntry>,
@@ -70,7 +75,9 @@ impl<'a> PrescribedModel<'a> {
         };
         let (layout, next) = lay_out(&problem.muscles, first, &[]);
         let actuators = problem.actuators();
-        let controls = next.control + actuators.len();
+        let tracked = problem.tracking.as_ref().map_or(0, |t| t.controls.len());
+        let first_deviation = next.control + actuators.len();
+        let controls = first_deviation + tracked;
         let duration = problem.final_time - problem.initial_time;
         let points = 2 * problem.intervals + 1;
         let mut moment_scales = vec![1.0_f64; coordinates];
@@ -88,6 +95,8 @@ impl<'a> PrescribedModel<'a> {
             layout,
             actuators,
             first_actuator: next.control,
+            first_deviation,
+            first_tracking_row: next.path,
             states: next.state,
             controls,
             pattern: Vec::new(),
@@ -116,7 +125,20 @@ impl<'a> PrescribedModel<'a> {
                 nx + self.first_actuator + k,
             ));
         }
+        for (k, control) in self.tracked().iter().enumerate() {
+            let row = nx + self.first_tracking_row + k;
+            pattern.push(entry(row, nx + self.layout[control.muscle].excitation));
+            pattern.push(entry(row, nx + self.first_deviation + k));
+        }
         pattern
+    }
+
+    /// The tracked excitations (`[tracking]`), none without a goal.
+    pub(crate) fn tracked(&self) -> &[TrackedControl] {
+        self.problem
+            .tracking
+            .as_ref()
+            .map_or(&[], |t| t.controls.as_slice())
     }
 
     /// Absolute time of model time t (the transcription starts at 0).
@@ -210,6 +232,13 @@ impl<'a> PrescribedModel<'a> {
             *row = b / scale;
         }
         jacobian.extend(force_partials);
+        // Tracking rows: u_k − d_k − s_k·r_k(t) = 0, linear.
+        for (k, control) in self.tracked().iter().enumerate() {
+            let excitation = u[self.layout[control.muscle].excitation];
+            out.path[self.first_tracking_row + k] =
+                excitation - u[self.first_deviation + k] - control.target(absolute);
+            jacobian.extend([1.0, -1.0]);
+        }
         out.jacobian.copy_from_slice(&jacobian);
         Ok(())
     }
@@ -230,6 +259,10 @@ impl ContinuousModel for PrescribedModel<'_> {
             l.control_labels(muscle, &mut names);
         }
         names.extend(self.actuators.iter().map(|a| a.label.clone()));
+        for control in self.tracked() {
+            let muscle = &self.problem.muscles[control.muscle].name;
+            names.push(format!("tracking deviation of {muscle}"));
+        }
         names
     }
 
@@ -240,6 +273,7 @@ impl ContinuousModel for PrescribedModel<'_> {
                 .iter()
                 .filter(|l| l.tendon_path.is_some())
                 .count()
+            + self.tracked().len()
     }
 
     fn state_info(&self) -> Vec<VariableInfo> {
@@ -266,6 +300,12 @@ impl ContinuousModel for PrescribedModel<'_> {
             let [lower, upper] = self.actuator_bounds(k);
             info.push(VariableInfo::bounded(lower, upper));
         }
+        // A deviation is a difference of an excitation and a target.
+        for control in self.tracked() {
+            let [lower, upper] = self.problem.muscles[control.muscle].excitation_bounds;
+            let bound = upper.abs().max(lower.abs()) + control.scale * control.reference_bound();
+            info.push(VariableInfo::bounded(-bound, bound));
+        }
         info
     }
 
@@ -275,6 +315,9 @@ impl ContinuousModel for PrescribedModel<'_> {
             l.control_weights(muscle, &mut weights);
         }
         weights.extend(self.actuators.iter().map(|a| a.weight));
+        if let Some(tracking) = &self.problem.tracking {
+            weights.extend(tracking.controls.iter().map(|_| tracking.weight));
+        }
         weights
     }
 
@@ -293,6 +336,7 @@ impl ContinuousModel for PrescribedModel<'_> {
                 .iter()
                 .map(|a| self.moment_scales[a.coordinate] / a.optimal_force),
         );
+        scales.extend(self.tracked().iter().map(|_| 1.0));
         scales
     }
 

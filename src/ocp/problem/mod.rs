@@ -415,12 +415,10 @@ impl Problem {
                     "is not a muscle of the problem",
                 ));
             }
-            if self.is_nonlinear() {
+            if matches!(self.motion, Motion::Skeleton { .. }) {
                 return Err(Error::invalid(
                     "tracking",
-                    "control tracking is solved for convex problems (prescribed kinematics, \
-                     rigid tendons, linear activation: e.g. [opensim.muscles] activation = \
-                     \"first-order\"); sequential convex programming does not take it yet",
+                    "control tracking is for prescribed kinematics; a [skeleton] has none yet",
                 ));
             }
         }

@@ -71,6 +71,15 @@ impl TrackedControl {
     pub fn target(&self, time: f64) -> f64 {
         self.scale * self.reference.sample(time).value
     }
+
+    /// The largest |r| at the reference's knots.
+    pub fn reference_bound(&self) -> f64 {
+        self.reference
+            .knots()
+            .iter()
+            .map(|&t| self.reference.sample(t).value.abs())
+            .fold(0.0, f64::max)
+    }
 }
 
 /// Resolves `[tracking]` (read relative to the problem file at `path`) for `muscles` over

@@ -18,7 +18,8 @@ use crate::ocp::problem::{
     linear_stages, Boundary, CoordinatePoint, InitialGuess, PathPoint, PrescribedPoint, Problem,
 };
 use crate::ocp::solution::{
-    actuator_effort, append_dependent, balance, ActuatorSolution, Coordinate, FinalTime, Solution,
+    actuator_effort, append_dependent, balance, tracking_cost, ActuatorSolution, Coordinate,
+    FinalTime, Solution,
 };
 use crate::ocp::status::SolveStatus;
 use crate::ocp::study::trajectories::{muscle_trajectories, scp_solution};
@@ -164,6 +165,15 @@ fn convex_guess(model: &PrescribedModel, t: &Transcription) -> Result<Option<Vec
     for (k, actuator) in solution.actuators.iter().enumerate() {
         for (j, &u) in actuator.control.iter().enumerate() {
             z[t.control_index(j, model.first_actuator + k)] = u;
+        }
+    }
+    // Each tracking deviation d = u − s·r(t) at the convex excitation.
+    let times = t.times();
+    for (k, control) in model.tracked().iter().enumerate() {
+        let excitation = &solution.muscles[control.muscle].excitation;
+        for (j, &time) in times.iter().enumerate() {
+            z[t.control_index(j, model.first_deviation + k)] =
+                excitation[j] - control.target(model.absolute_time(time));
         }
     }
     Ok(Some(z))
@@ -332,7 +342,9 @@ fn extract(
         .collect();
     balance(&mut coordinates, &found.muscles, &actuators);
     append_dependent(problem, &mut coordinates);
-    let objective = found.effort + actuator_effort(&model.actuators, &actuators, &weights);
+    let objective = found.effort
+        + actuator_effort(&model.actuators, &actuators, &weights)
+        + tracking_cost(problem, &weights, &times, &found.muscles);
     let max_moment_error = coordinates
         .iter()
         .map(Coordinate::max_balance_error)
