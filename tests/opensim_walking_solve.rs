@@ -430,3 +430,32 @@ fn the_sto_has_mocoinverses_own_labels_and_kinematics() {
         worst[0], worst[1]
     );
 }
+
+#[test]
+fn muscle_analysis_tables_are_read_from_the_problem_file_and_checked_against_the_model() {
+    // The checked-in MuscleAnalysis tables cover seven coordinates: a problem of the whole
+    // model must name the first free coordinate without a table and the way out, and a
+    // coordinate named uncrossed must be a free one.
+    let tables = data().join("walk_MuscleAnalysis_Length.sto");
+    let with_tables = |extra: &'static str| {
+        let tables = tables.display().to_string();
+        move |text: String| {
+            let paths = text
+                .lines()
+                .find(|l| l.starts_with("function_based_paths"))
+                .unwrap()
+                .to_string();
+            text.replace(&paths, &format!("muscle_analysis = \"{tables}\"\n{extra}"))
+        }
+    };
+    refused(
+        &with_tables(""),
+        &[],
+        &["walk_MuscleAnalysis_MomentArm_pelvis_tilt.sto", "uncrossed"],
+    );
+    refused(
+        &with_tables("uncrossed_coordinates = [\"knee_angle_x\"]"),
+        &[],
+        &["opensim.uncrossed_coordinates", "knee_angle_x"],
+    );
+}

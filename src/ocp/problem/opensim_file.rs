@@ -38,6 +38,10 @@ pub struct OpenSimSpec {
     pub function_based_paths: Option<PathBuf>,
     /// Or MuscleAnalysis's `*_Length.sto`, its `*_MomentArm_<coordinate>.sto` beside it.
     pub muscle_analysis: Option<PathBuf>,
+    /// With `muscle_analysis`: free coordinates no muscle crosses, which need no moment-arm
+    /// table.
+    #[serde(default)]
+    pub uncrossed_coordinates: Vec<String>,
     /// The coordinates over time (IK or RRA `.sto`/`.mot`).
     pub coordinates: PathBuf,
     /// The generalized forces the motion requires (ID `.sto`, or a CSV).
@@ -228,6 +232,12 @@ pub fn resolve_opensim(
         start: initial_time,
         end: final_time,
     };
+    if spec.muscle_analysis.is_none() && !spec.uncrossed_coordinates.is_empty() {
+        return Err(Error::invalid(
+            "opensim.uncrossed_coordinates",
+            "belongs with muscle_analysis (function-based paths know which coordinates they span)",
+        ));
+    }
     let paths = match (&spec.function_based_paths, &spec.muscle_analysis) {
         (Some(file), None) => {
             let file = resolve_relative(path, file);
@@ -239,7 +249,19 @@ pub fn resolve_opensim(
             let file = resolve_relative(path, file);
             let tables = MuscleAnalysisTables::read(&file)
                 .map_err(|e| unreadable_data_file("opensim.muscle_analysis", e))?;
-            MusclePaths::Tables(TableGeometry::new(&model, &tables, window, &[])?)
+            let uncrossed: Vec<&str> = spec
+                .uncrossed_coordinates
+                .iter()
+                .map(String::as_str)
+                .collect();
+            MusclePaths::Tables(
+                TableGeometry::new(&model, &tables, window, &uncrossed).map_err(|e| match e {
+                    Error::InvalidParameter { reason, .. } => {
+                        Error::invalid("opensim.uncrossed_coordinates", reason)
+                    }
+                    other => other,
+                })?,
+            )
         }
         _ => {
             return Err(Error::invalid(
