@@ -76,6 +76,17 @@ pub trait ContinuousModel {
     }
     /// The structurally nonzero entries of ∂[f; g]/∂[x; u].
     fn jacobian_pattern(&self) -> Vec<JacobianEntry>;
+    /// The structurally possible nonzeros (a, b), a ≤ b, of the per-point Hessian of the
+    /// constraint Lagrangian `Σ_s μ_s·∇²f_s + Σ_p ν_p·∇²g_p` in the point's variables `[x; u]`,
+    /// for any multipliers μ, ν. The SCP backend differentiates only these entries (a coloured
+    /// finite difference) and keeps only them in its subproblems' objective matrix. The
+    /// default is every pair (a dense Hessian): always right, never cheap.
+    fn hessian_pattern(&self) -> Vec<(usize, usize)> {
+        let width = self.state_names().len() + self.control_names().len();
+        (0..width)
+            .flat_map(|b| (0..=b).map(move |a| (a, b)))
+            .collect()
+    }
     /// Evaluates f, g and the Jacobian values at (t, x, u) into `out`.
     fn evaluate(&self, t: f64, x: &[f64], u: &[f64], out: &mut PointEvaluation) -> Result<()>;
     /// The switching functions of a piecewise-smooth model, one per entry of

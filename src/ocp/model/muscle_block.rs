@@ -266,6 +266,32 @@ impl MuscleBlock {
         }
     }
 
+    /// The columns of `[x; u]` of the muscle's own variables: its activation states, f̃_T
+    /// (elastic tendon), its excitation and ḟ_T (elastic tendon).
+    pub fn own_columns(&self) -> Vec<usize> {
+        let mut columns: Vec<usize> =
+            (self.activation.first_state..=self.activation.last_state()).collect();
+        columns.extend(self.tendon_state);
+        columns.push(self.activation.excitation_column);
+        columns.extend(self.tendon_rate.map(|rate| self.state_count + rate));
+        columns
+    }
+
+    /// Appends the pairs (a, b), a ≤ b, of `[x; u]` on which the block's rows can have
+    /// curvature: every pair among the muscle's own columns ([`MuscleBlock::own_columns`]) and
+    /// the path columns its length and velocity depend on. The block's rows (activation
+    /// dynamics, d f̃_T/dt = ḟ_T, the tendon equilibrium) and its force depend on nothing
+    /// else, so the pairs of two different muscles' own columns are zero.
+    pub fn hessian_pattern(&self, out: &mut Vec<(usize, usize)>) {
+        let mut columns = self.path_columns.to_vec();
+        columns.extend(self.own_columns());
+        for (i, &a) in columns.iter().enumerate() {
+            for &b in &columns[i..] {
+                out.push((a.min(b), a.max(b)));
+            }
+        }
+    }
+
     /// The switching function of a Winters–Stark activation with τ_a ≠ τ_d
     /// ([`ActivationBlock::switching_function`]).
     pub fn switching_function(&self, muscle: &Muscle) -> Option<Vec<(usize, f64)>> {

@@ -199,6 +199,19 @@ impl ContinuousModel for PredictiveModel {
         self.pattern.clone()
     }
 
+    /// Each muscle's own variables with q and q̇ (every muscle's force and tendon equilibrium
+    /// depend on l_MT(q) and v_MT(q, q̇)), and q with q̇ (the skeleton's passive force): all
+    /// pairs among those, none between two muscles' own variables.
+    fn hessian_pattern(&self) -> Vec<(usize, usize)> {
+        let mut pairs = vec![(0, 0), (0, 1), (1, 1)];
+        for l in &self.layout {
+            l.hessian_pattern(&mut pairs);
+        }
+        pairs.sort_unstable();
+        pairs.dedup();
+        pairs
+    }
+
     muscle_switching_methods!(muscles);
 }
 

@@ -300,5 +300,18 @@ impl ContinuousModel for PrescribedModel<'_> {
         self.pattern.clone()
     }
 
+    /// Within each muscle only: a muscle's rows and its force (through its own activation or
+    /// f̃_T, with l_MT and v_MT known functions of time) depend on its own variables alone,
+    /// and the actuators' controls enter the balances linearly.
+    fn hessian_pattern(&self) -> Vec<(usize, usize)> {
+        let mut pairs = Vec::new();
+        for l in &self.layout {
+            l.hessian_pattern(&mut pairs);
+        }
+        pairs.sort_unstable();
+        pairs.dedup();
+        pairs
+    }
+
     muscle_switching_methods!(problem.muscles);
 }
