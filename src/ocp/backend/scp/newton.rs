@@ -128,7 +128,7 @@ const MAX_HOLD_PASSES: usize = 4;
 fn solve_held(point: &KktPoint, hold: &[Hold]) -> Option<Result<NewtonStep, Vec<(usize, Hold)>>> {
     let n = point.zeta.len();
     let m = point.residuals.len();
-    let width = point.hessian.width;
+    let width = point.hessian.width();
     // Held variables move exactly onto their bound.
     let held_step: Vec<f64> = (0..n)
         .map(|i| match hold[i] {
@@ -154,23 +154,31 @@ fn solve_held(point: &KktPoint, hold: &[Hold]) -> Option<Result<NewtonStep, Vec<
         }
     }
     // (P + H) on the free variables; the held ones' known steps go to the right-hand side.
-    for (j, block) in point.hessian.blocks.iter().enumerate() {
-        for a in 0..width {
-            let row = j * width + a;
-            if hold[row] != Hold::Free {
-                continue;
+    let mut entry = |row: usize, column: usize, value: f64| {
+        if hold[row] != Hold::Free {
+            return;
+        }
+        if hold[column] == Hold::Free {
+            triplets.push(Triplet::new(index[row], index[column], value));
+        } else {
+            rhs[index[row]] -= value * held_step[column];
+        }
+    };
+    for (j, values) in point.hessian.values.iter().enumerate() {
+        let offset = j * width;
+        for (&(a, b), &value) in point.hessian.pattern().iter().zip(values) {
+            let (row, column) = (offset + a, offset + b);
+            if a == b {
+                entry(row, row, value + point.objective_diagonal[row]);
+            } else {
+                entry(row, column, value);
+                entry(column, row, value);
             }
-            for b in 0..width {
-                let column = j * width + b;
-                let mut value = block[a * width + b];
-                if a == b {
-                    value += point.objective_diagonal[row];
-                }
-                if hold[column] == Hold::Free {
-                    triplets.push(Triplet::new(index[row], index[column], value));
-                } else {
-                    rhs[index[row]] -= value * held_step[column];
-                }
+        }
+        for a in 0..width {
+            if point.hessian.position(a, a).is_none() {
+                let row = offset + a;
+                entry(row, row, point.objective_diagonal[row]);
             }
         }
     }
@@ -263,13 +271,8 @@ fn solve_held(point: &KktPoint, hold: &[Hold]) -> Option<Result<NewtonStep, Vec<
     let mut gradient: Vec<f64> = (0..n)
         .map(|i| point.gradient[i] + point.objective_diagonal[i] * step[i])
         .collect();
-    for (j, block) in point.hessian.blocks.iter().enumerate() {
-        for a in 0..width {
-            let row = j * width + a;
-            gradient[row] += (0..width)
-                .map(|b| block[a * width + b] * step[j * width + b])
-                .sum::<f64>();
-        }
+    for (g, hd) in gradient.iter_mut().zip(point.hessian.multiply(&step)) {
+        *g += hd;
     }
     for (&(row, column), &value) in point.jacobian_pattern.iter().zip(point.jacobian) {
         gradient[column] += value * multipliers[row];
@@ -326,10 +329,9 @@ mod tests {
     }
 
     fn hessian() -> HessianBlocks {
-        HessianBlocks {
-            width: 2,
-            blocks: vec![vec![0.0, 0.0, 0.0, -1.0]],
-        }
+        let mut h = HessianBlocks::with_pattern(2, &[(0, 0), (0, 1), (1, 1)], 1);
+        h.values[0] = vec![0.0, 0.0, -1.0];
+        h
     }
 
     #[test]

@@ -10,41 +10,57 @@ use crate::ocp::backend::scp::subproblem::Subproblem;
 use crate::ocp::transcription::collocation::Transcription;
 use crate::ocp::transcription::program::SparseColumns;
 
-/// The upper triangle of P: per point, a dense block (Lagrangian curvature) whose diagonal also
-/// carries the effort objective; no entries for the virtual controls.
+/// The upper triangle of P: per point, the Hessian's pattern (Lagrangian curvature, sparse,
+/// the same at every point) and the diagonal, which also carries the effort objective; no
+/// entries for the virtual controls. Built in CSC order directly, so that its size grows with
+/// the number of nonzeros only, and fixed, so that Clarabel's solver is updated in place.
 struct ObjectiveMatrix {
     colptr: Vec<usize>,
     rowval: Vec<usize>,
-    width: usize,
+    /// Per column of a point: its rows within the point (ascending, the diagonal last) and
+    /// each one's position in the Hessian's pattern, if it has one.
+    local: Vec<Vec<(usize, Option<usize>)>>,
 }
 
 impl ObjectiveMatrix {
-    /// The pattern for `n` variables in points of `width`, with `total_columns` columns.
-    fn new(n: usize, width: usize, total_columns: usize) -> Self {
+    /// The pattern for `n` variables in points shaped like `hessian`, with `total_columns`
+    /// columns.
+    fn new(n: usize, hessian: &HessianBlocks, total_columns: usize) -> Self {
+        let width = hessian.width();
+        let mut local: Vec<Vec<(usize, Option<usize>)>> = vec![Vec::new(); width];
+        for (e, &(a, b)) in hessian.pattern().iter().enumerate() {
+            if a != b {
+                local[b].push((a, Some(e)));
+            }
+        }
+        for (b, rows) in local.iter_mut().enumerate() {
+            rows.sort_unstable_by_key(|&(a, _)| a);
+            rows.push((b, hessian.position(b, b)));
+        }
         let mut colptr = vec![0];
         let mut rowval = Vec::new();
         for column in 0..total_columns {
             if column < n {
                 let start = column - column % width;
-                rowval.extend(start..=column);
+                rowval.extend(local[column % width].iter().map(|&(a, _)| start + a));
             }
             colptr.push(rowval.len());
         }
         Self {
             colptr,
             rowval,
-            width,
+            local,
         }
     }
 
     /// Values in CSC order: objective diagonal plus the Hessian blocks.
     fn values(&self, objective_diagonal: &[f64], hessian: &HessianBlocks) -> Vec<f64> {
-        let w = self.width;
+        let w = self.local.len();
         let mut values = Vec::with_capacity(self.rowval.len());
         for (column, diagonal) in objective_diagonal.iter().enumerate() {
             let (j, b) = (column / w, column % w);
-            for a in 0..=b {
-                let mut v = hessian.blocks[j][a * w + b];
+            for &(a, position) in &self.local[b] {
+                let mut v = position.map_or(0.0, |e| hessian.values[j][e]);
                 if a == b {
                     v += diagonal;
                 }
@@ -104,9 +120,11 @@ pub(super) struct SubproblemInputs<'a> {
 }
 
 impl SubproblemSolver {
-    /// The form of `t` (elastic: with virtual controls); `verbose` lets Clarabel print.
+    /// The form of `t` (elastic: with virtual controls) for Hessians on the pattern of
+    /// `hessian`; `verbose` lets Clarabel print.
     pub(super) fn new(
         t: &Transcription,
+        hessian: &HessianBlocks,
         objective_scale: f64,
         elastic: bool,
         verbose: bool,
@@ -114,7 +132,7 @@ impl SubproblemSolver {
         let form = Subproblem::new(t, objective_scale, elastic)?;
         let columns = t.variable_count() + form.virtual_count;
         Ok(Self {
-            objective_matrix: ObjectiveMatrix::new(t.variable_count(), t.point_width(), columns),
+            objective_matrix: ObjectiveMatrix::new(t.variable_count(), hessian, columns),
             form,
             solver: None,
             penalty: f64::NAN,

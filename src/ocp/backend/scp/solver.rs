@@ -176,8 +176,9 @@ impl<'t, 'o> Scp<'t, 'o> {
     ) -> Result<Self> {
         let m = t.constraint_count();
         let objective_scale = 1.0 / t.duration;
-        let hard = SubproblemSolver::new(t, objective_scale, false, settings.verbose)?;
-        let elastic = SubproblemSolver::new(t, objective_scale, true, settings.verbose)?;
+        let hessian = HessianBlocks::new(t);
+        let hard = SubproblemSolver::new(t, &hessian, objective_scale, false, settings.verbose)?;
+        let elastic = SubproblemSolver::new(t, &hessian, objective_scale, true, settings.verbose)?;
         let sub = &hard.form;
         let mut points: Vec<PointEvaluation> = (0..t.point_count())
             .map(|_| PointEvaluation::for_model(t.model))
@@ -206,7 +207,7 @@ impl<'t, 'o> Scp<'t, 'o> {
             points,
             objective_scale,
             objective_diagonal,
-            hessian: HessianBlocks::zeros(t.point_width(), t.point_count()),
+            hessian,
             hessian_multipliers: vec![0.0; m],
             last_duals,
             current,

@@ -28,7 +28,7 @@ pub(super) fn try_newton(
     points: &mut [PointEvaluation],
 ) -> Result<Option<(Evaluated, NewtonStep)>> {
     let n = t.variable_count();
-    let mut exact = HessianBlocks::zeros(t.point_width(), t.point_count());
+    let mut exact = HessianBlocks::new(t);
     lagrangian_hessian(
         t,
         &current.z,
@@ -88,7 +88,7 @@ pub(super) fn second_order_correction(
     let zeta = sub.scaled(&trial.z);
     let jacobian = sub.scaled_jacobian(t, &current.constraints.jacobian);
     let residuals = sub.scaled_residuals(&trial.constraints.values);
-    let no_curvature = HessianBlocks::zeros(t.point_width(), t.point_count());
+    let no_curvature = HessianBlocks::empty(t.point_width(), t.point_count());
     let unit = vec![1.0; n];
     let zero = vec![0.0; n];
     let no_duals = vec![[0.0; 2]; n];
