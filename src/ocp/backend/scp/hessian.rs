@@ -77,8 +77,8 @@ impl HessianBlocks {
             }
         }
         let mut by_root: Vec<Vec<usize>> = vec![Vec::new(); width];
-        for k in 0..width {
-            if !rows[k].is_empty() {
+        for (k, r) in rows.iter().enumerate() {
+            if !r.is_empty() {
                 let r = root(&mut parent, k);
                 by_root[r].push(k);
             }
@@ -102,20 +102,20 @@ impl HessianBlocks {
         // row of the pattern with it; columns without curvature are never perturbed.
         let mut groups: Vec<Vec<usize>> = Vec::new();
         let mut taken: Vec<Vec<bool>> = Vec::new();
-        for k in 0..width {
-            if rows[k].is_empty() {
+        for (k, column_rows) in rows.iter().enumerate() {
+            if column_rows.is_empty() {
                 continue;
             }
             let colour = taken
                 .iter()
-                .position(|t| rows[k].iter().all(|&a| !t[a]))
+                .position(|t| column_rows.iter().all(|&a| !t[a]))
                 .unwrap_or_else(|| {
                     groups.push(Vec::new());
                     taken.push(vec![false; width]);
                     groups.len() - 1
                 });
             groups[colour].push(k);
-            for &a in &rows[k] {
+            for &a in column_rows {
                 taken[colour][a] = true;
             }
         }
