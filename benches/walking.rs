@@ -5,7 +5,9 @@
 //! with CasADi is not installed), the cost per halving of the mesh interval, and the peak
 //! memory of the process.
 //!
-//! Run: `cargo bench --bench walking` (`-- --quick` for 1 run per case and no mesh study).
+//! Run: `cargo bench --bench walking` (`-- --quick` for 1 run per case and no mesh study;
+//! `-- --de-groote` adds MocoInverse's De Groote activation, which sequential convex
+//! programming does not yet solve in reasonable time: `tests/data/README.md`).
 
 use std::path::{Path, PathBuf};
 use std::process::Command;
@@ -67,6 +69,7 @@ fn casadi(activation: &str) -> Option<(f64, f64)> {
 
 fn main() {
     let quick = std::env::args().any(|a| a == "--quick");
+    let de_groote = std::env::args().any(|a| a == "--de-groote");
     let runs = if quick { 1 } else { 5 };
     let cases = [
         (
@@ -81,6 +84,9 @@ fn main() {
         ),
     ];
     for (title, path, activation) in cases {
+        if activation == "de-groote-2016" && !de_groote {
+            continue;
+        }
         let problem = load(&path);
         let solution = solve(&problem).expect("solves");
         let median = median_seconds(runs, || {
