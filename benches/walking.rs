@@ -44,13 +44,15 @@ fn peak_memory_mb() -> Option<f64> {
     Some(kb / 1024.0)
 }
 
-/// The CasADi twin's solve time \[s\] and objective, if Python with CasADi runs it.
-fn casadi(activation: &str) -> Option<(f64, f64)> {
+/// The CasADi twin's solve time \[s\] and objective, if Python with CasADi runs it; `args`
+/// pick the variant (`--activation`, `--emg`).
+fn casadi(args: &[&str]) -> Option<(f64, f64)> {
     let script = root().join("tests/data/opensim-walking/walking_casadi.py");
-    let out = std::env::temp_dir().join(format!("musco_bench_walking_{activation}.csv"));
+    let out = std::env::temp_dir().join(format!("musco_bench_walking_{}.csv", args.join("_")));
     let output = Command::new("python3")
         .arg(&script)
-        .args(["--activation", activation, "--out"])
+        .args(args)
+        .arg("--out")
         .arg(&out)
         .output()
         .ok()?;
@@ -75,16 +77,21 @@ fn main() {
         (
             "walking_grid_convex (first-order activation, one conic program)",
             root().join("tests/data/opensim-walking/walking_grid_convex.toml"),
-            "first-order",
+            &["--activation", "first-order"][..],
+        ),
+        (
+            "walking_grid_emg_convex (the same with EMG tracking)",
+            root().join("tests/data/opensim-walking/walking_grid_emg_convex.toml"),
+            &["--activation", "first-order", "--emg"][..],
         ),
         (
             "walking_grid (De Groote activation, sequential convex programming)",
             root().join("tests/data/opensim-walking/walking_grid.toml"),
-            "de-groote-2016",
+            &["--activation", "de-groote-2016"][..],
         ),
     ];
-    for (title, path, activation) in cases {
-        if activation == "de-groote-2016" && !de_groote {
+    for (title, path, twin) in cases {
+        if twin.contains(&"de-groote-2016") && !de_groote {
             continue;
         }
         let problem = load(&path);
@@ -103,7 +110,7 @@ fn main() {
                 .unwrap_or_default(),
             solution.objective
         );
-        match casadi(activation) {
+        match casadi(twin) {
             Some((seconds, objective)) => println!(
                 "    CasADi + IPOPT (exact Hessian, MUMPS, tol 1e-12) in the same run: {seconds:.2} \
                  s in the solver, J = {objective:.12e} ({:.1}× musco's time)",
