@@ -450,13 +450,13 @@ fn generate_dataset(rng: &mut Rng, harsh: f64) -> Case<FitCall> {
     let (mut selection, mut options) = recipe(name);
     let columns = header_cells(text);
     if rng.chance(0.3) && !columns.is_empty() {
-        let column = Some(rng.pick(&columns).clone());
+        let column = rng.pick(&columns).clone();
         match rng.below(5) {
-            0 => selection.velocity = column,
-            1 => selection.force = column,
-            2 => selection.series = column,
-            3 => selection.weights = column,
-            _ => selection.filters.push((column.unwrap(), "1".into())),
+            0 => selection.velocity = Some(column),
+            1 => selection.force = Some(column),
+            2 => selection.series = Some(column),
+            3 => selection.weights = Some(column),
+            _ => selection.filters.push((column, "1".into())),
         }
     }
     if rng.chance(0.3) {

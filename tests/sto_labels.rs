@@ -29,7 +29,7 @@ fn header(table: &musco::io::sto::StoTable, key: &str) -> usize {
         .unwrap()
 }
 
-fn column<'a>(table: &'a musco::io::sto::StoTable, label: &str) -> Vec<f64> {
+fn column(table: &musco::io::sto::StoTable, label: &str) -> Vec<f64> {
     let index = table
         .labels
         .iter()

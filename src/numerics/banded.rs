@@ -147,10 +147,15 @@ mod tests {
         };
         let mut matrix = BandMatrix::zeros(n, p, q);
         let mut dense = vec![vec![0.0; n]; n];
-        for i in 0..n {
-            for j in i.saturating_sub(p)..=(i + q).min(n - 1) {
+        for (i, row) in dense.iter_mut().enumerate() {
+            for (j, value) in row
+                .iter_mut()
+                .enumerate()
+                .take((i + q).min(n - 1) + 1)
+                .skip(i.saturating_sub(p))
+            {
                 matrix.add(i, j, entry(i, j));
-                dense[i][j] = entry(i, j);
+                *value = entry(i, j);
             }
         }
         let x_true: Vec<f64> = (0..n).map(|i| (i as f64 * 0.7).sin() + 0.1).collect();
