@@ -150,16 +150,26 @@ impl MeshData {
                         .rigid_tendon_state(q, length, velocity)
                         .map_err(|e| {
                             let n = crate::error::number;
-                            let key = match muscle.path {
-                                Some(_) => format!("muscles[{i}].path"),
-                                None => format!("muscle `{}`", muscle.name),
+                            let (key, change) = match muscle.path {
+                                Some(_) => (
+                                    format!("muscles[{i}].path"),
+                                    format!(
+                                        "change muscles[{i}].path or \
+                                         muscles[{i}].model.tendon_slack_length"
+                                    ),
+                                ),
+                                None => (
+                                    "opensim.model".to_string(),
+                                    "check the muscle's tendon_slack_length and path in the \
+                                     model against the motion"
+                                        .to_string(),
+                                ),
                             };
                             Error::invalid(
-                                key.clone(),
+                                key,
                                 format!(
                                     "muscle `{}` at t = {} s (muscle-tendon length {} m, tendon \
-                                     slack length {} m): {e}; change {key} or its \
-                                     model.tendon_slack_length",
+                                     slack length {} m): {e}; {change}",
                                     muscle.name,
                                     n(t),
                                     n(length),
