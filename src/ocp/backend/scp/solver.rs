@@ -345,17 +345,12 @@ impl<'t, 'o> Scp<'t, 'o> {
     /// when that fails; the solution and whether it is the elastic form's, or `None` when
     /// neither is solved.
     fn solve_subproblem(&mut self, zeta_bar: &[f64]) -> Result<Option<(QpSolution, bool)>> {
-        // Solve subproblems only as accurately as the iterate deserves.
-        let progress = self
-            .history
-            .last()
-            .map_or(1.0, |h| h.stationarity.max(self.current.violation_max));
         // The first subproblem of a smooth model is solved tightly: for a convex problem it is
         // the answer. (A switching model's first step flips branches and is redone anyway.)
         let tolerance = if self.history.is_empty() && self.modes.iter().all(|m| m.is_empty()) {
             1e-10
         } else {
-            (1e-2 * progress).clamp(1e-10, 1e-6)
+            self.qp_tolerance()
         };
         let inputs = SubproblemInputs {
             objective_diagonal: &self.objective_diagonal,
@@ -391,7 +386,7 @@ impl<'t, 'o> Scp<'t, 'o> {
         zeta_bar: &[f64],
         solution: &QpSolution,
         elastic: bool,
-    ) -> Option<TrialStep> {
+    ) -> Result<Option<TrialStep>> {
         let t = self.t;
         let n = t.variable_count();
         let sub = if elastic {
@@ -400,7 +395,8 @@ impl<'t, 'o> Scp<'t, 'o> {
             &self.hard.form
         };
         let (current, penalty, radius) = (&self.current, self.penalty, self.radius);
-        let merit_of = |e: &Evaluated| merit(e, self.objective_scale, penalty);
+        let objective_scale = self.objective_scale;
+        let merit_of = move |e: &Evaluated| merit(e, objective_scale, penalty);
         let mut zeta_new = solution.x[..n].to_vec();
         let z_new = sub.physical(&zeta_new);
         let linearized_l1 = linearized_violation(t, sub, current, &z_new);
@@ -408,7 +404,7 @@ impl<'t, 'o> Scp<'t, 'o> {
         let curvature = self.hessian.quadratic_form(&step);
         let Ok(mut candidate) = evaluate(t, sub, z_new, Some(&self.modes), &mut self.points) else {
             self.radius *= 0.25;
-            return None;
+            return Ok(None);
         };
         let old_merit = merit_of(current);
         let predicted = old_merit
@@ -429,30 +425,95 @@ impl<'t, 'o> Scp<'t, 'o> {
         // The constraints' curvature spoiled a step the model liked (the Maratos effect):
         // a second-order correction pulls the trial point back onto the constraints.
         if !accepted && self.settings.second_order && candidate.violation_l1 > linearized_l1 {
-            if let Some(z) = second_order_correction(t, sub, current, &candidate, radius) {
-                if let Ok(corrected) = evaluate(t, sub, z, Some(&self.modes), &mut self.points) {
-                    let corrected_ratio = ratio_of(old_merit - merit_of(&corrected));
-                    if corrected_ratio >= 0.1 && predicted > 0.0 {
-                        self.observer.observe(&Event::SecondOrderCorrection {
-                            iteration,
-                            ratio,
-                            corrected_ratio,
-                        });
-                        zeta_new = sub.scaled(&corrected.z);
-                        candidate = corrected;
-                        ratio = corrected_ratio;
-                        accepted = true;
+            // The least-norm correction first; where it cannot hold the bounds (it only holds
+            // what the trial point sits on, and projects the rest back, which spoils it when
+            // many variables lie on their bounds), the subproblem itself with the trial point's
+            // nonlinear remainder in its constraints, which keeps the bounds and the trust
+            // region (Nocedal & Wright 2006, §18.3). Only for a smooth model: the branch
+            // decisions of a switching one read the first subproblem's multipliers, which
+            // belong to the uncorrected step.
+            let least_norm = second_order_correction(t, sub, current, &candidate, radius)
+                .and_then(|z| evaluate(t, sub, z, Some(&self.modes), &mut self.points).ok());
+            let mut corrected = least_norm.map(|c| (ratio_of(old_merit - merit_of(&c)), c));
+            let smooth = self.modes.iter().all(|m| m.is_empty());
+            if smooth && !elastic && !corrected.as_ref().is_some_and(|(r, _)| *r >= 0.1) {
+                if let Some(z) = self.qp_correction(zeta_bar, &candidate)? {
+                    let sub = &self.hard.form;
+                    if let Ok(c) = evaluate(t, sub, z, Some(&self.modes), &mut self.points) {
+                        corrected = Some((ratio_of(old_merit - merit_of(&c)), c));
                     }
                 }
             }
+            if let Some((corrected_ratio, corrected)) = corrected {
+                if corrected_ratio >= 0.1 && predicted > 0.0 {
+                    self.observer.observe(&Event::SecondOrderCorrection {
+                        iteration,
+                        ratio,
+                        corrected_ratio,
+                    });
+                    zeta_new = self.hard.form.scaled(&corrected.z);
+                    candidate = corrected;
+                    ratio = corrected_ratio;
+                    accepted = true;
+                }
+            }
         }
-        Some(TrialStep {
+        Ok(Some(TrialStep {
             candidate,
             zeta_new,
             step,
             ratio,
             accepted,
-        })
+        }))
+    }
+
+    /// The second-order correction as a subproblem (hard form): the linearised constraints
+    /// `c(z̄) + J(z̄)(z − z̄) = 0` with c(z̄) replaced by `c(z_t) − J(z̄)(z_t − z̄)`, so that
+    /// the step is the trial step less the least change that removes the violation the
+    /// constraints' curvature left at z_t, with the bounds, the trust region and the model's
+    /// curvature of the subproblem; the corrected point (physical units), or `None` when that
+    /// subproblem is not solved.
+    fn qp_correction(&mut self, zeta_bar: &[f64], trial: &Evaluated) -> Result<Option<Vec<f64>>> {
+        let t = self.t;
+        let n = t.variable_count();
+        let mut shifted = self.current.clone();
+        shifted
+            .constraints
+            .values
+            .copy_from_slice(&trial.constraints.values);
+        for (&(row, col), &v) in t
+            .jacobian_pattern()
+            .iter()
+            .zip(&self.current.constraints.jacobian)
+        {
+            shifted.constraints.values[row] -= v * (trial.z[col] - self.current.z[col]);
+        }
+        let inputs = SubproblemInputs {
+            objective_diagonal: &self.objective_diagonal,
+            hessian: &self.hessian,
+            current: &shifted,
+            zeta_bar,
+            radius: self.radius,
+            penalty: self.penalty,
+            tolerance: self.qp_tolerance(),
+            modes: &self.modes,
+            strict: self.strict,
+        };
+        let solution = self.hard.solve(t, &inputs)?;
+        let solved = matches!(
+            solution.status,
+            SolveStatus::Solved | SolveStatus::SolvedInaccurate
+        );
+        Ok(solved.then(|| self.hard.form.physical(&solution.x[..n])))
+    }
+
+    /// Clarabel's tolerance for the next subproblem: only as accurate as the iterate deserves.
+    fn qp_tolerance(&self) -> f64 {
+        let progress = self
+            .history
+            .last()
+            .map_or(1.0, |h| h.stationarity.max(self.current.violation_max));
+        (1e-2 * progress).clamp(1e-10, 1e-6)
     }
 
     /// One subproblem iteration: solve, judge the trial point, update the penalty, take or
@@ -470,7 +531,7 @@ impl<'t, 'o> Scp<'t, 'o> {
                 f64::NAN,
             )));
         };
-        let Some(trial) = self.trial_step(iteration, zeta_bar, &solution, elastic) else {
+        let Some(trial) = self.trial_step(iteration, zeta_bar, &solution, elastic)? else {
             return Ok(ControlFlow::Continue(()));
         };
         let sub = if elastic {
