@@ -7,7 +7,7 @@
 //!
 //! Run: `cargo bench --bench walking` (`-- --quick` for 1 run per case and no mesh study;
 //! `-- --de-groote` adds MocoInverse's De Groote activation, which sequential convex
-//! programming does not yet solve in reasonable time: `tests/data/README.md`).
+//! programming solves in one to three minutes, 50–75 iterations, with one run each).
 
 use std::path::{Path, PathBuf};
 use std::process::Command;
@@ -89,19 +89,31 @@ fn main() {
             root().join("tests/data/opensim-walking/walking_grid.toml"),
             &["--activation", "de-groote-2016"][..],
         ),
+        (
+            "walking_grid_emg (the same with EMG tracking)",
+            root().join("tests/data/opensim-walking/walking_grid_emg.toml"),
+            &["--activation", "de-groote-2016", "--emg"][..],
+        ),
     ];
     for (title, path, twin) in cases {
-        if twin.contains(&"de-groote-2016") && !de_groote {
+        let nonlinear = twin.contains(&"de-groote-2016");
+        if nonlinear && !de_groote {
             continue;
         }
         let problem = load(&path);
+        let start = Instant::now();
         let solution = solve(&problem).expect("solves");
-        let median = median_seconds(runs, || {
-            solve(&problem).expect("solves");
-        });
+        let median = if nonlinear {
+            start.elapsed().as_secs_f64()
+        } else {
+            median_seconds(runs, || {
+                solve(&problem).expect("solves");
+            })
+        };
         println!(
-            "{title}: musco median {median:.3} s over {runs} runs, {} ({} Clarabel iterations{}), \
+            "{title}: musco median {median:.3} s over {} runs, {} ({} Clarabel iterations{}), \
              J = {:.12e}",
+            if nonlinear { 1 } else { runs },
             solution.status.name(),
             solution.iterations,
             solution
