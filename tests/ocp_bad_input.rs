@@ -11,39 +11,9 @@ fn base() -> String {
     std::fs::read_to_string(problems_dir().join("elbow_effort.toml")).unwrap()
 }
 
-/// Runs `musco solve` on `text` (written to a temporary directory with `files`); returns
-/// the exit code, stderr and the number of files left in the output directory.
+/// Runs `musco solve` on `text` with `files` beside it (`ocp_support::solve_text`).
 fn run(text: &str, files: &[(&str, &str)]) -> (i32, String, usize) {
-    let dir = tempfile::tempdir().unwrap();
-    let problem = dir.path().join("problem.toml");
-    std::fs::write(&problem, text).unwrap();
-    for (name, contents) in files {
-        std::fs::write(dir.path().join(name), contents).unwrap();
-    }
-    let out = dir.path().join("out");
-    let output = Command::new(env!("CARGO_BIN_EXE_musco"))
-        .args([
-            "solve",
-            problem.to_str().unwrap(),
-            "--out",
-            out.to_str().unwrap(),
-        ])
-        .output()
-        .unwrap();
-    // Result files left (musco's manifest of its own outputs aside).
-    let left = if out.exists() {
-        std::fs::read_dir(&out)
-            .unwrap()
-            .filter(|e| e.as_ref().unwrap().file_name() != musco::io::output::MANIFEST)
-            .count()
-    } else {
-        0
-    };
-    (
-        output.status.code().unwrap(),
-        String::from_utf8_lossy(&output.stderr).into_owned(),
-        left,
-    )
+    ocp_support::solve_text(text, files)
 }
 
 fn line_of(text: &str, needle: &str) -> usize {

@@ -7,9 +7,10 @@
 //! bad `[opensim]` input refused with the file, the key or column, and nothing written.
 
 use std::path::{Path, PathBuf};
-use std::process::Command;
 
 use musco::ocp::SolveStatus;
+
+mod ocp_support;
 
 fn root() -> PathBuf {
     Path::new(env!("CARGO_MANIFEST_DIR")).to_path_buf()
@@ -193,7 +194,6 @@ fn the_grid_problem_reaches_the_casadi_optimum(
 /// directory holding copies of `files` (name, contents); returns exit code, stderr and the
 /// number of files written.
 fn run(edit: &dyn Fn(String) -> String, files: &[(&str, String)]) -> (i32, String, usize) {
-    let dir = tempfile::tempdir().unwrap();
     let base = std::fs::read_to_string(data().join("walking_grid_convex.toml")).unwrap();
     // Absolute paths, so that the copy reads the repository's data.
     let text = base
@@ -215,34 +215,8 @@ fn run(edit: &dyn Fn(String) -> String, files: &[(&str, String)]) -> (i32, Strin
                 data().join("opensim_generalized_forces_grid.csv").display()
             ),
         );
-    let problem = dir.path().join("walking.toml");
-    std::fs::write(&problem, edit(text)).unwrap();
-    for (name, contents) in files {
-        std::fs::write(dir.path().join(name), contents).unwrap();
-    }
-    let out = dir.path().join("out");
-    let output = Command::new(env!("CARGO_BIN_EXE_musco"))
-        .args([
-            "solve",
-            problem.to_str().unwrap(),
-            "--out",
-            out.to_str().unwrap(),
-        ])
-        .output()
-        .unwrap();
-    let written = if out.exists() {
-        std::fs::read_dir(&out)
-            .unwrap()
-            .filter(|e| e.as_ref().unwrap().file_name() != musco::io::output::MANIFEST)
-            .count()
-    } else {
-        0
-    };
-    (
-        output.status.code().unwrap(),
-        String::from_utf8_lossy(&output.stderr).into_owned(),
-        written,
-    )
+    let files: Vec<(&str, &str)> = files.iter().map(|(n, c)| (*n, c.as_str())).collect();
+    ocp_support::solve_text(&edit(text), &files)
 }
 
 fn refused(edit: &dyn Fn(String) -> String, files: &[(&str, String)], expected: &[&str]) {

@@ -81,3 +81,38 @@ pub fn isometric_problem(
 pub fn problems_dir() -> std::path::PathBuf {
     std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("problems")
 }
+
+/// Runs `musco solve` on `text` (written as `problem.toml` to a temporary directory with
+/// `files`); returns the exit code, stderr and the number of result files left in the output
+/// directory (musco's manifest of its own outputs aside).
+pub fn solve_text(text: &str, files: &[(&str, &str)]) -> (i32, String, usize) {
+    let dir = tempfile::tempdir().unwrap();
+    let problem = dir.path().join("problem.toml");
+    std::fs::write(&problem, text).unwrap();
+    for (name, contents) in files {
+        std::fs::write(dir.path().join(name), contents).unwrap();
+    }
+    let out = dir.path().join("out");
+    let output = std::process::Command::new(env!("CARGO_BIN_EXE_musco"))
+        .args([
+            "solve",
+            problem.to_str().unwrap(),
+            "--out",
+            out.to_str().unwrap(),
+        ])
+        .output()
+        .unwrap();
+    let left = if out.exists() {
+        std::fs::read_dir(&out)
+            .unwrap()
+            .filter(|e| e.as_ref().unwrap().file_name() != musco::io::output::MANIFEST)
+            .count()
+    } else {
+        0
+    };
+    (
+        output.status.code().unwrap(),
+        String::from_utf8_lossy(&output.stderr).into_owned(),
+        left,
+    )
+}
