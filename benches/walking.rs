@@ -125,8 +125,8 @@ fn main() {
         match casadi(twin) {
             Some((seconds, objective)) => println!(
                 "    CasADi + IPOPT (exact Hessian, MUMPS, tol 1e-12) in the same run: {seconds:.2} \
-                 s in the solver, J = {objective:.12e} ({:.1}× musco's time)",
-                seconds / median
+                 s in the solver, J = {objective:.12e}; musco takes {:.2}× its time",
+                median / seconds
             ),
             None => println!("    CasADi + IPOPT: not run (python3 with casadi not available)"),
         }
