@@ -1,4 +1,4 @@
-//! The observer sees every SCP iteration the history records, in order, and observing does
+//! The observer sees every iteration (interior-point or SCP) the history records, in order, and observing does
 //! not change the result.
 
 use musco::ocp::observer::{Event, Observer, ScpIteration};
@@ -13,9 +13,9 @@ struct Recorder {
 impl Observer for Recorder {
     fn observe(&mut self, event: &Event<'_>) {
         match *event {
-            Event::NewtonStep { record, .. } | Event::Subproblem { record, .. } => {
-                self.records.push(*record)
-            }
+            Event::NewtonStep { record, .. }
+            | Event::Subproblem { record, .. }
+            | Event::InteriorPointStep { record, .. } => self.records.push(*record),
             _ => {}
         }
     }

@@ -12,6 +12,7 @@ use musco::ocp::model::predictive::PredictiveModel;
 use musco::ocp::model::{ContinuousModel, JacobianEntry, PointEvaluation, VariableInfo};
 use musco::ocp::problem::equilibrium::static_equilibrium;
 use musco::ocp::problem::Muscle;
+use musco::ocp::problem::NonlinearMethod;
 use musco::ocp::problem::{Bounds, Skeleton};
 use musco::ocp::transcription::collocation::Transcription;
 use musco::ocp::Scheme;
@@ -64,8 +65,10 @@ fn convex_problem_is_solved_in_one_subproblem() {
     for scheme in [Scheme::Trapezoidal, Scheme::HermiteSimpson] {
         let model = DoubleIntegrator;
         let t = Transcription::new(&model, scheme, 20, 1.0).unwrap();
+        // The trust region's first subproblem is the convex program itself.
         let settings = ScpSettings {
             initial_trust_radius: 10.0,
+            method: NonlinearMethod::TrustRegion,
             ..ScpSettings::default()
         };
         let result = solve(&t, t.initial_guess(false), &settings).unwrap();
@@ -288,7 +291,11 @@ fn predictive_model_jacobians_match_finite_differences() {
 fn accepted_steps_decrease_the_merit_and_iterations_stay_bounded() {
     for model in [hanging_mass(), compliant_hanging_mass()] {
         let t = Transcription::new(&model, Scheme::HermiteSimpson, 50, 0.5).unwrap();
-        let result = solve(&t, t.initial_guess(false), &ScpSettings::default()).unwrap();
+        let settings = ScpSettings {
+            method: NonlinearMethod::TrustRegion,
+            ..ScpSettings::default()
+        };
+        let result = solve(&t, t.initial_guess(false), &settings).unwrap();
         assert_eq!(result.status, SolveStatus::Solved);
         // Subproblems until the violation and stationarity are below 1e-3, then Newton steps
         // on the KKT system with the exact Hessian: 5 and 8 iterations here.
@@ -424,14 +431,27 @@ fn compliant_hanging_mass_starts_at_its_equilibrium_and_matches_ipopt() {
 #[test]
 fn elbow_point_to_point_converges() {
     let dir = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("problems");
-    let problem = musco::ocp::problem::load(&dir.join("elbow-point-to-point.toml")).unwrap();
+    let mut problem = musco::ocp::problem::load(&dir.join("elbow-point-to-point.toml")).unwrap();
+    // Both methods reach the same optimum: the trust region in at most 15 subproblems, the
+    // interior-point method in at most 60 (cheaper) Newton steps.
+    let mut objectives = Vec::new();
+    for (method, largest) in [
+        (NonlinearMethod::TrustRegion, 15),
+        (NonlinearMethod::InteriorPoint, 60),
+    ] {
+        problem.solver.scp.method = method;
+        let solution = musco::ocp::study::predictive::solve_skeleton(&problem).unwrap();
+        assert_eq!(solution.status, SolveStatus::Solved);
+        assert!(
+            solution.history.len() <= largest,
+            "{method:?}: {} iterations",
+            solution.history.len()
+        );
+        objectives.push(solution.objective);
+    }
+    let relative = (objectives[0] - objectives[1]).abs() / objectives[1];
+    assert!(relative < 1e-7, "{objectives:?}");
     let solution = musco::ocp::study::predictive::solve_skeleton(&problem).unwrap();
-    assert_eq!(solution.status, SolveStatus::Solved);
-    assert!(
-        solution.history.len() <= 15,
-        "{} iterations",
-        solution.history.len()
-    );
     // The motion reaches its end points at rest.
     let (angle, speed) = (
         &solution.coordinates[0].value,

@@ -8,6 +8,7 @@ use musco::muscle::{ActivationDynamics, TendonCompliance, WintersStark};
 use musco::ocp::backend::scp::ScpSettings;
 use musco::ocp::model::prescribed::PrescribedModel;
 use musco::ocp::model::{ContinuousModel, PointEvaluation};
+use musco::ocp::problem::NonlinearMethod;
 use musco::ocp::study::prescribed;
 use musco::ocp::{self, Boundary, Problem, SolveStatus};
 
@@ -103,7 +104,11 @@ fn convex_problem_through_scp_equals_the_convex_solution_in_one_subproblem() {
         assert!(!p.is_nonlinear());
         let convex = ocp::solve(&p).unwrap();
         assert_eq!(convex.status, SolveStatus::Solved);
-        let run = prescribed::solve_with(&p, &ScpSettings::default(), false).unwrap();
+        let settings = ScpSettings {
+            method: NonlinearMethod::TrustRegion,
+            ..ScpSettings::default()
+        };
+        let run = prescribed::solve_with(&p, &settings, false).unwrap();
         assert_eq!(run.result.status, SolveStatus::Solved);
         assert_eq!(run.result.history.len(), 1, "{boundary:?}: SCP subproblems");
         let relative = (run.solution.objective - convex.objective).abs() / convex.objective;
@@ -210,11 +215,13 @@ fn compliant_tendon_elbow_satisfies_the_tendon_equilibrium() {
         .muscles
         .iter()
         .all(|m| m.model.tendon == TendonCompliance::Elastic));
-    let solution = ocp::solve(&p).unwrap();
-    assert_eq!(solution.status, SolveStatus::Solved);
-    let iterations = solution.scp_iterations().unwrap();
+    let mut trust_region = p.clone();
+    trust_region.solver.scp.method = NonlinearMethod::TrustRegion;
+    let iterations = ocp::solve(&trust_region).unwrap().scp_iterations().unwrap();
     // 13 with the second-order correction against the Maratos effect (181 without it).
     assert!(iterations <= 30, "{iterations} SCP iterations");
+    let solution = ocp::solve(&p).unwrap();
+    assert_eq!(solution.status, SolveStatus::Solved);
     let mut worst: f64 = 0.0;
     for (muscle, s) in p.muscles.iter().zip(&solution.muscles) {
         assert_eq!(s.normalized_tendon_force.len(), solution.times.len());

@@ -378,6 +378,24 @@ impl Observer for Progress {
                 "scp {iteration:3}: J = {:.10e}  |c| = {:.2e}  kkt = {:.2e}  Newton step",
                 record.objective, record.infeasibility, record.stationarity,
             ),
+            Event::InteriorPointStep {
+                iteration,
+                record,
+                barrier,
+                step,
+                regularization,
+            } => eprintln!(
+                "ipm {iteration:3}: J = {:.10e}  |c| = {:.2e}  kkt = {:.2e}  mu = {barrier:.1e}  \
+                 alpha = {step:.2e}{}",
+                record.objective,
+                record.infeasibility,
+                record.stationarity,
+                if regularization > 0.0 {
+                    format!("  delta_w = {regularization:.1e}")
+                } else {
+                    String::new()
+                }
+            ),
             Event::Subproblem {
                 iteration,
                 record,

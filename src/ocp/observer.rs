@@ -34,6 +34,19 @@ pub enum Event<'a> {
         /// The iteration as recorded in the history.
         record: &'a ScpIteration,
     },
+    /// An iteration of the interior-point method: a Newton step on the barrier problem.
+    InteriorPointStep {
+        /// Iteration index, from 0.
+        iteration: usize,
+        /// The iteration as recorded in the history (its trust radius is 0).
+        record: &'a ScpIteration,
+        /// The barrier parameter μ of the step.
+        barrier: f64,
+        /// The step length α taken.
+        step: f64,
+        /// The inertia correction δ_w added to the Hessian (0: the exact one).
+        regularization: f64,
+    },
     /// An SCP iteration ended with the step of a subproblem, accepted or not.
     Subproblem {
         /// Iteration index, from 0.

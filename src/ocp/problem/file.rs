@@ -568,6 +568,18 @@ pub fn old_dialect(table: &toml::Table) -> Option<String> {
     ))
 }
 
+/// How a smooth nonlinear problem is solved.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "kebab-case")]
+pub enum NonlinearMethod {
+    /// A primal-dual interior-point method with the exact Lagrangian Hessian (Wächter &
+    /// Biegler 2006), one KKT factorisation per iteration; the trust region takes over if it
+    /// fails.
+    InteriorPoint,
+    /// Sequential convex programming in a trust region, one Clarabel subproblem per iteration.
+    TrustRegion,
+}
+
 /// Settings of sequential convex programming, the `[solver.scp]` table.
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields, default)]
@@ -586,6 +598,9 @@ pub struct ScpSettings {
     /// Add the (convexified) curvature of the constraints to the subproblems: an SQP step
     /// instead of a first-order one (default true).
     pub second_order: bool,
+    /// The method for smooth nonlinear problems (default `interior-point`; problems with
+    /// switching dynamics always use the trust region).
+    pub method: NonlinearMethod,
     /// Let Clarabel print its own progress of every subproblem to stdout (default false;
     /// musco's progress reports go to an
     /// observer instead).
@@ -601,6 +616,7 @@ impl Default for ScpSettings {
             initial_trust_radius: 0.5,
             penalty: 1.0,
             second_order: true,
+            method: NonlinearMethod::InteriorPoint,
             verbose: false,
         }
     }

@@ -24,8 +24,8 @@ pub mod skeleton;
 pub mod tracking;
 
 pub use file::{
-    AngleUnit, Boundary, FreeFinalTime, InitialActivation, InitialGuess, Objective, PeakQuantity,
-    Reserve, Scheme, ScpSettings, SolverOptions,
+    AngleUnit, Boundary, FreeFinalTime, InitialActivation, InitialGuess, NonlinearMethod,
+    Objective, PeakQuantity, Reserve, Scheme, ScpSettings, SolverOptions,
 };
 pub use model_motion::ModelMotion;
 pub use overrides::{parse_with_overrides, Override};

@@ -1,8 +1,12 @@
-//! Sequential convex programming on Clarabel for nonlinear transcriptions: the trust-region
-//! solver, its Newton end game, the Lagrangian Hessian, and initial guesses.
+//! The nonlinear solvers of the transcriptions: a primal-dual interior-point method with the
+//! exact Lagrangian Hessian for smooth models (`interior_point`, `kkt`), and sequential convex
+//! programming on Clarabel in a trust region — with its Newton end game — for models with
+//! switching dynamics and as the fallback; the Lagrangian Hessian, and initial guesses.
 
 pub mod guess;
 mod hessian;
+mod interior_point;
+mod kkt;
 mod merit;
 mod newton;
 mod qp;

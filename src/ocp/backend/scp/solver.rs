@@ -26,6 +26,7 @@ use std::ops::ControlFlow;
 use crate::error::Result;
 use crate::ocp::backend::clarabel::QpSolution;
 use crate::ocp::backend::scp::hessian::{lagrangian_hessian, HessianBlocks};
+use crate::ocp::backend::scp::interior_point;
 use crate::ocp::backend::scp::merit::{
     evaluate, largest_magnitude, linearized_violation, merit, raised_penalty, Evaluated,
 };
@@ -39,7 +40,7 @@ use crate::ocp::backend::scp::switching::{
 use crate::ocp::model::PointEvaluation;
 use crate::ocp::observer::ScpIteration;
 use crate::ocp::observer::{Event, NullObserver, Observer, Trial};
-use crate::ocp::problem::ScpSettings;
+use crate::ocp::problem::{NonlinearMethod, ScpSettings};
 use crate::ocp::status::SolveStatus;
 use crate::ocp::transcription::collocation::Transcription;
 
@@ -52,6 +53,10 @@ pub fn solve(t: &Transcription, z0: Vec<f64>, settings: &ScpSettings) -> Result<
 /// Solves the transcribed problem from the initial guess `z0` (physical units), reporting
 /// every iteration and switching decision to `observer`.
 ///
+/// A smooth model (no switching functions) is solved by the interior-point method
+/// (`interior_point`) unless the settings ask for the trust region; if that does not end
+/// solved, the trust-region SCP below starts again from `z0`.
+///
 /// Each iteration first solves the subproblem with the linearised constraints imposed exactly
 /// (smaller and faster); only when that is infeasible (far from a solution, or with a small
 /// trust region) is the elastic form with penalised virtual controls solved instead.
@@ -62,6 +67,29 @@ pub fn solve_observed(
     observer: &mut dyn Observer,
 ) -> Result<ScpResult> {
     settings.validate("solver")?;
+    let smooth = t.model.switching_functions().is_empty();
+    if smooth && settings.second_order && settings.method == NonlinearMethod::InteriorPoint {
+        let result = interior_point::solve(t, &z0, settings, observer)?;
+        if result.status == SolveStatus::Solved {
+            return Ok(result);
+        }
+        // The trust region starts again from the guess; the history keeps both attempts.
+        let mut fallback = trust_region(t, z0, settings, observer)?;
+        let mut history = result.history;
+        history.append(&mut fallback.history);
+        fallback.history = history;
+        return Ok(fallback);
+    }
+    trust_region(t, z0, settings, observer)
+}
+
+/// The trust-region SCP from `z0`.
+fn trust_region(
+    t: &Transcription,
+    z0: Vec<f64>,
+    settings: &ScpSettings,
+    observer: &mut dyn Observer,
+) -> Result<ScpResult> {
     let mut scp = Scp::new(t, z0, settings, observer)?;
     for iteration in 0..settings.max_iterations {
         if let Some(stop) = scp.strict_phase_over() {

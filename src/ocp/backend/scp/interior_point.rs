@@ -1,0 +1,955 @@
+//! A primal-dual interior-point method for the transcribed nonlinear problem, in the manner of
+//! IPOPT (Wächter & Biegler 2006): Newton steps on the perturbed KKT conditions of
+//!
+//! ```text
+//! min ½ζᵀPζ − μ Σ ln(ζ − l) − μ Σ ln(u − ζ)   subject to   c̃(ζ) = 0
+//! ```
+//!
+//! in the scaled variables ζ and rows of the SCP subproblems, with the exact constraint
+//! Jacobian and the Lagrangian Hessian of [`super::hessian`] (not convexified: the inertia of
+//! the KKT matrix is corrected instead, §3.1 of the paper), the barrier parameter μ decreased
+//! by the monotone Fiacco–McCormick rule (§2.1, eq. 7), the fraction-to-the-boundary rule for
+//! the primal and bound-dual steps (eq. 15), and a backtracking line search on the exact
+//! ℓ1-penalty merit of the barrier problem (Nocedal & Wright 2006, "Numerical Optimization",
+//! Algorithm 19.2, with the penalty of eq. 18.36) with second-order corrections of a refused
+//! full step (Wächter & Biegler 2006, §2.4).
+//!
+//! Every iteration factorises one sparse symmetric KKT system ([`super::kkt`]) — where the
+//! trust-region SCP needs an interior-point solve of a whole conic subproblem — and near the
+//! solution the steps are Newton's, so the convergence is superlinear with the active bounds
+//! found by the barrier itself. It applies to smooth models; a model with switching dynamics
+//! (branches decided by the sign of a switching function) is left to the trust-region SCP.
+//!
+//! Wächter, A. & Biegler, L. T. (2006). On the implementation of an interior-point filter
+//! line-search algorithm for large-scale nonlinear programming. Mathematical Programming
+//! 106(1), 25–57.
+
+use crate::error::Result;
+use crate::ocp::backend::scp::hessian::{lagrangian_hessian, HessianBlocks};
+use crate::ocp::backend::scp::kkt::KktSystem;
+use crate::ocp::backend::scp::merit::{evaluate, Evaluated};
+use crate::ocp::backend::scp::newton::{newton_step, KktPoint};
+use crate::ocp::backend::scp::result::ScpResult;
+use crate::ocp::backend::scp::subproblem::Subproblem;
+use crate::ocp::model::PointEvaluation;
+use crate::ocp::observer::{Event, Observer, ScpIteration};
+use crate::ocp::problem::ScpSettings;
+use crate::ocp::status::SolveStatus;
+use crate::ocp::transcription::collocation::Transcription;
+
+/// Initial barrier parameter μ₀ (IPOPT's `mu_init` is 0.1; the guesses here, the convex
+/// problem's optimum or a simulation, are close to a solution, and a smaller μ₀ keeps them).
+const INITIAL_BARRIER: f64 = 1e-3;
+/// κ_ε: the barrier problem counts as solved when its error is below κ_ε·μ.
+const BARRIER_TOLERANCE_FACTOR: f64 = 10.0;
+/// κ_μ and θ_μ of the barrier update μ ← min(κ_μ·μ, μ^θ_μ).
+const BARRIER_LINEAR_FACTOR: f64 = 0.2;
+const BARRIER_SUPERLINEAR_POWER: f64 = 1.5;
+/// κ₁, κ₂: how far the initial point is pushed inside its bounds (IPOPT's `bound_push`,
+/// `bound_frac`, 1e-2 there; the warm start keeps its activations near their bounds).
+const BOUND_PUSH: f64 = 1e-5;
+const BOUND_FRACTION: f64 = 1e-5;
+/// κ_Σ: how far the bound multipliers may drift from the central path μ/slack.
+const CENTRAL_PATH_SPREAD: f64 = 1e10;
+/// η of the Armijo condition.
+const ARMIJO: f64 = 1e-8;
+/// ρ of the penalty update (Nocedal & Wright eq. 18.36).
+const PENALTY_MARGIN: f64 = 0.1;
+/// Second-order corrections tried on a refused full step.
+const MAX_CORRECTIONS: usize = 4;
+/// Polishing steps at most.
+const POLISH_STEPS: usize = 3;
+/// Largest move of any scaled variable in the polishing step.
+const POLISH_LARGEST_STEP: f64 = 1e-2;
+/// Largest duality gap Σ slack·z at a solution, relative to the (scaled) objective.
+const GAP_TOLERANCE: f64 = 1e-11;
+/// Largest least-squares initial multiplier kept (IPOPT's `constr_mult_init_max`).
+const MAX_INITIAL_MULTIPLIER: f64 = 1e3;
+/// A step cut below this fraction of its longest raises the damping by the growth factor.
+const DAMPING_TRIGGER: f64 = 0.1;
+const DAMPING_GROWTH: f64 = 10.0;
+/// The first inertia correction δ_w, its growth, and where it gives up.
+const FIRST_CORRECTION: f64 = 1e-4;
+const CORRECTION_GROWTH: f64 = 8.0;
+const FIRST_CORRECTION_GROWTH: f64 = 100.0;
+const MAX_CORRECTION: f64 = 1e40;
+
+/// One bound of a free variable (scaled), or none.
+fn finite(bound: f64) -> Option<f64> {
+    bound.is_finite().then_some(bound)
+}
+
+/// The problem in scaled form, its KKT system and scratch space.
+struct Barrier<'t> {
+    t: &'t Transcription<'t>,
+    sub: Subproblem,
+    kkt: KktSystem,
+    hessian: HessianBlocks,
+    points: Vec<PointEvaluation>,
+    /// The free variables (distinct bounds).
+    free: Vec<usize>,
+    /// Scaled bounds of each free variable (±∞ where there is none).
+    lower: Vec<f64>,
+    upper: Vec<f64>,
+    /// P of ½ζᵀPζ = J/T (scaled), per variable.
+    objective_diagonal: Vec<f64>,
+    objective_scale: f64,
+}
+
+/// An iterate of the primal-dual method.
+#[derive(Clone)]
+struct Iterate {
+    /// Scaled variables.
+    zeta: Vec<f64>,
+    /// The evaluation at σ∘ζ.
+    at: Evaluated,
+    /// Multipliers of the scaled rows (the sign of Clarabel's: Pζ + J̃ᵀy − z_l + z_u = 0).
+    y: Vec<f64>,
+    /// Multipliers of the lower and upper bounds, per free variable (0 without a bound).
+    lower_duals: Vec<f64>,
+    upper_duals: Vec<f64>,
+}
+
+/// The search direction of one iteration.
+struct Direction {
+    /// Per free variable.
+    zeta: Vec<f64>,
+    y: Vec<f64>,
+    lower_duals: Vec<f64>,
+    upper_duals: Vec<f64>,
+}
+
+/// The optimality errors of an iterate at barrier μ.
+struct Errors {
+    /// Scaled stationarity ‖Pζ + J̃ᵀy − z_l + z_u‖∞ / (1 + ‖Pζ‖∞).
+    stationarity: f64,
+    /// ‖c̃‖∞.
+    infeasibility: f64,
+    /// max |slack·z − μ|.
+    complementarity: f64,
+    /// Σ slack·z: the objective's excess over the barrier-free optimum, to first order.
+    gap: f64,
+}
+
+impl Errors {
+    fn max(&self) -> f64 {
+        self.stationarity
+            .max(self.infeasibility)
+            .max(self.complementarity)
+    }
+}
+
+impl<'t> Barrier<'t> {
+    fn new(t: &'t Transcription<'t>) -> Result<Self> {
+        let objective_scale = 1.0 / t.duration;
+        let sub = Subproblem::new(t, objective_scale, false)?;
+        let hessian = HessianBlocks::new(t);
+        let kkt = KktSystem::new(
+            t.variable_count(),
+            &sub.free,
+            t.constraint_count(),
+            t.jacobian_pattern(),
+            &hessian,
+        )?;
+        let free = sub.free.clone();
+        let lower = free.iter().map(|&i| sub.scaled_lower[i]).collect();
+        let upper = free.iter().map(|&i| sub.scaled_upper[i]).collect();
+        let objective_diagonal = sub
+            .objective_diagonal
+            .iter()
+            .zip(&sub.variable_scale)
+            .map(|(d, s)| d * s * s)
+            .collect();
+        let points = (0..t.point_count())
+            .map(|_| PointEvaluation::for_model(t.model))
+            .collect();
+        Ok(Self {
+            t,
+            sub,
+            kkt,
+            hessian,
+            points,
+            free,
+            lower,
+            upper,
+            objective_diagonal,
+            objective_scale,
+        })
+    }
+
+    /// Evaluates the constraints at the scaled point ζ.
+    fn evaluate(&mut self, zeta: &[f64]) -> Result<Evaluated> {
+        let z = self.sub.physical(zeta);
+        evaluate(self.t, &self.sub, z, None, &mut self.points)
+    }
+
+    /// The scaled Jacobian values at `at` (pattern order).
+    fn jacobian(&self, at: &Evaluated) -> Vec<f64> {
+        self.sub.scaled_jacobian(self.t, &at.constraints.jacobian)
+    }
+
+    /// J̃ᵀy per free variable.
+    fn jacobian_transpose_times(&self, jacobian: &[f64], y: &[f64]) -> Vec<f64> {
+        let mut out = vec![0.0; self.free.len()];
+        for (&(row, column), &v) in self.t.jacobian_pattern().iter().zip(jacobian) {
+            if let Some(k) = self.kkt.column(column) {
+                out[k] += v * y[row];
+            }
+        }
+        out
+    }
+
+    /// The slacks ζ − l and u − ζ of free variable k (∞ without the bound).
+    fn slacks(&self, zeta: &[f64], k: usize) -> (f64, f64) {
+        let z = zeta[self.free[k]];
+        (z - self.lower[k], self.upper[k] - z)
+    }
+
+    /// The barrier objective ½ζᵀPζ − μ Σ ln(slacks); `None` outside the bounds.
+    fn barrier_objective(&self, zeta: &[f64], at: &Evaluated, mu: f64) -> Option<f64> {
+        let mut value = self.objective_scale * at.objective;
+        for k in 0..self.free.len() {
+            let (sl, su) = self.slacks(zeta, k);
+            for s in [sl, su] {
+                if s.is_finite() {
+                    if s <= 0.0 {
+                        return None;
+                    }
+                    value -= mu * s.ln();
+                }
+            }
+        }
+        Some(value)
+    }
+
+    /// The ℓ1 merit of the barrier problem with penalty ν.
+    fn merit(&self, zeta: &[f64], at: &Evaluated, mu: f64, penalty: f64) -> Option<f64> {
+        self.barrier_objective(zeta, at, mu)
+            .map(|b| b + penalty * at.violation_l1)
+    }
+
+    /// The optimality errors of `it` at barrier μ (μ = 0: of the problem itself).
+    fn errors(&self, it: &Iterate, jacobian: &[f64], mu: f64) -> Errors {
+        let jty = self.jacobian_transpose_times(jacobian, &it.y);
+        let mut worst = 0.0f64;
+        let mut gradient_size = 0.0f64;
+        let mut complementarity = 0.0f64;
+        let mut gap = 0.0;
+        for (k, &i) in self.free.iter().enumerate() {
+            let g = self.objective_diagonal[i] * it.zeta[i];
+            gradient_size = gradient_size.max(g.abs());
+            let r = g + jty[k] - it.lower_duals[k] + it.upper_duals[k];
+            worst = worst.max(r.abs());
+            let (sl, su) = self.slacks(&it.zeta, k);
+            if sl.is_finite() {
+                complementarity = complementarity.max((sl * it.lower_duals[k] - mu).abs());
+                gap += sl * it.lower_duals[k];
+            }
+            if su.is_finite() {
+                complementarity = complementarity.max((su * it.upper_duals[k] - mu).abs());
+                gap += su * it.upper_duals[k];
+            }
+        }
+        Errors {
+            stationarity: worst / (1.0 + gradient_size),
+            infeasibility: it.at.violation_max,
+            complementarity,
+            gap,
+        }
+    }
+
+    /// The initial iterate: `z0` pushed inside its bounds, the bound multipliers on the
+    /// central path μ₀/slack, and least-squares constraint multipliers (IPOPT's §3.6).
+    fn initial(&mut self, z0: &[f64], mu: f64) -> Result<Iterate> {
+        let mut zeta = self.sub.scaled(z0);
+        for (k, &i) in self.free.iter().enumerate() {
+            let (lo, hi) = (self.lower[k], self.upper[k]);
+            let range = hi - lo;
+            let push = |bound: f64| {
+                let p = BOUND_PUSH * bound.abs().max(1.0);
+                if range.is_finite() {
+                    p.min(BOUND_FRACTION * range)
+                } else {
+                    p
+                }
+            };
+            if let Some(lo) = finite(lo) {
+                zeta[i] = zeta[i].max(lo + push(lo));
+            }
+            if let Some(hi) = finite(hi) {
+                zeta[i] = zeta[i].min(hi - push(hi));
+            }
+        }
+        for &i in &self.sub.fixed {
+            zeta[i] = self.sub.scaled_lower[i];
+        }
+        let at = self.evaluate(&zeta)?;
+        let nf = self.free.len();
+        let (mut lower_duals, mut upper_duals) = (vec![0.0; nf], vec![0.0; nf]);
+        for k in 0..nf {
+            let (sl, su) = self.slacks(&zeta, k);
+            if sl.is_finite() {
+                lower_duals[k] = mu / sl;
+            }
+            if su.is_finite() {
+                upper_duals[k] = mu / su;
+            }
+        }
+        let jacobian = self.jacobian(&at);
+        let m = self.t.constraint_count();
+        let ones = vec![1.0; nf];
+        let mut y = vec![0.0; m];
+        if self.kkt.factor(&ones, None, &jacobian, 0.0)? {
+            let mut rhs = vec![0.0; nf + m];
+            for (k, &i) in self.free.iter().enumerate() {
+                rhs[k] = -(self.objective_diagonal[i] * zeta[i] - lower_duals[k] + upper_duals[k]);
+            }
+            self.kkt.solve(&mut rhs)?;
+            let estimate = &rhs[nf..];
+            if estimate.iter().all(|v| v.abs() <= MAX_INITIAL_MULTIPLIER) {
+                y.copy_from_slice(estimate);
+            }
+        }
+        Ok(Iterate {
+            zeta,
+            at,
+            y,
+            lower_duals,
+            upper_duals,
+        })
+    }
+
+    /// Σ = z_l/(ζ − l) + z_u/(u − ζ) per free variable.
+    fn barrier_curvature(&self, it: &Iterate) -> Vec<f64> {
+        (0..self.free.len())
+            .map(|k| {
+                let (sl, su) = self.slacks(&it.zeta, k);
+                let mut s = 0.0;
+                if sl.is_finite() {
+                    s += it.lower_duals[k] / sl;
+                }
+                if su.is_finite() {
+                    s += it.upper_duals[k] / su;
+                }
+                s
+            })
+            .collect()
+    }
+
+    /// Factorises the KKT matrix with the smallest inertia correction δ_w ≥ `damping` that
+    /// gives the right inertia (IPOPT's Algorithm IC, with δ_c for a singular Jacobian); the
+    /// correction used, or `None` when none up to [`MAX_CORRECTION`] does.
+    fn factor(
+        &mut self,
+        jacobian: &[f64],
+        sigma: &[f64],
+        last_correction: f64,
+        damping: f64,
+        mu: f64,
+    ) -> Result<Option<f64>> {
+        let base: Vec<f64> = self
+            .free
+            .iter()
+            .zip(sigma)
+            .map(|(&i, s)| self.objective_diagonal[i] + s)
+            .collect();
+        let mut correction = damping;
+        let mut dual_regularization = 0.0;
+        loop {
+            let diagonal: Vec<f64> = base.iter().map(|d| d + correction).collect();
+            if self.kkt.factor(
+                &diagonal,
+                Some(&self.hessian),
+                jacobian,
+                dual_regularization,
+            )? {
+                return Ok(Some(correction));
+            }
+            // A wrong inertia with no correction may be a singular Jacobian: try δ_c first.
+            if dual_regularization == 0.0 {
+                dual_regularization = 1e-8 * mu.powf(0.25);
+                let diagonal: Vec<f64> = base.iter().map(|d| d + correction).collect();
+                if self.kkt.factor(
+                    &diagonal,
+                    Some(&self.hessian),
+                    jacobian,
+                    dual_regularization,
+                )? {
+                    return Ok(Some(correction));
+                }
+            }
+            correction = if correction == 0.0 {
+                if last_correction == 0.0 {
+                    FIRST_CORRECTION
+                } else {
+                    (last_correction / 3.0).max(1e-20)
+                }
+            } else if last_correction == 0.0 {
+                correction * FIRST_CORRECTION_GROWTH
+            } else {
+                correction * CORRECTION_GROWTH
+            };
+            if correction > MAX_CORRECTION {
+                return Ok(None);
+            }
+        }
+    }
+
+    /// Solves the factorised system for the primal-dual direction with the constraint
+    /// residuals `residuals` (c̃, or a second-order correction's).
+    fn direction(
+        &mut self,
+        it: &Iterate,
+        jacobian: &[f64],
+        residuals: &[f64],
+        mu: f64,
+    ) -> Result<Direction> {
+        let nf = self.free.len();
+        let m = residuals.len();
+        let jty = self.jacobian_transpose_times(jacobian, &it.y);
+        let mut rhs = vec![0.0; nf + m];
+        for (k, &i) in self.free.iter().enumerate() {
+            let (sl, su) = self.slacks(&it.zeta, k);
+            let mut r = self.objective_diagonal[i] * it.zeta[i] + jty[k];
+            if sl.is_finite() {
+                r -= mu / sl;
+            }
+            if su.is_finite() {
+                r += mu / su;
+            }
+            rhs[k] = -r;
+        }
+        for (r, c) in rhs[nf..].iter_mut().zip(residuals) {
+            *r = -c;
+        }
+        self.kkt.solve(&mut rhs)?;
+        let zeta = rhs[..nf].to_vec();
+        let y = rhs[nf..].to_vec();
+        let mut lower_duals = vec![0.0; nf];
+        let mut upper_duals = vec![0.0; nf];
+        for k in 0..nf {
+            let (sl, su) = self.slacks(&it.zeta, k);
+            if sl.is_finite() {
+                lower_duals[k] = mu / sl - it.lower_duals[k] - it.lower_duals[k] / sl * zeta[k];
+            }
+            if su.is_finite() {
+                upper_duals[k] = mu / su - it.upper_duals[k] + it.upper_duals[k] / su * zeta[k];
+            }
+        }
+        Ok(Direction {
+            zeta,
+            y,
+            lower_duals,
+            upper_duals,
+        })
+    }
+
+    /// The active-set Newton step at a first-order point (`newton::newton_step`, μ = 0): the
+    /// bounds whose multipliers exceed their slacks are held exactly, the rest are free with
+    /// zero multipliers, so the complementarity gap the barrier leaves (about μ per bound)
+    /// vanishes. The polished iterate and its stationarity, when it passes the KKT test with
+    /// its own multipliers.
+    fn polish(&mut self, it: &Iterate, settings: &ScpSettings) -> Result<Option<(Iterate, f64)>> {
+        let t = self.t;
+        let n = t.variable_count();
+        let multipliers = self.sub.physical_multipliers(&it.y);
+        let mut exact = HessianBlocks::new(t);
+        lagrangian_hessian(
+            t,
+            &it.at.z,
+            &self.sub.variable_scale,
+            &multipliers,
+            false,
+            &mut exact,
+        )?;
+        let jacobian = self.jacobian(&it.at);
+        let residuals = self.sub.scaled_residuals(&it.at.constraints.values);
+        let gradient: Vec<f64> = (0..n)
+            .map(|i| self.objective_diagonal[i] * it.zeta[i])
+            .collect();
+        let mut bound_duals = vec![[0.0; 2]; n];
+        for (k, &i) in self.free.iter().enumerate() {
+            bound_duals[i] = [it.lower_duals[k], it.upper_duals[k]];
+        }
+        let point = KktPoint {
+            zeta: &it.zeta,
+            lower: &self.sub.scaled_lower,
+            upper: &self.sub.scaled_upper,
+            objective_diagonal: &self.objective_diagonal,
+            gradient: &gradient,
+            require_bound_signs: true,
+            hold_crossed: true,
+            hessian: &exact,
+            jacobian_pattern: t.jacobian_pattern(),
+            jacobian: &jacobian,
+            residuals: &residuals,
+            bound_duals: &bound_duals,
+            largest_step: POLISH_LARGEST_STEP,
+        };
+        let Some(step) = newton_step(&point) else {
+            return Ok(None);
+        };
+        let zeta: Vec<f64> = step
+            .zeta
+            .iter()
+            .zip(self.sub.scaled_lower.iter().zip(&self.sub.scaled_upper))
+            .map(|(z, (lo, hi))| z.clamp(*lo, *hi))
+            .collect();
+        let Ok(at) = self.evaluate(&zeta) else {
+            return Ok(None);
+        };
+        let polished = Iterate {
+            zeta,
+            at,
+            y: step.multipliers,
+            lower_duals: self
+                .free
+                .iter()
+                .map(|&i| step.bound_multipliers[i][0])
+                .collect(),
+            upper_duals: self
+                .free
+                .iter()
+                .map(|&i| step.bound_multipliers[i][1])
+                .collect(),
+        };
+        let errors = self.errors(&polished, &self.jacobian(&polished.at), 0.0);
+        let passed = errors.infeasibility <= settings.feasibility_tolerance
+            && errors.stationarity <= settings.optimality_tolerance;
+        Ok(passed.then_some((polished, errors.stationarity)))
+    }
+
+    /// The largest step in (0, 1] that keeps every slack above (1 − τ) of its value.
+    fn primal_step_limit(&self, zeta: &[f64], d: &[f64], tau: f64) -> f64 {
+        let mut alpha = 1.0f64;
+        for (k, &dk) in d.iter().enumerate() {
+            let (sl, su) = self.slacks(zeta, k);
+            if sl.is_finite() && dk < 0.0 {
+                alpha = alpha.min(-tau * sl / dk);
+            }
+            if su.is_finite() && dk > 0.0 {
+                alpha = alpha.min(tau * su / dk);
+            }
+        }
+        alpha
+    }
+
+    /// ζ + α·d (fixed variables stay).
+    fn moved(&self, zeta: &[f64], d: &[f64], alpha: f64) -> Vec<f64> {
+        let mut out = zeta.to_vec();
+        for (k, &i) in self.free.iter().enumerate() {
+            out[i] += alpha * d[k];
+        }
+        out
+    }
+
+    /// ½dᵀ(P + H + Σ)d for a direction on the free variables.
+    fn curvature(&self, d: &[f64], sigma: &[f64]) -> f64 {
+        let mut full = vec![0.0; self.t.variable_count()];
+        for (k, &i) in self.free.iter().enumerate() {
+            full[i] = d[k];
+        }
+        let diagonal: f64 = self
+            .free
+            .iter()
+            .enumerate()
+            .map(|(k, &i)| (self.objective_diagonal[i] + sigma[k]) * d[k] * d[k])
+            .sum();
+        0.5 * diagonal + self.hessian.quadratic_form(&full)
+    }
+
+    /// ∇(barrier objective)ᵀd.
+    fn barrier_slope(&self, zeta: &[f64], d: &[f64], mu: f64) -> f64 {
+        self.free
+            .iter()
+            .enumerate()
+            .map(|(k, &i)| {
+                let (sl, su) = self.slacks(zeta, k);
+                let mut g = self.objective_diagonal[i] * zeta[i];
+                if sl.is_finite() {
+                    g -= mu / sl;
+                }
+                if su.is_finite() {
+                    g += mu / su;
+                }
+                g * d[k]
+            })
+            .sum()
+    }
+}
+
+/// Solves the transcribed problem from `z0` (physical units) by the primal-dual
+/// interior-point method, reporting every iteration to `observer`.
+///
+/// Returns a status other than solved (`Stalled`, `MaxIterations`, `NumericalError`) when the
+/// line search or the inertia correction fails, or the iterations run out: the caller may then
+/// fall back to the trust-region SCP.
+pub(super) fn solve(
+    t: &Transcription,
+    z0: &[f64],
+    settings: &ScpSettings,
+    observer: &mut dyn Observer,
+) -> Result<ScpResult> {
+    let mut problem = Barrier::new(t)?;
+    let mut mu = INITIAL_BARRIER;
+    let tolerance = settings
+        .feasibility_tolerance
+        .min(settings.optimality_tolerance);
+    let mut it = problem.initial(z0, mu)?;
+    // The objective must be as exact as the conic programs' (duality gap ~1e-10 relative), so
+    // μ goes below the KKT tolerance: the gap is about μ per bound.
+    let bounds = (0..problem.free.len())
+        .map(|k| problem.lower[k].is_finite() as usize + problem.upper[k].is_finite() as usize)
+        .sum::<usize>()
+        .max(1) as f64;
+    let gap_tolerance = |f: f64| GAP_TOLERANCE * (f.abs() + settings.optimality_tolerance);
+    let smallest_barrier = |f: f64| (tolerance / 10.0).min(gap_tolerance(f) / (10.0 * bounds));
+    let mut penalty = 1.0f64;
+    let mut last_correction = 0.0;
+    // Levenberg–Marquardt damping of the Hessian after a step the line search had to cut
+    // short: the quadratic model was poor there, so the next step is shorter and turned
+    // towards steepest descent; it decays as full steps are taken, leaving Newton's steps
+    // near the solution.
+    let mut damping = 0.0f64;
+    let mut history = Vec::new();
+    let finish = |status, it: Iterate, kkt: f64, history| ScpResult {
+        status,
+        objective: it.at.objective,
+        infeasibility: it.at.violation_max,
+        kkt_residual: kkt,
+        z: it.at.z,
+        history,
+    };
+    for iteration in 0..settings.max_iterations {
+        let jacobian = problem.jacobian(&it.at);
+        let errors = problem.errors(&it, &jacobian, 0.0);
+        let smallest_barrier = smallest_barrier(problem.objective_scale * it.at.objective);
+        let first_order = errors.infeasibility <= settings.feasibility_tolerance
+            && errors.stationarity <= settings.optimality_tolerance
+            && errors.complementarity <= settings.optimality_tolerance;
+        if first_order && errors.gap <= gap_tolerance(problem.objective_scale * it.at.objective) {
+            return Ok(finish(
+                SolveStatus::Solved,
+                it,
+                errors.stationarity,
+                history,
+            ));
+        }
+        if first_order {
+            if let Some((mut polished, mut stationarity)) = problem.polish(&it, settings)? {
+                // Newton's steps on the settled active set: each squares the violation.
+                for _ in 1..POLISH_STEPS {
+                    if polished.at.violation_max <= 1e-3 * settings.feasibility_tolerance {
+                        break;
+                    }
+                    match problem.polish(&polished, settings)? {
+                        Some((next, s)) if next.at.violation_max < polished.at.violation_max => {
+                            (polished, stationarity) = (next, s);
+                        }
+                        _ => break,
+                    }
+                }
+                return Ok(finish(SolveStatus::Solved, polished, stationarity, history));
+            }
+        }
+        // The barrier problem is solved well enough: decrease μ (possibly repeatedly).
+        while mu > smallest_barrier
+            && problem.errors(&it, &jacobian, mu).max() <= BARRIER_TOLERANCE_FACTOR * mu
+        {
+            mu = (BARRIER_LINEAR_FACTOR * mu)
+                .min(mu.powf(BARRIER_SUPERLINEAR_POWER))
+                .max(smallest_barrier);
+        }
+        let multipliers = problem.sub.physical_multipliers(&it.y);
+        lagrangian_hessian(
+            t,
+            &it.at.z,
+            &problem.sub.variable_scale,
+            &multipliers,
+            false,
+            &mut problem.hessian,
+        )?;
+        let sigma = problem.barrier_curvature(&it);
+        let Some(correction) = problem.factor(&jacobian, &sigma, last_correction, damping, mu)?
+        else {
+            return Ok(finish(
+                SolveStatus::NumericalError,
+                it,
+                errors.stationarity,
+                history,
+            ));
+        };
+        if correction > damping {
+            last_correction = correction;
+        }
+        let residuals = problem.sub.scaled_residuals(&it.at.constraints.values);
+        let d = problem.direction(&it, &jacobian, &residuals, mu)?;
+        let tau = (1.0 - mu).max(0.99);
+        let alpha_max = problem.primal_step_limit(&it.zeta, &d.zeta, tau);
+        // The penalty that makes d a descent direction of the merit (N&W eq. 18.36).
+        let slope = problem.barrier_slope(&it.zeta, &d.zeta, mu);
+        let violation = it.at.violation_l1;
+        if violation > 0.0 {
+            let curvature = problem.curvature(&d.zeta, &sigma).max(0.0);
+            let needed = (slope + curvature) / ((1.0 - PENALTY_MARGIN) * violation);
+            if needed > penalty {
+                penalty = needed.max(2.0 * penalty);
+            }
+        }
+        let directional = slope - penalty * violation;
+        let Some(merit0) = problem.merit(&it.zeta, &it.at, mu, penalty) else {
+            return Ok(finish(
+                SolveStatus::NumericalError,
+                it,
+                errors.stationarity,
+                history,
+            ));
+        };
+        let Some((accepted, alpha)) = line_search(
+            &mut problem,
+            &it,
+            &d,
+            &jacobian,
+            mu,
+            penalty,
+            alpha_max,
+            tau,
+            merit0,
+            directional,
+        )?
+        else {
+            return Ok(finish(
+                SolveStatus::Stalled,
+                it,
+                errors.stationarity,
+                history,
+            ));
+        };
+        damping = if alpha < DAMPING_TRIGGER * alpha_max {
+            (DAMPING_GROWTH * damping).max(FIRST_CORRECTION)
+        } else if alpha == alpha_max {
+            let lower = damping / DAMPING_GROWTH;
+            if lower < FIRST_CORRECTION * 1e-4 {
+                0.0
+            } else {
+                lower
+            }
+        } else {
+            damping
+        };
+        it = accepted;
+        // Keep the bound multipliers near the central path (IPOPT eq. 16).
+        for k in 0..problem.free.len() {
+            let (sl, su) = problem.slacks(&it.zeta, k);
+            if sl.is_finite() {
+                it.lower_duals[k] = it.lower_duals[k].clamp(
+                    mu / (CENTRAL_PATH_SPREAD * sl),
+                    CENTRAL_PATH_SPREAD * mu / sl,
+                );
+            }
+            if su.is_finite() {
+                it.upper_duals[k] = it.upper_duals[k].clamp(
+                    mu / (CENTRAL_PATH_SPREAD * su),
+                    CENTRAL_PATH_SPREAD * mu / su,
+                );
+            }
+        }
+        let jacobian = problem.jacobian(&it.at);
+        let after = problem.errors(&it, &jacobian, 0.0);
+        let record = ScpIteration {
+            merit: problem.objective_scale * it.at.objective + penalty * it.at.violation_l1,
+            objective: it.at.objective,
+            infeasibility: it.at.violation_max,
+            stationarity: after.stationarity,
+            trust_radius: 0.0,
+            accepted: true,
+            qp_iterations: 0,
+        };
+        history.push(record);
+        observer.observe(&Event::InteriorPointStep {
+            iteration,
+            record: &record,
+            barrier: mu,
+            step: alpha,
+            regularization: correction,
+        });
+    }
+    let jacobian = problem.jacobian(&it.at);
+    let stationarity = problem.errors(&it, &jacobian, 0.0).stationarity;
+    Ok(finish(
+        SolveStatus::MaxIterations,
+        it,
+        stationarity,
+        history,
+    ))
+}
+
+/// Backtracking from α_max on the merit, with second-order corrections of a refused full
+/// step; the accepted iterate and its step, or `None` when the step becomes negligible.
+#[allow(clippy::too_many_arguments)]
+fn line_search(
+    problem: &mut Barrier,
+    it: &Iterate,
+    d: &Direction,
+    jacobian: &[f64],
+    mu: f64,
+    penalty: f64,
+    alpha_max: f64,
+    tau: f64,
+    merit0: f64,
+    directional: f64,
+) -> Result<Option<(Iterate, f64)>> {
+    let alpha_dual = dual_step_limit(problem, it, d, tau);
+    let mut alpha = alpha_max;
+    let largest = d.zeta.iter().fold(0.0f64, |a, v| a.max(v.abs()));
+    let size = it.zeta.iter().fold(1.0f64, |a, v| a.max(v.abs()));
+    // A step this small changes nothing representable: take it whole.
+    let tiny = largest <= 1e-14 * size;
+    for trial in 0.. {
+        let zeta = problem.moved(&it.zeta, &d.zeta, alpha);
+        let evaluated = problem.evaluate(&zeta).ok();
+        let merit = evaluated
+            .as_ref()
+            .and_then(|e| problem.merit(&zeta, e, mu, penalty));
+        let armijo = merit0 + ARMIJO * alpha * directional;
+        if let (Some(at), Some(merit)) = (evaluated.clone(), merit) {
+            if merit <= armijo + 1e-14 * merit0.abs() || tiny {
+                return Ok(Some((step_to(it, d, zeta, at, alpha, alpha_dual), alpha)));
+            }
+        }
+        if trial == 0 {
+            if let Some(at) = evaluated {
+                if let Some(corrected) = second_order_correction(
+                    problem,
+                    it,
+                    jacobian,
+                    mu,
+                    penalty,
+                    alpha,
+                    tau,
+                    at,
+                    merit0,
+                    directional,
+                )? {
+                    return Ok(Some((corrected, alpha)));
+                }
+            }
+        }
+        alpha *= 0.5;
+        if alpha * largest <= 1e-16 * size {
+            return Ok(None);
+        }
+    }
+    Ok(None)
+}
+
+/// The largest step in (0, 1] that keeps every bound multiplier above (1 − τ) of its value.
+fn dual_step_limit(problem: &Barrier, it: &Iterate, d: &Direction, tau: f64) -> f64 {
+    let mut alpha = 1.0f64;
+    for k in 0..problem.free.len() {
+        for (z, dz) in [
+            (it.lower_duals[k], d.lower_duals[k]),
+            (it.upper_duals[k], d.upper_duals[k]),
+        ] {
+            if z > 0.0 && dz < 0.0 {
+                alpha = alpha.min(-tau * z / dz);
+            }
+        }
+    }
+    alpha
+}
+
+/// The iterate after a primal step α (to `zeta`, evaluated as `at`) and a dual step α_z.
+fn step_to(
+    it: &Iterate,
+    d: &Direction,
+    zeta: Vec<f64>,
+    at: Evaluated,
+    alpha: f64,
+    alpha_dual: f64,
+) -> Iterate {
+    Iterate {
+        zeta,
+        at,
+        y: it
+            .y
+            .iter()
+            .zip(&d.y)
+            .map(|(y, dy)| y + alpha * dy)
+            .collect(),
+        lower_duals: it
+            .lower_duals
+            .iter()
+            .zip(&d.lower_duals)
+            .map(|(z, dz)| z + alpha_dual * dz)
+            .collect(),
+        upper_duals: it
+            .upper_duals
+            .iter()
+            .zip(&d.upper_duals)
+            .map(|(z, dz)| z + alpha_dual * dz)
+            .collect(),
+    }
+}
+
+/// Second-order corrections of a refused trial step α (IPOPT §2.4): the direction for the
+/// residual c̃_soc = α·c̃(ζ) + c̃(ζ + αd), repeated while the violation falls; the accepted
+/// iterate, or `None`.
+#[allow(clippy::too_many_arguments)]
+fn second_order_correction(
+    problem: &mut Barrier,
+    it: &Iterate,
+    jacobian: &[f64],
+    mu: f64,
+    penalty: f64,
+    alpha: f64,
+    tau: f64,
+    trial: Evaluated,
+    merit0: f64,
+    directional: f64,
+) -> Result<Option<Iterate>> {
+    let mut residuals: Vec<f64> = problem
+        .sub
+        .scaled_residuals(&it.at.constraints.values)
+        .iter()
+        .map(|c| alpha * c)
+        .collect();
+    let mut previous_violation = trial.violation_l1;
+    let mut trial = trial;
+    for _ in 0..MAX_CORRECTIONS {
+        if trial.violation_l1 > 0.99 * previous_violation
+            && previous_violation != trial.violation_l1
+        {
+            return Ok(None);
+        }
+        previous_violation = trial.violation_l1;
+        for (r, c) in residuals
+            .iter_mut()
+            .zip(problem.sub.scaled_residuals(&trial.constraints.values))
+        {
+            *r += c;
+        }
+        let correction = problem.direction(it, jacobian, &residuals, mu)?;
+        let alpha_soc = problem.primal_step_limit(&it.zeta, &correction.zeta, tau);
+        let zeta = problem.moved(&it.zeta, &correction.zeta, alpha_soc);
+        let Ok(at) = problem.evaluate(&zeta) else {
+            return Ok(None);
+        };
+        let Some(merit) = problem.merit(&zeta, &at, mu, penalty) else {
+            return Ok(None);
+        };
+        if merit <= merit0 + ARMIJO * alpha * directional {
+            let alpha_dual = dual_step_limit(problem, it, &correction, tau);
+            return Ok(Some(step_to(
+                it,
+                &correction,
+                zeta,
+                at,
+                alpha_soc,
+                alpha_dual,
+            )));
+        }
+        trial = at;
+    }
+    Ok(None)
+}

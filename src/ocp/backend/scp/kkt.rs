@@ -1,0 +1,255 @@
+//! The primal-dual KKT system of the interior-point method, factorised by faer's sparse
+//! LDLᵀ with its inertia counted:
+//!
+//! ```text
+//! [ D + H    J̃ᵀ   ] [ dζ ]     [ r_d ]
+//! [ J̃      −δ_c I ] [ dy ]  = −[ r_p ]
+//! ```
+//!
+//! on the free variables (D a diagonal per variable: the objective's P, the barrier's Σ and
+//! the inertia correction δ_w; H the Lagrangian curvature blocks; J̃ the scaled constraint
+//! Jacobian). Its pattern is fixed for a transcription, so the ordering (AMD) and the
+//! symbolic factorisation are done once and every iteration only refactors the values.
+//!
+//! The step is a descent direction of the barrier problem only when the matrix has n positive
+//! and m negative eigenvalues (Wächter & Biegler 2006, §3.1); an LDLᵀ factorisation gives the
+//! inertia from the signs of D (Sylvester's law), and [`KktSystem::factor`] reports whether it
+//! is right, so that the caller raises δ_w until it is.
+//!
+//! Wächter, A. & Biegler, L. T. (2006). On the implementation of an interior-point filter
+//! line-search algorithm for large-scale nonlinear programming. Mathematical Programming
+//! 106(1), 25–57.
+
+use faer::dyn_stack::{MemBuffer, MemStack};
+use faer::sparse::linalg::cholesky::{
+    factorize_symbolic_cholesky, CholeskySymbolicParams, LdltRef, SymbolicCholesky,
+    SymbolicCholeskyRaw, SymmetricOrdering,
+};
+use faer::sparse::{Argsort, Pair, SparseColMat, SymbolicSparseColMat};
+use faer::{Conj, MatMut, Par, Side};
+
+use crate::error::{Error, Result};
+use crate::ocp::backend::scp::hessian::HessianBlocks;
+
+/// Where the entries of the KKT matrix come from, in the order they are pushed.
+struct Slots {
+    /// Per free variable: its diagonal (first, one slot each).
+    free_count: usize,
+    /// (point, pair of the Hessian pattern) of every Hessian entry between free variables.
+    hessian: Vec<(usize, usize)>,
+    /// Index into the Jacobian pattern of every entry on a free variable.
+    jacobian: Vec<usize>,
+    /// One diagonal slot per constraint row (last).
+    rows: usize,
+}
+
+/// The KKT matrix of one transcription and its factorisation.
+pub(super) struct KktSystem {
+    /// Column of each variable in the system, or `usize::MAX` for a fixed one.
+    column_of: Vec<usize>,
+    slots: Slots,
+    symbolic: SymbolicSparseColMat<usize>,
+    argsort: Argsort<usize>,
+    cholesky: SymbolicCholesky<usize>,
+    factor_values: Vec<f64>,
+    memory: MemBuffer,
+    /// Whether `factor_values` hold a factorisation.
+    factored: bool,
+}
+
+impl KktSystem {
+    /// The system for `n` variables of which `free` move, `m` constraint rows with the
+    /// Jacobian pattern `jacobian_pattern` (row, column), and the Hessian blocks' pattern of
+    /// `hessian` (points of `hessian.width()` variables each).
+    pub(super) fn new(
+        n: usize,
+        free: &[usize],
+        m: usize,
+        jacobian_pattern: &[(usize, usize)],
+        hessian: &HessianBlocks,
+    ) -> Result<Self> {
+        let mut column_of = vec![usize::MAX; n];
+        for (k, &i) in free.iter().enumerate() {
+            column_of[i] = k;
+        }
+        let nf = free.len();
+        let size = nf + m;
+        let mut pairs: Vec<Pair<usize, usize>> = (0..nf).map(|k| Pair { row: k, col: k }).collect();
+        let width = hessian.width();
+        let mut hessian_slots = Vec::new();
+        for j in 0..hessian.values.len() {
+            for (e, &(a, b)) in hessian.pattern().iter().enumerate() {
+                let (ca, cb) = (column_of[j * width + a], column_of[j * width + b]);
+                if ca != usize::MAX && cb != usize::MAX {
+                    pairs.push(Pair {
+                        row: ca.min(cb),
+                        col: ca.max(cb),
+                    });
+                    hessian_slots.push((j, e));
+                }
+            }
+        }
+        let mut jacobian_slots = Vec::new();
+        for (index, &(row, column)) in jacobian_pattern.iter().enumerate() {
+            if column_of[column] != usize::MAX {
+                pairs.push(Pair {
+                    row: column_of[column],
+                    col: nf + row,
+                });
+                jacobian_slots.push(index);
+            }
+        }
+        pairs.extend((nf..size).map(|k| Pair { row: k, col: k }));
+        let (symbolic, argsort) = SymbolicSparseColMat::try_new_from_indices(size, size, &pairs)
+            .map_err(|e| Error::NoSolution(format!("KKT pattern: {e:?}")))?;
+        let cholesky = factorize_symbolic_cholesky(
+            symbolic.as_ref(),
+            Side::Upper,
+            SymmetricOrdering::Amd,
+            CholeskySymbolicParams::default(),
+        )
+        .map_err(|e| Error::NoSolution(format!("KKT ordering: {e:?}")))?;
+        let scratch = cholesky
+            .factorize_numeric_ldlt_scratch::<f64>(Par::Seq, Default::default())
+            .or(cholesky.solve_in_place_scratch::<f64>(1, Par::Seq));
+        let memory = MemBuffer::try_new(scratch)
+            .map_err(|_| Error::NoSolution("KKT factorisation: out of memory".into()))?;
+        let factor_values = vec![0.0; cholesky.len_val()];
+        Ok(Self {
+            column_of,
+            slots: Slots {
+                free_count: nf,
+                hessian: hessian_slots,
+                jacobian: jacobian_slots,
+                rows: m,
+            },
+            symbolic,
+            argsort,
+            cholesky,
+            factor_values,
+            memory,
+            factored: false,
+        })
+    }
+
+    /// Number of unknowns: free variables, then constraint rows.
+    pub(super) fn size(&self) -> usize {
+        self.slots.free_count + self.slots.rows
+    }
+
+    /// The column of variable `i`, or `None` when it is fixed.
+    pub(super) fn column(&self, i: usize) -> Option<usize> {
+        let c = self.column_of[i];
+        (c != usize::MAX).then_some(c)
+    }
+
+    /// Factorises the matrix with the diagonal `diagonal` (per free variable, in system order),
+    /// the curvature `hessian` (`None`: none), the scaled Jacobian values `jacobian` (pattern
+    /// order) and the dual regularisation δ_c; whether the inertia is (n_free, m, 0). A zero
+    /// pivot counts as the wrong inertia.
+    pub(super) fn factor(
+        &mut self,
+        diagonal: &[f64],
+        hessian: Option<&HessianBlocks>,
+        jacobian: &[f64],
+        dual_regularization: f64,
+    ) -> Result<bool> {
+        let slots = &self.slots;
+        let mut values = Vec::with_capacity(
+            slots.free_count + slots.hessian.len() + slots.jacobian.len() + slots.rows,
+        );
+        values.extend_from_slice(diagonal);
+        match hessian {
+            Some(h) => values.extend(slots.hessian.iter().map(|&(j, e)| h.values[j][e])),
+            None => values.extend(std::iter::repeat_n(0.0, slots.hessian.len())),
+        }
+        values.extend(slots.jacobian.iter().map(|&index| jacobian[index]));
+        values.extend(std::iter::repeat_n(-dual_regularization, slots.rows));
+        let matrix = SparseColMat::<usize, f64>::new_from_argsort(
+            self.symbolic.clone(),
+            &self.argsort,
+            &values,
+        )
+        .map_err(|e| Error::NoSolution(format!("KKT assembly: {e:?}")))?;
+        self.factored = false;
+        let factored = self.cholesky.factorize_numeric_ldlt(
+            &mut self.factor_values,
+            matrix.as_ref(),
+            Side::Upper,
+            Default::default(),
+            Par::Seq,
+            MemStack::new(&mut self.memory),
+            Default::default(),
+        );
+        if factored.is_err() {
+            return Ok(false);
+        }
+        self.factored = true;
+        let positive = self.pivots().filter(|&d| d > 0.0).count();
+        let negative = self.pivots().filter(|&d| d < 0.0).count();
+        Ok(positive == slots.free_count && negative == slots.rows)
+    }
+
+    /// The pivots D of the last factorisation (in the elimination order).
+    fn pivots(&self) -> impl Iterator<Item = f64> + '_ {
+        let values = &self.factor_values;
+        let diagonal: Vec<f64> = match self.cholesky.raw() {
+            SymbolicCholeskyRaw::Simplicial(s) => s.col_ptr()[..s.nrows()]
+                .iter()
+                .map(|&p| values[p])
+                .collect(),
+            SymbolicCholeskyRaw::Supernodal(s) => {
+                let begin = s.supernode_begin();
+                let end = s.supernode_end();
+                let offsets = s.col_ptr_for_val();
+                (0..s.n_supernodes())
+                    .flat_map(|k| {
+                        let columns = end[k] - begin[k];
+                        let rows = (offsets[k + 1] - offsets[k]) / columns;
+                        (0..columns).map(move |c| values[offsets[k] + c * rows + c])
+                    })
+                    .collect()
+            }
+        };
+        diagonal.into_iter()
+    }
+
+    /// Solves the last factorised system in place (`rhs`: free variables, then rows).
+    pub(super) fn solve(&mut self, rhs: &mut [f64]) -> Result<()> {
+        if !self.factored || rhs.len() != self.size() {
+            return Err(Error::NoSolution(
+                "KKT solve without a factorisation".into(),
+            ));
+        }
+        let ldlt = LdltRef::new(&self.cholesky, &self.factor_values);
+        let len = rhs.len();
+        ldlt.solve_in_place_with_conj(
+            Conj::No,
+            MatMut::from_column_major_slice_mut(rhs, len, 1),
+            Par::Seq,
+            MemStack::new(&mut self.memory),
+        );
+        Ok(())
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// min x² − ½y² subject to x + y = 1 (the indefinite Hessian diag(2, −1) is positive
+    /// along the constraint): the KKT matrix has inertia (2, 1, 0), and its solution is
+    /// (−1, 2) with multiplier 2. With y's curvature −3 instead, the reduced Hessian
+    /// 2 − 3 < 0 and the inertia is wrong.
+    #[test]
+    fn factors_with_the_inertia_and_solves() {
+        let hessian = HessianBlocks::with_pattern(2, &[], 1);
+        let mut kkt = KktSystem::new(2, &[0, 1], 1, &[(0, 0), (0, 1)], &hessian).unwrap();
+        assert!(kkt.factor(&[2.0, -1.0], None, &[1.0, 1.0], 0.0).unwrap());
+        let mut rhs = vec![0.0, 0.0, 1.0];
+        kkt.solve(&mut rhs).unwrap();
+        assert!((rhs[0] + 1.0).abs() < 1e-12 && (rhs[1] - 2.0).abs() < 1e-12);
+        assert!((rhs[2] - 2.0).abs() < 1e-12, "{rhs:?}");
+        assert!(!kkt.factor(&[2.0, -3.0], None, &[1.0, 1.0], 0.0).unwrap());
+    }
+}
