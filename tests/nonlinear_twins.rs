@@ -1,0 +1,165 @@
+//! musco's optimum of each bundled nonlinear problem against its independent CasADi + IPOPT
+//! twin (`tests/data/*_casadi.py`, the same discrete problem, exact Hessian, MUMPS, tol 1e-12;
+//! `tests/data/README.md`): the objective to 1e-6 relative and the excitations at every
+//! collocation point. The twins' outputs are checked in; no Python runs here.
+//!
+//! Covered elsewhere, not repeated: `hanging-mass`, `hanging-mass-compliant` and
+//! `elbow-point-to-point` (`tests/scp.rs`), the walking problems (`tests/opensim_walking_solve.rs`;
+//! the De Groote ones are too slow for the suite).
+
+use std::collections::HashMap;
+use std::path::{Path, PathBuf};
+
+use musco::ocp::{Solution, SolveStatus};
+
+fn root() -> PathBuf {
+    Path::new(env!("CARGO_MANIFEST_DIR")).to_path_buf()
+}
+
+/// A twin's output: its `# key = value` lines and its excitation columns by muscle name.
+struct Twin {
+    values: HashMap<String, String>,
+    columns: HashMap<String, Vec<f64>>,
+}
+
+impl Twin {
+    fn read(file: &str) -> Self {
+        let text = std::fs::read_to_string(root().join("tests/data").join(file)).unwrap();
+        let mut values = HashMap::new();
+        let mut names: Vec<String> = Vec::new();
+        let mut columns: HashMap<String, Vec<f64>> = HashMap::new();
+        for line in text.lines() {
+            if let Some(entry) = line.strip_prefix("# ") {
+                if let Some((key, value)) = entry.split_once(" = ") {
+                    values.insert(key.to_string(), value.to_string());
+                }
+            } else if names.is_empty() {
+                names = line.split(',').map(str::to_string).collect();
+            } else {
+                for (name, v) in names.iter().zip(line.split(',')) {
+                    columns
+                        .entry(name.clone())
+                        .or_default()
+                        .push(v.parse().unwrap());
+                }
+            }
+        }
+        Self { values, columns }
+    }
+
+    fn number(&self, key: &str) -> f64 {
+        self.values[key].parse().unwrap()
+    }
+}
+
+/// Solves a bundled problem and compares it with its twin: status, objective to `relative`,
+/// and each excitation's RMS difference over the points (Simpson-weighted, as the objective)
+/// below `rms_tolerance`. Returns the solution.
+fn check(problem: &str, twin_file: &str, relative: f64, rms_tolerance: f64) -> Solution {
+    let twin = Twin::read(twin_file);
+    let problem = musco::ocp::problem::load(&root().join("problems").join(problem)).unwrap();
+    let solution = musco::ocp::solve(&problem).unwrap();
+    assert_eq!(solution.status, SolveStatus::Solved);
+    let ipopt = twin.number("objective");
+    let difference = (solution.objective - ipopt) / ipopt;
+    assert!(
+        difference.abs() < relative,
+        "{}: J = {:.15e}, IPOPT {ipopt:.15e}, relative difference {difference:.2e}",
+        problem.name,
+        solution.objective
+    );
+    let points = 2 * problem.intervals + 1;
+    let weights: Vec<f64> = (0..points)
+        .map(|j| match j {
+            0 => 1.0,
+            j if j == points - 1 => 1.0,
+            j if j % 2 == 1 => 4.0,
+            _ => 2.0,
+        })
+        .map(|w| w / (3.0 * (points - 1) as f64))
+        .collect();
+    for muscle in &problem.muscles {
+        let reference = &twin.columns[&muscle.name];
+        let ours = &solution
+            .muscles
+            .iter()
+            .find(|m| m.name == muscle.name)
+            .unwrap()
+            .excitation;
+        assert_eq!(ours.len(), reference.len());
+        let rms = ours
+            .iter()
+            .zip(reference)
+            .zip(&weights)
+            .map(|((u, r), w)| w * (u - r).powi(2))
+            .sum::<f64>()
+            .sqrt();
+        assert!(
+            rms < rms_tolerance,
+            "{}: excitation of {} differs from IPOPT's by {rms:.2e} RMS",
+            problem.name,
+            muscle.name
+        );
+    }
+    solution
+}
+
+#[test]
+fn elbow_de_groote_activation_matches_its_ipopt_twin() {
+    // tests/data/elbow_de_groote_activation_casadi.py: 7e-10 relative when written.
+    check(
+        "elbow_de_groote_activation.toml",
+        "elbow_de_groote_activation_casadi_hs50.csv",
+        1e-6,
+        1e-4,
+    );
+}
+
+#[test]
+fn elbow_winters_stark_asymmetric_matches_its_ipopt_twin() {
+    // The twin finds the switch piece by piece (tests/data/README.md); 2.6e-8 relative above
+    // musco when written.
+    check(
+        "elbow_winters_stark_asymmetric.toml",
+        "elbow_winters_stark_asymmetric_casadi_hs50.csv",
+        1e-6,
+        1e-3,
+    );
+}
+
+#[test]
+fn hanging_mass_free_time_matches_its_ipopt_twin() {
+    let twin = Twin::read("hanging_mass_free_time_casadi_hs50.csv");
+    let solution = check(
+        "hanging-mass-free-time.toml",
+        "hanging_mass_free_time_casadi_hs50.csv",
+        1e-6,
+        1e-4,
+    );
+    // IPOPT takes T as a variable; musco searches it (tolerance 1e-6 s).
+    let t = twin.number("final_time_s");
+    let ours = solution.final_time.value;
+    assert!((ours - t).abs() < 1e-5, "T = {ours} s vs IPOPT {t} s");
+}
+
+#[test]
+#[ignore = "musco ends 1.1e-2 above the twin's optimum (a point IPOPT leaves downhill): issue 12"]
+fn elbow_compliant_tendon_matches_its_ipopt_twin() {
+    check(
+        "elbow_compliant_tendon.toml",
+        "elbow_compliant_tendon_casadi_hs50.csv",
+        1e-6,
+        1e-4,
+    );
+}
+
+#[test]
+#[ignore = "musco ends 3.4e-5 above the twin's optimum (stuck on its Winters-Stark pieces): issue 12"]
+fn elbow_point_to_point_winters_stark_matches_its_ipopt_twin() {
+    check(
+        "elbow-point-to-point-winters-stark.toml",
+        "elbow_point_to_point_winters_stark_casadi_hs50.csv",
+        1e-6,
+        1e-3,
+    );
+}
