@@ -10,6 +10,8 @@ import sys
 
 import casadi as ca
 import numpy as np
+import time
+_start = time.perf_counter()
 
 N = 50; T = 0.6; h = T / N
 inertia, gravity_moment = 0.065, 2.51
@@ -70,6 +72,16 @@ lbw = np.concatenate([xl.flatten(order="F"), np.zeros(M * P)])
 ubw = np.concatenate([xu.flatten(order="F"), np.ones(M * P)])
 w0 = np.concatenate([x0.flatten(order="F"), 0.5 * np.ones(M * P)])
 nlp = {"x": w, "f": J, "g": ca.vertcat(*cons)}
+if "--time" in sys.argv:
+    # Timing only, for benches/nonlinear.rs (`--time [--repeat R]`): twin_common.run solves this
+    # nlp at tol 1e-12 (mu_min 1e-13) and 1e-9 and prints '# key = value' lines; the CSV above
+    # was made by the plain run below.
+    import twin_common
+    _, report = twin_common.run(nlp, dict(x0=w0, lbx=lbw, ubx=ubw, lbg=0, ubg=0), _start,
+                                twin_common.parser(__doc__).parse_args(sys.argv[1:]),
+                                "elbow-point-to-point (Hermite-Simpson, 50 intervals)")
+    print("\n".join(report))
+    sys.exit()
 solver = ca.nlpsol("s", "ipopt", nlp, {"ipopt": {"tol": 1e-12, "bound_relax_factor": 0.0,
                                                  "print_level": 0}, "print_time": False})
 sol = solver(x0=w0, lbx=lbw, ubx=ubw, lbg=0, ubg=0)

@@ -2,6 +2,8 @@
 midpoint controls = mean of neighbours), DeGrooteFregly2016 curves as OpenSim implements them.
 Writes the excitation at the 2N+1 points and J."""
 import casadi as ca, numpy as np, sys
+import time
+_start = time.perf_counter()
 N = 50; T = 0.5; h = T / N
 m, g = 0.5, 9.81
 Fmax, lopt, lts, vmax, beta = 30.0, 0.10, 0.05, 10.0, 0.01
@@ -46,6 +48,16 @@ x0 = 0.5 * (xl + xu)
 lbw = np.concatenate([xl.flatten(order="F"), np.zeros(P)]); ubw = np.concatenate([xu.flatten(order="F"), np.ones(P)])
 w0 = np.concatenate([x0.flatten(order="F"), 0.5 * np.ones(P)])
 nlp = {"x": w, "f": J, "g": ca.vertcat(*cons)}
+if "--time" in sys.argv:
+    # Timing only, for benches/nonlinear.rs (`--time [--repeat R]`): twin_common.run solves this
+    # nlp at tol 1e-12 (mu_min 1e-13) and 1e-9 and prints '# key = value' lines; the CSV above
+    # was made by the plain run below.
+    import twin_common
+    _, report = twin_common.run(nlp, dict(x0=w0, lbx=lbw, ubx=ubw, lbg=0, ubg=0), _start,
+                                twin_common.parser(__doc__).parse_args(sys.argv[1:]),
+                                "hanging-mass (Hermite-Simpson, 50 intervals)")
+    print("\n".join(report))
+    sys.exit()
 solver = ca.nlpsol("s", "ipopt", nlp, {"ipopt": {"tol": 1e-12, "bound_relax_factor": 0.0, "print_level": 0}, "print_time": False})
 sol = solver(x0=w0, lbx=lbw, ubx=ubw, lbg=0, ubg=0)
 wopt = np.array(sol["x"]).flatten()

@@ -10,6 +10,8 @@ tendon length from the inverse tendon curve, the activation from the isometric f
 Writes J, the initial activation and IPOPT's status as comment lines, then the excitation at the
 2N+1 points."""
 import casadi as ca, numpy as np, sys
+import time
+_start = time.perf_counter()
 N = 50; T = 0.5; h = T / N
 m, g = 0.5, 9.81
 Fmax, lopt, lts, vmax, beta = 30.0, 0.10, 0.05, 10.0, 0.01
@@ -69,6 +71,16 @@ lbw = np.concatenate([xl.flatten(order="F"), ul.flatten(order="F")])
 ubw = np.concatenate([xu.flatten(order="F"), uu.flatten(order="F")])
 w0 = np.concatenate([x0.flatten(order="F"), u0.flatten(order="F")])
 nlp = {"x": w, "f": J, "g": ca.vertcat(*cons)}
+if "--time" in sys.argv:
+    # Timing only, for benches/nonlinear.rs (`--time [--repeat R]`): twin_common.run solves this
+    # nlp at tol 1e-12 (mu_min 1e-13) and 1e-9 and prints '# key = value' lines; the CSV above
+    # was made by the plain run below.
+    import twin_common
+    _, report = twin_common.run(nlp, dict(x0=w0, lbx=lbw, ubx=ubw, lbg=0, ubg=0), _start,
+                                twin_common.parser(__doc__).parse_args(sys.argv[1:]),
+                                "hanging-mass-compliant (Hermite-Simpson, 50 intervals)")
+    print("\n".join(report))
+    sys.exit()
 solver = ca.nlpsol("s", "ipopt", nlp, {"ipopt": {"tol": 1e-12, "bound_relax_factor": 0.0, "print_level": 0, "sb": "yes"}, "print_time": False})
 sol = solver(x0=w0, lbx=lbw, ubx=ubw, lbg=0, ubg=0)
 wopt = np.array(sol["x"]).flatten()

@@ -179,7 +179,7 @@ def parser(doc):
 def make_solver(nlp, tol):
     opts = {"ipopt": {"tol": tol, "bound_relax_factor": 0.0, "print_level": 0, "sb": "yes",
                       "linear_solver": "mumps", "hessian_approximation": "exact"},
-            "print_time": False}
+            "print_time": False, "expand": True}  # MX graphs (older twins) evaluated as SX
     if tol < 1e-10:
         # Below IPOPT's default barrier floor (mu_min 1e-11), as walking_casadi.py does: at the
         # floor the many excitations on their bounds keep the objective ~1e-9 relative high.

@@ -1,0 +1,194 @@
+//! Every bundled nonlinear problem (solved by sequential convex programming) beside its
+//! independent CasADi + IPOPT twin (`tests/data/*_casadi.py`: the same discrete problem, exact
+//! Hessian, MUMPS), measured in the same run: musco's median wall time of `solve` (as
+//! `benches/walking.rs` measures it), its SCP iterations and KKT residual, the twin's median
+//! time of the call `solver(...)` (expressions and `nlpsol` not included) at IPOPT tolerance
+//! 1e-12 and at 1e-9, and the ratio. Also the rigid-tendon De Groote elbow at 400 intervals
+//! (issue 12's sizes). The twins run through `python3`; without Python and CasADi their
+//! columns read "not run".
+//!
+//! The Winters–Stark twins find the switch piece by piece (several IPOPT runs; their time is
+//! the sum, see tests/data/README.md). The two walking problems with De Groote activation take
+//! minutes: `cargo bench --bench walking -- --de-groote`.
+//!
+//! Run: `cargo bench --bench nonlinear` (5 runs each; `-- --quick` for 1).
+
+use std::path::{Path, PathBuf};
+use std::process::Command;
+use std::time::Instant;
+
+use musco::ocp::{solve, Problem};
+
+fn root() -> PathBuf {
+    Path::new(env!("CARGO_MANIFEST_DIR")).to_path_buf()
+}
+
+/// Median of `runs` wall times of `work` [s].
+fn median_seconds(runs: usize, mut work: impl FnMut()) -> f64 {
+    let mut times: Vec<f64> = (0..runs)
+        .map(|_| {
+            let start = Instant::now();
+            work();
+            start.elapsed().as_secs_f64()
+        })
+        .collect();
+    times.sort_by(f64::total_cmp);
+    times[times.len() / 2]
+}
+
+/// What a twin's `--time` run reports.
+struct TwinTiming {
+    /// Median time of `solver(...)` at tol 1e-12 and 1e-9 \[s\].
+    seconds: [f64; 2],
+    /// IPOPT iterations at the two tolerances.
+    iterations: [f64; 2],
+    /// The objective at tol 1e-12.
+    objective: f64,
+}
+
+/// Runs `python3 tests/data/<script> --time --repeat <runs> <args>`; `None` when Python with
+/// CasADi is not there or the script fails.
+fn twin(script: &str, args: &[&str], runs: usize) -> Option<TwinTiming> {
+    let output = Command::new("python3")
+        .arg(root().join("tests/data").join(script))
+        .arg("--time")
+        .arg("--repeat")
+        .arg(runs.to_string())
+        .args(args)
+        .current_dir(root().join("tests/data"))
+        .output()
+        .ok()?;
+    if !output.status.success() {
+        return None;
+    }
+    let text = String::from_utf8_lossy(&output.stdout);
+    let value = |key: &str| -> Option<f64> {
+        text.lines()
+            .find_map(|l| l.strip_prefix(&format!("# {key} = ")))?
+            .trim()
+            .parse()
+            .ok()
+    };
+    Some(TwinTiming {
+        seconds: [value("solve_time_s")?, value("solve_time_tol1e-9_s")?],
+        iterations: [value("iterations")?, value("iterations_tol1e-9")?],
+        objective: value("objective")?,
+    })
+}
+
+fn main() {
+    let quick = std::env::args().any(|a| a == "--quick");
+    let runs = if quick { 1 } else { 5 };
+    // (problem file, intervals override, twin script, its arguments)
+    let cases: [(&str, Option<usize>, &str, &[&str]); 9] = [
+        ("hanging-mass.toml", None, "hanging_mass_casadi.py", &[]),
+        (
+            "hanging-mass-compliant.toml",
+            None,
+            "hanging_mass_compliant_casadi.py",
+            &[],
+        ),
+        (
+            "hanging-mass-free-time.toml",
+            None,
+            "hanging_mass_free_time_casadi.py",
+            &[],
+        ),
+        (
+            "elbow-point-to-point.toml",
+            None,
+            "elbow_point_to_point_casadi.py",
+            &[],
+        ),
+        (
+            "elbow-point-to-point-winters-stark.toml",
+            None,
+            "elbow_point_to_point_winters_stark_casadi.py",
+            &[],
+        ),
+        (
+            "elbow_winters_stark_asymmetric.toml",
+            None,
+            "elbow_winters_stark_asymmetric_casadi.py",
+            &[],
+        ),
+        (
+            "elbow_compliant_tendon.toml",
+            None,
+            "elbow_compliant_tendon_casadi.py",
+            &[],
+        ),
+        (
+            "elbow_de_groote_activation.toml",
+            None,
+            "elbow_de_groote_activation_casadi.py",
+            &["--intervals", "50"],
+        ),
+        (
+            "elbow_de_groote_activation.toml",
+            Some(400),
+            "elbow_de_groote_activation_casadi.py",
+            &["--intervals", "400"],
+        ),
+    ];
+    println!(
+        "musco: median of {runs} solves; IPOPT: median of {runs} calls solver(...), tol 1e-12 \
+         (1e-9); ratio = musco / IPOPT"
+    );
+    println!(
+        "{:<52} {:>9} {:>4} {:>8} {:>17} {:>16} {:>16} {:>9} {:>10} {:>9}",
+        "problem",
+        "musco [s]",
+        "SCP",
+        "KKT",
+        "musco J",
+        "IPOPT 1e-12 [s]",
+        "IPOPT 1e-9 [s]",
+        "ratio",
+        "ratio 1e-9",
+        "ΔJ/J"
+    );
+    for (file, intervals, script, args) in cases {
+        let mut problem: Problem =
+            musco::ocp::problem::load(&root().join("problems").join(file)).expect("loads");
+        if let Some(n) = intervals {
+            problem.intervals = n;
+        }
+        let solution = solve(&problem).expect("solves");
+        let median = median_seconds(runs, || {
+            solve(&problem).expect("solves");
+        });
+        let label = format!(
+            "{} ({} intervals)",
+            file.trim_end_matches(".toml"),
+            problem.intervals
+        );
+        let scp = solution
+            .scp_iterations()
+            .map_or("-".to_string(), |n| n.to_string());
+        let kkt = solution
+            .kkt_residual
+            .map_or("-".to_string(), |k| format!("{k:.1e}"));
+        let head = format!(
+            "{label:<52} {median:>9.4} {scp:>4} {kkt:>8} {:>17.10e}",
+            solution.objective
+        );
+        match twin(script, args, runs) {
+            Some(t) => println!(
+                "{head} {:>10.4} ({:>3}) {:>10.4} ({:>3}) {:>8.2}× {:>9.2}× {:>9.1e}",
+                t.seconds[0],
+                t.iterations[0],
+                t.seconds[1],
+                t.iterations[1],
+                median / t.seconds[0],
+                median / t.seconds[1],
+                (solution.objective - t.objective) / t.objective
+            ),
+            None => println!("{head} CasADi + IPOPT: not run (python3 with casadi not available)"),
+        }
+    }
+    println!(
+        "walking-mocoinverse, walking-mocoinverse-emg (De Groote, 80 muscles): minutes each; \
+         `cargo bench --bench walking -- --de-groote`"
+    );
+}
