@@ -111,7 +111,7 @@ fn elbow_de_groote_activation_matches_its_ipopt_twin() {
         "elbow_de_groote_activation.toml",
         "elbow_de_groote_activation_casadi_hs50.csv",
         1e-6,
-        1e-4,
+        1e-6, // RMS up to 3e-8 when written
     );
 }
 
@@ -123,7 +123,7 @@ fn elbow_winters_stark_asymmetric_matches_its_ipopt_twin() {
         "elbow_winters_stark_asymmetric.toml",
         "elbow_winters_stark_asymmetric_casadi_hs50.csv",
         1e-6,
-        1e-3,
+        1e-4, // up to 2.6e-5: other pieces at a few points
     );
 }
 
@@ -134,32 +134,32 @@ fn hanging_mass_free_time_matches_its_ipopt_twin() {
         "hanging-mass-free-time.toml",
         "hanging_mass_free_time_casadi_hs50.csv",
         1e-6,
-        1e-4,
+        1e-5, // 4e-7 (the two final times differ by 3e-7 s)
     );
-    // IPOPT takes T as a variable; musco searches it (tolerance 1e-6 s).
+    // IPOPT takes T as a variable; musco searches it (tolerance 1e-6 s; 3.2e-7 s apart when written).
     let t = twin.number("final_time_s");
     let ours = solution.final_time.value;
-    assert!((ours - t).abs() < 1e-5, "T = {ours} s vs IPOPT {t} s");
+    assert!((ours - t).abs() < 2e-6, "T = {ours} s vs IPOPT {t} s");
 }
 
 #[test]
-#[ignore = "musco ends 1.1e-2 above the twin's optimum (a point IPOPT leaves downhill): issue 12"]
+#[ignore = "musco ends at another local minimum, 1.1e-2 above the twin's (tests/data/README.md): issue 12"]
 fn elbow_compliant_tendon_matches_its_ipopt_twin() {
     check(
         "elbow_compliant_tendon.toml",
         "elbow_compliant_tendon_casadi_hs50.csv",
         1e-6,
-        1e-4,
+        1e-4, // up to 5.8e-3 today: another local minimum
     );
 }
 
 #[test]
-#[ignore = "musco ends 3.4e-5 above the twin's optimum (stuck on its Winters-Stark pieces): issue 12"]
+#[ignore = "musco ends 3.4e-5 above the twin, on Winters-Stark pieces a switch improves (tests/data/README.md): issue 12"]
 fn elbow_point_to_point_winters_stark_matches_its_ipopt_twin() {
     check(
         "elbow-point-to-point-winters-stark.toml",
         "elbow_point_to_point_winters_stark_casadi_hs50.csv",
         1e-6,
-        1e-3,
+        1e-4, // up to 1.9e-5 today
     );
 }

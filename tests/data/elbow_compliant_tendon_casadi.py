@@ -19,10 +19,15 @@ import casadi as ca
 import numpy as np
 
 from twin_common import (ARM_MUSCLES, de_groote_rate, elbow_motion, emit, fl, fp, fv,
-                         hermite_simpson, parser, path_point, run, simpson, tendon_length,
-                         tendon_slope)
+                         hermite_simpson, make_solver, parser, path_point, rigid_force_terms, run,
+                         simpson, tendon_length, tendon_slope)
 
-args = parser(__doc__).parse_args()
+p = parser(__doc__)
+p.add_argument("--start", choices=["plain", "convex"], default="plain",
+               help="plain: a = e = 0.1 (default); convex: the solution of the problem made "
+                    "convex (rigid tendons, first-order activation with tau = sqrt(15 ms 60 ms)), "
+                    "solved here first, musco's way of starting")
+args = p.parse_args()
 start = time.perf_counter()
 N, T = 50, 1.0
 h = T / N
@@ -69,7 +74,43 @@ for j, t in enumerate(times):
 bounds = dict(x0=np.concatenate([0.1 * ones, f0.flatten(order="F"), 0.1 * ones, 0 * ones]),
               lbx=np.concatenate([0 * ones, 0 * ones, 0 * ones, lb_rate]),
               ubx=np.concatenate([ones, 5 * ones, ones, ub_rate]), lbg=0, ubg=0)
+if args.start == "convex":
+    # The convex stand-in: rigid tendons (force A a + P, known A and P), tau da/dt = e - a.
+    tau = np.sqrt(0.015 * 0.060)
+    A = np.zeros((M, P)); Pf = np.zeros((M, P)); C = np.zeros(P)
+    for j, t in enumerate(times):
+        q, qd, required, passive = elbow_motion(t)
+        C[j] = passive - required
+        for i, m in enumerate(muscles):
+            lmt, vmt, r = path_point(m[5], q, qd)
+            A[i, j], Pf[i, j] = rigid_force_terms(m, lmt, vmt, beta=beta)
+            C[j] += r * Pf[i, j]
+            A[i, j] *= r
+    ac = ca.SX.sym("a", M, P); ec = ca.SX.sym("e", M, P)
+    Fc = [(ec[:, j] - ac[:, j]) / tau for j in range(P)]
+    gc = hermite_simpson([ac[:, j] for j in range(P)], Fc, h)
+    gc += [ca.dot(A[:, j], ac[:, j]) + C[j] for j in range(P)]
+    convex = make_solver({"x": ca.vertcat(ca.vec(ac), ca.vec(ec)), "g": ca.vertcat(*gc),
+                          "f": simpson([ca.sumsqr(ec[:, j]) for j in range(P)], h)}, args.tol)
+    zc = np.array(convex(x0=0.1, lbx=0, ubx=1, lbg=0, ubg=0)["x"]).flatten()
+    a0 = zc[:M * P].reshape((P, M)).T; e0 = zc[M * P:].reshape((P, M)).T
+    # Each tendon starts at the rigid-tendon force and its central-difference rate (0 at t = 0).
+    rigid = np.zeros((M, P))
+    for j, t in enumerate(times):
+        q, qd, _, _ = elbow_motion(t)
+        for i, m in enumerate(muscles):
+            lmt, vmt, r = path_point(m[5], q, qd)
+            act, pas = rigid_force_terms(m, lmt, vmt, beta=beta)
+            rigid[i, j] = (act * a0[i, j] + pas) / m[1]
+    rate = np.zeros((M, P))
+    for j in range(P):
+        lo, hi = max(j - 1, 0), min(j + 1, P - 1)
+        rate[:, j] = (rigid[:, hi] - rigid[:, lo]) / ((hi - lo) * 0.5 * h)
+    rate[:, 0] = 0.0
+    bounds["x0"] = np.concatenate([a0.flatten(order="F"), np.clip(rigid, 0, 5).flatten(order="F"),
+                                   e0.flatten(order="F"), rate.flatten(order="F")])
 sol, report = run(nlp, bounds, start, args, "elbow_compliant_tendon (Hermite-Simpson, 50 intervals)")
+report.append(f"# start = {args.start}")
 u = np.array(sol["x"]).flatten()[2 * M * P:3 * M * P].reshape((P, M))
 emit(args, report, ["time"] + [m[0] for m in muscles],
      [[times[j]] + list(u[j]) for j in range(P)])
