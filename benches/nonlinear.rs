@@ -4,7 +4,7 @@
 //! `benches/walking.rs` measures it), its SCP iterations and KKT residual, the twin's median
 //! time of the call `solver(...)` (expressions and `nlpsol` not included) at IPOPT tolerance
 //! 1e-12 and at 1e-9, and the ratio. Also the rigid-tendon De Groote elbow at 400 intervals
-//! (issue 12's sizes). The twins run through `python3`; without Python and CasADi their
+//! (issue 12's sizes), and both sizes with the first three muscles. The twins run through `python3`; without Python and CasADi their
 //! columns read "not run".
 //!
 //! The Winters–Stark twins find the switch piece by piece (several IPOPT runs; their time is
@@ -79,8 +79,9 @@ fn twin(script: &str, args: &[&str], runs: usize) -> Option<TwinTiming> {
 fn main() {
     let quick = std::env::args().any(|a| a == "--quick");
     let runs = if quick { 1 } else { 5 };
-    // (problem file, intervals override, twin script, its arguments)
-    let cases: [(&str, Option<usize>, &str, &[&str]); 9] = [
+    // (problem file, intervals override, twin script, its arguments); the De Groote elbow also
+    // with its first three muscles (the flexors: issue 12's three-muscle measurement).
+    let cases: [(&str, Option<usize>, &str, &[&str]); 11] = [
         ("hanging-mass.toml", None, "hanging_mass_casadi.py", &[]),
         (
             "hanging-mass-compliant.toml",
@@ -130,13 +131,25 @@ fn main() {
             "elbow_de_groote_activation_casadi.py",
             &["--intervals", "400"],
         ),
+        (
+            "elbow_de_groote_activation.toml",
+            Some(50),
+            "elbow_de_groote_activation_casadi.py",
+            &["--intervals", "50", "--muscles", "3"],
+        ),
+        (
+            "elbow_de_groote_activation.toml",
+            Some(400),
+            "elbow_de_groote_activation_casadi.py",
+            &["--intervals", "400", "--muscles", "3"],
+        ),
     ];
     println!(
         "musco: median of {runs} solves; IPOPT: median of {runs} calls solver(...), tol 1e-12 \
          (1e-9); ratio = musco / IPOPT"
     );
     println!(
-        "{:<52} {:>9} {:>4} {:>8} {:>17} {:>16} {:>16} {:>9} {:>10} {:>9}",
+        "{:<56} {:>9} {:>4} {:>8} {:>17} {:>16} {:>16} {:>9} {:>10} {:>9}",
         "problem",
         "musco [s]",
         "SCP",
@@ -154,14 +167,19 @@ fn main() {
         if let Some(n) = intervals {
             problem.intervals = n;
         }
+        let three = args.contains(&"--muscles");
+        if three {
+            problem.muscles.truncate(3);
+        }
         let solution = solve(&problem).expect("solves");
         let median = median_seconds(runs, || {
             solve(&problem).expect("solves");
         });
         let label = format!(
-            "{} ({} intervals)",
+            "{} ({} intervals{})",
             file.trim_end_matches(".toml"),
-            problem.intervals
+            problem.intervals,
+            if three { ", 3 muscles" } else { "" }
         );
         let scp = solution
             .scp_iterations()
@@ -170,7 +188,7 @@ fn main() {
             .kkt_residual
             .map_or("-".to_string(), |k| format!("{k:.1e}"));
         let head = format!(
-            "{label:<52} {median:>9.4} {scp:>4} {kkt:>8} {:>17.10e}",
+            "{label:<56} {median:>9.4} {scp:>4} {kkt:>8} {:>17.10e}",
             solution.objective
         );
         match twin(script, args, runs) {
