@@ -4,8 +4,8 @@
 //! `benches/walking.rs` measures it), its SCP iterations and KKT residual, the twin's median
 //! time of the call `solver(...)` (expressions and `nlpsol` not included) at IPOPT tolerance
 //! 1e-12 and at 1e-9, and the ratio. Also the rigid-tendon De Groote elbow at 400 intervals
-//! (issue 12's sizes), and both sizes with the first three muscles. The twins run through `python3`; without Python and CasADi their
-//! columns read "not run".
+//! (issue 12's sizes), and both sizes with its first three muscles. The twins run through
+//! `python3`; without Python and CasADi their columns read "not run".
 //!
 //! The Winters–Stark twins find the switch piece by piece (several IPOPT runs; their time is
 //! the sum, see tests/data/README.md). The two walking problems with De Groote activation take
