@@ -143,13 +143,12 @@ fn hanging_mass_free_time_matches_its_ipopt_twin() {
 }
 
 #[test]
-#[ignore = "musco ends at another local minimum, 1.1e-2 above the twin's (tests/data/README.md): issue 12"]
 fn elbow_compliant_tendon_matches_its_ipopt_twin() {
     check(
         "elbow_compliant_tendon.toml",
         "elbow_compliant_tendon_casadi_hs50.csv",
         1e-6,
-        1e-4, // up to 5.8e-3 today: another local minimum
+        1e-4, // the interior-point method reaches the twin's optimum (the trust region stopped at a worse local minimum 1.1e-2 above it)
     );
 }
 
