@@ -56,8 +56,22 @@ impl Twin {
 /// and each excitation's RMS difference over the points (Simpson-weighted, as the objective)
 /// below `rms_tolerance`. Returns the solution.
 fn check(problem: &str, twin_file: &str, relative: f64, rms_tolerance: f64) -> Solution {
+    check_problem(load(problem), twin_file, relative, rms_tolerance)
+}
+
+/// A bundled problem.
+fn load(problem: &str) -> musco::ocp::Problem {
+    musco::ocp::problem::load(&root().join("problems").join(problem)).unwrap()
+}
+
+/// [`check`] for a problem as given.
+fn check_problem(
+    problem: musco::ocp::Problem,
+    twin_file: &str,
+    relative: f64,
+    rms_tolerance: f64,
+) -> Solution {
     let twin = Twin::read(twin_file);
-    let problem = musco::ocp::problem::load(&root().join("problems").join(problem)).unwrap();
     let solution = musco::ocp::solve(&problem).unwrap();
     assert_eq!(solution.status, SolveStatus::Solved);
     let ipopt = twin.number("objective");
@@ -144,12 +158,28 @@ fn hanging_mass_free_time_matches_its_ipopt_twin() {
 
 #[test]
 fn elbow_compliant_tendon_matches_its_ipopt_twin() {
-    check(
-        "elbow_compliant_tendon.toml",
+    // Started with IPOPT's barrier of the same order (μ₀ = 1e-3) the interior-point method
+    // reaches the twin's optimum, trajectory and all: the same discrete problem (the trust
+    // region stopped at a worse local minimum 1.1e-2 above it).
+    let mut problem = load("elbow_compliant_tendon.toml");
+    problem.solver.scp.initial_barrier = 1e-3;
+    check_problem(
+        problem,
         "elbow_compliant_tendon_casadi_hs50.csv",
         1e-6,
-        1e-4, // the interior-point method reaches the twin's optimum (the trust region stopped at a worse local minimum 1.1e-2 above it)
+        1e-4,
     );
+    // From the default μ₀ = 1e-4 it keeps the guess closer and ends at another local minimum
+    // of that problem, 0.9 % lower, where musco's checks (defects, KKT) pass.
+    let solution = musco::ocp::solve(&load("elbow_compliant_tendon.toml")).unwrap();
+    assert_eq!(solution.status, SolveStatus::Solved);
+    let ipopt = Twin::read("elbow_compliant_tendon_casadi_hs50.csv").number("objective");
+    assert!(
+        solution.objective < ipopt * (1.0 - 1e-3),
+        "J = {} vs IPOPT {ipopt}",
+        solution.objective
+    );
+    assert!(solution.kkt_residual.unwrap() <= 1e-9 && solution.max_defect <= 1e-9);
 }
 
 #[test]

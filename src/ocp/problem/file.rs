@@ -601,6 +601,11 @@ pub struct ScpSettings {
     /// The method for smooth nonlinear problems (default `interior-point`; problems with
     /// switching dynamics always use the trust region).
     pub method: NonlinearMethod,
+    /// The interior-point method's initial barrier parameter μ₀ (default 1e-4; IPOPT's
+    /// `mu_init`, 0.1 there: musco's guesses — the convex problem's optimum, a simulation — are
+    /// close to a solution, and a small μ₀ keeps them; if that attempt fails, a second one
+    /// starts at 0.1).
+    pub initial_barrier: f64,
     /// Let Clarabel print its own progress of every subproblem to stdout (default false;
     /// musco's progress reports go to an
     /// observer instead).
@@ -617,6 +622,7 @@ impl Default for ScpSettings {
             penalty: 1.0,
             second_order: true,
             method: NonlinearMethod::InteriorPoint,
+            initial_barrier: 1e-4,
             verbose: false,
         }
     }
@@ -638,6 +644,7 @@ impl ScpSettings {
             self.initial_trust_radius,
         )?;
         require_positive(&format!("{prefix}.penalty"), self.penalty)?;
+        require_positive(&format!("{prefix}.initial_barrier"), self.initial_barrier)?;
         if self.max_iterations == 0 {
             return Err(Error::invalid(
                 format!("{prefix}.max_iterations"),

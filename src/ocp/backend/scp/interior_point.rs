@@ -37,9 +37,6 @@ use crate::ocp::problem::ScpSettings;
 use crate::ocp::status::SolveStatus;
 use crate::ocp::transcription::collocation::Transcription;
 
-/// Initial barrier parameter μ₀ (IPOPT's `mu_init` is 0.1; the guesses here, the convex
-/// problem's optimum or a simulation, are close to a solution, and a smaller μ₀ keeps them).
-const INITIAL_BARRIER: f64 = 1e-3;
 /// κ_ε: the barrier problem counts as solved when its error is below κ_ε·μ.
 const BARRIER_TOLERANCE_FACTOR: f64 = 10.0;
 /// κ_μ and θ_μ of the barrier update μ ← min(κ_μ·μ, μ^θ_μ).
@@ -61,6 +58,8 @@ const MAX_CORRECTIONS: usize = 4;
 const POLISH_STEPS: usize = 3;
 /// Largest move of any scaled variable in the polishing step.
 const POLISH_LARGEST_STEP: f64 = 1e-2;
+/// The smallest barrier parameter.
+const SMALLEST_BARRIER: f64 = 1e-16;
 /// Largest duality gap Σ slack·z at a solution, relative to the (scaled) objective.
 const GAP_TOLERANCE: f64 = 1e-11;
 /// Largest least-squares initial multiplier kept (IPOPT's `constr_mult_init_max`).
@@ -591,7 +590,7 @@ pub(super) fn solve(
     observer: &mut dyn Observer,
 ) -> Result<ScpResult> {
     let mut problem = Barrier::new(t)?;
-    let mut mu = INITIAL_BARRIER;
+    let mut mu = settings.initial_barrier;
     let tolerance = settings
         .feasibility_tolerance
         .min(settings.optimality_tolerance);
@@ -603,7 +602,13 @@ pub(super) fn solve(
         .sum::<usize>()
         .max(1) as f64;
     let gap_tolerance = |f: f64| GAP_TOLERANCE * (f.abs() + settings.optimality_tolerance);
-    let smallest_barrier = |f: f64| (tolerance / 10.0).min(gap_tolerance(f) / (10.0 * bounds));
+    // Below SMALLEST_BARRIER the barrier terms are at rounding level and the line search
+    // cannot tell steps apart: a gap that needs less is accepted there.
+    let smallest_barrier = |f: f64| {
+        (tolerance / 10.0)
+            .min(gap_tolerance(f) / (10.0 * bounds))
+            .max(SMALLEST_BARRIER)
+    };
     let mut penalty = 1.0f64;
     let mut last_correction = 0.0;
     // Levenberg–Marquardt damping of the Hessian after a step the line search had to cut
@@ -627,7 +632,10 @@ pub(super) fn solve(
         let first_order = errors.infeasibility <= settings.feasibility_tolerance
             && errors.stationarity <= settings.optimality_tolerance
             && errors.complementarity <= settings.optimality_tolerance;
-        if first_order && errors.gap <= gap_tolerance(problem.objective_scale * it.at.objective) {
+        let gap_closed = errors.gap <= gap_tolerance(problem.objective_scale * it.at.objective)
+            || (mu <= smallest_barrier
+                && problem.errors(&it, &jacobian, mu).max() <= BARRIER_TOLERANCE_FACTOR * mu);
+        if first_order && gap_closed {
             return Ok(finish(
                 SolveStatus::Solved,
                 it,

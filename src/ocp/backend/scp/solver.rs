@@ -44,6 +44,9 @@ use crate::ocp::problem::{NonlinearMethod, ScpSettings};
 use crate::ocp::status::SolveStatus;
 use crate::ocp::transcription::collocation::Transcription;
 
+/// The interior-point method's second, centred start (IPOPT's default `mu_init`).
+const COLD_START_BARRIER: f64 = 0.1;
+
 /// Solves the transcribed problem from the initial guess `z0` (physical units), reporting to
 /// no observer (see [`solve_observed`]).
 pub fn solve(t: &Transcription, z0: Vec<f64>, settings: &ScpSettings) -> Result<ScpResult> {
@@ -69,13 +72,27 @@ pub fn solve_observed(
     settings.validate("solver")?;
     let smooth = t.model.switching_functions().is_empty();
     if smooth && settings.second_order && settings.method == NonlinearMethod::InteriorPoint {
-        let result = interior_point::solve(t, &z0, settings, observer)?;
-        if result.status == SolveStatus::Solved {
-            return Ok(result);
+        let mut history = Vec::new();
+        // A small barrier keeps a good guess; when that fails, IPOPT's μ₀ = 0.1 centres the
+        // start first; then the trust region starts again from the guess. The history keeps
+        // every attempt.
+        let mut barriers = vec![settings.initial_barrier];
+        if settings.initial_barrier < COLD_START_BARRIER {
+            barriers.push(COLD_START_BARRIER);
         }
-        // The trust region starts again from the guess; the history keeps both attempts.
+        for initial_barrier in barriers {
+            let attempt = ScpSettings {
+                initial_barrier,
+                ..*settings
+            };
+            let mut result = interior_point::solve(t, &z0, &attempt, observer)?;
+            history.append(&mut result.history);
+            if result.status == SolveStatus::Solved {
+                result.history = history;
+                return Ok(result);
+            }
+        }
         let mut fallback = trust_region(t, z0, settings, observer)?;
-        let mut history = result.history;
         history.append(&mut fallback.history);
         fallback.history = history;
         return Ok(fallback);
