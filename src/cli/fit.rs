@@ -683,7 +683,8 @@ fn summary_csv(reports: &[SeriesReport]) -> String {
                 );
             }
             Err(reason) => {
-                let _ = writeln!(s, "{head},,,,,,,,,,,,,,,false,{}", quote(reason));
+                // The 13 columns from `residuals` to `iterations` are empty.
+                let _ = writeln!(s, "{head},{}false,{}", ",".repeat(13), quote(reason));
             }
         }
     }
