@@ -6,7 +6,7 @@ use std::path::{Path, PathBuf};
 use std::process::{Child, Command, Stdio};
 use std::time::{Duration, Instant};
 
-use musco::io::output::MANIFEST;
+use musco::io::output::{LOCK, MANIFEST};
 
 fn problems_dir() -> PathBuf {
     Path::new(env!("CARGO_MANIFEST_DIR")).join("problems")
@@ -162,7 +162,7 @@ fn sigterm_during_a_batch_keeps_the_finished_problems_and_nothing_else() {
         let mut present: Vec<String> = std::fs::read_dir(&problem)
             .unwrap()
             .map(|e| e.unwrap().file_name().to_string_lossy().into_owned())
-            .filter(|n| n != MANIFEST)
+            .filter(|n| n != MANIFEST && n != LOCK)
             .collect();
         present.sort();
         if present.is_empty() {

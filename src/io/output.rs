@@ -9,6 +9,13 @@
 //! run can remove them all ([`abandon_staged`], called by the command line's signal handler).
 //! Writing a temporary file and committing a set each hold the registry's lock, so an
 //! interrupt sees either none or all of a set's files renamed, never half of them.
+//!
+//! Several processes may write into one directory at once (the shards of a job array share
+//! `--out` and `--plot`): a commit holds an exclusive lock on each of its directories'
+//! [`LOCK`] file (an advisory `flock`, released when the process exits, however it exits)
+//! while it renames its files and re-reads, updates and replaces the manifest, so no process
+//! loses another's entries. A temporary file's name carries the process id, and a target that
+//! another process wrote after this set was staged is refused rather than replaced.
 
 use std::collections::{BTreeMap, BTreeSet};
 use std::io::Write;
@@ -19,6 +26,11 @@ use crate::error::{Error, Result};
 
 /// The manifest of the files musco wrote into a directory: one `<hash> <file name>` per line.
 pub const MANIFEST: &str = ".musco-outputs";
+
+/// The (empty) file of a directory whose lock a commit holds while it updates [`MANIFEST`].
+/// It is a separate file because the manifest itself is replaced by a rename, and a lock on
+/// a file opened for writing is what network file systems (NFS) honour.
+pub const LOCK: &str = ".musco-outputs.lock";
 
 /// The temporary files staged and not yet committed or discarded, by every set of the process.
 /// Its lock also serialises manifest updates (sets of a parallel batch may share a directory).
@@ -50,11 +62,74 @@ pub fn abandon_staged() -> usize {
 pub struct OutputSet {
     directory: PathBuf,
     overwrite: bool,
-    /// (temporary, target, hash of the contents).
-    staged: Vec<(PathBuf, PathBuf, u64)>,
+    /// The files staged, in order.
+    staged: Vec<Staged>,
     /// The manifests as read when the set first used their directory: directory → file name →
     /// hash of what musco wrote.
     written_before: BTreeMap<PathBuf, BTreeMap<String, u64>>,
+}
+
+/// A staged file.
+#[derive(Debug)]
+struct Staged {
+    temporary: PathBuf,
+    target: PathBuf,
+    /// The hash of the contents.
+    hash: u64,
+    /// The hash of the target as it was when staged (`None`: missing), to notice another
+    /// process writing it before this set is committed.
+    found: Option<u64>,
+}
+
+/// The hash of the file at `path`, `None` when it cannot be read (missing).
+fn file_hash(path: &Path) -> Option<u64> {
+    std::fs::read(path).ok().map(|bytes| content_hash(&bytes))
+}
+
+/// Whether `path` is a file musco committed and nobody changed since: listed in its
+/// directory's manifest with the hash of its present contents (`--resume` skips the inputs
+/// whose whole output set passes this).
+pub fn is_committed(path: &Path) -> bool {
+    let (Some(directory), Some(name)) = (path.parent(), path.file_name()) else {
+        return false;
+    };
+    let directory = if directory.as_os_str().is_empty() {
+        Path::new(".")
+    } else {
+        directory
+    };
+    let listed = read_manifest(directory)
+        .get(name.to_string_lossy().as_ref())
+        .copied();
+    listed.is_some() && listed == file_hash(path)
+}
+
+/// Holds the exclusive lock of `directory`'s [`LOCK`] file until the returned file is dropped
+/// (`None` on a platform or file system without locks, where musco works as before: safely
+/// for one process per directory).
+fn lock_directory(directory: &Path) -> Result<Option<std::fs::File>> {
+    let path = directory.join(LOCK);
+    let io_error = |source: std::io::Error| Error::Io {
+        path: path.clone(),
+        source: std::io::Error::new(
+            source.kind(),
+            format!(
+                "cannot lock the directory's manifest for an update ({source}); check that \
+                 the directory is writable"
+            ),
+        ),
+    };
+    let file = std::fs::OpenOptions::new()
+        .create(true)
+        .truncate(false)
+        .write(true)
+        .open(&path)
+        .map_err(io_error)?;
+    match file.lock() {
+        Ok(()) => Ok(Some(file)),
+        Err(error) if error.kind() == std::io::ErrorKind::Unsupported => Ok(None),
+        Err(error) => Err(io_error(error)),
+    }
 }
 
 /// FNV-1a, 64 bit (Fowler, Noll & Vo): enough to tell musco's own file from an edited one.
@@ -217,7 +292,7 @@ impl OutputSet {
                 .insert(directory.to_path_buf(), read_manifest(directory));
         }
         let target = directory.join(file_name);
-        if self.staged.iter().any(|(_, staged, _)| *staged == target) {
+        if self.staged.iter().any(|staged| staged.target == target) {
             return Err(refused(
                 &target,
                 std::io::ErrorKind::AlreadyExists,
@@ -225,7 +300,9 @@ impl OutputSet {
             ));
         }
         check_target(&self.written_before[directory], &target, self.overwrite)?;
-        let temporary = directory.join(format!(".{file_name}.partial"));
+        let found = file_hash(&target);
+        // The process id keeps two processes staging the same name from sharing a file.
+        let temporary = directory.join(format!(".{file_name}.{}.partial", std::process::id()));
         // Registered and written under the lock: an interrupt removes it, whole or not.
         let mut registry = registry();
         registry.insert(temporary.clone());
@@ -238,8 +315,12 @@ impl OutputSet {
                 source,
             });
         }
-        self.staged
-            .push((temporary, target, content_hash(contents)));
+        self.staged.push(Staged {
+            temporary,
+            target,
+            hash: content_hash(contents),
+            found,
+        });
         Ok(())
     }
 
@@ -253,10 +334,54 @@ impl OutputSet {
         // One commit at a time, each re-reading the manifests the others updated; an
         // interrupt waits for the whole set.
         let mut registry = registry();
+        let abandon = |registry: &mut BTreeSet<PathBuf>, staged: &[Staged]| {
+            for file in staged {
+                let _ = std::fs::remove_file(&file.temporary);
+                registry.remove(&file.temporary);
+            }
+        };
+        // Every process locks a set's directories in the same (sorted) order, so two
+        // commits never wait on each other.
+        let directories: BTreeSet<PathBuf> = staged
+            .iter()
+            .map(|file| file.target.parent().unwrap_or(Path::new(".")).to_path_buf())
+            .collect();
+        let mut locks = Vec::new();
+        for directory in &directories {
+            match lock_directory(directory) {
+                Ok(lock) => locks.push(lock),
+                Err(error) => {
+                    abandon(&mut registry, &staged);
+                    return Err(error);
+                }
+            }
+        }
+        // Under the locks: a target another process wrote since it was staged is not
+        // replaced (two runs given the same output path, e.g. one `--summary` for every
+        // shard), unless the user allowed overwriting.
+        if !self.overwrite {
+            if let Some(changed) = staged.iter().find(|f| file_hash(&f.target) != f.found) {
+                let error = refused(
+                    &changed.target,
+                    std::io::ErrorKind::AlreadyExists,
+                    "was written by another process while this run worked (two runs given the \
+                     same output path, e.g. the same --summary for every shard?); give each \
+                     run its own output path, or pass --force to overwrite",
+                );
+                abandon(&mut registry, &staged);
+                return Err(error);
+            }
+        }
         let mut manifests: BTreeMap<PathBuf, BTreeMap<String, u64>> = BTreeMap::new();
         let mut written = Vec::new();
         let mut failure = None;
-        for (temporary, target, hash) in staged {
+        for Staged {
+            temporary,
+            target,
+            hash,
+            ..
+        } in staged
+        {
             if failure.is_some() {
                 let _ = std::fs::remove_file(&temporary);
             } else if let Err(source) = std::fs::rename(&temporary, &target) {
@@ -284,7 +409,7 @@ impl OutputSet {
                 .map(|(name, hash)| format!("{hash:016x} {name}\n"))
                 .collect();
             let path = directory.join(MANIFEST);
-            let temporary = directory.join(format!("{MANIFEST}.partial"));
+            let temporary = directory.join(format!("{MANIFEST}.{}.partial", std::process::id()));
             std::fs::write(&temporary, text)
                 .and_then(|()| std::fs::rename(&temporary, &path))
                 .map_err(|source| {
@@ -292,6 +417,7 @@ impl OutputSet {
                     Error::Io { path, source }
                 })?;
         }
+        drop(locks);
         match failure {
             Some(error) => Err(error),
             None => Ok(written),
@@ -304,9 +430,9 @@ impl OutputSet {
             return;
         }
         let mut registry = registry();
-        for (temporary, _, _) in self.staged.drain(..) {
-            let _ = std::fs::remove_file(&temporary);
-            registry.remove(&temporary);
+        for file in self.staged.drain(..) {
+            let _ = std::fs::remove_file(&file.temporary);
+            registry.remove(&file.temporary);
         }
     }
 }
