@@ -74,6 +74,9 @@ pub struct Args {
     /// Levenberg–Marquardt iteration limit.
     #[arg(long, default_value_t = 500)]
     pub max_iterations: u64,
+    /// `--shard`, `--resume` (which needs `--summary`).
+    #[command(flatten)]
+    pub batch: super::batch::BatchArgs,
 }
 
 fn parse_filter(text: &str) -> Result<(String, String), String> {
@@ -171,10 +174,14 @@ pub fn run(args: Args) -> ExitCode {
         series: args.series_column.clone(),
         filters: args.filters.clone(),
     };
-    let inputs = expand_inputs(&args.files);
+    let all_inputs = expand_inputs(&args.files);
+    let inputs = select_inputs(&args, all_inputs);
     if let Err(e) = check_outputs(&args, &inputs) {
         super::report_error(&e);
         return super::exit_code(&e);
+    }
+    if let Some(code) = resume(&args, &inputs, &selection) {
+        return code;
     }
     let progress = (std::io::stderr().is_terminal() && inputs.len() > 1)
         .then(|| indicatif::ProgressBar::new(inputs.len() as u64));
@@ -245,6 +252,89 @@ pub fn run(args: Args) -> ExitCode {
     } else {
         ExitCode::SUCCESS
     }
+}
+
+/// This run's part of the inputs (`--shard`): a directory that cannot be read or holds no
+/// data file stays in every shard, so that each reports it.
+fn select_inputs(
+    args: &Args,
+    inputs: Vec<Result<PathBuf, musco::Error>>,
+) -> Vec<Result<PathBuf, musco::Error>> {
+    let total = inputs.iter().filter(|i| i.is_ok()).count();
+    let mut position = 0;
+    let selected: Vec<_> = inputs
+        .into_iter()
+        .filter(|input| {
+            input.is_err() || {
+                position += 1;
+                args.batch.selects(position - 1)
+            }
+        })
+        .collect();
+    let count = selected.iter().filter(|i| i.is_ok()).count();
+    args.batch.announce("fit", total, count);
+    selected
+}
+
+/// `--resume`: when the run's summary and figures are complete (its rows are those of this
+/// run's inputs, in order, but for inputs that cannot be read, which are reported again),
+/// says so and returns the exit status: 0, or 1 when an input cannot be read or a row
+/// records a failed fit (nearly always bad input, such as too few points; the summary does
+/// not say which). `None` to run.
+fn resume(
+    args: &Args,
+    inputs: &[Result<PathBuf, musco::Error>],
+    selection: &ColumnSelection,
+) -> Option<ExitCode> {
+    if !args.batch.resume {
+        return None;
+    }
+    let Some(summary) = &args.summary else {
+        let error = musco::Error::invalid(
+            "--resume",
+            "musco fit records what is done in its --summary file: give --summary FILE.csv \
+             (one per shard)",
+        );
+        super::report_error(&error);
+        return Some(super::exit_code(&error));
+    };
+    let fitted = super::batch::fitted_inputs(summary, args.plot.as_deref(), figure_name)?;
+    let mut listed = fitted.iter().peekable();
+    let mut unreadable = Vec::new();
+    for input in inputs {
+        let Ok(path) = input else { return None };
+        if listed
+            .peek()
+            .is_some_and(|f| **f == path.display().to_string())
+        {
+            listed.next();
+        } else {
+            // Not in the summary: done only if it still cannot be read.
+            unreadable.push(read_force_velocity(path, selection).err()?);
+        }
+    }
+    if listed.next().is_some() {
+        return None;
+    }
+    eprintln!(
+        "musco fit: {} lists every input of this run and its figures are in place: nothing to \
+         do (--resume)",
+        summary.display()
+    );
+    for error in &unreadable {
+        super::report_error(error);
+    }
+    let failed = csv::Reader::from_path(summary)
+        .map(|mut r| {
+            r.records()
+                .any(|row| row.map_or(true, |row| !row.get(16).unwrap_or_default().is_empty()))
+        })
+        .unwrap_or(true);
+    Some(if failed || !unreadable.is_empty() {
+        ExitCode::from(super::EXIT_BAD_INPUT)
+    } else {
+        ExitCode::SUCCESS
+    })
 }
 
 /// The output paths that can be checked before any fit: `--plot` is a directory (or missing)
@@ -331,8 +421,13 @@ fn clean_stem(path: &Path) -> String {
 }
 
 fn plot_file_name(report: &SeriesReport) -> String {
-    let stem = clean_stem(&report.file);
-    match &report.series {
+    figure_name(&report.file, report.series.as_deref())
+}
+
+/// The figure of series `series` (or of the whole file) of input `file`.
+fn figure_name(file: &Path, series: Option<&str>) -> String {
+    let stem = clean_stem(file);
+    match series {
         Some(s) => format!("{stem}_{}.svg", clean(s)),
         None => format!("{stem}.svg"),
     }

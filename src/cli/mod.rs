@@ -9,10 +9,12 @@ use clap::{Parser, Subcommand};
 
 use musco::error::Error;
 
+pub mod batch;
 pub mod fit;
 pub mod huxley;
 #[cfg(unix)]
 mod interrupt;
+pub mod merge;
 pub mod simulate;
 pub mod solve;
 
@@ -36,6 +38,9 @@ pub enum Command {
     Fit(fit::Args),
     /// Minimal-effort muscle excitations by direct collocation (a convex conic program).
     Solve(solve::Args),
+    /// Join the `--summary` files of a batch's shards (`--shard K/N`) into the summary of the
+    /// whole batch, as an unsharded run writes it.
+    MergeSummaries(merge::Args),
 }
 
 /// The work budget shared by the subcommands that read problem files.
@@ -91,6 +96,7 @@ pub fn main() -> ExitCode {
         Command::Huxley(args) => huxley::run(args),
         Command::Fit(args) => fit::run(args),
         Command::Solve(args) => solve::run(args),
+        Command::MergeSummaries(args) => merge::run(args),
     }
 }
 

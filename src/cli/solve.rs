@@ -10,6 +10,7 @@ use std::process::ExitCode;
 use std::sync::atomic::{AtomicUsize, Ordering};
 use std::sync::Mutex;
 
+use crate::cli::batch::{self, BatchArgs, Resumed};
 use crate::cli::{report_error, WorkArgs, EXIT_BAD_INPUT, EXIT_NOT_SOLVED};
 use musco::error::{Error, Result};
 use musco::io::output::{self, OutputSet};
@@ -51,6 +52,9 @@ pub struct Args {
     /// The work budget.
     #[command(flatten)]
     pub work: WorkArgs,
+    /// `--shard`, `--resume`.
+    #[command(flatten)]
+    pub batch: BatchArgs,
 }
 
 /// The outcome of one problem of a batch.
@@ -59,6 +63,8 @@ enum Outcome {
     Failed(Error),
     /// A solution (solved or not: its status says).
     Ran(Box<Solution>),
+    /// Complete outputs of an earlier run (`--resume`).
+    Resumed(Box<Resumed>),
 }
 
 /// One row of the `--summary` CSV.
@@ -86,20 +92,37 @@ pub fn run(args: Args) -> ExitCode {
         check_output_paths(&args)?;
         Ok((overrides, files, args.work.limits()?))
     });
-    let (overrides, files, limits) = match prepared {
+    let (overrides, all_files, limits) = match prepared {
         Ok(prepared) => prepared,
         Err(error) => {
             report_error(&error);
             return ExitCode::from(EXIT_BAD_INPUT);
         }
     };
-    let batch = files.len() > 1 || args.problems.iter().any(|p| p.is_dir());
+    // Whether this is a batch depends on the whole batch, not on this shard of it.
+    let batch = all_files.len() > 1 || args.problems.iter().any(|p| p.is_dir());
+    let files = args.batch.select(&all_files);
+    args.batch.announce("solve", all_files.len(), files.len());
     let loaded: Vec<Result<Problem>> = files
         .iter()
         .map(|file| load_with_limits(file, &overrides, limits))
         .collect();
+    // A shard checks the names of the whole batch: a clash with another shard's problem
+    // would have both write (and replace) the same files.
+    let mut own = loaded.iter();
+    let names: Vec<Option<String>> = (0..all_files.len())
+        .map(|i| {
+            if args.batch.selects(i) {
+                own.next()
+                    .and_then(|p| p.as_ref().ok())
+                    .map(|p| p.name.clone())
+            } else {
+                batch::problem_name(&all_files[i], &overrides)
+            }
+        })
+        .collect();
     // Clashing names or outputs that may not be replaced: nothing is solved, nothing written.
-    let conflicts = name_clashes(&files, &loaded, &overrides, batch)
+    let conflicts = name_clashes(&all_files, &names, &overrides, batch)
         .into_iter()
         .chain(output_conflicts(&loaded, &args, batch))
         .collect::<Vec<_>>();
@@ -130,6 +153,17 @@ pub fn run(args: Args) -> ExitCode {
                 not_solved |= solution.status != SolveStatus::Solved;
                 values.push(serde_json::to_value(solution.summary()).unwrap_or_default());
                 rows.push(summary_row(file, solution));
+            }
+            Outcome::Resumed(done) => {
+                let (name, status) = (&done.row[1], &done.row[2]);
+                eprintln!(
+                    "{name}: {status} by an earlier run, its outputs complete in {}: skipped \
+                     (--resume)",
+                    output_directory(&args, name, batch).display()
+                );
+                not_solved |= !done.solved;
+                values.push(done.summary.clone());
+                rows.push(done.row.clone());
             }
         }
     }
@@ -218,10 +252,11 @@ fn output_directory(args: &Args, name: &str, batch: bool) -> PathBuf {
 }
 
 /// Problems of a batch with the same name (their outputs would overwrite each other): one
-/// error per clash, naming both files and where each name comes from.
+/// error per clash, naming both files and where each name comes from. `names` are the
+/// problems' names (`None` for a file that failed to load).
 fn name_clashes(
     files: &[PathBuf],
-    loaded: &[Result<Problem>],
+    names: &[Option<String>],
     overrides: &[Override],
     batch: bool,
 ) -> Vec<Error> {
@@ -241,22 +276,22 @@ fn name_clashes(
     };
     let mut first: BTreeMap<&str, &Path> = BTreeMap::new();
     let mut clashes = Vec::new();
-    for (file, problem) in files.iter().zip(loaded) {
-        let Ok(problem) = problem else { continue };
-        match first.get(problem.name.as_str()) {
+    for (file, name) in files.iter().zip(names) {
+        let Some(name) = name else { continue };
+        match first.get(name.as_str()) {
             Some(earlier) => clashes.push(Error::ProblemFile {
                 path: file.clone(),
                 message: format!(
                     "problem name `{}` ({}) is also the name of {} ({}); both would write \
                      their outputs into the same files: rename one",
-                    problem.name,
+                    name,
                     origin(file),
                     earlier.display(),
                     origin(earlier)
                 ),
             }),
             None => {
-                first.insert(&problem.name, file);
+                first.insert(name, file);
             }
         }
     }
@@ -313,7 +348,10 @@ fn solve_all(
                 let Some(file) = files.get(index) else { break };
                 let problem = problems[index].lock().ok().and_then(|mut slot| slot.take());
                 let outcome = match problem {
-                    Some(Ok(problem)) => solve_one(&problem, args, batch),
+                    Some(Ok(problem)) => match resumed(file, &problem, args, batch) {
+                        Some(done) => Outcome::Resumed(Box::new(done)),
+                        None => solve_one(&problem, args, batch),
+                    },
                     Some(Err(error)) => Outcome::Failed(error),
                     None => Outcome::Failed(Error::NoSolution("not run".into())),
                 };
@@ -333,6 +371,15 @@ fn solve_all(
         .into_iter()
         .map(|o| o.unwrap_or_else(|| Outcome::Failed(Error::NoSolution("not run".into()))))
         .collect()
+}
+
+/// With `--resume`, the complete outputs of an earlier run of `problem`.
+fn resumed(file: &Path, problem: &Problem, args: &Args, batch: bool) -> Option<Resumed> {
+    let directory = output_directory(args, &problem.name, batch);
+    args.batch
+        .resume
+        .then(|| batch::resumed_solution(file, &problem.name, &directory, args.plot.as_deref()))
+        .flatten()
 }
 
 /// Solves one problem and commits its outputs as one set: the solution files and, with
