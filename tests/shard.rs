@@ -533,3 +533,74 @@ fn bad_shard_values_and_summaries_are_refused_naming_the_flag_or_file() {
         std::fs::read_to_string(&solve).unwrap()
     );
 }
+
+#[test]
+fn resume_after_sigterm_solves_exactly_the_problems_the_interrupted_run_did_not_finish() {
+    let dir = tempfile::tempdir().unwrap();
+    let inputs = problem_directory(dir.path(), 12);
+    std::fs::remove_file(inputs.join("elbow_infeasible_heavy_load.toml")).unwrap();
+    std::fs::remove_file(inputs.join("elbow_minmax.toml")).unwrap();
+    let out = dir.path().join("out");
+    // A finer mesh: about 0.15 s a problem, so that SIGTERM comes in the middle.
+    let args = [
+        "solve",
+        inputs.to_str().unwrap(),
+        "--out",
+        out.to_str().unwrap(),
+        "--set",
+        "mesh.intervals=1500",
+    ];
+    let mut child = Command::new(env!("CARGO_BIN_EXE_musco"))
+        .args(args)
+        .stdout(Stdio::null())
+        .stderr(Stdio::piped())
+        .spawn()
+        .unwrap();
+    let start = std::time::Instant::now();
+    while !(out.exists() && walk(&out).iter().any(|p| p.ends_with(MANIFEST))) {
+        assert!(
+            child.try_wait().unwrap().is_none(),
+            "finished before SIGTERM"
+        );
+        assert!(
+            start.elapsed().as_secs() < 20,
+            "no problem finished in 20 s"
+        );
+        std::thread::sleep(std::time::Duration::from_millis(2));
+    }
+    let status = Command::new("kill")
+        .args(["-TERM", &child.id().to_string()])
+        .status()
+        .unwrap();
+    assert!(status.success());
+    let output = child.wait_with_output().unwrap();
+    assert_eq!(output.status.code(), Some(143), "{}", stderr(&output));
+    // The problems the interrupted run finished: all three files, none of the others.
+    let complete = |name: &str| {
+        ["solution.csv", "solution.sto", "summary.json"]
+            .iter()
+            .all(|s| out.join(name).join(format!("{name}_{s}")).exists())
+    };
+    let names: Vec<String> = (1..=12).map(|i| format!("p{i:02}")).collect();
+    let finished: Vec<&String> = names.iter().filter(|n| complete(n)).collect();
+    assert!(!finished.is_empty() && finished.len() < 12, "{finished:?}");
+    let mut resume = args.to_vec();
+    resume.push("--resume");
+    let output = musco(&resume);
+    let text = stderr(&output);
+    assert_eq!(output.status.code(), Some(0), "{text}");
+    for name in &names {
+        let skipped = text.contains(&format!("{name}: solved by an earlier run"));
+        let solved = text.contains(&format!("{name}: solved (objective"));
+        assert_eq!(skipped, finished.contains(&name), "{name}: {text}");
+        assert_eq!(solved, !skipped, "{name}: {text}");
+        assert!(complete(name), "{name}");
+    }
+    // Copies of one problem: the same solution, whichever run solved it.
+    let csv = |name: &str| std::fs::read(out.join(name).join(format!("{name}_solution.csv")));
+    let first = csv("p01").unwrap();
+    assert!(names.iter().all(|n| csv(n).unwrap() == first));
+    assert!(walk(&out)
+        .iter()
+        .all(|p| !p.to_string_lossy().ends_with(".partial")));
+}
