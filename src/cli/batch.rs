@@ -118,20 +118,22 @@ impl BatchArgs {
     }
 }
 
-/// The name a problem file gives its problem (`name`, after `--set`, else the file's stem),
-/// read without loading the problem: the shards of a batch check every name of the batch for
-/// clashes, not only their own. `None` when the file cannot be read or parsed (the shard that
-/// loads it reports why).
-pub fn problem_name(file: &Path, overrides: &[Override]) -> Option<String> {
-    #[derive(serde::Deserialize)]
-    struct Named {
-        name: Option<String>,
+impl BatchArgs {
+    /// The name a problem file gives its problem (`name`, after `--set`, else the file's stem),
+    /// read without loading the problem: the shards of a batch check every name of the batch for
+    /// clashes, not only their own. `None` when the file cannot be read or parsed (the shard that
+    /// loads it reports why).
+    pub fn problem_name(file: &Path, overrides: &[Override]) -> Option<String> {
+        #[derive(serde::Deserialize)]
+        struct Named {
+            name: Option<String>,
+        }
+        let text = std::fs::read_to_string(file).ok()?;
+        let named: Named = parse_with_overrides(&text, file, overrides).ok()?;
+        named
+            .name
+            .or_else(|| Some(file.file_stem()?.to_string_lossy().into_owned()))
     }
-    let text = std::fs::read_to_string(file).ok()?;
-    let named: Named = parse_with_overrides(&text, file, overrides).ok()?;
-    named
-        .name
-        .or_else(|| Some(file.file_stem()?.to_string_lossy().into_owned()))
 }
 
 /// A problem of a batch whose outputs a run found complete (`--resume`).
@@ -144,98 +146,105 @@ pub struct Resumed {
     pub solved: bool,
 }
 
-/// The outputs of problem `name` (from `file`) in `directory` (and its figure in `plots`),
-/// when every file of its output set is committed and unchanged: `<name>_summary.json`, and
-/// for a solved problem the solution CSV and `.sto` (and the figure). `None` otherwise, also
-/// when the summary lacks a number the row needs (JSON writes a non-finite number as null),
-/// so that the problem is solved again.
-pub fn resumed_solution(
-    file: &Path,
-    name: &str,
-    directory: &Path,
-    plots: Option<&Path>,
-) -> Option<Resumed> {
-    let [csv, sto, summary_name] = report::file_names(name);
-    let summary_path = directory.join(summary_name);
-    if !output::is_committed(&summary_path) {
-        return None;
-    }
-    let summary: Value =
-        serde_json::from_str(&std::fs::read_to_string(&summary_path).ok()?).ok()?;
-    let text = |key: &str| summary.get(key)?.as_str().map(str::to_string);
-    let number_of = |value: &Value| value.as_f64().map(report::format_csv);
-    let number = |key: &str| number_of(summary.get(key)?);
-    let whole = |key: &str| summary.get(key)?.as_u64().map(|n| n.to_string());
-    let status = text("status")?;
-    let solved = status == "solved";
-    if solved {
-        let mut outputs = vec![directory.join(&csv), directory.join(&sto)];
-        outputs.extend(plots.map(|p| p.join(format!("{name}_solution.svg"))));
-        if !outputs.iter().all(|path| output::is_committed(path)) {
+impl BatchArgs {
+    /// With `--resume`, the outputs of problem `name` (from `file`) in `directory` (and its
+    /// figure in `plots`), when every file of its output set is committed and unchanged: `<name>_summary.json`, and
+    /// for a solved problem the solution CSV and `.sto` (and the figure). `None` otherwise, also
+    /// when the summary lacks a number the row needs (JSON writes a non-finite number as null),
+    /// so that the problem is solved again.
+    pub fn resumed_solution(
+        &self,
+        file: &Path,
+        name: &str,
+        directory: &Path,
+        plots: Option<&Path>,
+    ) -> Option<Resumed> {
+        if !self.resume {
             return None;
         }
-    }
-    // An absent moment error (no moment balance: a skeleton) is an empty field, a null one
-    // (not finite) cannot be written back exactly; no diagnosis is null.
-    let moment = match summary.get("max_moment_error") {
-        None => Some(String::new()),
-        Some(value) => number_of(value),
-    };
-    let diagnosis = match summary.get("diagnosis") {
-        None | Some(Value::Null) => Some(String::new()),
-        Some(value) => value.as_str().map(str::to_string),
-    };
-    if text("name")? != name {
-        return None;
-    }
-    let row = [
-        file.display().to_string(),
-        name.to_string(),
-        status,
-        number("objective")?,
-        whole("iterations")?,
-        number("solve_time_s")?,
-        number("assembly_time_s")?,
-        text("scheme")?,
-        whole("mesh_intervals")?,
-        number("max_defect")?,
-        moment?,
-        diagnosis?,
-    ];
-    Some(Resumed {
-        summary,
-        row,
-        solved,
-    })
-}
-
-/// `musco fit --resume`: the inputs a complete earlier run fitted, in order. A fit run
-/// commits its figures and its summary as one set at its end, so an interrupted run left none
-/// of them and the unit of resuming is the run: it is complete when the `--summary` file is
-/// committed and unchanged and every figure its rows name (`figure`, of a row's file and
-/// series) is committed in `plots`. `None` when it is not.
-pub fn fitted_inputs(
-    summary: &Path,
-    plots: Option<&Path>,
-    figure: impl Fn(&Path, Option<&str>) -> String,
-) -> Option<Vec<String>> {
-    if !output::is_committed(summary) {
-        return None;
-    }
-    let mut reader = csv::Reader::from_path(summary).ok()?;
-    let mut files: Vec<String> = Vec::new();
-    for record in reader.records() {
-        let record = record.ok()?;
-        let (file, series, error) = (record.get(0)?, record.get(1)?, record.get(16)?);
-        if files.last().is_none_or(|last| last != file) {
-            files.push(file.to_string());
+        let [csv, sto, summary_name] = report::file_names(name);
+        let summary_path = directory.join(summary_name);
+        if !output::is_committed(&summary_path) {
+            return None;
         }
-        if let (Some(plots), true) = (plots, error.is_empty()) {
-            let series = (!series.is_empty()).then_some(series);
-            if !output::is_committed(&plots.join(figure(Path::new(file), series))) {
+        let summary: Value =
+            serde_json::from_str(&std::fs::read_to_string(&summary_path).ok()?).ok()?;
+        let text = |key: &str| summary.get(key)?.as_str().map(str::to_string);
+        let number_of = |value: &Value| value.as_f64().map(report::format_csv);
+        let number = |key: &str| number_of(summary.get(key)?);
+        let whole = |key: &str| summary.get(key)?.as_u64().map(|n| n.to_string());
+        let status = text("status")?;
+        let solved = status == "solved";
+        if solved {
+            let mut outputs = vec![directory.join(&csv), directory.join(&sto)];
+            outputs.extend(plots.map(|p| p.join(format!("{name}_solution.svg"))));
+            if !outputs.iter().all(|path| output::is_committed(path)) {
                 return None;
             }
         }
+        // An absent moment error (no moment balance: a skeleton) is an empty field, a null one
+        // (not finite) cannot be written back exactly; no diagnosis is null.
+        let moment = match summary.get("max_moment_error") {
+            None => Some(String::new()),
+            Some(value) => number_of(value),
+        };
+        let diagnosis = match summary.get("diagnosis") {
+            None | Some(Value::Null) => Some(String::new()),
+            Some(value) => value.as_str().map(str::to_string),
+        };
+        if text("name")? != name {
+            return None;
+        }
+        let row = [
+            file.display().to_string(),
+            name.to_string(),
+            status,
+            number("objective")?,
+            whole("iterations")?,
+            number("solve_time_s")?,
+            number("assembly_time_s")?,
+            text("scheme")?,
+            whole("mesh_intervals")?,
+            number("max_defect")?,
+            moment?,
+            diagnosis?,
+        ];
+        Some(Resumed {
+            summary,
+            row,
+            solved,
+        })
     }
-    Some(files)
+
+    /// `musco fit --resume`: the inputs a complete earlier run fitted, in order. A fit run
+    /// commits its figures and its summary as one set at its end, so an interrupted run left none
+    /// of them and the unit of resuming is the run: it is complete when the `--summary` file is
+    /// committed and unchanged and every figure its rows name (`figure`, of a row's file and
+    /// series) is committed in `plots`. `None` when it is not.
+    pub fn fitted_inputs(
+        &self,
+        summary: &Path,
+        plots: Option<&Path>,
+        figure: impl Fn(&Path, Option<&str>) -> String,
+    ) -> Option<Vec<String>> {
+        if !self.resume || !output::is_committed(summary) {
+            return None;
+        }
+        let mut reader = csv::Reader::from_path(summary).ok()?;
+        let mut files: Vec<String> = Vec::new();
+        for record in reader.records() {
+            let record = record.ok()?;
+            let (file, series, error) = (record.get(0)?, record.get(1)?, record.get(16)?);
+            if files.last().is_none_or(|last| last != file) {
+                files.push(file.to_string());
+            }
+            if let (Some(plots), true) = (plots, error.is_empty()) {
+                let series = (!series.is_empty()).then_some(series);
+                if !output::is_committed(&plots.join(figure(Path::new(file), series))) {
+                    return None;
+                }
+            }
+        }
+        Some(files)
+    }
 }

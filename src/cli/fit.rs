@@ -76,7 +76,7 @@ pub struct Args {
     pub max_iterations: u64,
     /// `--shard`, `--resume` (which needs `--summary`).
     #[command(flatten)]
-    pub batch: super::batch::BatchArgs,
+    pub batch: super::BatchArgs,
 }
 
 fn parse_filter(text: &str) -> Result<(String, String), String> {
@@ -298,7 +298,9 @@ fn resume(
         super::report_error(&error);
         return Some(super::exit_code(&error));
     };
-    let fitted = super::batch::fitted_inputs(summary, args.plot.as_deref(), figure_name)?;
+    let fitted = args
+        .batch
+        .fitted_inputs(summary, args.plot.as_deref(), figure_name)?;
     let mut listed = fitted.iter().peekable();
     let mut unreadable = Vec::new();
     for input in inputs {

@@ -9,7 +9,7 @@ use clap::{Parser, Subcommand};
 
 use musco::error::Error;
 
-pub mod batch;
+mod batch;
 pub mod fit;
 pub mod huxley;
 #[cfg(unix)]
@@ -42,6 +42,9 @@ pub enum Command {
     /// whole batch, as an unsharded run writes it.
     MergeSummaries(merge::Args),
 }
+
+// Shared by `solve` and `fit`, which name it from here (a subcommand file names no other).
+pub use batch::{BatchArgs, Resumed};
 
 /// The work budget shared by the subcommands that read problem files.
 #[derive(Debug, Clone, clap::Args)]

@@ -10,8 +10,7 @@ use std::process::ExitCode;
 use std::sync::atomic::{AtomicUsize, Ordering};
 use std::sync::Mutex;
 
-use crate::cli::batch::{self, BatchArgs, Resumed};
-use crate::cli::{report_error, WorkArgs, EXIT_BAD_INPUT, EXIT_NOT_SOLVED};
+use crate::cli::{report_error, BatchArgs, Resumed, WorkArgs, EXIT_BAD_INPUT, EXIT_NOT_SOLVED};
 use musco::error::{Error, Result};
 use musco::io::output::{self, OutputSet};
 use musco::io::problem_file::line_of_key;
@@ -117,7 +116,7 @@ pub fn run(args: Args) -> ExitCode {
                     .and_then(|p| p.as_ref().ok())
                     .map(|p| p.name.clone())
             } else {
-                batch::problem_name(&all_files[i], &overrides)
+                BatchArgs::problem_name(&all_files[i], &overrides)
             }
         })
         .collect();
@@ -377,9 +376,7 @@ fn solve_all(
 fn resumed(file: &Path, problem: &Problem, args: &Args, batch: bool) -> Option<Resumed> {
     let directory = output_directory(args, &problem.name, batch);
     args.batch
-        .resume
-        .then(|| batch::resumed_solution(file, &problem.name, &directory, args.plot.as_deref()))
-        .flatten()
+        .resumed_solution(file, &problem.name, &directory, args.plot.as_deref())
 }
 
 /// Solves one problem and commits its outputs as one set: the solution files and, with
