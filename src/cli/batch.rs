@@ -91,6 +91,16 @@ impl Shard {
     }
 }
 
+/// A problem of a batch whose outputs a run found complete (`--resume`).
+pub struct Resumed {
+    /// Its summary, as in `<name>_summary.json`.
+    pub summary: Value,
+    /// Its `--summary` row, as the run that solved it wrote it.
+    pub row: [String; 12],
+    /// Whether it was solved.
+    pub solved: bool,
+}
+
 impl BatchArgs {
     /// Whether the input at `position` of the batch's list is this run's (all are without
     /// `--shard`).
@@ -116,13 +126,11 @@ impl BatchArgs {
             );
         }
     }
-}
 
-impl BatchArgs {
-    /// The name a problem file gives its problem (`name`, after `--set`, else the file's stem),
-    /// read without loading the problem: the shards of a batch check every name of the batch for
-    /// clashes, not only their own. `None` when the file cannot be read or parsed (the shard that
-    /// loads it reports why).
+    /// The name a problem file gives its problem (`name`, after `--set`, else the file's
+    /// stem), read without loading the problem: the shards of a batch check every name of the
+    /// batch for clashes, not only their own. `None` when the file cannot be read or parsed
+    /// (the shard that loads it reports why).
     pub fn problem_name(file: &Path, overrides: &[Override]) -> Option<String> {
         #[derive(serde::Deserialize)]
         struct Named {
@@ -134,24 +142,12 @@ impl BatchArgs {
             .name
             .or_else(|| Some(file.file_stem()?.to_string_lossy().into_owned()))
     }
-}
 
-/// A problem of a batch whose outputs a run found complete (`--resume`).
-pub struct Resumed {
-    /// Its summary, as in `<name>_summary.json`.
-    pub summary: Value,
-    /// Its `--summary` row, as the run that solved it wrote it.
-    pub row: [String; 12],
-    /// Whether it was solved.
-    pub solved: bool,
-}
-
-impl BatchArgs {
     /// With `--resume`, the outputs of problem `name` (from `file`) in `directory` (and its
-    /// figure in `plots`), when every file of its output set is committed and unchanged: `<name>_summary.json`, and
-    /// for a solved problem the solution CSV and `.sto` (and the figure). `None` otherwise, also
-    /// when the summary lacks a number the row needs (JSON writes a non-finite number as null),
-    /// so that the problem is solved again.
+    /// figure in `plots`), when every file of its output set is committed and unchanged:
+    /// `<name>_summary.json`, and for a solved problem the solution CSV and `.sto` (and the
+    /// figure). `None` otherwise, also when the summary lacks a number the row needs (JSON
+    /// writes a non-finite number as null), so that the problem is solved again.
     pub fn resumed_solution(
         &self,
         file: &Path,
@@ -217,10 +213,10 @@ impl BatchArgs {
     }
 
     /// `musco fit --resume`: the inputs a complete earlier run fitted, in order. A fit run
-    /// commits its figures and its summary as one set at its end, so an interrupted run left none
-    /// of them and the unit of resuming is the run: it is complete when the `--summary` file is
-    /// committed and unchanged and every figure its rows name (`figure`, of a row's file and
-    /// series) is committed in `plots`. `None` when it is not.
+    /// commits its figures and its summary as one set at its end, so an interrupted run left
+    /// none of them and the unit of resuming is the run: it is complete when the `--summary`
+    /// file is committed and unchanged and every figure its rows name (`figure`, of a row's
+    /// file and series) is committed in `plots`. `None` when it is not, or without `--resume`.
     pub fn fitted_inputs(
         &self,
         summary: &Path,

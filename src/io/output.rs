@@ -300,7 +300,12 @@ impl OutputSet {
             ));
         }
         check_target(&self.written_before[directory], &target, self.overwrite)?;
-        let found = file_hash(&target);
+        // Only needed to refuse another process's file, which `overwrite` allows replacing.
+        let found = if self.overwrite {
+            None
+        } else {
+            file_hash(&target)
+        };
         // The process id keeps two processes staging the same name from sharing a file.
         let temporary = directory.join(format!(".{file_name}.{}.partial", std::process::id()));
         // Registered and written under the lock: an interrupt removes it, whole or not.
