@@ -604,3 +604,78 @@ fn resume_after_sigterm_solves_exactly_the_problems_the_interrupted_run_did_not_
         .iter()
         .all(|p| !p.to_string_lossy().ends_with(".partial")));
 }
+
+#[test]
+fn shards_given_one_summary_file_refuse_to_replace_each_others_rows() {
+    let dir = tempfile::tempdir().unwrap();
+    let inputs = problem_directory(dir.path(), 16);
+    let (out, summary) = (dir.path().join("out"), dir.path().join("summary.csv"));
+    let args = |shard: &str, intervals: &str| -> Vec<String> {
+        [
+            "solve",
+            inputs.to_str().unwrap(),
+            "--out",
+            out.to_str().unwrap(),
+            "--shard",
+            shard,
+            "--summary",
+            summary.to_str().unwrap(),
+            "--set",
+            &format!("mesh.intervals={intervals}"),
+        ]
+        .map(String::from)
+        .into()
+    };
+    // Shard 2 on a fine mesh (about a second) begins; shard 1, on a coarse one, ends while it
+    // runs and writes the summary both were given.
+    let mut slow = Command::new(env!("CARGO_BIN_EXE_musco"))
+        .args(args("2/2", "1500"))
+        .stdout(Stdio::null())
+        .stderr(Stdio::piped())
+        .spawn()
+        .unwrap();
+    let start = std::time::Instant::now();
+    while !(out.exists() && walk(&out).iter().any(|p| p.ends_with(MANIFEST))) {
+        assert!(slow.try_wait().unwrap().is_none(), "shard 2 ended too soon");
+        assert!(start.elapsed().as_secs() < 20);
+        std::thread::sleep(std::time::Duration::from_millis(2));
+    }
+    let fast = musco(
+        &args("1/2", "100")
+            .iter()
+            .map(String::as_str)
+            .collect::<Vec<_>>(),
+    );
+    let output = slow.wait_with_output().unwrap();
+    // (Shard 1 holds the infeasible problem: status 2.)
+    assert_eq!(fast.status.code(), Some(2), "{}", stderr(&fast));
+    let written = std::fs::read_to_string(&summary).unwrap();
+    assert_eq!(written.lines().count(), 10, "shard 1's 9 rows");
+    // Shard 2 solved its problems but does not replace shard 1's rows with its own.
+    let text = stderr(&output);
+    assert_eq!(output.status.code(), Some(1), "{text}");
+    assert!(text.contains("written by another process"), "{text}");
+    assert!(text.contains("summary.csv"), "{text}");
+    assert_eq!(std::fs::read_to_string(&summary).unwrap(), written);
+    // Run after shard 1 has ended, shard 2 refuses before solving anything.
+    let output = musco(
+        &args("2/2", "100")
+            .iter()
+            .map(String::as_str)
+            .collect::<Vec<_>>(),
+    );
+    let text = stderr(&output);
+    assert_eq!(output.status.code(), Some(1), "{text}");
+    assert!(text.contains("holds the summary of other inputs"), "{text}");
+    assert!(!text.contains("(objective"), "{text}");
+    assert_eq!(std::fs::read_to_string(&summary).unwrap(), written);
+    // Its own summary it replaces, as any run does.
+    let output = musco(
+        &args("1/2", "100")
+            .iter()
+            .map(String::as_str)
+            .collect::<Vec<_>>(),
+    );
+    assert_eq!(output.status.code(), Some(2), "{}", stderr(&output));
+    assert!(!stderr(&output).contains("another"), "{}", stderr(&output));
+}

@@ -6,11 +6,13 @@
 //! The shards of one batch may write into the same `--out` and `--plot` directories at the
 //! same time: each problem of a batch has its own directory, and a shared directory's manifest
 //! is updated under a lock (`musco::io::output`). Each shard needs its own `--summary` file.
-use std::path::Path;
+use std::collections::BTreeSet;
+use std::path::{Path, PathBuf};
 use std::str::FromStr;
 
 use serde_json::Value;
 
+use musco::error::{Error, Result};
 use musco::io::output;
 use musco::ocp::problem::{parse_with_overrides, Override};
 use musco::ocp::report;
@@ -52,7 +54,7 @@ pub struct Shard {
 impl FromStr for Shard {
     type Err = String;
 
-    fn from_str(text: &str) -> Result<Self, String> {
+    fn from_str(text: &str) -> std::result::Result<Self, String> {
         let usage = "give K/N with whole numbers 1 ≤ K ≤ N, e.g. --shard 2/8 for the second \
                      of 8 parts";
         let Some((k, n)) = text.trim().split_once('/') else {
@@ -124,6 +126,38 @@ impl BatchArgs {
             eprintln!(
                 "musco {command}: shard {index}/{count}: {selected} of the batch's {total} inputs"
             );
+        }
+    }
+
+    /// With `--shard`, refuses (unless `force`) a `--summary` file that musco wrote for inputs
+    /// that are not among this run's `inputs` (their `file` column): most likely another
+    /// shard's summary, which every shard was given.
+    pub fn check_summary(&self, summary: &Path, inputs: &[PathBuf], force: bool) -> Result<()> {
+        if self.shard.is_none() || force || !output::is_committed(summary) {
+            return Ok(());
+        }
+        let inputs: BTreeSet<String> = inputs.iter().map(|p| p.display().to_string()).collect();
+        let Ok(mut reader) = csv::Reader::from_path(summary) else {
+            return Ok(());
+        };
+        let other = reader.records().flatten().find_map(|row| {
+            row.get(0)
+                .filter(|f| !inputs.contains(*f))
+                .map(str::to_string)
+        });
+        match other {
+            None => Ok(()),
+            Some(file) => Err(Error::Io {
+                path: summary.to_path_buf(),
+                source: std::io::Error::new(
+                    std::io::ErrorKind::AlreadyExists,
+                    format!(
+                        "holds the summary of other inputs than this shard's (`{file}`), most \
+                         likely another shard's: give each shard its own --summary, e.g. \
+                         summaries/shard-K.csv, or pass --force to replace it"
+                    ),
+                ),
+            }),
         }
     }
 

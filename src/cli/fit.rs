@@ -176,6 +176,8 @@ pub fn run(args: Args) -> ExitCode {
     };
     let all_inputs = expand_inputs(&args.files);
     let inputs = select_inputs(&args, all_inputs);
+    // What the summary holds before any fit (see `write_outputs`).
+    let summary_state = args.summary.as_deref().map(output::FileState::of);
     if let Err(e) = check_outputs(&args, &inputs) {
         super::report_error(&e);
         return super::exit_code(&e);
@@ -241,7 +243,7 @@ pub fn run(args: Args) -> ExitCode {
     }
     let _ = out.flush();
 
-    if let Err(e) = write_outputs(&args, &reports) {
+    if let Err(e) = write_outputs(&args, &reports, summary_state) {
         super::report_error(&e);
         return super::exit_code(&e);
     }
@@ -369,12 +371,20 @@ fn check_outputs(
     }
     if let Some(file) = &args.summary {
         output::check_file(file, args.force)?;
+        let files: Vec<PathBuf> = inputs.iter().flatten().cloned().collect();
+        args.batch.check_summary(file, &files, args.force)?;
     }
     Ok(())
 }
 
-/// The figures and the summary, committed as one set.
-fn write_outputs(args: &Args, reports: &[SeriesReport]) -> Result<(), musco::Error> {
+/// The figures and the summary, committed as one set; the summary only if it still holds what
+/// `summary_state` recorded when the run began (another run given the same path, e.g. another
+/// shard, did not write it meanwhile).
+fn write_outputs(
+    args: &Args,
+    reports: &[SeriesReport],
+    summary_state: Option<output::FileState>,
+) -> Result<(), musco::Error> {
     let summary = args
         .summary
         .as_deref()
@@ -395,6 +405,9 @@ fn write_outputs(args: &Args, reports: &[SeriesReport]) -> Result<(), musco::Err
     }
     if let Some((dir, name)) = &summary {
         set.stage_in(dir, name, summary_csv(reports).as_bytes())?;
+        if let Some(state) = summary_state {
+            set.unchanged_since(&dir.join(name), state);
+        }
     }
     set.commit()?;
     Ok(())

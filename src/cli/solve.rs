@@ -91,6 +91,9 @@ pub fn run(args: Args) -> ExitCode {
         check_output_paths(&args)?;
         Ok((overrides, files, args.work.limits()?))
     });
+    // What the summary holds before anything is solved: another run (a shard given the same
+    // --summary) writing it meanwhile is refused at the end, not silently replaced.
+    let summary_state = args.summary.as_deref().map(output::FileState::of);
     let (overrides, all_files, limits) = match prepared {
         Ok(prepared) => prepared,
         Err(error) => {
@@ -124,6 +127,11 @@ pub fn run(args: Args) -> ExitCode {
     let conflicts = name_clashes(&all_files, &names, &overrides, batch)
         .into_iter()
         .chain(output_conflicts(&loaded, &args, batch))
+        .chain(
+            args.summary
+                .as_deref()
+                .and_then(|summary| args.batch.check_summary(summary, &files, args.force).err()),
+        )
         .collect::<Vec<_>>();
     if !conflicts.is_empty() {
         for error in &conflicts {
@@ -180,8 +188,8 @@ pub fn run(args: Args) -> ExitCode {
             let _ = writeln!(std::io::stdout(), "{json}");
         }
     }
-    if let Some(path) = &args.summary {
-        if let Err(error) = write_summary(path, &rows, args.force) {
+    if let (Some(path), Some(state)) = (&args.summary, summary_state) {
+        if let Err(error) = write_summary(path, &rows, args.force, state) {
             report_error(&error);
             bad_input = true;
         }
@@ -518,8 +526,14 @@ fn summary_row(file: &Path, s: &Solution) -> [String; 12] {
     ]
 }
 
-/// The batch summary: one CSV row per problem that ran.
-fn write_summary(path: &Path, rows: &[[String; 12]], force: bool) -> Result<()> {
+/// The batch summary: one CSV row per problem that ran, if `path` still holds what `state`
+/// recorded.
+fn write_summary(
+    path: &Path,
+    rows: &[[String; 12]],
+    force: bool,
+    state: output::FileState,
+) -> Result<()> {
     let mut writer = csv::Writer::from_writer(Vec::new());
     let csv_error = |e: csv::Error| Error::Io {
         path: path.to_path_buf(),
@@ -536,6 +550,7 @@ fn write_summary(path: &Path, rows: &[[String; 12]], force: bool) -> Result<()> 
     let (directory, name) = output::split_file_path(path)?;
     let mut outputs = OutputSet::new(&directory, force)?;
     outputs.stage(&name, &bytes)?;
+    outputs.unchanged_since(&directory.join(&name), state);
     outputs.commit()?;
     Ok(())
 }

@@ -86,6 +86,18 @@ fn file_hash(path: &Path) -> Option<u64> {
     std::fs::read(path).ok().map(|bytes| content_hash(&bytes))
 }
 
+/// What a file held at some moment (its hash, or missing), e.g. when a run began: see
+/// [`OutputSet::unchanged_since`].
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub struct FileState(Option<u64>);
+
+impl FileState {
+    /// What `path` holds now.
+    pub fn of(path: &Path) -> Self {
+        Self(file_hash(path))
+    }
+}
+
 /// Whether `path` is a file musco committed and nobody changed since: listed in its
 /// directory's manifest with the hash of its present contents (`--resume` skips the inputs
 /// whose whole output set passes this).
@@ -327,6 +339,20 @@ impl OutputSet {
             found,
         });
         Ok(())
+    }
+
+    /// Refuses at commit to replace the staged `target` if it no longer holds what `state`
+    /// recorded (unless the set may overwrite): another process wrote it since, e.g. since the
+    /// run began, not only since it was staged. For a file written at the end of a long run,
+    /// such as a batch's summary, which another run given the same path may have written
+    /// meanwhile.
+    pub fn unchanged_since(&mut self, target: &Path, state: FileState) {
+        if self.overwrite {
+            return;
+        }
+        for file in self.staged.iter_mut().filter(|f| f.target == target) {
+            file.found = state.0;
+        }
     }
 
     /// Renames every staged file into place, records them in the manifests, and returns their
