@@ -105,7 +105,10 @@ pub fn solve_text(text: &str, files: &[(&str, &str)]) -> (i32, String, usize) {
     let left = if out.exists() {
         std::fs::read_dir(&out)
             .unwrap()
-            .filter(|e| e.as_ref().unwrap().file_name() != musco::io::output::MANIFEST)
+            .filter(|e| {
+                let name = e.as_ref().unwrap().file_name();
+                name != musco::io::output::MANIFEST && name != musco::io::output::LOCK
+            })
             .count()
     } else {
         0
