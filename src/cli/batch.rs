@@ -278,3 +278,40 @@ impl BatchArgs {
         Some(files)
     }
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn the_parts_cover_every_position_once_and_differ_in_size_by_at_most_one() {
+        for count in 1..=9 {
+            for total in 0..=40 {
+                let parts: Vec<Shard> = (1..=count).map(|index| Shard { index, count }).collect();
+                for position in 0..total {
+                    let owners = parts.iter().filter(|p| p.contains(position)).count();
+                    assert_eq!(owners, 1, "position {position} of {total}, N = {count}");
+                }
+                let sizes: Vec<usize> = parts
+                    .iter()
+                    .map(|p| (0..total).filter(|&i| p.contains(i)).count())
+                    .collect();
+                let (min, max) = (sizes.iter().min(), sizes.iter().max());
+                assert!(max.unwrap() - min.unwrap() <= 1, "{sizes:?}");
+            }
+        }
+    }
+
+    #[test]
+    fn k_over_n_parses_from_one_and_refuses_the_rest() {
+        assert_eq!("2/8".parse(), Ok(Shard { index: 2, count: 8 }));
+        assert_eq!(" 1 / 1 ".parse(), Ok(Shard { index: 1, count: 1 }));
+        for bad in [
+            "0/8", "9/8", "1/0", "0/0", "a/8", "2/b", "2", "", "/", "2/8/1", "-1/8", "1.5/8",
+        ] {
+            assert!(bad.parse::<Shard>().is_err(), "{bad}");
+        }
+        let message = "0/4".parse::<Shard>().unwrap_err();
+        assert!(message.contains("--array=1-4"), "{message}");
+    }
+}
