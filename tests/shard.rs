@@ -679,3 +679,33 @@ fn shards_given_one_summary_file_refuse_to_replace_each_others_rows() {
     assert_eq!(output.status.code(), Some(2), "{}", stderr(&output));
     assert!(!stderr(&output).contains("another"), "{}", stderr(&output));
 }
+
+#[test]
+fn fit_shards_refuse_figure_names_that_clash_across_the_batch() {
+    let dir = tempfile::tempdir().unwrap();
+    let data = root().join("datasets/synthetic_hill_noise_free.csv");
+    for sub in ["a", "b"] {
+        std::fs::create_dir(dir.path().join(sub)).unwrap();
+        std::fs::copy(&data, dir.path().join(sub).join("same.csv")).unwrap();
+    }
+    let plots = dir.path().join("plots");
+    // a/same.csv is in shard 1, b/same.csv in shard 2: both would write plots/same.svg.
+    for shard in ["1/2", "2/2"] {
+        let output = musco(&[
+            "fit",
+            dir.path().join("a").to_str().unwrap(),
+            dir.path().join("b").to_str().unwrap(),
+            "--plot",
+            plots.to_str().unwrap(),
+            "--shard",
+            shard,
+        ]);
+        let text = stderr(&output);
+        assert_eq!(output.status.code(), Some(1), "{shard}: {text}");
+        assert!(
+            text.contains("both would write figures named same"),
+            "{text}"
+        );
+    }
+    assert!(!plots.exists());
+}

@@ -36,7 +36,8 @@ pub struct BatchArgs {
 
 /// The K-th of N parts of a batch, 1 ≤ K ≤ N.
 ///
-/// The partition is round-robin by position in the batch's sorted input list: input i goes
+/// The partition is round-robin by position in the batch's input list (the files named, in
+/// the order given, each directory replaced by its sorted files): input i goes
 /// to part i mod N + 1. It depends only on that list, so every task of an array computes the
 /// same partition without talking to the others; the parts differ in size by at most one
 /// whatever the inputs are called (a hash of the names would be stable when inputs are added,

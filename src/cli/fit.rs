@@ -175,10 +175,11 @@ pub fn run(args: Args) -> ExitCode {
         filters: args.filters.clone(),
     };
     let all_inputs = expand_inputs(&args.files);
+    let batch: Vec<PathBuf> = all_inputs.iter().flatten().cloned().collect();
     let inputs = select_inputs(&args, all_inputs);
     // What the summary holds before any fit (see `write_outputs`).
     let summary_state = args.summary.as_deref().map(output::FileState::of);
-    if let Err(e) = check_outputs(&args, &inputs) {
+    if let Err(e) = check_outputs(&args, &batch, &inputs) {
         super::report_error(&e);
         return super::exit_code(&e);
     }
@@ -342,15 +343,18 @@ fn resume(
 }
 
 /// The output paths that can be checked before any fit: `--plot` is a directory (or missing)
-/// where no two inputs would write the same figure, `--summary` may be written.
+/// where no two inputs of the `batch` would write the same figure, `--summary` may be written
+/// (for this run's `inputs`).
 fn check_outputs(
     args: &Args,
+    batch: &[PathBuf],
     inputs: &[Result<PathBuf, musco::Error>],
 ) -> Result<(), musco::Error> {
     if let Some(dir) = &args.plot {
         output::check_directory(dir)?;
         let mut stems: Vec<(String, &Path)> = Vec::new();
-        for path in inputs.iter().flatten() {
+        // The whole batch, not only this shard: two shards would write the same figure.
+        for path in batch {
             let stem = clean_stem(path);
             if let Some((_, earlier)) = stems.iter().find(|(s, _)| *s == stem) {
                 return Err(musco::Error::Io {
