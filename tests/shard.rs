@@ -709,3 +709,48 @@ fn fit_shards_refuse_figure_names_that_clash_across_the_batch() {
     }
     assert!(!plots.exists());
 }
+
+#[test]
+fn merge_with_the_inputs_follows_the_batch_order_of_files_named_out_of_order() {
+    let dir = tempfile::tempdir().unwrap();
+    let inputs = problem_directory(dir.path(), 3);
+    let files: Vec<String> = ["p03.toml", "elbow_minmax.toml", "p01.toml", "p02.toml"]
+        .iter()
+        .map(|f| inputs.join(f).to_str().unwrap().to_string())
+        .collect();
+    let mut args: Vec<&str> = vec!["solve"];
+    args.extend(files.iter().map(String::as_str));
+    let out = dir.path().join("out");
+    args.extend(["--out", out.to_str().unwrap()]);
+    let summary = dir.path().join("summary.csv");
+    let mut unsharded = args.clone();
+    unsharded.extend(["--summary", summary.to_str().unwrap()]);
+    assert!(musco(&unsharded).status.success());
+    let summaries = dir.path().join("summaries");
+    let (codes, _) = run_shards(&args, 2, &summaries);
+    assert_eq!(codes, [0, 0]);
+    let merge = |extra: &[&str]| {
+        let merged = dir.path().join("merged.csv");
+        let mut command = vec!["merge-summaries", summaries.to_str().unwrap()];
+        command.extend(["--summary", merged.to_str().unwrap(), "--force"]);
+        command.extend_from_slice(extra);
+        let output = musco(&command);
+        (output, merged)
+    };
+    // By path: p01, p02, p03 — not the order the batch named them in.
+    let (output, merged) = merge(&[]);
+    assert!(output.status.success(), "{}", stderr(&output));
+    assert_ne!(untimed(&merged), untimed(&summary));
+    // With the inputs as the shards were given them: the unsharded summary.
+    let mut with_inputs = Vec::new();
+    for file in &files {
+        with_inputs.extend(["--inputs", file.as_str()]);
+    }
+    let (output, merged) = merge(&with_inputs);
+    assert!(output.status.success(), "{}", stderr(&output));
+    assert_eq!(untimed(&merged), untimed(&summary));
+    // A row of an input not given is refused.
+    let (output, _) = merge(&with_inputs[..6]);
+    assert_eq!(output.status.code(), Some(1));
+    assert!(stderr(&output).contains("--inputs") && stderr(&output).contains("p02.toml"));
+}

@@ -24,6 +24,12 @@ pub struct Args {
     /// Overwrite an existing output file.
     #[arg(long)]
     pub force: bool,
+    /// The inputs the shards were given (files and directories, repeatable, in their order):
+    /// the rows follow the batch's order exactly, also when the files were not named in
+    /// sorted order, and a row of another input is refused. Without it, rows follow the order
+    /// of their `file` paths.
+    #[arg(long = "inputs", value_name = "INPUT")]
+    pub inputs: Vec<PathBuf>,
 }
 
 /// The first columns of the summaries musco writes: `musco solve`'s and `musco fit`'s.
@@ -185,8 +191,15 @@ fn merge(args: &Args) -> Result<(usize, usize)> {
             count += 1;
         }
     }
+    let mut groups: Vec<(PathBuf, Vec<Vec<u8>>)> = by_file
+        .into_iter()
+        .map(|(file, (_, rows))| (file, rows))
+        .collect();
+    if let Some((header, _)) = &header {
+        order_by_inputs(args, header, &mut groups)?;
+    }
     let mut bytes = header.map(|(h, _)| h).unwrap_or_default();
-    for (_, rows) in by_file.into_values() {
+    for (_, rows) in groups {
         rows.iter().for_each(|row| bytes.extend_from_slice(row));
     }
     let (directory, name) = output::split_file_path(&args.summary)?;
@@ -194,4 +207,54 @@ fn merge(args: &Args) -> Result<(usize, usize)> {
     outputs.stage(&name, &bytes)?;
     outputs.commit()?;
     Ok((count, files.len()))
+}
+
+/// With `--inputs`, orders the rows' `groups` (by file) as the batch listed its inputs: the
+/// files named, in the order given, each directory replaced by its sorted `*.toml` (a `musco
+/// solve` summary) or `*.csv` (`musco fit`) files.
+fn order_by_inputs(
+    args: &Args,
+    header: &[u8],
+    groups: &mut [(PathBuf, Vec<Vec<u8>>)],
+) -> Result<()> {
+    if args.inputs.is_empty() {
+        return Ok(());
+    }
+    let extension = if header.starts_with(KNOWN_HEADERS[0].as_bytes()) {
+        "toml"
+    } else {
+        "csv"
+    };
+    let mut position: BTreeMap<PathBuf, usize> = BTreeMap::new();
+    for input in &args.inputs {
+        let files = if input.is_dir() {
+            let entries = std::fs::read_dir(input).map_err(|source| Error::Io {
+                path: input.clone(),
+                source,
+            })?;
+            let mut found: Vec<PathBuf> = entries
+                .filter_map(|e| e.ok().map(|e| e.path()))
+                .filter(|p| p.extension().is_some_and(|e| e == extension))
+                .collect();
+            found.sort();
+            found
+        } else {
+            vec![input.clone()]
+        };
+        for file in files {
+            let next = position.len();
+            position.entry(file).or_insert(next);
+        }
+    }
+    if let Some((file, _)) = groups.iter().find(|(file, _)| !position.contains_key(file)) {
+        return Err(Error::invalid(
+            "--inputs",
+            format!(
+                "the summaries have rows of `{}`, which is not among the inputs given; give                  the inputs the shards were given, as they were given",
+                file.display()
+            ),
+        ));
+    }
+    groups.sort_by_key(|(file, _)| position[file]);
+    Ok(())
 }
