@@ -616,6 +616,7 @@ pub(super) fn solve(
     // towards steepest descent; it decays as full steps are taken, leaving Newton's steps
     // near the solution.
     let mut damping = 0.0f64;
+    let mut polished_at: Option<f64> = None;
     let mut history = Vec::new();
     let finish = |status, it: Iterate, kkt: f64, history| ScpResult {
         status,
@@ -643,7 +644,10 @@ pub(super) fn solve(
                 history,
             ));
         }
-        if first_order {
+        // One polishing attempt per barrier value: until μ falls the active set it would hold
+        // is the same.
+        if first_order && polished_at != Some(mu) {
+            polished_at = Some(mu);
             if let Some((mut polished, mut stationarity)) = problem.polish(&it, settings)? {
                 // Newton's steps on the settled active set: each squares the violation.
                 for _ in 1..POLISH_STEPS {
