@@ -84,6 +84,25 @@ impl Error {
     }
 }
 
+/// The message of `error` and its chain of causes, as the command line prints it after
+/// `error: `: the message, then a line `  caused by: …` for each cause the text before it does
+/// not already quote (as `path: reason` errors do).
+pub fn describe(error: &dyn std::error::Error) -> String {
+    let mut text = error.to_string();
+    let mut previous = text.clone();
+    let mut source = error.source();
+    while let Some(cause) = source {
+        let message = cause.to_string();
+        if !previous.contains(&message) {
+            text.push_str("\n  caused by: ");
+            text.push_str(&message);
+        }
+        previous = message;
+        source = cause.source();
+    }
+    text
+}
+
 /// Checks that `value` is finite and strictly positive.
 pub fn require_positive(field: &str, value: f64) -> Result<()> {
     if value.is_finite() && value > 0.0 {

@@ -1,8 +1,9 @@
 //! The JSON form of a Hill fit, shared by `musco fit --json` and the `hill_fit` object of
-//! `musco huxley`'s summary.
+//! `musco huxley`'s summary, and of a fitted series (one line of `musco fit --json`).
 
 use serde_json::{json, Value};
 
+use super::series::SeriesReport;
 use super::HillFit;
 
 fn pair(x: [f64; 2]) -> Value {
@@ -38,4 +39,46 @@ pub fn hill_fit_json(fit: &HillFit) -> Value {
         "linear_trend": fit.linear_trend,
         "relative_gradient": fit.relative_gradient,
     })
+}
+
+/// The JSON object of one fitted series, as `musco fit --json` prints it: file, series, units,
+/// lengthening points, warnings, the Hill fit's fields ([`hill_fit_json`]) or its error, and
+/// the bootstrap and eccentric fits when asked for.
+pub fn series_json(report: &SeriesReport) -> Value {
+    let mut map = serde_json::Map::new();
+    map.insert("file".into(), json!(report.file.display().to_string()));
+    map.insert("series".into(), json!(report.series));
+    map.insert(
+        "units".into(),
+        json!({"velocity": report.velocity_unit, "force": report.force_unit}),
+    );
+    map.insert(
+        "n_lengthening".into(),
+        json!(report.eccentric_velocity.len()),
+    );
+    map.insert("warnings".into(), json!(report.warnings));
+    match &report.fit {
+        Ok(fit) => {
+            if let Value::Object(extra) = hill_fit_json(fit) {
+                map.extend(extra);
+            }
+        }
+        Err(reason) => {
+            map.insert("error".into(), json!(reason));
+            map.insert("identifiable".into(), json!(false));
+        }
+    }
+    if let Some(b) = &report.bootstrap {
+        map.insert("bootstrap".into(), json!(b));
+    }
+    if let Some(e) = &report.eccentric {
+        map.insert(
+            "eccentric".into(),
+            match e {
+                Ok(fit) => json!(fit),
+                Err(reason) => json!({"error": reason}),
+            },
+        );
+    }
+    Value::Object(map)
 }

@@ -6,6 +6,7 @@ use serde_json::json;
 use crate::error::{Error, Result};
 use crate::fit::report::hill_fit_json;
 use crate::huxley::HuxleyReport;
+use crate::io::output::OutputSet;
 
 fn csv_error(error: impl std::fmt::Display) -> Error {
     Error::NoSolution(format!("could not format CSV output: {error}"))
@@ -195,4 +196,33 @@ pub fn summary(report: &HuxleyReport, files: &[&str]) -> serde_json::Value {
             .map(|s| s.normalized_force),
         "files": files,
     })
+}
+
+/// The CSV files of a report, in the order they are written (`summary.json` besides): the
+/// steady curve, state and distributions, and with a transient its time series and snapshots.
+pub fn file_names(transient: bool) -> Vec<&'static str> {
+    let mut files = vec![
+        "force_velocity.csv",
+        "steady_state.csv",
+        "steady_distributions.csv",
+    ];
+    if transient {
+        files.extend(["transient.csv", "snapshots.csv"]);
+    }
+    files
+}
+
+/// Stages every file of the report in `outputs` ([`file_names`] and `summary.json`), for the
+/// caller to commit as one set.
+pub fn stage(report: &HuxleyReport, outputs: &mut OutputSet) -> Result<()> {
+    let files = file_names(report.transient.is_some());
+    outputs.stage("force_velocity.csv", &force_velocity_csv(report)?)?;
+    outputs.stage("steady_state.csv", &steady_state_csv(report)?)?;
+    outputs.stage("steady_distributions.csv", &steady_distributions_csv(report)?)?;
+    if report.transient.is_some() {
+        outputs.stage("transient.csv", &transient_csv(report)?)?;
+        outputs.stage("snapshots.csv", &snapshots_csv(report)?)?;
+    }
+    let summary = summary(report, &files);
+    outputs.stage("summary.json", format!("{summary:#}\n").as_bytes())
 }

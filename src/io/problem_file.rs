@@ -16,7 +16,7 @@ pub fn load<T: DeserializeOwned>(path: &Path) -> Result<T> {
 }
 
 /// The text of a problem file; a directory is named as such (these commands take one file).
-fn read_text(path: &Path) -> Result<String> {
+pub fn read_text(path: &Path) -> Result<String> {
     if path.is_dir() {
         return Err(Error::Io {
             path: path.to_path_buf(),
@@ -32,15 +32,16 @@ fn read_text(path: &Path) -> Result<String> {
     })
 }
 
-/// Reads a problem file, parses it into `T` and checks it with `validate`; validation errors
-/// are located on the line of their key ([`locate_error`]).
-pub fn load_validated<T: DeserializeOwned>(
+/// Parses a problem file's `text` (read from `path`, or not from a file: `path` is what
+/// messages name) into `T` and checks it with `validate`; validation errors are located on the
+/// line of their key ([`locate_error`]).
+pub fn parse_validated<T: DeserializeOwned>(
+    text: &str,
     path: &Path,
     validate: impl FnOnce(&mut T) -> Result<()>,
 ) -> Result<T> {
-    let text = read_text(path)?;
-    let mut value: T = parse(&text, path)?;
-    validate(&mut value).map_err(|e| locate_error(e, &text, path))?;
+    let mut value: T = parse(text, path)?;
+    validate(&mut value).map_err(|e| locate_error(e, text, path))?;
     Ok(value)
 }
 

@@ -2,20 +2,58 @@
 //! Column names carry their units (`_s`, `_m`, `_m_per_s`, `_rad`, `_N`).
 
 use crate::error::{Error, Result};
+use crate::io::output::OutputSet;
 use crate::plot::{stack, LinePlot, Series, Style};
-use crate::sim::{problem::Run, SimulationResult, Trajectory};
+use crate::sim::summary::run_summaries;
+use crate::sim::{problem::Run, SimulationProblem, SimulationResult, Trajectory};
 
-/// The trajectory as CSV text.
-pub fn trajectory_csv(trajectory: &Trajectory) -> Result<Vec<u8>> {
-    let mut writer = csv::Writer::from_writer(Vec::new());
-    let mut header = vec!["time_s".to_string(), "excitation".to_string()];
-    header.extend(
+/// The files of a problem's runs: `<run>.csv` per run, `<name>_sweep.csv` for a sweep, and
+/// `<name>_summary.json`, in that order.
+pub fn file_names(problem: &SimulationProblem, runs: &[Run]) -> Vec<String> {
+    let mut names: Vec<String> = runs.iter().map(|r| format!("{}.csv", r.label)).collect();
+    if problem.sweep.is_some() {
+        names.push(format!("{}_sweep.csv", problem.name));
+    }
+    names.push(format!("{}_summary.json", problem.name));
+    names
+}
+
+/// Stages every file of [`file_names`] in `outputs`, for the caller to commit as one set.
+pub fn stage(
+    problem: &SimulationProblem,
+    runs: &[Run],
+    results: &[SimulationResult],
+    outputs: &mut OutputSet,
+) -> Result<()> {
+    for (run, result) in runs.iter().zip(results) {
+        outputs.stage(
+            &format!("{}.csv", run.label),
+            &trajectory_csv(&result.trajectory)?,
+        )?;
+    }
+    if let Some(sweep) = &problem.sweep {
+        outputs.stage(
+            &format!("{}_sweep.csv", problem.name),
+            &sweep_csv(sweep.parameter.key(), runs, results)?,
+        )?;
+    }
+    let json = serde_json::to_vec_pretty(&run_summaries(problem, runs, results))
+        .map_err(|e| serialization(e.to_string()))?;
+    outputs.stage(&format!("{}_summary.json", problem.name), &json)
+}
+
+/// The columns of a trajectory's CSV, in its order: time, excitation, the activation states,
+/// the active state, the unit's lengths, velocity, pennation angle and forces; each a
+/// unit-suffixed header with one value per output time.
+pub fn trajectory_columns(trajectory: &Trajectory) -> Vec<(String, Vec<f64>)> {
+    let mut names = vec!["time_s".to_string(), "excitation".to_string()];
+    names.extend(
         trajectory
             .activation_state_names
             .iter()
             .map(|s| s.to_string()),
     );
-    header.extend(
+    names.extend(
         [
             "active_state",
             "muscle_tendon_length_m",
@@ -32,29 +70,46 @@ pub fn trajectory_csv(trajectory: &Trajectory) -> Result<Vec<u8>> {
         ]
         .map(String::from),
     );
-    let csv_error = |e: csv::Error| serialization(e.to_string());
-    writer.write_record(&header).map_err(csv_error)?;
+    let samples = trajectory.samples.len();
+    let mut columns: Vec<Vec<f64>> = names.iter().map(|_| Vec::with_capacity(samples)).collect();
     for s in &trajectory.samples {
         let m = &s.muscle;
         let f = &m.forces;
-        let mut row = vec![s.time, s.excitation];
-        row.extend(&s.activation_states);
-        row.extend([
-            s.activation,
-            m.muscle_tendon_length,
-            m.fiber_length,
-            m.fiber_velocity,
-            m.tendon_length,
-            m.pennation_angle,
-            f.active_fiber_force,
-            f.passive_force,
-            f.damping_force,
-            f.fiber_force,
-            f.tendon_force,
-            f.muscle_tendon_force,
-        ]);
+        let values = [s.time, s.excitation]
+            .into_iter()
+            .chain(s.activation_states.iter().copied())
+            .chain([
+                s.activation,
+                m.muscle_tendon_length,
+                m.fiber_length,
+                m.fiber_velocity,
+                m.tendon_length,
+                m.pennation_angle,
+                f.active_fiber_force,
+                f.passive_force,
+                f.damping_force,
+                f.fiber_force,
+                f.tendon_force,
+                f.muscle_tendon_force,
+            ]);
+        for (column, value) in columns.iter_mut().zip(values) {
+            column.push(value);
+        }
+    }
+    names.into_iter().zip(columns).collect()
+}
+
+/// The trajectory as CSV text: the [`trajectory_columns`], one row per output time.
+pub fn trajectory_csv(trajectory: &Trajectory) -> Result<Vec<u8>> {
+    let mut writer = csv::Writer::from_writer(Vec::new());
+    let columns = trajectory_columns(trajectory);
+    let csv_error = |e: csv::Error| serialization(e.to_string());
+    writer
+        .write_record(columns.iter().map(|(name, _)| name))
+        .map_err(csv_error)?;
+    for j in 0..trajectory.samples.len() {
         writer
-            .write_record(row.iter().map(|v| format!("{v:e}")))
+            .write_record(columns.iter().map(|(_, values)| format!("{:e}", values[j])))
             .map_err(csv_error)?;
     }
     writer

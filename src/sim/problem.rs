@@ -114,7 +114,14 @@ impl SimulationProblem {
     /// [`SimulationProblem::load`] checked against the work budget `limits` (`--max-work`)
     /// instead of the default one.
     pub fn load_with_limits(path: &Path, limits: Limits) -> Result<Self> {
-        problem_file::load_validated(path, |problem: &mut Self| {
+        Self::load_text(&problem_file::read_text(path)?, path, limits)
+    }
+
+    /// [`SimulationProblem::load_with_limits`] for a problem file's `text` that was not read
+    /// from a file: `path` is what messages name and what an excitation table's relative path
+    /// is resolved against.
+    pub fn load_text(text: &str, path: &Path, limits: Limits) -> Result<Self> {
+        problem_file::parse_validated(text, path, |problem: &mut Self| {
             problem.simulation.limits = limits;
             problem.excitation.load_table(path)?;
             problem.validate()

@@ -4,7 +4,52 @@
 
 use serde::Serialize;
 
-use crate::sim::{Excitation, LoadingCondition, Sample, Simulation, Trajectory};
+use crate::sim::problem::Run;
+use crate::sim::{
+    Excitation, LoadingCondition, Sample, Simulation, SimulationProblem, SimulationResult,
+    Trajectory,
+};
+
+/// One run's line of `musco simulate --json` and of its `<name>_summary.json`: the problem
+/// and run names, the swept parameter and value, the [`Summary`] and the step-size check.
+#[derive(Debug, Serialize)]
+pub struct RunSummary<'a> {
+    /// The problem's name.
+    pub name: &'a str,
+    /// The run's label (its output file stem).
+    pub run: &'a str,
+    /// The swept parameter's key, in a sweep.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub swept_parameter: Option<&'a str>,
+    /// The run's swept value, in a sweep.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub swept_value: Option<f64>,
+    /// The run's numbers.
+    #[serde(flatten)]
+    pub summary: &'a Summary,
+    /// Relative change of the force when the step is halved.
+    pub step_change: f64,
+}
+
+/// The summary line of each run of `problem` ([`SimulationProblem::runs`]) with its result.
+pub fn run_summaries<'a>(
+    problem: &'a SimulationProblem,
+    runs: &'a [Run],
+    results: &'a [SimulationResult],
+) -> Vec<RunSummary<'a>> {
+    let parameter = problem.sweep.as_ref().map(|s| s.parameter.key());
+    runs.iter()
+        .zip(results)
+        .map(|(run, result)| RunSummary {
+            name: &problem.name,
+            run: &run.label,
+            swept_parameter: parameter,
+            swept_value: run.value,
+            summary: &result.summary,
+            step_change: result.step_change,
+        })
+        .collect()
+}
 
 /// Summary of one simulation (forces are muscle-tendon forces F_mus \[N\]).
 #[derive(Debug, Clone, PartialEq, Serialize)]

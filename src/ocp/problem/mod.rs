@@ -30,7 +30,7 @@ pub use file::{
 pub use model_motion::ModelMotion;
 pub use overrides::{parse_with_overrides, Override};
 pub use prescribed::{Actuator, CoordinateInfo, CoordinatePoint, PathPoint, PrescribedPoint};
-pub use resolve::{load, load_with_limits, load_with_overrides, resolve};
+pub use resolve::{load, load_text, load_with_limits, load_with_overrides, resolve};
 pub use skeleton::{Bounds, Skeleton};
 pub use tracking::{ControlTracking, TrackedControl};
 

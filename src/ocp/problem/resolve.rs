@@ -42,6 +42,13 @@ pub fn load_with_limits(path: &Path, overrides: &[Override], limits: Limits) -> 
         path: path.to_path_buf(),
         source,
     })?;
+    load_text(&text, path, overrides, limits)
+}
+
+/// [`load_with_limits`] for a problem file's `text` that was not read from a file: `path` is
+/// what messages name, its directory resolves the relative paths of data files, and its stem
+/// names a problem without a `name` key.
+pub fn load_text(text: &str, path: &Path, overrides: &[Override], limits: Limits) -> Result<Problem> {
     let table: toml::Table = problem_file::parse(&text, path)?;
     if let Some(hint) = file::old_dialect(&table) {
         let at = overrides::locate_key(&text, "format").map_or(1, |(line, _)| line);

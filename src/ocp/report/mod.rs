@@ -60,75 +60,143 @@ fn coordinate_columns(c: &Coordinate, only: bool) -> ([String; 2], [String; 4]) 
     )
 }
 
-/// The CSV text: one row per collocation point, unit-suffixed column names: time, the
-/// coordinates, per muscle its excitation, states, activation, tendon force and rate (elastic
-/// tendon), fibre length and velocity and force, then each coordinate's balance (prescribed
-/// kinematics).
-pub fn csv_text(solution: &Solution) -> String {
+/// Whose trajectory a [`Column`] of the solution is.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Owner {
+    /// The time column.
+    Time,
+    /// Coordinate `i` of [`Solution::coordinates`].
+    Coordinate(usize),
+    /// Muscle `i` of [`Solution::muscles`].
+    Muscle(usize),
+}
+
+/// One column of the solution CSV: its unit-suffixed header, whose trajectory it is, the
+/// quantity without owner or unit (`excitation`, `activation`, a state's name,
+/// `normalized_tendon_force`, `normalized_tendon_force_rate`, `fiber_length`,
+/// `fiber_velocity`, `force`; for a coordinate `value`, `speed`, `required`, `produced`,
+/// `passive`, `actuated`), and one value per collocation point.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Column {
+    /// The CSV header.
+    pub name: String,
+    /// Whose trajectory it is.
+    pub owner: Owner,
+    /// The quantity.
+    pub quantity: String,
+    /// One value per collocation point.
+    pub values: Vec<f64>,
+}
+
+/// The columns of the solution CSV, in its order: time, the coordinates, per muscle its
+/// excitation, states, activation, tendon force and rate (elastic tendon), fibre length and
+/// velocity and force, then each coordinate's balance (prescribed kinematics).
+pub fn columns(solution: &Solution) -> Vec<Column> {
     let only = solution.coordinates.len() == 1;
-    let columns: Vec<_> = solution
+    let names: Vec<_> = solution
         .coordinates
         .iter()
         .map(|c| coordinate_columns(c, only))
         .collect();
-    let mut header = vec!["time_s".to_string()];
-    for (kinematics, _) in &columns {
-        header.extend(kinematics.iter().cloned());
+    let column = |name: String, owner: Owner, quantity: &str, values: Vec<f64>| Column {
+        name,
+        owner,
+        quantity: quantity.to_string(),
+        values,
+    };
+    let mut out = vec![column(
+        "time_s".into(),
+        Owner::Time,
+        "time",
+        solution.times.clone(),
+    )];
+    for (i, (c, (kinematics, _))) in solution.coordinates.iter().zip(&names).enumerate() {
+        let [value, speed] = kinematics.clone();
+        out.push(column(value, Owner::Coordinate(i), "value", c.value.clone()));
+        out.push(column(speed, Owner::Coordinate(i), "speed", c.speed.clone()));
     }
-    for m in &solution.muscles {
-        header.push(format!("{}_excitation", m.name));
-        for state in &m.state_names {
-            header.push(format!("{}_{state}", m.name));
+    let points = solution.times.len();
+    for (i, m) in solution.muscles.iter().enumerate() {
+        let owner = Owner::Muscle(i);
+        let excitation = (0..points).map(|j| excitation_at(solution, i, j)).collect();
+        out.push(column(
+            format!("{}_excitation", m.name),
+            owner,
+            "excitation",
+            excitation,
+        ));
+        for (state, values) in m.state_names.iter().zip(&m.states) {
+            out.push(column(
+                format!("{}_{state}", m.name),
+                owner,
+                state,
+                values.clone(),
+            ));
         }
         if m.state_names.last().map(String::as_str) != Some("activation") {
-            header.push(format!("{}_activation", m.name));
+            out.push(column(
+                format!("{}_activation", m.name),
+                owner,
+                "activation",
+                m.activation().to_vec(),
+            ));
         }
         if !m.normalized_tendon_force.is_empty() {
-            header.push(format!("{}_normalized_tendon_force", m.name));
-            header.push(format!("{}_normalized_tendon_force_rate_1_s", m.name));
+            out.push(column(
+                format!("{}_normalized_tendon_force", m.name),
+                owner,
+                "normalized_tendon_force",
+                m.normalized_tendon_force.clone(),
+            ));
+            out.push(column(
+                format!("{}_normalized_tendon_force_rate_1_s", m.name),
+                owner,
+                "normalized_tendon_force_rate",
+                m.tendon_force_rate.clone(),
+            ));
         }
-        header.push(format!("{}_fiber_length_m", m.name));
-        header.push(format!("{}_fiber_velocity_m_s", m.name));
-        header.push(format!("{}_force_N", m.name));
+        out.push(column(
+            format!("{}_fiber_length_m", m.name),
+            owner,
+            "fiber_length",
+            m.fiber_length.clone(),
+        ));
+        out.push(column(
+            format!("{}_fiber_velocity_m_s", m.name),
+            owner,
+            "fiber_velocity",
+            m.fiber_velocity.clone(),
+        ));
+        out.push(column(
+            format!("{}_force_N", m.name),
+            owner,
+            "force",
+            m.force.clone(),
+        ));
     }
     // The balanced coordinates (a model's coupled ones follow them and have no balance).
-    let balanced: Vec<usize> = (0..solution.coordinates.len())
-        .filter(|&c| !solution.coordinates[c].required.is_empty())
-        .collect();
-    for &c in &balanced {
-        header.extend(columns[c].1.iter().cloned());
+    for (i, (c, (_, balance))) in solution.coordinates.iter().zip(names).enumerate() {
+        if c.required.is_empty() {
+            continue;
+        }
+        let values = [&c.required, &c.produced, &c.passive, &c.actuated];
+        let quantities = ["required", "produced", "passive", "actuated"];
+        for ((name, quantity), values) in balance.into_iter().zip(quantities).zip(values) {
+            out.push(column(name, Owner::Coordinate(i), quantity, values.clone()));
+        }
     }
+    out
+}
+
+/// The CSV text: one row per collocation point of the [`columns`], unit-suffixed column
+/// names.
+pub fn csv_text(solution: &Solution) -> String {
+    let columns = columns(solution);
+    let header: Vec<&str> = columns.iter().map(|c| c.name.as_str()).collect();
     let mut text = header.join(",");
     text.push('\n');
     for j in 0..solution.times.len() {
-        let mut row = vec![solution.times[j]];
-        for c in &solution.coordinates {
-            row.push(c.value[j]);
-            row.push(c.speed[j]);
-        }
-        for (i, m) in solution.muscles.iter().enumerate() {
-            row.push(excitation_at(solution, i, j));
-            for state in &m.states {
-                row.push(state[j]);
-            }
-            if m.state_names.last().map(String::as_str) != Some("activation") {
-                row.push(m.activation()[j]);
-            }
-            if !m.normalized_tendon_force.is_empty() {
-                row.push(m.normalized_tendon_force[j]);
-                row.push(m.tendon_force_rate[j]);
-            }
-            row.push(m.fiber_length[j]);
-            row.push(m.fiber_velocity[j]);
-            row.push(m.force[j]);
-        }
-        for c in balanced.iter().map(|&c| &solution.coordinates[c]) {
-            row.push(c.required[j]);
-            row.push(c.produced[j]);
-            row.push(c.passive[j]);
-            row.push(c.actuated[j]);
-        }
-        let fields: Vec<String> = row.iter().map(|&v| format_csv(v)).collect();
+        let fields: Vec<String> = columns.iter().map(|c| format_csv(c.values[j])).collect();
         text.push_str(&fields.join(","));
         text.push('\n');
     }
