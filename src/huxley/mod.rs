@@ -10,4 +10,4 @@
 pub mod output;
 pub mod problem;
 
-pub use problem::{locate, run, HuxleyProblem, HuxleyReport, SteadySnapshot};
+pub use problem::{locate, locate_text, run, HuxleyProblem, HuxleyReport, SteadySnapshot};

@@ -251,8 +251,19 @@ pub fn run(problem: &HuxleyProblem) -> Result<HuxleyReport> {
 /// parameter error of [`run`]; other errors are returned as they are.
 pub fn locate(error: Error, path: &Path) -> Error {
     match error {
-        Error::InvalidParameter { field, reason } => {
+        Error::InvalidParameter { .. } => {
             let text = std::fs::read_to_string(path).unwrap_or_default();
+            locate_text(error, &text, path)
+        }
+        other => other,
+    }
+}
+
+/// [`locate`] in the problem file's `text` (one not read from a file: `path` is what the
+/// message names).
+pub fn locate_text(error: Error, text: &str, path: &Path) -> Error {
+    match error {
+        Error::InvalidParameter { field, reason } => {
             let key = field
                 .rsplit('.')
                 .next()
