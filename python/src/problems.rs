@@ -455,7 +455,11 @@ impl HuxleyResult {
         let pandas = py.import("pandas")?;
         let bytes_io = py.import("io")?.getattr("BytesIO")?;
         let kwargs = PyDict::new(py);
-        kwargs.set_item("float_precision", "round_trip")?;
+        // Every number read back exactly: pandas ≥ 3 always does, older ones when asked.
+        let version: String = pandas.getattr("__version__")?.extract()?;
+        if version.split('.').next().and_then(|v| v.parse::<u32>().ok()) < Some(3) {
+            kwargs.set_item("float_precision", "round_trip")?;
+        }
         let tables = PyDict::new(py);
         for (name, bytes) in files {
             let buffer = bytes_io.call1((PyBytes::new(py, &bytes),))?;
