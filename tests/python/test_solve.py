@@ -59,6 +59,9 @@ def test_solve_equals_cli(cli_runs, monkeypatch, tmp_path, name):
             assert without_timings(ours) == without_timings(json.loads(path.read_text()))
         elif path.name != ".musco-outputs":
             assert (tmp_path / path.name).read_bytes() == path.read_bytes(), path.name
+    if name.startswith("walking"):
+        # An OpenSim model's coordinates by their paths.
+        assert all(label.startswith("/jointset/") for label in solution.coordinates)
     if solution.solved:
         csv = read_csv(cli_dir / f"{solution.name}_solution.csv", dtype="float64")
         assert list(solution.columns) == list(csv.columns)
@@ -70,29 +73,34 @@ def test_solve_equals_cli(cli_runs, monkeypatch, tmp_path, name):
 
 def test_trajectories_by_muscle_and_coordinate(monkeypatch):
     monkeypatch.chdir(ROOT)
-    solution = musco.solve("problems/elbow_compliant_tendon.toml")
+    solution = musco.solve("problems/hanging-mass-compliant.toml")
     assert solution.solved
     columns = solution.columns
-    for muscle, trajectories in solution.muscles.items():
-        # The same arrays as the columns, no copy between them.
-        assert trajectories["force"] is columns[f"{muscle}_force_N"]
-        assert trajectories["excitation"] is columns[f"{muscle}_excitation"]
-        assert trajectories["activation"] is columns[f"{muscle}_activation"]
-        assert trajectories["normalized_tendon_force"] is columns[f"{muscle}_normalized_tendon_force"]
-        assert len(trajectories["fiber_length"]) == len(solution.times)
-    (label, coordinate), = solution.coordinates.items()
-    assert coordinate["value"] is columns["angle_rad"]
-    assert coordinate["required"] is columns["required_moment_Nm"]
-    assert solution.columns["time_s"].flags.owndata is False or solution.columns["time_s"].base is not None
-
-
-def test_opensim_model_coordinates(cli_runs, monkeypatch):
-    monkeypatch.chdir(ROOT)
-    name = "walking-mocoinverse-convex.toml"
-    solution = musco.solve(f"problems/{name}")
-    coordinates = solution.coordinates
-    assert all(label.startswith("/jointset/") for label in coordinates)
-    assert solution.summary["coordinates"] == cli_runs[name][1]["coordinates"]
+    (muscle, trajectories), = solution.muscles.items()
+    # The same arrays as the columns, no copy between them.
+    for quantity, column in [
+        ("excitation", "excitation"),
+        ("activation", "activation"),
+        ("normalized_tendon_force", "normalized_tendon_force"),
+        ("normalized_tendon_force_rate", "normalized_tendon_force_rate_1_s"),
+        ("fiber_length", "fiber_length_m"),
+        ("fiber_velocity", "fiber_velocity_m_s"),
+        ("force", "force_N"),
+    ]:
+        assert trajectories[quantity] is columns[f"{muscle}_{column}"]
+    (coordinate,) = solution.coordinates.values()
+    assert coordinate["value"] is columns["position_m"]
+    assert coordinate["speed"] is columns["velocity_m_s"]
+    balanced = musco.solve("problems/elbow_effort.toml")
+    (coordinate,) = balanced.coordinates.values()
+    for quantity, column in [
+        ("value", "angle_rad"),
+        ("required", "required_moment_Nm"),
+        ("produced", "produced_moment_Nm"),
+        ("passive", "passive_joint_torque_Nm"),
+        ("actuated", "reserve_moment_Nm"),
+    ]:
+        assert coordinate[quantity] is balanced.columns[column]
 
 
 def test_unsolved_problem_is_a_status(cli_runs, monkeypatch):
