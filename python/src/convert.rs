@@ -86,7 +86,11 @@ pub fn toml_table(dict: &Bound<'_, PyDict>, prefix: &str) -> PyResult<toml::Tabl
         let name: String = k.extract().map_err(|_| {
             PyValueError::new_err(format!(
                 "invalid key in `{}`: problem-file keys are strings, got {}",
-                if prefix.is_empty() { "the problem" } else { prefix },
+                if prefix.is_empty() {
+                    "the problem"
+                } else {
+                    prefix
+                },
                 k.repr().map(|r| r.to_string()).unwrap_or_default()
             ))
         })?;

@@ -13,8 +13,8 @@ use musco::error::require_positive;
 use musco::fit::report::series_json;
 use musco::fit::series::{fit_series, fit_table, SeriesOptions, SeriesReport};
 use musco::fit::{Estimate, FitOptions, HillFit, OrthogonalScales, ResidualKind};
-use musco::io::dataset::{read_force_velocity, Column, ColumnSelection, ForceVelocityTable};
 use musco::io::dataset::SeriesData;
+use musco::io::dataset::{read_force_velocity, Column, ColumnSelection, ForceVelocityTable};
 
 use crate::convert::floats;
 use crate::{json_to_py, py_error};
@@ -32,9 +32,7 @@ fn series_options(
     shortening_negative: bool,
     max_iterations: u64,
 ) -> PyResult<SeriesOptions> {
-    let invalid = |key: &str, reason: String| {
-        py_error(musco::Error::invalid(key, reason))
-    };
+    let invalid = |key: &str, reason: String| py_error(musco::Error::invalid(key, reason));
     let residuals = match residuals {
         "force" => ResidualKind::Force,
         "velocity" => ResidualKind::Velocity,
@@ -64,7 +62,10 @@ fn series_options(
         require_positive("f0", f0).map_err(py_error)?;
     }
     if max_iterations == 0 {
-        return Err(invalid("max_iterations", "must be at least 1, got 0".into()));
+        return Err(invalid(
+            "max_iterations",
+            "must be at least 1, got 0".into(),
+        ));
     }
     Ok(SeriesOptions {
         fit: FitOptions {
@@ -362,7 +363,11 @@ impl FitResult {
                 f.constants.b,
                 f.constants.f0,
                 f.n,
-                if f.identifiability.identifiable() { "True" } else { "False" }
+                if f.identifiability.identifiable() {
+                    "True"
+                } else {
+                    "False"
+                }
             ),
             Err(e) => format!("FitResult(error={e:?})"),
         }
@@ -413,7 +418,10 @@ pub fn fit(
     let velocity = floats(py, velocity, "velocity")?;
     let force = floats(py, force, "force")?;
     let weights = weights.map(|w| floats(py, w, "weights")).transpose()?;
-    for (what, len) in [("force", Some(force.len())), ("weights", weights.as_ref().map(Vec::len))] {
+    for (what, len) in [
+        ("force", Some(force.len())),
+        ("weights", weights.as_ref().map(Vec::len)),
+    ] {
         if let Some(len) = len.filter(|&len| len != velocity.len()) {
             return Err(PyValueError::new_err(format!(
                 "`velocity` has {} values and `{what}` {len}: give one per point",
@@ -431,9 +439,7 @@ pub fn fit(
     };
     let report = py.allow_threads(|| fit_series(&table, &data, &options));
     if report.failed() && report.bad_input {
-        return Err(PyValueError::new_err(
-            report.fit.err().unwrap_or_default(),
-        ));
+        return Err(PyValueError::new_err(report.fit.err().unwrap_or_default()));
     }
     Ok(FitResult { report })
 }
@@ -539,7 +545,10 @@ pub fn fit_codes<'py>(
     let weights = weights.map(|w| floats(py, w, "weights")).transpose()?;
     let codes = codes.as_slice()?;
     let rows = codes.len();
-    if velocity.len() != rows || force.len() != rows || weights.as_ref().is_some_and(|w| w.len() != rows) {
+    if velocity.len() != rows
+        || force.len() != rows
+        || weights.as_ref().is_some_and(|w| w.len() != rows)
+    {
         return Err(PyValueError::new_err(
             "the group codes, velocity, force and weights columns differ in length",
         ));
@@ -572,39 +581,41 @@ pub fn fit_codes<'py>(
     group_columns(py, &reports)
 }
 
+/// A number of a fit.
+type Getter = fn(&HillFit) -> f64;
+
 /// One column per quantity, one entry per series: the `musco fit --summary` columns and the
 /// intervals, the verdict and the error.
 fn group_columns<'py>(py: Python<'py>, reports: &[SeriesReport]) -> PyResult<Bound<'py, PyDict>> {
     let fits: Vec<Option<&HillFit>> = reports.iter().map(|r| r.fit.as_ref().ok()).collect();
-    let column = |get: &dyn Fn(&HillFit) -> f64| -> Vec<f64> {
-        fits.iter().map(|f| f.map_or(f64::NAN, get)).collect()
-    };
+    let column =
+        |get: Getter| -> Vec<f64> { fits.iter().map(|f| f.map_or(f64::NAN, get)).collect() };
     let out = PyDict::new(py);
-    let numbers: [(&str, &dyn Fn(&HillFit) -> f64); 24] = [
-        ("a", &|f| f.constants.a),
-        ("b", &|f| f.constants.b),
-        ("f0", &|f| f.constants.f0),
-        ("se_a", &|f| f.standard_errors[0]),
-        ("se_b", &|f| f.standard_errors[1]),
-        ("se_f0", &|f| f.standard_errors[2]),
-        ("ci95_a_low", &|f| f.ci95[0][0]),
-        ("ci95_a_high", &|f| f.ci95[0][1]),
-        ("ci95_b_low", &|f| f.ci95[1][0]),
-        ("ci95_b_high", &|f| f.ci95[1][1]),
-        ("ci95_f0_low", &|f| f.ci95[2][0]),
-        ("ci95_f0_high", &|f| f.ci95[2][1]),
-        ("c", &|f| f.c.value),
-        ("se_c", &|f| f.c.standard_error),
-        ("v0", &|f| f.v0.value),
-        ("se_v0", &|f| f.v0.standard_error),
-        ("ci95_v0_low", &|f| f.v0.ci95[0]),
-        ("ci95_v0_high", &|f| f.v0.ci95[1]),
-        ("a_over_f0", &|f| f.curvature.value),
-        ("se_a_over_f0", &|f| f.curvature.standard_error),
-        ("corr_ab", &|f| f.correlation[0][1]),
-        ("rmse", &|f| f.rmse),
-        ("r2", &|f| f.r2),
-        ("ssr", &|f| f.ssr),
+    let numbers: [(&str, Getter); 24] = [
+        ("a", |f| f.constants.a),
+        ("b", |f| f.constants.b),
+        ("f0", |f| f.constants.f0),
+        ("se_a", |f| f.standard_errors[0]),
+        ("se_b", |f| f.standard_errors[1]),
+        ("se_f0", |f| f.standard_errors[2]),
+        ("ci95_a_low", |f| f.ci95[0][0]),
+        ("ci95_a_high", |f| f.ci95[0][1]),
+        ("ci95_b_low", |f| f.ci95[1][0]),
+        ("ci95_b_high", |f| f.ci95[1][1]),
+        ("ci95_f0_low", |f| f.ci95[2][0]),
+        ("ci95_f0_high", |f| f.ci95[2][1]),
+        ("c", |f| f.c.value),
+        ("se_c", |f| f.c.standard_error),
+        ("v0", |f| f.v0.value),
+        ("se_v0", |f| f.v0.standard_error),
+        ("ci95_v0_low", |f| f.v0.ci95[0]),
+        ("ci95_v0_high", |f| f.v0.ci95[1]),
+        ("a_over_f0", |f| f.curvature.value),
+        ("se_a_over_f0", |f| f.curvature.standard_error),
+        ("corr_ab", |f| f.correlation[0][1]),
+        ("rmse", |f| f.rmse),
+        ("r2", |f| f.r2),
+        ("ssr", |f| f.ssr),
     ];
     let n: Vec<u64> = reports.iter().map(|r| r.velocity.len() as u64).collect();
     out.set_item("n", PyArray1::from_vec(py, n))?;

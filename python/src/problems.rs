@@ -153,9 +153,8 @@ impl Solution {
     /// `<name>_summary.json` holds).
     #[getter]
     fn summary<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyAny>> {
-        let value = serde_json::to_value(self.solution.summary()).map_err(|e| {
-            PyValueError::new_err(format!("could not write the summary: {e}"))
-        })?;
+        let value = serde_json::to_value(self.solution.summary())
+            .map_err(|e| PyValueError::new_err(format!("could not write the summary: {e}")))?;
         json_to_py(py, &value)
     }
 
@@ -321,9 +320,8 @@ impl Simulation {
     #[getter]
     fn summary<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyAny>> {
         let lines = run_summaries(&self.problem, &self.runs, &self.results);
-        let value = serde_json::to_value(&lines).map_err(|e| {
-            PyValueError::new_err(format!("could not write the summary: {e}"))
-        })?;
+        let value = serde_json::to_value(&lines)
+            .map_err(|e| PyValueError::new_err(format!("could not write the summary: {e}")))?;
         json_to_py(py, &value)
     }
 
@@ -340,14 +338,22 @@ impl Simulation {
     fn to_dataframe<'py>(&self, py: Python<'py>, run: Option<&str>) -> PyResult<Bound<'py, PyAny>> {
         let label = match run {
             Some(label) => label.to_string(),
-            None => self.runs.first().map(|r| r.label.clone()).unwrap_or_default(),
+            None => self
+                .runs
+                .first()
+                .map(|r| r.label.clone())
+                .unwrap_or_default(),
         };
-        let columns = self.trajectories.bind(py).get_item(&label)?.ok_or_else(|| {
-            PyValueError::new_err(format!(
-                "no run `{label}`; the runs are {}",
-                self.runs().join(", ")
-            ))
-        })?;
+        let columns = self
+            .trajectories
+            .bind(py)
+            .get_item(&label)?
+            .ok_or_else(|| {
+                PyValueError::new_err(format!(
+                    "no run `{label}`; the runs are {}",
+                    self.runs().join(", ")
+                ))
+            })?;
         let kwargs = PyDict::new(py);
         kwargs.set_item("copy", false)?;
         py.import("pandas")?
@@ -416,26 +422,6 @@ pub struct HuxleyResult {
     report: HuxleyReport,
 }
 
-impl HuxleyResult {
-    /// The CSV files' names and contents, as `musco huxley` writes them.
-    fn csv_files(&self) -> musco::Result<Vec<(&'static str, Vec<u8>)>> {
-        use musco::huxley::output::*;
-        let report = &self.report;
-        let writers: [fn(&HuxleyReport) -> musco::Result<Vec<u8>>; 5] = [
-            force_velocity_csv,
-            steady_state_csv,
-            steady_distributions_csv,
-            transient_csv,
-            snapshots_csv,
-        ];
-        file_names(report.transient.is_some())
-            .into_iter()
-            .zip(writers)
-            .map(|(name, write)| Ok((name, write(report)?)))
-            .collect()
-    }
-}
-
 #[pymethods]
 impl HuxleyResult {
     /// The summary, equal to the object `musco huxley --json` prints (and `summary.json`
@@ -451,13 +437,18 @@ impl HuxleyResult {
     /// as a pandas DataFrame read from the exact text `musco huxley` writes.
     #[getter]
     fn tables<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyDict>> {
-        let files = self.csv_files().map_err(py_error)?;
+        let files = musco::huxley::output::csv_files(&self.report).map_err(py_error)?;
         let pandas = py.import("pandas")?;
         let bytes_io = py.import("io")?.getattr("BytesIO")?;
         let kwargs = PyDict::new(py);
         // Every number read back exactly: pandas ≥ 3 always does, older ones when asked.
         let version: String = pandas.getattr("__version__")?.extract()?;
-        if version.split('.').next().and_then(|v| v.parse::<u32>().ok()) < Some(3) {
+        if version
+            .split('.')
+            .next()
+            .and_then(|v| v.parse::<u32>().ok())
+            < Some(3)
+        {
             kwargs.set_item("float_precision", "round_trip")?;
         }
         let tables = PyDict::new(py);

@@ -64,7 +64,11 @@ pub fn write_sto(
         }
     }
     let times = times.ok_or_else(|| PyValueError::new_err("the table has no `time` column"))?;
-    if let Some((label, column)) = labels.iter().zip(&values).find(|(_, c)| c.len() != times.len()) {
+    if let Some((label, column)) = labels
+        .iter()
+        .zip(&values)
+        .find(|(_, c)| c.len() != times.len())
+    {
         return Err(PyValueError::new_err(format!(
             "column `{label}` has {} values and `time` {}: give one per time",
             column.len(),

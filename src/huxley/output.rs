@@ -198,31 +198,52 @@ pub fn summary(report: &HuxleyReport, files: &[&str]) -> serde_json::Value {
     })
 }
 
-/// The CSV files of a report, in the order they are written (`summary.json` besides): the
-/// steady curve, state and distributions, and with a transient its time series and snapshots.
-pub fn file_names(transient: bool) -> Vec<&'static str> {
-    let mut files = vec![
-        "force_velocity.csv",
-        "steady_state.csv",
-        "steady_distributions.csv",
-    ];
+/// Writes one CSV file of a report.
+type CsvWriter = fn(&HuxleyReport) -> Result<Vec<u8>>;
+
+/// The CSV files of a report and their writers, in the order they are written: the steady
+/// curve, state and distributions, then (with a transient) its time series and snapshots.
+const CSV_FILES: [(&str, CsvWriter); 5] = [
+    ("force_velocity.csv", force_velocity_csv),
+    ("steady_state.csv", steady_state_csv),
+    ("steady_distributions.csv", steady_distributions_csv),
+    ("transient.csv", transient_csv),
+    ("snapshots.csv", snapshots_csv),
+];
+
+/// How many of [`CSV_FILES`] a report has.
+fn csv_count(transient: bool) -> usize {
     if transient {
-        files.extend(["transient.csv", "snapshots.csv"]);
+        5
+    } else {
+        3
     }
-    files
 }
 
-/// Stages every file of the report in `outputs` ([`file_names`] and `summary.json`), for the
+/// The names of a report's CSV files (`summary.json` besides), with or without a transient.
+pub fn file_names(transient: bool) -> Vec<&'static str> {
+    CSV_FILES[..csv_count(transient)]
+        .iter()
+        .map(|(name, _)| *name)
+        .collect()
+}
+
+/// The CSV files of a report: names ([`file_names`]) and contents.
+pub fn csv_files(report: &HuxleyReport) -> Result<Vec<(&'static str, Vec<u8>)>> {
+    CSV_FILES[..csv_count(report.transient.is_some())]
+        .iter()
+        .map(|(name, write)| Ok((*name, write(report)?)))
+        .collect()
+}
+
+/// Stages every file of the report in `outputs` ([`csv_files`] and `summary.json`), for the
 /// caller to commit as one set.
 pub fn stage(report: &HuxleyReport, outputs: &mut OutputSet) -> Result<()> {
-    let files = file_names(report.transient.is_some());
-    outputs.stage("force_velocity.csv", &force_velocity_csv(report)?)?;
-    outputs.stage("steady_state.csv", &steady_state_csv(report)?)?;
-    outputs.stage("steady_distributions.csv", &steady_distributions_csv(report)?)?;
-    if report.transient.is_some() {
-        outputs.stage("transient.csv", &transient_csv(report)?)?;
-        outputs.stage("snapshots.csv", &snapshots_csv(report)?)?;
+    let files = csv_files(report)?;
+    for (name, contents) in &files {
+        outputs.stage(name, contents)?;
     }
-    let summary = summary(report, &files);
+    let names: Vec<&str> = files.iter().map(|(name, _)| *name).collect();
+    let summary = summary(report, &names);
     outputs.stage("summary.json", format!("{summary:#}\n").as_bytes())
 }

@@ -48,16 +48,21 @@ pub fn load_with_limits(path: &Path, overrides: &[Override], limits: Limits) -> 
 /// [`load_with_limits`] for a problem file's `text` that was not read from a file: `path` is
 /// what messages name, its directory resolves the relative paths of data files, and its stem
 /// names a problem without a `name` key.
-pub fn load_text(text: &str, path: &Path, overrides: &[Override], limits: Limits) -> Result<Problem> {
-    let table: toml::Table = problem_file::parse(&text, path)?;
+pub fn load_text(
+    text: &str,
+    path: &Path,
+    overrides: &[Override],
+    limits: Limits,
+) -> Result<Problem> {
+    let table: toml::Table = problem_file::parse(text, path)?;
     if let Some(hint) = file::old_dialect(&table) {
-        let at = overrides::locate_key(&text, "format").map_or(1, |(line, _)| line);
+        let at = overrides::locate_key(text, "format").map_or(1, |(line, _)| line);
         return Err(Error::ProblemFile {
             path: path.to_path_buf(),
             message: format!("line {at}: {hint}"),
         });
     }
-    let mut file: ProblemFile = parse_with_overrides(&text, path, overrides)?;
+    let mut file: ProblemFile = parse_with_overrides(text, path, overrides)?;
     file.solver.limits = limits;
     resolve(file, path).map_err(|error| {
         let overridden = match &error {
@@ -66,7 +71,7 @@ pub fn load_text(text: &str, path: &Path, overrides: &[Override], limits: Limits
                 .any(|o| field.ends_with(o.key.rsplit('.').next().unwrap_or_default())),
             _ => false,
         };
-        let located = overrides::locate_error(error, &text, path);
+        let located = overrides::locate_error(error, text, path);
         match located {
             Error::ProblemFile { path, message } if overridden => Error::ProblemFile {
                 path,

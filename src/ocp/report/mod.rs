@@ -112,8 +112,18 @@ pub fn columns(solution: &Solution) -> Vec<Column> {
     )];
     for (i, (c, (kinematics, _))) in solution.coordinates.iter().zip(&names).enumerate() {
         let [value, speed] = kinematics.clone();
-        out.push(column(value, Owner::Coordinate(i), "value", c.value.clone()));
-        out.push(column(speed, Owner::Coordinate(i), "speed", c.speed.clone()));
+        out.push(column(
+            value,
+            Owner::Coordinate(i),
+            "value",
+            c.value.clone(),
+        ));
+        out.push(column(
+            speed,
+            Owner::Coordinate(i),
+            "speed",
+            c.speed.clone(),
+        ));
     }
     let points = solution.times.len();
     for (i, m) in solution.muscles.iter().enumerate() {
