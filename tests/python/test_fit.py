@@ -203,3 +203,40 @@ def test_fit_groups_reports_a_group_that_cannot_be_fitted():
     assert np.isnan(table.loc["bad", "a"])
     with pytest.raises(ValueError, match="no column `speed`"):
         musco.fit_groups(df, by="g", velocity="speed")
+
+
+def test_weights_equal_cli_weights_column(cli, tmp_path, monkeypatch):
+    monkeypatch.chdir(tmp_path)
+    df = read_csv(ROOT / SYNTHETIC)
+    df["w"] = 1.0 / (0.01 + 0.02 * np.arange(len(df)) / len(df)) ** 2
+    df.to_csv("weighted.csv", index=False, float_format="%.17e")
+    expected = cli.lines("fit", tmp_path / "weighted.csv", "--weights-column", "w")[0]
+    got = musco.fit(df["velocity"], df["force"], weights=df["w"],
+                    name=str(tmp_path / "weighted.csv")).to_dict()
+    assert got == expected
+    with pytest.raises(ValueError, match="weight 0 must be > 0"):
+        musco.fit(df["velocity"], df["force"], weights=np.zeros(len(df)))
+
+
+def test_fit_groups_does_not_depend_on_the_thread_count(tmp_path):
+    """The same table with one worker thread (RAYON_NUM_THREADS=1, a fresh process) as with
+    all cores."""
+    import os
+    import subprocess
+    import sys
+
+    script = (
+        "import sys, musco, pandas as pd\n"
+        "df = pd.read_csv(sys.argv[1], comment='#')\n"
+        "t = musco.fit_groups(df, by='series', velocity='shortening_velocity_L0_per_s', "
+        "force='force_F_over_F0', bootstrap=20)\n"
+        "print(t.select_dtypes('number').to_numpy().tobytes().hex(), list(t.index))\n"
+    )
+    path = DATASETS / "fontana_roesler_herzog_2015_human_vastus_lateralis_fig5_curves.csv"
+    outputs = []
+    for threads in ["1", "2"]:
+        env = dict(os.environ, RAYON_NUM_THREADS=threads)
+        done = subprocess.run([sys.executable, "-c", script, str(path)], env=env,
+                              capture_output=True, text=True, check=True)
+        outputs.append(done.stdout)
+    assert outputs[0] == outputs[1]
