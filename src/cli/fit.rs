@@ -4,10 +4,9 @@ use std::path::{Path, PathBuf};
 use std::process::ExitCode;
 
 use rayon::prelude::*;
-use serde_json::{json, Value};
 
 use musco::error::fixed;
-use musco::fit::report::hill_fit_json;
+use musco::fit::report::series_json;
 use musco::fit::series::{fit_table, SeriesOptions, SeriesReport};
 use musco::fit::{FitOptions, OrthogonalScales, ResidualKind};
 use musco::io::dataset::{read_force_velocity, ColumnSelection};
@@ -234,7 +233,7 @@ pub fn run(args: Args) -> ExitCode {
             not_solved |= !fit.termination.converged();
         }
         let text = if args.json {
-            format!("{}\n", to_json(report))
+            format!("{}\n", series_json(report))
         } else if report.failed() {
             continue;
         } else {
@@ -572,46 +571,6 @@ fn fit_plot(report: &SeriesReport) -> String {
         },
     ];
     plot::stack(&panels, 760.0, 380.0)
-}
-
-/// The JSON object of one series.
-pub fn to_json(report: &SeriesReport) -> Value {
-    let mut map = serde_json::Map::new();
-    map.insert("file".into(), json!(report.file.display().to_string()));
-    map.insert("series".into(), json!(report.series));
-    map.insert(
-        "units".into(),
-        json!({"velocity": report.velocity_unit, "force": report.force_unit}),
-    );
-    map.insert(
-        "n_lengthening".into(),
-        json!(report.eccentric_velocity.len()),
-    );
-    map.insert("warnings".into(), json!(report.warnings));
-    match &report.fit {
-        Ok(fit) => {
-            if let Value::Object(extra) = hill_fit_json(fit) {
-                map.extend(extra);
-            }
-        }
-        Err(reason) => {
-            map.insert("error".into(), json!(reason));
-            map.insert("identifiable".into(), json!(false));
-        }
-    }
-    if let Some(b) = &report.bootstrap {
-        map.insert("bootstrap".into(), json!(b));
-    }
-    if let Some(e) = &report.eccentric {
-        map.insert(
-            "eccentric".into(),
-            match e {
-                Ok(fit) => json!(fit),
-                Err(reason) => json!({"error": reason}),
-            },
-        );
-    }
-    Value::Object(map)
 }
 
 fn text_report(report: &SeriesReport, residuals: ResidualKind) -> String {

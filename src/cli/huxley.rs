@@ -7,10 +7,7 @@ use std::process::ExitCode;
 
 use crate::cli::{exit_code, report_error, WorkArgs};
 use musco::error::{fixed, number, Result};
-use musco::huxley::output::{
-    force_velocity_csv, snapshots_csv, steady_distributions_csv, steady_state_csv, summary,
-    transient_csv,
-};
+use musco::huxley::output::{file_names, stage, summary};
 use musco::huxley::{locate, run as run_problem, HuxleyProblem};
 use musco::io::output::{self, OutputSet};
 use musco::io::problem_file;
@@ -50,14 +47,7 @@ fn execute(args: &Args) -> Result<()> {
     let mut problem: HuxleyProblem = problem_file::load(&args.problem)?;
     problem.limits = args.work.limits()?;
     // Outputs that may not be replaced are refused before the model runs.
-    let mut files = vec![
-        "force_velocity.csv",
-        "steady_state.csv",
-        "steady_distributions.csv",
-    ];
-    if problem.transient.is_some() {
-        files.extend(["transient.csv", "snapshots.csv"]);
-    }
+    let files = file_names(problem.transient.is_some());
     output::check_files(
         &args.out,
         files.iter().copied().chain(["summary.json"]),
@@ -65,18 +55,8 @@ fn execute(args: &Args) -> Result<()> {
     )?;
     let report = run_problem(&problem).map_err(|e| locate(e, &args.problem))?;
     let mut outputs = OutputSet::new(&args.out, args.force)?;
-    outputs.stage("force_velocity.csv", &force_velocity_csv(&report)?)?;
-    outputs.stage("steady_state.csv", &steady_state_csv(&report)?)?;
-    outputs.stage(
-        "steady_distributions.csv",
-        &steady_distributions_csv(&report)?,
-    )?;
-    if report.transient.is_some() {
-        outputs.stage("transient.csv", &transient_csv(&report)?)?;
-        outputs.stage("snapshots.csv", &snapshots_csv(&report)?)?;
-    }
+    stage(&report, &mut outputs)?;
     let summary = summary(&report, &files);
-    outputs.stage("summary.json", format!("{summary:#}\n").as_bytes())?;
     outputs.commit()?;
     if args.json {
         println!("{summary:#}");

@@ -106,15 +106,5 @@ pub fn main() -> ExitCode {
 /// Prints an error and its chain of causes to stderr (a cause the message already quotes, as
 /// `path: reason` errors do, is not repeated).
 pub fn report_error(error: &dyn std::error::Error) {
-    let mut message = error.to_string();
-    eprintln!("error: {message}");
-    let mut source = error.source();
-    while let Some(cause) = source {
-        let text = cause.to_string();
-        if !message.contains(&text) {
-            eprintln!("  caused by: {text}");
-        }
-        message = text;
-        source = cause.source();
-    }
+    eprintln!("error: {}", musco::error::describe(error));
 }

@@ -5,12 +5,11 @@
 use std::path::PathBuf;
 use std::process::ExitCode;
 
-use serde::Serialize;
-
 use crate::cli::{exit_code, report_error, WorkArgs};
 use musco::error::{Error, Result};
 use musco::io::output::{self, OutputSet};
-use musco::sim::{output as sim_output, SimulationProblem, SimulationResult, Summary};
+use musco::sim::summary::run_summaries;
+use musco::sim::{output as sim_output, SimulationProblem, SimulationResult};
 
 /// Arguments of `musco simulate`.
 #[derive(Debug, clap::Args)]
@@ -34,21 +33,6 @@ pub struct Args {
     pub work: WorkArgs,
 }
 
-/// One run's line of `--json` output and of the summary file.
-#[derive(Debug, Serialize)]
-struct RunSummary<'a> {
-    name: &'a str,
-    run: &'a str,
-    #[serde(skip_serializing_if = "Option::is_none")]
-    swept_parameter: Option<&'a str>,
-    #[serde(skip_serializing_if = "Option::is_none")]
-    swept_value: Option<f64>,
-    #[serde(flatten)]
-    summary: &'a Summary,
-    /// Relative change of the force when the step is halved.
-    step_change: f64,
-}
-
 /// Runs `musco simulate`.
 pub fn run(args: Args) -> ExitCode {
     match simulate(&args) {
@@ -68,17 +52,8 @@ fn simulate(args: &Args) -> Result<()> {
     let problem = SimulationProblem::load_with_limits(&args.problem, args.work.limits()?)?;
     let runs = problem.runs()?;
     // Outputs that may not be replaced are refused before the simulations run.
-    let summary_name = format!("{}_summary.json", problem.name);
-    let sweep_name = format!("{}_sweep.csv", problem.name);
-    let csv_names: Vec<String> = runs.iter().map(|r| format!("{}.csv", r.label)).collect();
-    let names = csv_names
-        .iter()
-        .chain(problem.sweep.as_ref().map(|_| &sweep_name));
-    output::check_files(
-        &args.out,
-        names.chain([&summary_name]).map(String::as_str),
-        args.force,
-    )?;
+    let names = sim_output::file_names(&problem, &runs);
+    output::check_files(&args.out, names.iter().map(String::as_str), args.force)?;
     let svg_names: Vec<String> = runs.iter().map(|r| format!("{}.svg", r.label)).collect();
     if let Some(plots) = &args.plot {
         output::check_files(plots, svg_names.iter().map(String::as_str), args.force)?;
@@ -87,35 +62,9 @@ fn simulate(args: &Args) -> Result<()> {
         .iter()
         .map(|run| run.simulation.run())
         .collect::<Result<Vec<SimulationResult>>>()?;
-    let parameter = problem.sweep.as_ref().map(|s| s.parameter.key());
-    let lines: Vec<RunSummary> = runs
-        .iter()
-        .zip(&results)
-        .map(|(run, result)| RunSummary {
-            name: &problem.name,
-            run: &run.label,
-            swept_parameter: parameter,
-            swept_value: run.value,
-            summary: &result.summary,
-            step_change: result.step_change,
-        })
-        .collect();
-
+    let lines = run_summaries(&problem, &runs, &results);
     let mut outputs = OutputSet::new(&args.out, args.force)?;
-    for (result, name) in results.iter().zip(&csv_names) {
-        outputs.stage(name, &sim_output::trajectory_csv(&result.trajectory)?)?;
-    }
-    if let Some(sweep) = &problem.sweep {
-        outputs.stage(
-            &sweep_name,
-            &sim_output::sweep_csv(sweep.parameter.key(), &runs, &results)?,
-        )?;
-    }
-    let json = serde_json::to_vec_pretty(&lines).map_err(|e| Error::Serialization {
-        what: "the summary".into(),
-        message: e.to_string(),
-    })?;
-    outputs.stage(&summary_name, &json)?;
+    sim_output::stage(&problem, &runs, &results, &mut outputs)?;
     // The figures go into their own directory but are committed with the rest: all or none.
     if let Some(directory) = &args.plot {
         for ((run, result), name) in runs.iter().zip(&results).zip(&svg_names) {
