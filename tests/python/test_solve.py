@@ -52,12 +52,14 @@ def test_solve_equals_cli(cli_runs, monkeypatch, tmp_path, name):
     # The files of --out, bit for bit (the summary up to its wall-clock times).
     written = solution.write(tmp_path)
     assert sorted(p.name for p in cli_dir.iterdir()) == sorted(p.name for p in tmp_path.iterdir())
-    assert {str(tmp_path / f) for f in [p.name for p in cli_dir.iterdir()] if f != ".musco-outputs"} == set(written)
+    # The manifest and its lock file (`.musco-outputs`, `.musco-outputs.lock`) are not outputs.
+    outputs = [p.name for p in cli_dir.iterdir() if not p.name.startswith(".musco-outputs")]
+    assert {str(tmp_path / f) for f in outputs} == set(written)
     for path in cli_dir.iterdir():
         if path.name.endswith("_summary.json"):
             ours = json.loads((tmp_path / path.name).read_text())
             assert without_timings(ours) == without_timings(json.loads(path.read_text()))
-        elif path.name != ".musco-outputs":
+        elif not path.name.startswith(".musco-outputs"):
             assert (tmp_path / path.name).read_bytes() == path.read_bytes(), path.name
     if name.startswith("walking"):
         # An OpenSim model's coordinates by their paths.
