@@ -108,8 +108,8 @@ fn duplicate_muscle_name() {
 
 #[test]
 fn asymmetric_winters_stark_needs_hermite_simpson() {
-    // Nonlinear activation goes to sequential convex programming, which needs Hermite–Simpson:
-    // the trapezoidal base file is refused at its `scheme` key.
+    // Switching activation goes to the trust-region SCP, whose branch handling needs
+    // Hermite–Simpson: the trapezoidal base file is refused at its `scheme` key.
     let text = base().replacen(
         "kind = \"first-order\"\ntime_constant = 0.040",
         "kind = \"winters-stark\"\nactivation_time_constant = 0.01\ndeactivation_time_constant = 0.05",
@@ -118,7 +118,7 @@ fn asymmetric_winters_stark_needs_hermite_simpson() {
     let (code, stderr, left) = run(&text, &[]);
     assert_eq!((code, left), (1, 0));
     assert!(
-        stderr.contains("nonlinear") && stderr.contains("hermite-simpson"),
+        stderr.contains("switching") && stderr.contains("hermite-simpson"),
         "{stderr}"
     );
     assert!(stderr.contains(&format!("line {}", line_of(&text, "scheme ="))));

@@ -351,3 +351,37 @@ fn infeasible_nonlinear_problem_says_when_and_which_group() {
         "{diagnosis}"
     );
 }
+
+/// Smooth nonlinear problems take the trapezoidal scheme too (Moco offers both): on the
+/// De Groote-activation elbow its optimum converges to the Hermite–Simpson one at second order,
+/// each halving of the mesh interval shrinking the difference about fourfold.
+#[test]
+fn trapezoidal_nonlinear_elbow_converges_at_second_order() {
+    let mut p = problem("elbow_de_groote_activation");
+    assert!(p.is_nonlinear());
+    p.intervals = 400;
+    let reference = ocp::solve(&p).unwrap();
+    assert_eq!(reference.status, SolveStatus::Solved);
+    p.scheme = ocp::Scheme::Trapezoidal;
+    let differences: Vec<f64> = [50, 100, 200]
+        .into_iter()
+        .map(|intervals| {
+            p.intervals = intervals;
+            let solution = ocp::solve(&p).unwrap();
+            assert_eq!(
+                solution.status,
+                SolveStatus::Solved,
+                "{intervals} intervals"
+            );
+            assert!(solution.kkt_residual.unwrap() <= 1e-8);
+            (solution.objective - reference.objective).abs()
+        })
+        .collect();
+    for pair in differences.windows(2) {
+        let ratio = pair[0] / pair[1];
+        assert!(
+            (3.0..6.0).contains(&ratio),
+            "{differences:?}: ratio {ratio}"
+        );
+    }
+}

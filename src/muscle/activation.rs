@@ -254,6 +254,11 @@ impl ActivationDynamics {
         }
     }
 
+    /// Whether the dynamics switch between branches (Winters–Stark with τ_a ≠ τ_d).
+    pub fn has_switch(&self) -> bool {
+        self.branch(&[0.0, 0.0]).is_some()
+    }
+
     /// The switching function N_a − ψ whose sign selects the branch (zero on the switch).
     pub fn switching_function(&self, state: &[f64]) -> f64 {
         match self {

@@ -673,13 +673,16 @@ impl Problem {
                 format!("muscle `{}` has nonlinear activation dynamics", muscle.name)
             }
         };
-        if self.scheme != Scheme::HermiteSimpson {
+        // The trust region's branch handling is built on Hermite–Simpson's midpoints; smooth
+        // nonlinear problems take either scheme.
+        let switching = self.muscles.iter().find(|m| m.activation.has_switch());
+        if let (Some(muscle), true) = (switching, self.scheme != Scheme::HermiteSimpson) {
             return Err(Error::invalid(
                 "mesh.scheme",
                 format!(
-                    "{why}, which musco solves by sequential convex programming with \
-                     scheme = \"hermite-simpson\" only (the trapezoidal rule would need an \
-                     excitation per node, which zig-zags)"
+                    "muscle `{}` has switching (asymmetric Winters–Stark) activation, which \
+                     musco solves with scheme = \"hermite-simpson\" only",
+                    muscle.name
                 ),
             ));
         }
