@@ -1,6 +1,6 @@
 """musco.solve against `musco solve --json` and `--out`: summaries, trajectories and files
-bit for bit, on every bundled optimal-control problem (the two nonlinear walking problems
-take minutes and are left to the Rust tests)."""
+bit for bit, on every bundled optimal-control problem (the two De Groote walking problems
+included: about 8 s each since the interior-point method)."""
 
 import json
 import tomllib
@@ -12,7 +12,8 @@ import pytest
 import musco
 from conftest import PROBLEMS, ROOT, read_csv, without_timings
 
-SLOW = {"walking-mocoinverse.toml", "walking-mocoinverse-emg.toml"}
+# Problems left out for their cost (none since the walking problems take seconds).
+SLOW: set = set()
 
 
 def kind(path):
