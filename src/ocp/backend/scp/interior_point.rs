@@ -96,7 +96,6 @@ struct Barrier<'t> {
 }
 
 /// An iterate of the primal-dual method.
-#[derive(Clone)]
 struct Iterate {
     /// Scaled variables.
     zeta: Vec<f64>,

@@ -185,15 +185,18 @@ impl KktSystem {
             return Ok(false);
         }
         self.factored = true;
-        let positive = self.pivots().filter(|&d| d > 0.0).count();
-        let negative = self.pivots().filter(|&d| d < 0.0).count();
+        let (mut positive, mut negative) = (0, 0);
+        for d in self.pivots() {
+            positive += usize::from(d > 0.0);
+            negative += usize::from(d < 0.0);
+        }
         Ok(positive == slots.free_count && negative == slots.rows)
     }
 
     /// The pivots D of the last factorisation (in the elimination order).
-    fn pivots(&self) -> impl Iterator<Item = f64> + '_ {
+    fn pivots(&self) -> Vec<f64> {
         let values = &self.factor_values;
-        let diagonal: Vec<f64> = match self.cholesky.raw() {
+        match self.cholesky.raw() {
             SymbolicCholeskyRaw::Simplicial(s) => s.col_ptr()[..s.nrows()]
                 .iter()
                 .map(|&p| values[p])
@@ -210,8 +213,7 @@ impl KktSystem {
                     })
                     .collect()
             }
-        };
-        diagonal.into_iter()
+        }
     }
 
     /// Solves the last factorised system in place (`rhs`: free variables, then rows).
