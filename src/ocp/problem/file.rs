@@ -606,6 +606,11 @@ pub struct ScpSettings {
     /// close to a solution, and a small μ₀ keeps them; if that attempt fails, a second one
     /// starts at 0.1).
     pub initial_barrier: f64,
+    /// Solve the first barrier problem at `initial_barrier` before the adaptive barrier
+    /// updates begin (default false). On a nonconvex problem the path then leaves the guess
+    /// along μ₀'s central path, which can end in another local optimum:
+    /// `elbow_compliant_tendon.toml` reaches 0.035078 with it, 0.035798 without.
+    pub hold_initial_barrier: bool,
     /// Let Clarabel print its own progress of every subproblem to stdout (default false;
     /// musco's progress reports go to an
     /// observer instead).
@@ -623,6 +628,7 @@ impl Default for ScpSettings {
             second_order: true,
             method: NonlinearMethod::InteriorPoint,
             initial_barrier: 1e-4,
+            hold_initial_barrier: false,
             verbose: false,
         }
     }

@@ -7,8 +7,9 @@
 //!
 //! in the scaled variables ζ and rows of the SCP subproblems, with the exact constraint
 //! Jacobian and the Lagrangian Hessian of [`super::hessian`] (not convexified: the inertia of
-//! the KKT matrix is corrected instead, §3.1 of the paper), the barrier parameter μ decreased
-//! by the monotone Fiacco–McCormick rule (§2.1, eq. 7), the fraction-to-the-boundary rule for
+//! the KKT matrix is corrected instead, §3.1 of the paper), the barrier parameter μ chosen
+//! every iteration by Mehrotra's probing with his corrector, safeguarded by a monotone mode
+//! (Nocedal, Wächter & Waltz 2009), the fraction-to-the-boundary rule for
 //! the primal and bound-dual steps (eq. 15), and a backtracking line search on the exact
 //! ℓ1-penalty merit of the barrier problem (Nocedal & Wright 2006, "Numerical Optimization",
 //! Algorithm 19.2, with the penalty of eq. 18.36) with second-order corrections of a refused
@@ -23,6 +24,12 @@
 //! Wächter, A. & Biegler, L. T. (2006). On the implementation of an interior-point filter
 //! line-search algorithm for large-scale nonlinear programming. Mathematical Programming
 //! 106(1), 25–57.
+//!
+//! Nocedal, J., Wächter, A. & Waltz, R. A. (2009). Adaptive barrier update strategies for
+//! nonlinear interior methods. SIAM Journal on Optimization 19(4), 1674–1693.
+//!
+//! Mehrotra, S. (1992). On the implementation of a primal-dual interior point method. SIAM
+//! Journal on Optimization 2(4), 575–601.
 
 use crate::error::Result;
 use crate::ocp::backend::scp::hessian::{lagrangian_hessian, HessianBlocks};
@@ -39,9 +46,6 @@ use crate::ocp::transcription::collocation::Transcription;
 
 /// κ_ε: the barrier problem counts as solved when its error is below κ_ε·μ.
 const BARRIER_TOLERANCE_FACTOR: f64 = 10.0;
-/// κ_μ and θ_μ of the barrier update μ ← min(κ_μ·μ, μ^θ_μ).
-const BARRIER_LINEAR_FACTOR: f64 = 0.2;
-const BARRIER_SUPERLINEAR_POWER: f64 = 1.5;
 /// κ₁, κ₂: how far the initial point is pushed inside its bounds (IPOPT's `bound_push`,
 /// `bound_frac`, 1e-2 there; the warm start keeps its activations near their bounds).
 const BOUND_PUSH: f64 = 1e-5;
@@ -58,6 +62,8 @@ const MAX_CORRECTIONS: usize = 4;
 const POLISH_STEPS: usize = 3;
 /// Largest move of any scaled variable in the polishing step.
 const POLISH_LARGEST_STEP: f64 = 1e-2;
+/// The smallest slack a step leaves, relative to 1 + |bound| (a few units of rounding).
+const ROUNDING_SLACK: f64 = 8.0 * f64::EPSILON;
 /// The smallest barrier parameter.
 const SMALLEST_BARRIER: f64 = 1e-16;
 /// Largest duality gap Σ slack·z at a solution, relative to the (scaled) objective.
@@ -67,6 +73,9 @@ const MAX_INITIAL_MULTIPLIER: f64 = 1e3;
 /// A step cut below this fraction of its longest raises the damping by the growth factor.
 const DAMPING_TRIGGER: f64 = 0.1;
 const DAMPING_GROWTH: f64 = 10.0;
+/// A full step divides the damping by this, more slowly than a cut step raises it: dropping
+/// straight back to the damping that failed would make every other step a cut one.
+const DAMPING_DECAY: f64 = 4.0;
 /// The first inertia correction δ_w, its growth, and where it gives up.
 const FIRST_CORRECTION: f64 = 1e-4;
 const CORRECTION_GROWTH: f64 = 8.0;
@@ -106,6 +115,22 @@ struct Iterate {
     /// Multipliers of the lower and upper bounds, per free variable (0 without a bound).
     lower_duals: Vec<f64>,
     upper_duals: Vec<f64>,
+}
+
+/// Right-hand sides t of the linearised complementarity z·Δs + s·Δz = t − s·z, per free
+/// variable and bound: μ on the central path, μ − Δs_aff·Δz_aff with Mehrotra's corrector.
+struct Targets {
+    lower: Vec<f64>,
+    upper: Vec<f64>,
+}
+
+impl Targets {
+    fn uniform(count: usize, mu: f64) -> Self {
+        Self {
+            lower: vec![mu; count],
+            upper: vec![mu; count],
+        }
+    }
 }
 
 /// The search direction of one iteration.
@@ -394,13 +419,14 @@ impl<'t> Barrier<'t> {
     }
 
     /// Solves the factorised system for the primal-dual direction with the constraint
-    /// residuals `residuals` (c̃, or a second-order correction's).
+    /// residuals `residuals` (c̃, or a second-order correction's) and the complementarity
+    /// targets `targets` (μ on the central path).
     fn direction(
         &mut self,
         it: &Iterate,
         jacobian: &[f64],
         residuals: &[f64],
-        mu: f64,
+        targets: &Targets,
     ) -> Result<Direction> {
         let nf = self.free.len();
         let m = residuals.len();
@@ -410,10 +436,10 @@ impl<'t> Barrier<'t> {
             let (sl, su) = self.slacks(&it.zeta, k);
             let mut r = self.objective_diagonal[i] * it.zeta[i] + jty[k];
             if sl.is_finite() {
-                r -= mu / sl;
+                r -= targets.lower[k] / sl;
             }
             if su.is_finite() {
-                r += mu / su;
+                r += targets.upper[k] / su;
             }
             rhs[k] = -r;
         }
@@ -428,10 +454,12 @@ impl<'t> Barrier<'t> {
         for k in 0..nf {
             let (sl, su) = self.slacks(&it.zeta, k);
             if sl.is_finite() {
-                lower_duals[k] = mu / sl - it.lower_duals[k] - it.lower_duals[k] / sl * zeta[k];
+                lower_duals[k] =
+                    targets.lower[k] / sl - it.lower_duals[k] - it.lower_duals[k] / sl * zeta[k];
             }
             if su.is_finite() {
-                upper_duals[k] = mu / su - it.upper_duals[k] + it.upper_duals[k] / su * zeta[k];
+                upper_duals[k] =
+                    targets.upper[k] / su - it.upper_duals[k] + it.upper_duals[k] / su * zeta[k];
             }
         }
         Ok(Direction {
@@ -440,6 +468,66 @@ impl<'t> Barrier<'t> {
             lower_duals,
             upper_duals,
         })
+    }
+
+    /// Mehrotra's probing (Mehrotra 1992; the `probing` oracle of Nocedal, Wächter & Waltz
+    /// 2009, §3.2): the affine-scaling direction (targets 0) taken to the boundary predicts the
+    /// complementarity μ_aff it reaches; the barrier is μ = σ·μ̄ with σ = (μ_aff/μ̄)³ and μ̄
+    /// the mean complementarity, and the targets μ − Δs_aff·Δz_aff add the corrector
+    /// (the second-order term the linearisation of s·z = μ drops). `None` without bounds.
+    fn probe(
+        &mut self,
+        it: &Iterate,
+        jacobian: &[f64],
+        residuals: &[f64],
+        smallest_barrier: f64,
+    ) -> Result<Option<(f64, Targets)>> {
+        let nf = self.free.len();
+        let affine = self.direction(it, jacobian, residuals, &Targets::uniform(nf, 0.0))?;
+        let alpha_primal = self.primal_step_limit(&it.zeta, &affine.zeta, 1.0);
+        let alpha_dual = dual_step_limit(self, it, &affine, 1.0);
+        let (mut now, mut predicted, mut count) = (0.0, 0.0, 0usize);
+        for k in 0..nf {
+            let (sl, su) = self.slacks(&it.zeta, k);
+            for (s, ds, z, dz) in [
+                (sl, affine.zeta[k], it.lower_duals[k], affine.lower_duals[k]),
+                (su, -affine.zeta[k], it.upper_duals[k], affine.upper_duals[k]),
+            ] {
+                if s.is_finite() {
+                    now += s * z;
+                    predicted += (s + alpha_primal * ds) * (z + alpha_dual * dz);
+                    count += 1;
+                }
+            }
+        }
+        if count == 0 || now <= 0.0 {
+            return Ok(None);
+        }
+        let sigma = (predicted.max(0.0) / now).powi(3).min(1.0);
+        let mu = (sigma * now / count as f64).max(smallest_barrier);
+        let mut targets = Targets::uniform(nf, mu);
+        for k in 0..nf {
+            targets.lower[k] -= affine.zeta[k] * affine.lower_duals[k];
+            targets.upper[k] += affine.zeta[k] * affine.upper_duals[k];
+        }
+        Ok(Some((mu, targets)))
+    }
+
+    /// The mean complementarity Σ s·z / (number of bounds).
+    fn mean_complementarity(&self, it: &Iterate) -> f64 {
+        let (mut sum, mut count) = (0.0, 0usize);
+        for k in 0..self.free.len() {
+            let (sl, su) = self.slacks(&it.zeta, k);
+            if sl.is_finite() {
+                sum += sl * it.lower_duals[k];
+                count += 1;
+            }
+            if su.is_finite() {
+                sum += su * it.upper_duals[k];
+                count += 1;
+            }
+        }
+        sum / count.max(1) as f64
     }
 
     /// The active-set Newton step at a first-order point (`newton::newton_step`, μ = 0): the
@@ -517,16 +605,23 @@ impl<'t> Barrier<'t> {
         Ok(passed.then_some((polished, errors.stationarity)))
     }
 
-    /// The largest step in (0, 1] that keeps every slack above (1 − τ) of its value.
+    /// The largest step in (0, 1] that keeps every slack above (1 − τ) of its value, and
+    /// above a few units of rounding of its bound: with τ → 1 a slack (1 − τ)·s is not
+    /// representable next to a bound of order one, and ζ + α·d would land on the bound.
     fn primal_step_limit(&self, zeta: &[f64], d: &[f64], tau: f64) -> f64 {
+        let kept = |s: f64, bound: f64| {
+            ((1.0 - tau) * s)
+                .max(ROUNDING_SLACK * (1.0 + bound.abs()))
+                .min(0.5 * s)
+        };
         let mut alpha = 1.0f64;
         for (k, &dk) in d.iter().enumerate() {
             let (sl, su) = self.slacks(zeta, k);
             if sl.is_finite() && dk < 0.0 {
-                alpha = alpha.min(-tau * sl / dk);
+                alpha = alpha.min((sl - kept(sl, self.lower[k])) / -dk);
             }
             if su.is_finite() && dk > 0.0 {
-                alpha = alpha.min(tau * su / dk);
+                alpha = alpha.min((su - kept(su, self.upper[k])) / dk);
             }
         }
         alpha
@@ -576,6 +671,26 @@ impl<'t> Barrier<'t> {
     }
 }
 
+/// How the barrier parameter is chosen (Nocedal, Wächter & Waltz 2009).
+#[derive(Clone, Copy, PartialEq)]
+enum BarrierMode {
+    /// Every iteration by Mehrotra's probing, with the corrector, while the KKT error keeps
+    /// falling.
+    Free,
+    /// Fixed until the barrier problem is solved (error ≤ κ_ε·μ), then free again: the
+    /// safeguard when a free step made too little progress, and the start with
+    /// `hold_initial_barrier`.
+    Monotone,
+}
+
+/// How many recent KKT errors a free-mode iterate is compared with, and the reduction it must
+/// show against the largest of them (IPOPT's `adaptive_mu_kkterror_red_iters`/`_fact`).
+const PROGRESS_MEMORY: usize = 4;
+const PROGRESS_FACTOR: f64 = 0.9999;
+/// A switch to the monotone mode starts at this fraction of the mean complementarity
+/// (IPOPT's `adaptive_mu_monotone_init_factor`).
+const MONOTONE_START: f64 = 0.8;
+
 /// Solves the transcribed problem from `z0` (physical units) by the primal-dual
 /// interior-point method, reporting every iteration to `observer`.
 ///
@@ -594,9 +709,10 @@ pub(super) fn solve(
         .feasibility_tolerance
         .min(settings.optimality_tolerance);
     let mut it = problem.initial(z0, mu)?;
+    let nf = problem.free.len();
     // The objective must be as exact as the conic programs' (duality gap ~1e-10 relative), so
     // μ goes below the KKT tolerance: the gap is about μ per bound.
-    let bounds = (0..problem.free.len())
+    let bounds = (0..nf)
         .map(|k| problem.lower[k].is_finite() as usize + problem.upper[k].is_finite() as usize)
         .sum::<usize>()
         .max(1) as f64;
@@ -608,6 +724,12 @@ pub(super) fn solve(
             .min(gap_tolerance(f) / (10.0 * bounds))
             .max(SMALLEST_BARRIER)
     };
+    let mut mode = if settings.hold_initial_barrier {
+        BarrierMode::Monotone
+    } else {
+        BarrierMode::Free
+    };
+    let mut recent_errors: Vec<f64> = Vec::with_capacity(PROGRESS_MEMORY);
     let mut penalty = 1.0f64;
     let mut last_correction = 0.0;
     // Levenberg–Marquardt damping of the Hessian after a step the line search had to cut
@@ -625,16 +747,20 @@ pub(super) fn solve(
         z: it.at.z,
         history,
     };
-    for iteration in 0..settings.max_iterations {
-        let jacobian = problem.jacobian(&it.at);
+    let mut jacobian = problem.jacobian(&it.at);
+    let mut iteration = 0;
+    while iteration < settings.max_iterations {
         let errors = problem.errors(&it, &jacobian, 0.0);
         let smallest_barrier = smallest_barrier(problem.objective_scale * it.at.objective);
         let first_order = errors.infeasibility <= settings.feasibility_tolerance
             && errors.stationarity <= settings.optimality_tolerance
             && errors.complementarity <= settings.optimality_tolerance;
+        // At the smallest barrier a stationarity at rounding level cannot fall to κ_ε·μ: the
+        // complementarity alone decides there.
         let gap_closed = errors.gap <= gap_tolerance(problem.objective_scale * it.at.objective)
             || (mu <= smallest_barrier
-                && problem.errors(&it, &jacobian, mu).max() <= BARRIER_TOLERANCE_FACTOR * mu);
+                && problem.errors(&it, &jacobian, mu).complementarity
+                    <= BARRIER_TOLERANCE_FACTOR * mu);
         if first_order && gap_closed {
             return Ok(finish(
                 SolveStatus::Solved,
@@ -643,9 +769,9 @@ pub(super) fn solve(
                 history,
             ));
         }
-        // One polishing attempt per barrier value: until μ falls the active set it would hold
-        // is the same.
-        if first_order && polished_at != Some(mu) {
+        // A polishing attempt whenever μ has fallen a hundredfold since the last: until then
+        // the active set it would hold is the same.
+        if first_order && polished_at.is_none_or(|last| mu <= 0.01 * last) {
             polished_at = Some(mu);
             if let Some((mut polished, mut stationarity)) = problem.polish(&it, settings)? {
                 // Newton's steps on the settled active set: each squares the violation.
@@ -663,13 +789,27 @@ pub(super) fn solve(
                 return Ok(finish(SolveStatus::Solved, polished, stationarity, history));
             }
         }
-        // The barrier problem is solved well enough: decrease μ (possibly repeatedly).
-        while mu > smallest_barrier
-            && problem.errors(&it, &jacobian, mu).max() <= BARRIER_TOLERANCE_FACTOR * mu
-        {
-            mu = (BARRIER_LINEAR_FACTOR * mu)
-                .min(mu.powf(BARRIER_SUPERLINEAR_POWER))
-                .max(smallest_barrier);
+        // The free mode continues while the KKT error falls against the recent ones.
+        let kkt_error = errors.max();
+        if mode == BarrierMode::Free {
+            let reference = recent_errors.iter().fold(0.0f64, |a, &e| a.max(e));
+            if !recent_errors.is_empty() && kkt_error > PROGRESS_FACTOR * reference {
+                mode = BarrierMode::Monotone;
+                mu = (MONOTONE_START * problem.mean_complementarity(&it)).max(smallest_barrier);
+            } else {
+                if recent_errors.len() == PROGRESS_MEMORY {
+                    recent_errors.remove(0);
+                }
+                recent_errors.push(kkt_error);
+            }
+        }
+        if mode == BarrierMode::Monotone {
+            // The barrier problem is solved well enough: back to the free mode.
+            if problem.errors(&it, &jacobian, mu).max() <= BARRIER_TOLERANCE_FACTOR * mu {
+                mode = BarrierMode::Free;
+                recent_errors.clear();
+                recent_errors.push(kkt_error);
+            }
         }
         let multipliers = problem.sub.physical_multipliers(&it.y);
         lagrangian_hessian(
@@ -694,7 +834,17 @@ pub(super) fn solve(
             last_correction = correction;
         }
         let residuals = problem.sub.scaled_residuals(&it.at.constraints.values);
-        let d = problem.direction(&it, &jacobian, &residuals, mu)?;
+        let targets = match mode {
+            BarrierMode::Free => match problem.probe(&it, &jacobian, &residuals, smallest_barrier)? {
+                Some((probed, targets)) => {
+                    mu = probed;
+                    targets
+                }
+                None => Targets::uniform(nf, mu),
+            },
+            BarrierMode::Monotone => Targets::uniform(nf, mu),
+        };
+        let d = problem.direction(&it, &jacobian, &residuals, &targets)?;
         let tau = (1.0 - mu).max(0.99);
         let alpha_max = problem.primal_step_limit(&it.zeta, &d.zeta, tau);
         // The penalty that makes d a descent direction of the merit (N&W eq. 18.36).
@@ -707,7 +857,6 @@ pub(super) fn solve(
                 penalty = needed.max(2.0 * penalty);
             }
         }
-        let directional = slope - penalty * violation;
         let Some(merit0) = problem.merit(&it.zeta, &it.at, mu, penalty) else {
             return Ok(finish(
                 SolveStatus::NumericalError,
@@ -716,19 +865,23 @@ pub(super) fn solve(
                 history,
             ));
         };
-        let Some((accepted, alpha)) = line_search(
-            &mut problem,
-            &it,
-            &d,
-            &jacobian,
+        let search = Search {
+            jacobian: &jacobian,
             mu,
+            targets: &targets,
             penalty,
-            alpha_max,
             tau,
             merit0,
-            directional,
-        )?
+            directional: slope - penalty * violation,
+        };
+        let Some((accepted, alpha)) = line_search(&mut problem, &it, &d, &search, alpha_max)?
         else {
+            if mode == BarrierMode::Free {
+                // The corrector's direction may not descend: the iteration again, monotone.
+                mode = BarrierMode::Monotone;
+                mu = (MONOTONE_START * problem.mean_complementarity(&it)).max(smallest_barrier);
+                continue;
+            }
             return Ok(finish(
                 SolveStatus::Stalled,
                 it,
@@ -739,7 +892,7 @@ pub(super) fn solve(
         damping = if alpha < DAMPING_TRIGGER * alpha_max {
             (DAMPING_GROWTH * damping).max(FIRST_CORRECTION)
         } else if alpha == alpha_max {
-            let lower = damping / DAMPING_GROWTH;
+            let lower = damping / DAMPING_DECAY;
             if lower < FIRST_CORRECTION * 1e-4 {
                 0.0
             } else {
@@ -750,7 +903,7 @@ pub(super) fn solve(
         };
         it = accepted;
         // Keep the bound multipliers near the central path (IPOPT eq. 16).
-        for k in 0..problem.free.len() {
+        for k in 0..nf {
             let (sl, su) = problem.slacks(&it.zeta, k);
             if sl.is_finite() {
                 it.lower_duals[k] = it.lower_duals[k].clamp(
@@ -765,7 +918,7 @@ pub(super) fn solve(
                 );
             }
         }
-        let jacobian = problem.jacobian(&it.at);
+        jacobian = problem.jacobian(&it.at);
         let after = problem.errors(&it, &jacobian, 0.0);
         let record = ScpIteration {
             merit: problem.objective_scale * it.at.objective + penalty * it.at.violation_l1,
@@ -784,8 +937,8 @@ pub(super) fn solve(
             step: alpha,
             regularization: correction,
         });
+        iteration += 1;
     }
-    let jacobian = problem.jacobian(&it.at);
     let stationarity = problem.errors(&it, &jacobian, 0.0).stationarity;
     Ok(finish(
         SolveStatus::MaxIterations,
@@ -795,22 +948,31 @@ pub(super) fn solve(
     ))
 }
 
+/// What the line search of one iteration compares against.
+struct Search<'a> {
+    /// The scaled Jacobian at the iterate.
+    jacobian: &'a [f64],
+    /// The barrier parameter and the complementarity targets of the direction.
+    mu: f64,
+    targets: &'a Targets,
+    /// The merit's penalty ν, the fraction to the boundary τ, the merit at the iterate and its
+    /// directional derivative along the direction.
+    penalty: f64,
+    tau: f64,
+    merit0: f64,
+    directional: f64,
+}
+
 /// Backtracking from α_max on the merit, with second-order corrections of a refused full
 /// step; the accepted iterate and its step, or `None` when the step becomes negligible.
-#[allow(clippy::too_many_arguments)]
 fn line_search(
     problem: &mut Barrier,
     it: &Iterate,
     d: &Direction,
-    jacobian: &[f64],
-    mu: f64,
-    penalty: f64,
+    search: &Search,
     alpha_max: f64,
-    tau: f64,
-    merit0: f64,
-    directional: f64,
 ) -> Result<Option<(Iterate, f64)>> {
-    let alpha_dual = dual_step_limit(problem, it, d, tau);
+    let alpha_dual = dual_step_limit(problem, it, d, search.tau);
     let mut alpha = alpha_max;
     let largest = d.zeta.iter().fold(0.0f64, |a, v| a.max(v.abs()));
     let size = it.zeta.iter().fold(1.0f64, |a, v| a.max(v.abs()));
@@ -821,27 +983,16 @@ fn line_search(
         let evaluated = problem.evaluate(&zeta).ok();
         let merit = evaluated
             .as_ref()
-            .and_then(|e| problem.merit(&zeta, e, mu, penalty));
-        let armijo = merit0 + ARMIJO * alpha * directional;
+            .and_then(|e| problem.merit(&zeta, e, search.mu, search.penalty));
+        let armijo = search.merit0 + ARMIJO * alpha * search.directional;
         if let (Some(at), Some(merit)) = (evaluated.clone(), merit) {
-            if merit <= armijo + 1e-14 * merit0.abs() || tiny {
+            if merit <= armijo + 1e-14 * search.merit0.abs() || tiny {
                 return Ok(Some((step_to(it, d, zeta, at, alpha, alpha_dual), alpha)));
             }
         }
         if trial == 0 {
             if let Some(at) = evaluated {
-                if let Some(corrected) = second_order_correction(
-                    problem,
-                    it,
-                    jacobian,
-                    mu,
-                    penalty,
-                    alpha,
-                    tau,
-                    at,
-                    merit0,
-                    directional,
-                )? {
+                if let Some(corrected) = second_order_correction(problem, it, search, alpha, at)? {
                     return Ok(Some((corrected, alpha)));
                 }
             }
@@ -906,18 +1057,12 @@ fn step_to(
 /// Second-order corrections of a refused trial step α (IPOPT §2.4): the direction for the
 /// residual c̃_soc = α·c̃(ζ) + c̃(ζ + αd), repeated while the violation falls; the accepted
 /// iterate, or `None`.
-#[allow(clippy::too_many_arguments)]
 fn second_order_correction(
     problem: &mut Barrier,
     it: &Iterate,
-    jacobian: &[f64],
-    mu: f64,
-    penalty: f64,
+    search: &Search,
     alpha: f64,
-    tau: f64,
     trial: Evaluated,
-    merit0: f64,
-    directional: f64,
 ) -> Result<Option<Iterate>> {
     let mut residuals: Vec<f64> = problem
         .sub
@@ -940,17 +1085,17 @@ fn second_order_correction(
         {
             *r += c;
         }
-        let correction = problem.direction(it, jacobian, &residuals, mu)?;
-        let alpha_soc = problem.primal_step_limit(&it.zeta, &correction.zeta, tau);
+        let correction = problem.direction(it, search.jacobian, &residuals, search.targets)?;
+        let alpha_soc = problem.primal_step_limit(&it.zeta, &correction.zeta, search.tau);
         let zeta = problem.moved(&it.zeta, &correction.zeta, alpha_soc);
         let Ok(at) = problem.evaluate(&zeta) else {
             return Ok(None);
         };
-        let Some(merit) = problem.merit(&zeta, &at, mu, penalty) else {
+        let Some(merit) = problem.merit(&zeta, &at, search.mu, search.penalty) else {
             return Ok(None);
         };
-        if merit <= merit0 + ARMIJO * alpha * directional {
-            let alpha_dual = dual_step_limit(problem, it, &correction, tau);
+        if merit <= search.merit0 + ARMIJO * alpha * search.directional {
+            let alpha_dual = dual_step_limit(problem, it, &correction, search.tau);
             return Ok(Some(step_to(
                 it,
                 &correction,
