@@ -35,7 +35,6 @@ use crate::error::Result;
 use crate::ocp::backend::scp::hessian::{lagrangian_hessian, HessianBlocks};
 use crate::ocp::backend::scp::kkt::KktSystem;
 use crate::ocp::backend::scp::merit::{evaluate, Evaluated};
-use crate::ocp::backend::scp::newton::{newton_step, KktPoint};
 use crate::ocp::backend::scp::result::ScpResult;
 use crate::ocp::backend::scp::subproblem::Subproblem;
 use crate::ocp::model::PointEvaluation;
@@ -58,6 +57,26 @@ const ARMIJO: f64 = 1e-8;
 const PENALTY_MARGIN: f64 = 0.1;
 /// Second-order corrections tried on a refused full step.
 const MAX_CORRECTIONS: usize = 4;
+/// Which bound of a variable the polishing step holds it on.
+#[derive(Clone, Copy)]
+enum Side {
+    Lower,
+    Upper,
+}
+
+/// A variable closer than this to a bound (scaled) is held on it by the polishing step.
+const ACTIVE_DISTANCE: f64 = 1e-7;
+/// The diagonal weight that holds a variable on its bound in the polishing step's KKT
+/// system: its step is then exact to ~1e-14 relative, and the variable is put on the bound.
+const HOLD_WEIGHT: f64 = 1e14;
+/// The polishing step's dual regularisation δ_c: a constraint on held variables only keeps
+/// a finite multiplier.
+const POLISH_REGULARIZATION: f64 = 1e-10;
+/// How far (scaled) the polishing step may carry a free variable across its bound before it
+/// is held there and the step solved again; less is put onto the bound.
+const POLISH_CROSSING: f64 = 1e-9;
+/// Active-set passes of one polishing step at most.
+const POLISH_PASSES: usize = 6;
 /// Polishing steps at most.
 const POLISH_STEPS: usize = 3;
 /// Largest move of any scaled variable in the polishing step.
@@ -530,79 +549,141 @@ impl<'t> Barrier<'t> {
         sum / count.max(1) as f64
     }
 
-    /// The active-set Newton step at a first-order point (`newton::newton_step`, μ = 0): the
-    /// bounds whose multipliers exceed their slacks are held exactly, the rest are free with
-    /// zero multipliers, so the complementarity gap the barrier leaves (about μ per bound)
-    /// vanishes. The polished iterate and its stationarity, when it passes the KKT test with
-    /// its own multipliers.
+    /// The active-set Newton step at a first-order point (μ = 0; Nocedal & Wright 2006,
+    /// §18.1): the bounds whose multipliers exceed their slacks are held exactly, the rest are
+    /// free with zero multipliers, so the complementarity gap the barrier leaves (about μ per
+    /// bound) vanishes. It is solved with the barrier's own KKT system — a held variable gets
+    /// the diagonal weight [`HOLD_WEIGHT`] and the right-hand side that puts it on its bound
+    /// — so only the values are factorised again. A free variable the step carries across a
+    /// bound is held on it, a held bound whose multiplier pulls is freed, and the step solved
+    /// again (a primal-dual active-set pass, at most [`POLISH_PASSES`]). The polished iterate
+    /// and its stationarity, when it passes the KKT test with its own multipliers; `None`
+    /// when the active set does not settle, the reduced Hessian is not positive definite, or
+    /// the step is long. `self.hessian` must hold the Lagrangian curvature at `it`.
     fn polish(&mut self, it: &Iterate, settings: &ScpSettings) -> Result<Option<(Iterate, f64)>> {
-        let t = self.t;
-        let n = t.variable_count();
-        let multipliers = self.sub.physical_multipliers(&it.y);
-        let mut exact = HessianBlocks::new(t);
-        lagrangian_hessian(
-            t,
-            &it.at.z,
-            &self.sub.variable_scale,
-            &multipliers,
-            false,
-            &mut exact,
-        )?;
+        let nf = self.free.len();
+        let m = self.t.constraint_count();
+        let mut hold: Vec<Option<Side>> = (0..nf)
+            .map(|k| {
+                let (sl, su) = self.slacks(&it.zeta, k);
+                if sl <= ACTIVE_DISTANCE || it.lower_duals[k] > sl {
+                    Some(Side::Lower)
+                } else if su <= ACTIVE_DISTANCE || it.upper_duals[k] > su {
+                    Some(Side::Upper)
+                } else {
+                    None
+                }
+            })
+            .collect();
         let jacobian = self.jacobian(&it.at);
         let residuals = self.sub.scaled_residuals(&it.at.constraints.values);
-        let gradient: Vec<f64> = (0..n)
-            .map(|i| self.objective_diagonal[i] * it.zeta[i])
-            .collect();
-        let mut bound_duals = vec![[0.0; 2]; n];
-        for (k, &i) in self.free.iter().enumerate() {
-            bound_duals[i] = [it.lower_duals[k], it.upper_duals[k]];
+        let jty = self.jacobian_transpose_times(&jacobian, &it.y);
+        for _ in 0..POLISH_PASSES {
+            let diagonal: Vec<f64> = self
+                .free
+                .iter()
+                .zip(&hold)
+                .map(|(&i, h)| self.objective_diagonal[i] + if h.is_some() { HOLD_WEIGHT } else { 0.0 })
+                .collect();
+            if !self.kkt.factor(
+                &diagonal,
+                Some(&self.hessian),
+                &jacobian,
+                POLISH_REGULARIZATION,
+            )? {
+                return Ok(None);
+            }
+            let mut rhs = vec![0.0; nf + m];
+            for (k, &i) in self.free.iter().enumerate() {
+                rhs[k] = match hold[k] {
+                    Some(Side::Lower) => HOLD_WEIGHT * (self.lower[k] - it.zeta[i]),
+                    Some(Side::Upper) => HOLD_WEIGHT * (self.upper[k] - it.zeta[i]),
+                    None => -(self.objective_diagonal[i] * it.zeta[i] + jty[k]),
+                };
+            }
+            for (r, c) in rhs[nf..].iter_mut().zip(&residuals) {
+                *r = -c;
+            }
+            self.kkt.solve(&mut rhs)?;
+            if rhs.iter().any(|v| !v.is_finite())
+                || rhs[..nf].iter().any(|d| d.abs() > POLISH_LARGEST_STEP)
+            {
+                return Ok(None);
+            }
+            let mut zeta = it.zeta.clone();
+            let mut crossed = false;
+            for (k, &i) in self.free.iter().enumerate() {
+                zeta[i] = match hold[k] {
+                    Some(Side::Lower) => self.lower[k],
+                    Some(Side::Upper) => self.upper[k],
+                    None => it.zeta[i] + rhs[k],
+                };
+                // A variable the step carries just across its bound (a degenerate one: slack and
+                // multiplier both vanish) goes onto the bound; further, it is held there.
+                if hold[k].is_none() {
+                    if zeta[i] < self.lower[k] {
+                        if zeta[i] < self.lower[k] - POLISH_CROSSING {
+                            hold[k] = Some(Side::Lower);
+                            crossed = true;
+                        }
+                        zeta[i] = self.lower[k];
+                    } else if zeta[i] > self.upper[k] {
+                        if zeta[i] > self.upper[k] + POLISH_CROSSING {
+                            hold[k] = Some(Side::Upper);
+                            crossed = true;
+                        }
+                        zeta[i] = self.upper[k];
+                    }
+                }
+            }
+            if crossed {
+                continue;
+            }
+            let Ok(at) = self.evaluate(&zeta) else {
+                return Ok(None);
+            };
+            let y: Vec<f64> = it.y.iter().zip(&rhs[nf..]).map(|(y, dy)| y + dy).collect();
+            // The held bounds' multipliers close the stationarity rows at the new point.
+            let jty_new = self.jacobian_transpose_times(&self.jacobian(&at), &y);
+            let gradient: Vec<f64> = (0..nf)
+                .map(|k| self.objective_diagonal[self.free[k]] * zeta[self.free[k]] + jty_new[k])
+                .collect();
+            let scale = 1.0 + gradient.iter().fold(0.0f64, |a, g| a.max(g.abs()));
+            let (mut lower_duals, mut upper_duals) = (vec![0.0; nf], vec![0.0; nf]);
+            let mut pulling = false;
+            for k in 0..nf {
+                let multiplier = match hold[k] {
+                    Some(Side::Lower) => {
+                        lower_duals[k] = gradient[k];
+                        gradient[k]
+                    }
+                    Some(Side::Upper) => {
+                        upper_duals[k] = -gradient[k];
+                        -gradient[k]
+                    }
+                    None => continue,
+                };
+                if multiplier < -1e-8 * scale {
+                    hold[k] = None;
+                    pulling = true;
+                }
+            }
+            if pulling {
+                continue;
+            }
+            let polished = Iterate {
+                zeta,
+                at,
+                y,
+                lower_duals,
+                upper_duals,
+            };
+            let errors = self.errors(&polished, &self.jacobian(&polished.at), 0.0);
+            let passed = errors.infeasibility <= settings.feasibility_tolerance
+                && errors.stationarity <= settings.optimality_tolerance;
+            return Ok(passed.then_some((polished, errors.stationarity)));
         }
-        let point = KktPoint {
-            zeta: &it.zeta,
-            lower: &self.sub.scaled_lower,
-            upper: &self.sub.scaled_upper,
-            objective_diagonal: &self.objective_diagonal,
-            gradient: &gradient,
-            require_bound_signs: true,
-            hold_crossed: true,
-            hessian: &exact,
-            jacobian_pattern: t.jacobian_pattern(),
-            jacobian: &jacobian,
-            residuals: &residuals,
-            bound_duals: &bound_duals,
-            largest_step: POLISH_LARGEST_STEP,
-        };
-        let Some(step) = newton_step(&point) else {
-            return Ok(None);
-        };
-        let zeta: Vec<f64> = step
-            .zeta
-            .iter()
-            .zip(self.sub.scaled_lower.iter().zip(&self.sub.scaled_upper))
-            .map(|(z, (lo, hi))| z.clamp(*lo, *hi))
-            .collect();
-        let Ok(at) = self.evaluate(&zeta) else {
-            return Ok(None);
-        };
-        let polished = Iterate {
-            zeta,
-            at,
-            y: step.multipliers,
-            lower_duals: self
-                .free
-                .iter()
-                .map(|&i| step.bound_multipliers[i][0])
-                .collect(),
-            upper_duals: self
-                .free
-                .iter()
-                .map(|&i| step.bound_multipliers[i][1])
-                .collect(),
-        };
-        let errors = self.errors(&polished, &self.jacobian(&polished.at), 0.0);
-        let passed = errors.infeasibility <= settings.feasibility_tolerance
-            && errors.stationarity <= settings.optimality_tolerance;
-        Ok(passed.then_some((polished, errors.stationarity)))
+        Ok(None)
     }
 
     /// The largest step in (0, 1] that keeps every slack above (1 − τ) of its value, and
@@ -769,18 +850,42 @@ pub(super) fn solve(
                 history,
             ));
         }
+        let multipliers = problem.sub.physical_multipliers(&it.y);
+        lagrangian_hessian(
+            t,
+            &it.at.z,
+            &problem.sub.variable_scale,
+            &multipliers,
+            false,
+            &mut problem.hessian,
+        )?;
         // A polishing attempt whenever μ has fallen a hundredfold since the last: until then
         // the active set it would hold is the same.
         if first_order && polished_at.is_none_or(|last| mu <= 0.01 * last) {
             polished_at = Some(mu);
             if let Some((mut polished, mut stationarity)) = problem.polish(&it, settings)? {
-                // Newton's steps on the settled active set: each squares the violation.
+                // Newton's steps on the settled active set: each squares the residuals.
+                let residual = |it: &Iterate, stationarity: f64| {
+                    (it.at.violation_max / settings.feasibility_tolerance)
+                        .max(stationarity / settings.optimality_tolerance)
+                };
                 for _ in 1..POLISH_STEPS {
-                    if polished.at.violation_max <= 1e-3 * settings.feasibility_tolerance {
+                    if residual(&polished, stationarity) <= 1e-3 {
                         break;
                     }
+                    let multipliers = problem.sub.physical_multipliers(&polished.y);
+                    lagrangian_hessian(
+                        t,
+                        &polished.at.z,
+                        &problem.sub.variable_scale,
+                        &multipliers,
+                        false,
+                        &mut problem.hessian,
+                    )?;
                     match problem.polish(&polished, settings)? {
-                        Some((next, s)) if next.at.violation_max < polished.at.violation_max => {
+                        Some((next, s))
+                            if residual(&next, s) < residual(&polished, stationarity) =>
+                        {
                             (polished, stationarity) = (next, s);
                         }
                         _ => break,
@@ -811,15 +916,6 @@ pub(super) fn solve(
                 recent_errors.push(kkt_error);
             }
         }
-        let multipliers = problem.sub.physical_multipliers(&it.y);
-        lagrangian_hessian(
-            t,
-            &it.at.z,
-            &problem.sub.variable_scale,
-            &multipliers,
-            false,
-            &mut problem.hessian,
-        )?;
         let sigma = problem.barrier_curvature(&it);
         let Some(correction) = problem.factor(&jacobian, &sigma, last_correction, damping, mu)?
         else {
