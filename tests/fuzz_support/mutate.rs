@@ -272,10 +272,10 @@ pub fn mutate_bytes(rng: &mut Rng, bytes: &mut Vec<u8>) -> String {
         }
         _ => {
             let at = rng.below(bytes.len() + 1);
-            let insert: &[u8] = *rng.pick(&[
-                &[0xff][..],
-                &[0xc3][..],
-                &[0][..],
+            const INSERTS: [&[u8]; 15] = [
+                &[0xff],
+                &[0xc3],
+                &[0],
                 b"\"",
                 b"[",
                 b"]]\n",
@@ -288,7 +288,8 @@ pub fn mutate_bytes(rng: &mut Rng, bytes: &mut Vec<u8>) -> String {
                 b"\xef\xbb\xbf",
                 b"\n[muscle]\n",
                 b"9999999999999999999999",
-            ]);
+            ];
+            let insert = rng.pick(&INSERTS);
             bytes.splice(at..at, insert.iter().copied());
             format!("inserted {insert:?} at byte {at}")
         }
