@@ -829,9 +829,9 @@ pub(super) fn solve(
         history,
     };
     let mut jacobian = problem.jacobian(&it.at);
+    let mut errors = problem.errors(&it, &jacobian, 0.0);
     let mut iteration = 0;
     while iteration < settings.max_iterations {
-        let errors = problem.errors(&it, &jacobian, 0.0);
         let smallest_barrier = smallest_barrier(problem.objective_scale * it.at.objective);
         let first_order = errors.infeasibility <= settings.feasibility_tolerance
             && errors.stationarity <= settings.optimality_tolerance
@@ -1015,12 +1015,12 @@ pub(super) fn solve(
             }
         }
         jacobian = problem.jacobian(&it.at);
-        let after = problem.errors(&it, &jacobian, 0.0);
+        errors = problem.errors(&it, &jacobian, 0.0);
         let record = ScpIteration {
             merit: problem.objective_scale * it.at.objective + penalty * it.at.violation_l1,
             objective: it.at.objective,
             infeasibility: it.at.violation_max,
-            stationarity: after.stationarity,
+            stationarity: errors.stationarity,
             trust_radius: 0.0,
             accepted: true,
             qp_iterations: 0,
@@ -1035,11 +1035,10 @@ pub(super) fn solve(
         });
         iteration += 1;
     }
-    let stationarity = problem.errors(&it, &jacobian, 0.0).stationarity;
     Ok(finish(
         SolveStatus::MaxIterations,
         it,
-        stationarity,
+        errors.stationarity,
         history,
     ))
 }

@@ -25,22 +25,23 @@ use faer::sparse::linalg::cholesky::{
     factorize_symbolic_cholesky, CholeskySymbolicParams, LdltRef, SymbolicCholesky,
     SymbolicCholeskyRaw, SymmetricOrdering,
 };
-use faer::sparse::{Argsort, Pair, SparseColMat, SymbolicSparseColMat};
+use faer::sparse::{Pair, SparseColMatRef, SymbolicSparseColMat};
 use faer::{Conj, MatMut, Par, Side};
 
 use crate::error::{Error, Result};
 use crate::ocp::backend::scp::hessian::HessianBlocks;
 
-/// Where the entries of the KKT matrix come from, in the order they are pushed.
+/// Where the entries of the KKT matrix come from, and where each goes in the CSC values.
 struct Slots {
-    /// Per free variable: its diagonal (first, one slot each).
-    free_count: usize,
-    /// (point, pair of the Hessian pattern) of every Hessian entry between free variables.
-    hessian: Vec<(usize, usize)>,
-    /// Index into the Jacobian pattern of every entry on a free variable.
-    jacobian: Vec<usize>,
-    /// One diagonal slot per constraint row (last).
-    rows: usize,
+    /// Per free variable: its diagonal's position.
+    diagonal: Vec<usize>,
+    /// (point, pair of the Hessian pattern) of every Hessian entry between free variables,
+    /// and its position.
+    hessian: Vec<(usize, usize, usize)>,
+    /// (index into the Jacobian pattern, position) of every entry on a free variable.
+    jacobian: Vec<(usize, usize)>,
+    /// Per constraint row: its diagonal's position.
+    rows: Vec<usize>,
 }
 
 /// The KKT matrix of one transcription and its factorisation.
@@ -49,7 +50,8 @@ pub(super) struct KktSystem {
     column_of: Vec<usize>,
     slots: Slots,
     symbolic: SymbolicSparseColMat<usize>,
-    argsort: Argsort<usize>,
+    /// The matrix's values (upper triangle, CSC), rewritten by every factorisation.
+    values: Vec<f64>,
     cholesky: SymbolicCholesky<usize>,
     factor_values: Vec<f64>,
     memory: MemBuffer,
@@ -76,7 +78,7 @@ impl KktSystem {
         let size = nf + m;
         let mut pairs: Vec<Pair<usize, usize>> = (0..nf).map(|k| Pair { row: k, col: k }).collect();
         let width = hessian.width();
-        let mut hessian_slots = Vec::new();
+        let mut hessian_sources = Vec::new();
         for j in 0..hessian.values.len() {
             for (e, &(a, b)) in hessian.pattern().iter().enumerate() {
                 let (ca, cb) = (column_of[j * width + a], column_of[j * width + b]);
@@ -85,23 +87,39 @@ impl KktSystem {
                         row: ca.min(cb),
                         col: ca.max(cb),
                     });
-                    hessian_slots.push((j, e));
+                    hessian_sources.push((j, e));
                 }
             }
         }
-        let mut jacobian_slots = Vec::new();
+        let mut jacobian_sources = Vec::new();
         for (index, &(row, column)) in jacobian_pattern.iter().enumerate() {
             if column_of[column] != usize::MAX {
                 pairs.push(Pair {
                     row: column_of[column],
                     col: nf + row,
                 });
-                jacobian_slots.push(index);
+                jacobian_sources.push(index);
             }
         }
         pairs.extend((nf..size).map(|k| Pair { row: k, col: k }));
-        let (symbolic, argsort) = SymbolicSparseColMat::try_new_from_indices(size, size, &pairs)
+        let (symbolic, _) = SymbolicSparseColMat::try_new_from_indices(size, size, &pairs)
             .map_err(|e| Error::NoSolution(format!("KKT pattern: {e:?}")))?;
+        // Each entry's place among the sorted, merged values of its column.
+        let position = |pair: &Pair<usize, usize>| {
+            let (start, end) = (symbolic.col_ptr()[pair.col], symbolic.col_ptr()[pair.col + 1]);
+            start + symbolic.row_idx()[start..end].partition_point(|&r| r < pair.row)
+        };
+        let mut positions = pairs.iter().map(position);
+        let slots = Slots {
+            diagonal: positions.by_ref().take(nf).collect(),
+            hessian: hessian_sources
+                .into_iter()
+                .zip(positions.by_ref())
+                .map(|((j, e), p)| (j, e, p))
+                .collect(),
+            jacobian: jacobian_sources.into_iter().zip(positions.by_ref()).collect(),
+            rows: positions.collect(),
+        };
         let cholesky = factorize_symbolic_cholesky(
             symbolic.as_ref(),
             Side::Upper,
@@ -115,16 +133,12 @@ impl KktSystem {
         let memory = MemBuffer::try_new(scratch)
             .map_err(|_| Error::NoSolution("KKT factorisation: out of memory".into()))?;
         let factor_values = vec![0.0; cholesky.len_val()];
+        let values = vec![0.0; symbolic.row_idx().len()];
         Ok(Self {
             column_of,
-            slots: Slots {
-                free_count: nf,
-                hessian: hessian_slots,
-                jacobian: jacobian_slots,
-                rows: m,
-            },
+            slots,
             symbolic,
-            argsort,
+            values,
             cholesky,
             factor_values,
             memory,
@@ -134,7 +148,7 @@ impl KktSystem {
 
     /// Number of unknowns: free variables, then constraint rows.
     pub(super) fn size(&self) -> usize {
-        self.slots.free_count + self.slots.rows
+        self.slots.diagonal.len() + self.slots.rows.len()
     }
 
     /// The column of variable `i`, or `None` when it is fixed.
@@ -155,26 +169,27 @@ impl KktSystem {
         dual_regularization: f64,
     ) -> Result<bool> {
         let slots = &self.slots;
-        let mut values = Vec::with_capacity(
-            slots.free_count + slots.hessian.len() + slots.jacobian.len() + slots.rows,
-        );
-        values.extend_from_slice(diagonal);
-        match hessian {
-            Some(h) => values.extend(slots.hessian.iter().map(|&(j, e)| h.values[j][e])),
-            None => values.extend(std::iter::repeat_n(0.0, slots.hessian.len())),
+        let values = &mut self.values;
+        values.fill(0.0);
+        for (&p, &d) in slots.diagonal.iter().zip(diagonal) {
+            values[p] += d;
         }
-        values.extend(slots.jacobian.iter().map(|&index| jacobian[index]));
-        values.extend(std::iter::repeat_n(-dual_regularization, slots.rows));
-        let matrix = SparseColMat::<usize, f64>::new_from_argsort(
-            self.symbolic.clone(),
-            &self.argsort,
-            &values,
-        )
-        .map_err(|e| Error::NoSolution(format!("KKT assembly: {e:?}")))?;
+        if let Some(h) = hessian {
+            for &(j, e, p) in &slots.hessian {
+                values[p] += h.values[j][e];
+            }
+        }
+        for &(index, p) in &slots.jacobian {
+            values[p] += jacobian[index];
+        }
+        for &p in &slots.rows {
+            values[p] -= dual_regularization;
+        }
+        let matrix = SparseColMatRef::new(self.symbolic.as_ref(), values);
         self.factored = false;
         let factored = self.cholesky.factorize_numeric_ldlt(
             &mut self.factor_values,
-            matrix.as_ref(),
+            matrix,
             Side::Upper,
             Default::default(),
             Par::Seq,
@@ -190,7 +205,7 @@ impl KktSystem {
             positive += usize::from(d > 0.0);
             negative += usize::from(d < 0.0);
         }
-        Ok(positive == slots.free_count && negative == slots.rows)
+        Ok(positive == self.slots.diagonal.len() && negative == self.slots.rows.len())
     }
 
     /// The pivots D of the last factorisation (in the elimination order).
