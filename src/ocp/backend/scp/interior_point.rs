@@ -765,8 +765,10 @@ enum BarrierMode {
 }
 
 /// How many recent KKT errors a free-mode iterate is compared with, and the reduction it must
-/// show against the largest of them (IPOPT's `adaptive_mu_kkterror_red_iters`/`_fact`).
-const PROGRESS_MEMORY: usize = 4;
+/// show against the largest of them (IPOPT's `adaptive_mu_kkterror_red_iters`/`_fact`; 4
+/// there: with 16 the walking problem takes 36 iterations instead of 42, the compliant elbow
+/// 42 instead of 48).
+const PROGRESS_MEMORY: usize = 16;
 const PROGRESS_FACTOR: f64 = 0.9999;
 /// A switch to the monotone mode starts at this fraction of the mean complementarity
 /// (IPOPT's `adaptive_mu_monotone_init_factor`).
@@ -909,10 +911,16 @@ pub(super) fn solve(
             }
         }
         if mode == BarrierMode::Monotone {
-            // The barrier problem is solved well enough: back to the free mode.
+            // The barrier problem is solved well enough: back to the free mode, judged still
+            // against the free iterates before the excursion (a free step cut short by the
+            // fraction to the boundary leaves a stationarity spike that the next free step
+            // removes; compared with the monotone iterate alone it would end the free mode at
+            // once, so that every free step cost a monotone one).
             if problem.errors(&it, &jacobian, mu).max() <= BARRIER_TOLERANCE_FACTOR * mu {
                 mode = BarrierMode::Free;
-                recent_errors.clear();
+                if recent_errors.len() == PROGRESS_MEMORY {
+                    recent_errors.remove(0);
+                }
                 recent_errors.push(kkt_error);
             }
         }
