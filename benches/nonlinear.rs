@@ -1,7 +1,7 @@
-//! Every bundled nonlinear problem (solved by sequential convex programming) beside its
-//! independent CasADi + IPOPT twin (`tests/data/*_casadi.py`: the same discrete problem, exact
-//! Hessian, MUMPS), measured in the same run: musco's median wall time of `solve` (as
-//! `benches/walking.rs` measures it), its SCP iterations and KKT residual, the twin's median
+//! Every bundled nonlinear problem (interior point, or the trust-region SCP for switching
+//! dynamics) beside its independent CasADi + IPOPT twin (`tests/data/*_casadi.py`: the same
+//! discrete problem, exact Hessian, MUMPS), measured in the same run: musco's median wall time
+//! of `solve` (as `benches/walking.rs` measures it), its iterations and KKT residual, the twin's median
 //! time of the call `solver(...)` (expressions and `nlpsol` not included) at IPOPT tolerance
 //! 1e-12 and at 1e-9, and the ratio. Also the rigid-tendon De Groote elbow at 400 intervals
 //! (issue 12's sizes), and both sizes with its first three muscles. The twins run through
@@ -152,7 +152,7 @@ fn main() {
         "{:<56} {:>9} {:>4} {:>8} {:>17} {:>16} {:>16} {:>9} {:>10} {:>9}",
         "problem",
         "musco [s]",
-        "SCP",
+        "its",
         "KKT",
         "musco J",
         "IPOPT 1e-12 [s]",

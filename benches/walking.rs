@@ -118,7 +118,7 @@ fn main() {
             solution.iterations,
             solution
                 .scp_iterations()
-                .map(|n| format!(", {n} SCP iterations"))
+                .map(|n| format!(", {n} iterations"))
                 .unwrap_or_default(),
             solution.objective
         );

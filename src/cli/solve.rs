@@ -496,9 +496,20 @@ fn describe(solution: &Solution) {
     } else {
         String::new()
     };
-    match (solution.scp_iterations(), solution.kkt_residual) {
-        (Some(scp), Some(kkt)) => eprintln!(
-            "{name}: {} (objective {:.10e}, {scp} SCP iterations, {time:.3} s; max defect \
+    let iterations = match (solution.scp_iterations(), solution.interior_point_iterations()) {
+        (Some(all), Some(interior)) if interior == all => {
+            Some(format!("{interior} interior-point iterations"))
+        }
+        (Some(all), Some(0)) => Some(format!("{all} SCP iterations")),
+        (Some(all), Some(interior)) => Some(format!(
+            "{} SCP iterations after {interior} interior-point ones",
+            all - interior
+        )),
+        _ => None,
+    };
+    match (iterations, solution.kkt_residual) {
+        (Some(iterations), Some(kkt)) => eprintln!(
+            "{name}: {} (objective {:.10e}, {iterations}, {time:.3} s; max defect \
              {:.1e}, KKT residual {kkt:.1e}{moment})",
             solution.status.name(),
             solution.objective,

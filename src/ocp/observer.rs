@@ -5,7 +5,8 @@
 
 use serde::Serialize;
 
-/// One SCP iteration, as observers are shown it and the history records it.
+/// One iteration of the nonlinear solver (an interior-point step or an SCP subproblem), as
+/// observers are shown it and the history records it.
 #[derive(Debug, Clone, Copy, PartialEq, Serialize)]
 pub struct ScpIteration {
     /// Merit φ at the iterate after this iteration.
@@ -20,8 +21,20 @@ pub struct ScpIteration {
     pub trust_radius: f64,
     /// Whether the step was accepted.
     pub accepted: bool,
-    /// Clarabel iterations of the subproblem.
+    /// Clarabel iterations of the subproblem (0 for an interior-point step).
     pub qp_iterations: u32,
+    /// What the iteration was.
+    pub kind: IterationKind,
+}
+
+/// The two kinds of iteration of the nonlinear solver.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize)]
+#[serde(rename_all = "kebab-case")]
+pub enum IterationKind {
+    /// A Newton step of the interior-point method on the perturbed KKT conditions.
+    InteriorPointStep,
+    /// A convex subproblem of the trust-region SCP, solved by Clarabel.
+    Subproblem,
 }
 
 /// Something a solver reports while it runs.

@@ -5,7 +5,7 @@
 use serde::Serialize;
 
 use crate::ocp::backend::clarabel::ConicSolution;
-use crate::ocp::backend::scp::ScpIteration;
+use crate::ocp::backend::scp::{IterationKind, ScpIteration};
 use crate::ocp::problem::{Objective, PeakQuantity, Problem};
 use crate::ocp::status::SolveStatus;
 use crate::ocp::transcription::convex::{Layout, MeshData};
@@ -296,9 +296,12 @@ pub struct Summary<'a> {
     pub diagnosis: Option<&'a str>,
     /// Warnings.
     pub warnings: &'a [String],
-    /// Subproblems of the sequential convex programming (nonlinear problems).
+    /// Iterations of the nonlinear solver, every attempt's (nonlinear problems).
     #[serde(skip_serializing_if = "Option::is_none")]
     pub scp_iterations: Option<usize>,
+    /// The interior-point steps among them; the rest are trust-region SCP subproblems.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub interior_point_iterations: Option<usize>,
     /// Scaled KKT stationarity residual (nonlinear problems).
     #[serde(skip_serializing_if = "Option::is_none")]
     pub kkt_residual: Option<f64>,
@@ -474,9 +477,20 @@ impl Solution {
         }
     }
 
-    /// Subproblems solved by sequential convex programming (nonlinear problems only).
+    /// Iterations of the nonlinear solver, every attempt's (nonlinear problems only):
+    /// interior-point steps and SCP subproblems.
     pub fn scp_iterations(&self) -> Option<usize> {
         self.kkt_residual.map(|_| self.history.len())
+    }
+
+    /// The interior-point steps among [`Solution::scp_iterations`] (nonlinear problems only).
+    pub fn interior_point_iterations(&self) -> Option<usize> {
+        self.kkt_residual.map(|_| {
+            self.history
+                .iter()
+                .filter(|h| h.kind == IterationKind::InteriorPointStep)
+                .count()
+        })
     }
 
     /// Whether the solution carries a moment balance (prescribed kinematics).
@@ -535,6 +549,7 @@ impl Solution {
             diagnosis: self.diagnosis.as_deref(),
             warnings: &self.warnings,
             scp_iterations: self.scp_iterations(),
+            interior_point_iterations: self.interior_point_iterations(),
             kkt_residual: self.kkt_residual,
             qp_iterations: self.history.iter().map(|h| h.qp_iterations).collect(),
             final_time_s: self.final_time.value,

@@ -38,7 +38,7 @@ use crate::ocp::backend::scp::merit::{evaluate, Evaluated};
 use crate::ocp::backend::scp::result::ScpResult;
 use crate::ocp::backend::scp::subproblem::Subproblem;
 use crate::ocp::model::PointEvaluation;
-use crate::ocp::observer::{Event, Observer, ScpIteration};
+use crate::ocp::observer::{Event, IterationKind, Observer, ScpIteration};
 use crate::ocp::problem::ScpSettings;
 use crate::ocp::status::SolveStatus;
 use crate::ocp::transcription::collocation::Transcription;
@@ -1032,6 +1032,7 @@ pub(super) fn solve(
             trust_radius: 0.0,
             accepted: true,
             qp_iterations: 0,
+            kind: IterationKind::InteriorPointStep,
         };
         history.push(record);
         observer.observe(&Event::InteriorPointStep {

@@ -17,7 +17,7 @@ mod steps;
 mod subproblem;
 mod switching;
 
-pub use crate::ocp::observer::ScpIteration;
+pub use crate::ocp::observer::{IterationKind, ScpIteration};
 pub use crate::ocp::problem::ScpSettings;
 pub use result::ScpResult;
 pub use solver::{solve, solve_observed};

@@ -38,7 +38,7 @@ use crate::ocp::backend::scp::switching::{
     adopt_own_branches, flip_modes, initial_modes, off_branch, STRICT_PHASE_ITERATIONS,
 };
 use crate::ocp::model::PointEvaluation;
-use crate::ocp::observer::ScpIteration;
+use crate::ocp::observer::{IterationKind, ScpIteration};
 use crate::ocp::observer::{Event, NullObserver, Observer, Trial};
 use crate::ocp::problem::{NonlinearMethod, ScpSettings};
 use crate::ocp::status::SolveStatus;
@@ -288,6 +288,7 @@ impl<'t, 'o> Scp<'t, 'o> {
             trust_radius: self.radius,
             accepted,
             qp_iterations,
+            kind: IterationKind::Subproblem,
         };
         self.history.push(record);
         record
