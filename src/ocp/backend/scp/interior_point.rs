@@ -75,8 +75,9 @@ const POLISH_REGULARIZATION: f64 = 1e-10;
 /// How far (scaled) the polishing step may carry a free variable across its bound before it
 /// is held there and the step solved again; less is put onto the bound.
 const POLISH_CROSSING: f64 = 1e-9;
-/// Active-set passes of one polishing step at most.
-const POLISH_PASSES: usize = 6;
+/// Active-set passes of one polishing step at most: each frees or holds a few bounds (the
+/// 6-muscle De Groote elbow at 400 intervals settles its 2283 held bounds in 11).
+const POLISH_PASSES: usize = 20;
 /// Polishing steps at most.
 const POLISH_STEPS: usize = 3;
 /// Largest move of any scaled variable in the polishing step.
