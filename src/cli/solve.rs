@@ -496,7 +496,10 @@ fn describe(solution: &Solution) {
     } else {
         String::new()
     };
-    let iterations = match (solution.scp_iterations(), solution.interior_point_iterations()) {
+    let iterations = match (
+        solution.scp_iterations(),
+        solution.interior_point_iterations(),
+    ) {
         (Some(all), Some(interior)) if interior == all => {
             Some(format!("{interior} interior-point iterations"))
         }

@@ -511,7 +511,12 @@ impl<'t> Barrier<'t> {
             let (sl, su) = self.slacks(&it.zeta, k);
             for (s, ds, z, dz) in [
                 (sl, affine.zeta[k], it.lower_duals[k], affine.lower_duals[k]),
-                (su, -affine.zeta[k], it.upper_duals[k], affine.upper_duals[k]),
+                (
+                    su,
+                    -affine.zeta[k],
+                    it.upper_duals[k],
+                    affine.upper_duals[k],
+                ),
             ] {
                 if s.is_finite() {
                     now += s * z;
@@ -584,7 +589,9 @@ impl<'t> Barrier<'t> {
                 .free
                 .iter()
                 .zip(&hold)
-                .map(|(&i, h)| self.objective_diagonal[i] + if h.is_some() { HOLD_WEIGHT } else { 0.0 })
+                .map(|(&i, h)| {
+                    self.objective_diagonal[i] + if h.is_some() { HOLD_WEIGHT } else { 0.0 }
+                })
                 .collect();
             if !self.kkt.factor(
                 &diagonal,
@@ -940,13 +947,15 @@ pub(super) fn solve(
         }
         let residuals = problem.sub.scaled_residuals(&it.at.constraints.values);
         let targets = match mode {
-            BarrierMode::Free => match problem.probe(&it, &jacobian, &residuals, smallest_barrier)? {
-                Some((probed, targets)) => {
-                    mu = probed;
-                    targets
+            BarrierMode::Free => {
+                match problem.probe(&it, &jacobian, &residuals, smallest_barrier)? {
+                    Some((probed, targets)) => {
+                        mu = probed;
+                        targets
+                    }
+                    None => Targets::uniform(nf, mu),
                 }
-                None => Targets::uniform(nf, mu),
-            },
+            }
             BarrierMode::Monotone => Targets::uniform(nf, mu),
         };
         let d = problem.direction(&it, &jacobian, &residuals, &targets)?;

@@ -106,7 +106,10 @@ impl KktSystem {
             .map_err(|e| Error::NoSolution(format!("KKT pattern: {e:?}")))?;
         // Each entry's place among the sorted, merged values of its column.
         let position = |pair: &Pair<usize, usize>| {
-            let (start, end) = (symbolic.col_ptr()[pair.col], symbolic.col_ptr()[pair.col + 1]);
+            let (start, end) = (
+                symbolic.col_ptr()[pair.col],
+                symbolic.col_ptr()[pair.col + 1],
+            );
             start + symbolic.row_idx()[start..end].partition_point(|&r| r < pair.row)
         };
         let mut positions = pairs.iter().map(position);
@@ -117,7 +120,10 @@ impl KktSystem {
                 .zip(positions.by_ref())
                 .map(|((j, e), p)| (j, e, p))
                 .collect(),
-            jacobian: jacobian_sources.into_iter().zip(positions.by_ref()).collect(),
+            jacobian: jacobian_sources
+                .into_iter()
+                .zip(positions.by_ref())
+                .collect(),
             rows: positions.collect(),
         };
         let cholesky = factorize_symbolic_cholesky(

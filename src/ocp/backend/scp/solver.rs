@@ -38,8 +38,8 @@ use crate::ocp::backend::scp::switching::{
     adopt_own_branches, flip_modes, initial_modes, off_branch, STRICT_PHASE_ITERATIONS,
 };
 use crate::ocp::model::PointEvaluation;
-use crate::ocp::observer::{IterationKind, ScpIteration};
 use crate::ocp::observer::{Event, NullObserver, Observer, Trial};
+use crate::ocp::observer::{IterationKind, ScpIteration};
 use crate::ocp::problem::{NonlinearMethod, ScpSettings};
 use crate::ocp::status::SolveStatus;
 use crate::ocp::transcription::collocation::Transcription;
