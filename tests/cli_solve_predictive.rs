@@ -48,6 +48,18 @@ fn hanging_mass_writes_csv_sto_and_summary() {
         assert!(summary.get(key).is_some(), "missing {key}");
     }
     assert!(summary["kkt_residual"].as_f64().unwrap() <= 1e-8);
+    // The interior point solves it alone: every iteration is one of its steps.
+    let iterations = summary["scp_iterations"].as_u64().unwrap();
+    assert!(iterations > 0);
+    assert_eq!(
+        summary["interior_point_iterations"].as_u64(),
+        Some(iterations)
+    );
+    let stderr = String::from_utf8_lossy(&output.stderr);
+    assert!(
+        stderr.contains(&format!("{iterations} interior-point iterations")),
+        "{stderr}"
+    );
     let sto = std::fs::read_to_string(dir.path().join("hanging-mass_solution.sto")).unwrap();
     let labels = sto
         .lines()
@@ -64,6 +76,38 @@ fn hanging_mass_writes_csv_sto_and_summary() {
         1 + 101,
         "header and the 2N + 1 collocation points"
     );
+}
+
+#[test]
+fn the_trust_region_counts_its_iterations_as_scp_iterations() {
+    let dir = tempfile::tempdir().unwrap();
+    let output = musco()
+        .args([
+            "solve",
+            bundled("hanging-mass.toml").to_str().unwrap(),
+            "--set",
+            "solver.scp.method=trust-region",
+            "--json",
+            "--out",
+        ])
+        .arg(dir.path())
+        .output()
+        .unwrap();
+    let stderr = String::from_utf8_lossy(&output.stderr);
+    assert!(output.status.success(), "{stderr}");
+    let summary: serde_json::Value = serde_json::from_slice(&output.stdout).unwrap();
+    let iterations = summary["scp_iterations"].as_u64().unwrap();
+    assert!(iterations > 0);
+    assert_eq!(summary["interior_point_iterations"].as_u64(), Some(0));
+    assert!(
+        stderr.contains(&format!("{iterations} SCP iterations,")),
+        "{stderr}"
+    );
+    // One entry per iteration; the trust region starts with a Clarabel subproblem (its
+    // Newton end game takes none).
+    let qp = summary["qp_iterations"].as_array().unwrap();
+    assert_eq!(qp.len() as u64, iterations);
+    assert!(qp[0].as_u64().unwrap() > 0, "{qp:?}");
 }
 
 #[test]

@@ -21,20 +21,21 @@ pub struct ScpIteration {
     pub trust_radius: f64,
     /// Whether the step was accepted.
     pub accepted: bool,
-    /// Clarabel iterations of the subproblem (0 for an interior-point step).
+    /// Clarabel iterations of the subproblem (0 for a Newton step).
     pub qp_iterations: u32,
     /// What the iteration was.
     pub kind: IterationKind,
 }
 
-/// The two kinds of iteration of the nonlinear solver.
+/// Which of the nonlinear solver's methods took an iteration.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize)]
 #[serde(rename_all = "kebab-case")]
 pub enum IterationKind {
     /// A Newton step of the interior-point method on the perturbed KKT conditions.
-    InteriorPointStep,
-    /// A convex subproblem of the trust-region SCP, solved by Clarabel.
-    Subproblem,
+    InteriorPoint,
+    /// An iteration of the trust-region SCP: a Clarabel subproblem, or a Newton step of its
+    /// end game (0 Clarabel iterations).
+    TrustRegion,
 }
 
 /// Something a solver reports while it runs.

@@ -299,7 +299,7 @@ pub struct Summary<'a> {
     /// Iterations of the nonlinear solver, every attempt's (nonlinear problems).
     #[serde(skip_serializing_if = "Option::is_none")]
     pub scp_iterations: Option<usize>,
-    /// The interior-point steps among them; the rest are trust-region SCP subproblems.
+    /// The interior-point steps among them; the rest are trust-region SCP iterations.
     #[serde(skip_serializing_if = "Option::is_none")]
     pub interior_point_iterations: Option<usize>,
     /// Scaled KKT stationarity residual (nonlinear problems).
@@ -488,7 +488,7 @@ impl Solution {
         self.kkt_residual.map(|_| {
             self.history
                 .iter()
-                .filter(|h| h.kind == IterationKind::InteriorPointStep)
+                .filter(|h| h.kind == IterationKind::InteriorPoint)
                 .count()
         })
     }

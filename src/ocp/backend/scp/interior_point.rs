@@ -124,6 +124,13 @@ struct Barrier<'t> {
     objective_scale: f64,
 }
 
+/// The outcome of a polishing step: the iterate, its scaled Jacobian and its stationarity.
+struct Polished {
+    it: Iterate,
+    jacobian: Vec<f64>,
+    stationarity: f64,
+}
+
 /// An iterate of the primal-dual method.
 struct Iterate {
     /// Scaled variables.
@@ -555,6 +562,19 @@ impl<'t> Barrier<'t> {
         sum / count.max(1) as f64
     }
 
+    /// Puts the exact Lagrangian curvature at `it` (its multipliers) into `self.hessian`.
+    fn curvature_at(&mut self, it: &Iterate) -> Result<()> {
+        let multipliers = self.sub.physical_multipliers(&it.y);
+        lagrangian_hessian(
+            self.t,
+            &it.at.z,
+            &self.sub.variable_scale,
+            &multipliers,
+            false,
+            &mut self.hessian,
+        )
+    }
+
     /// The active-set Newton step at a first-order point (μ = 0; Nocedal & Wright 2006,
     /// §18.1): the bounds whose multipliers exceed their slacks are held exactly, the rest are
     /// free with zero multipliers, so the complementarity gap the barrier leaves (about μ per
@@ -562,11 +582,17 @@ impl<'t> Barrier<'t> {
     /// the diagonal weight [`HOLD_WEIGHT`] and the right-hand side that puts it on its bound
     /// — so only the values are factorised again. A free variable the step carries across a
     /// bound is held on it, a held bound whose multiplier pulls is freed, and the step solved
-    /// again (a primal-dual active-set pass, at most [`POLISH_PASSES`]). The polished iterate
-    /// and its stationarity, when it passes the KKT test with its own multipliers; `None`
-    /// when the active set does not settle, the reduced Hessian is not positive definite, or
-    /// the step is long. `self.hessian` must hold the Lagrangian curvature at `it`.
-    fn polish(&mut self, it: &Iterate, settings: &ScpSettings) -> Result<Option<(Iterate, f64)>> {
+    /// again (a primal-dual active-set pass, at most [`POLISH_PASSES`]). The polished iterate,
+    /// when it passes the KKT test with its own multipliers; `None` when the active set does
+    /// not settle, the reduced Hessian is not positive definite, or the step is long.
+    /// `jacobian` is the scaled Jacobian at `it`, and `self.hessian` must hold the Lagrangian
+    /// curvature there ([`Barrier::curvature_at`]).
+    fn polish(
+        &mut self,
+        it: &Iterate,
+        jacobian: &[f64],
+        settings: &ScpSettings,
+    ) -> Result<Option<Polished>> {
         let nf = self.free.len();
         let m = self.t.constraint_count();
         let mut hold: Vec<Option<Side>> = (0..nf)
@@ -581,9 +607,8 @@ impl<'t> Barrier<'t> {
                 }
             })
             .collect();
-        let jacobian = self.jacobian(&it.at);
         let residuals = self.sub.scaled_residuals(&it.at.constraints.values);
-        let jty = self.jacobian_transpose_times(&jacobian, &it.y);
+        let jty = self.jacobian_transpose_times(jacobian, &it.y);
         for _ in 0..POLISH_PASSES {
             let diagonal: Vec<f64> = self
                 .free
@@ -596,7 +621,7 @@ impl<'t> Barrier<'t> {
             if !self.kkt.factor(
                 &diagonal,
                 Some(&self.hessian),
-                &jacobian,
+                jacobian,
                 POLISH_REGULARIZATION,
             )? {
                 return Ok(None);
@@ -652,7 +677,8 @@ impl<'t> Barrier<'t> {
             };
             let y: Vec<f64> = it.y.iter().zip(&rhs[nf..]).map(|(y, dy)| y + dy).collect();
             // The held bounds' multipliers close the stationarity rows at the new point.
-            let jty_new = self.jacobian_transpose_times(&self.jacobian(&at), &y);
+            let jacobian_new = self.jacobian(&at);
+            let jty_new = self.jacobian_transpose_times(&jacobian_new, &y);
             let gradient: Vec<f64> = (0..nf)
                 .map(|k| self.objective_diagonal[self.free[k]] * zeta[self.free[k]] + jty_new[k])
                 .collect();
@@ -686,10 +712,14 @@ impl<'t> Barrier<'t> {
                 lower_duals,
                 upper_duals,
             };
-            let errors = self.errors(&polished, &self.jacobian(&polished.at), 0.0);
+            let errors = self.errors(&polished, &jacobian_new, 0.0);
             let passed = errors.infeasibility <= settings.feasibility_tolerance
                 && errors.stationarity <= settings.optimality_tolerance;
-            return Ok(passed.then_some((polished, errors.stationarity)));
+            return Ok(passed.then_some(Polished {
+                it: polished,
+                jacobian: jacobian_new,
+                stationarity: errors.stationarity,
+            }));
         }
         Ok(None)
     }
@@ -778,6 +808,14 @@ enum BarrierMode {
 /// 42 instead of 48).
 const PROGRESS_MEMORY: usize = 16;
 const PROGRESS_FACTOR: f64 = 0.9999;
+/// Adds a free-mode KKT error to the last [`PROGRESS_MEMORY`], forgetting the oldest.
+fn remember(recent_errors: &mut Vec<f64>, error: f64) {
+    if recent_errors.len() == PROGRESS_MEMORY {
+        recent_errors.remove(0);
+    }
+    recent_errors.push(error);
+}
+
 /// A switch to the monotone mode starts at this fraction of the mean complementarity
 /// (IPOPT's `adaptive_mu_monotone_init_factor`).
 const MONOTONE_START: f64 = 0.8;
@@ -860,48 +898,33 @@ pub(super) fn solve(
                 history,
             ));
         }
-        let multipliers = problem.sub.physical_multipliers(&it.y);
-        lagrangian_hessian(
-            t,
-            &it.at.z,
-            &problem.sub.variable_scale,
-            &multipliers,
-            false,
-            &mut problem.hessian,
-        )?;
+        problem.curvature_at(&it)?;
         // A polishing attempt whenever μ has fallen a hundredfold since the last: until then
         // the active set it would hold is the same.
         if first_order && polished_at.is_none_or(|last| mu <= 0.01 * last) {
             polished_at = Some(mu);
-            if let Some((mut polished, mut stationarity)) = problem.polish(&it, settings)? {
+            if let Some(mut polished) = problem.polish(&it, &jacobian, settings)? {
                 // Newton's steps on the settled active set: each squares the residuals.
-                let residual = |it: &Iterate, stationarity: f64| {
-                    (it.at.violation_max / settings.feasibility_tolerance)
-                        .max(stationarity / settings.optimality_tolerance)
+                let residual = |p: &Polished| {
+                    (p.it.at.violation_max / settings.feasibility_tolerance)
+                        .max(p.stationarity / settings.optimality_tolerance)
                 };
                 for _ in 1..POLISH_STEPS {
-                    if residual(&polished, stationarity) <= 1e-3 {
+                    if residual(&polished) <= 1e-3 {
                         break;
                     }
-                    let multipliers = problem.sub.physical_multipliers(&polished.y);
-                    lagrangian_hessian(
-                        t,
-                        &polished.at.z,
-                        &problem.sub.variable_scale,
-                        &multipliers,
-                        false,
-                        &mut problem.hessian,
-                    )?;
-                    match problem.polish(&polished, settings)? {
-                        Some((next, s))
-                            if residual(&next, s) < residual(&polished, stationarity) =>
-                        {
-                            (polished, stationarity) = (next, s);
-                        }
+                    problem.curvature_at(&polished.it)?;
+                    match problem.polish(&polished.it, &polished.jacobian, settings)? {
+                        Some(next) if residual(&next) < residual(&polished) => polished = next,
                         _ => break,
                     }
                 }
-                return Ok(finish(SolveStatus::Solved, polished, stationarity, history));
+                return Ok(finish(
+                    SolveStatus::Solved,
+                    polished.it,
+                    polished.stationarity,
+                    history,
+                ));
             }
         }
         // The free mode continues while the KKT error falls against the recent ones.
@@ -912,10 +935,7 @@ pub(super) fn solve(
                 mode = BarrierMode::Monotone;
                 mu = (MONOTONE_START * problem.mean_complementarity(&it)).max(smallest_barrier);
             } else {
-                if recent_errors.len() == PROGRESS_MEMORY {
-                    recent_errors.remove(0);
-                }
-                recent_errors.push(kkt_error);
+                remember(&mut recent_errors, kkt_error);
             }
         }
         if mode == BarrierMode::Monotone {
@@ -926,10 +946,7 @@ pub(super) fn solve(
             // once, so that every free step cost a monotone one).
             if problem.errors(&it, &jacobian, mu).max() <= BARRIER_TOLERANCE_FACTOR * mu {
                 mode = BarrierMode::Free;
-                if recent_errors.len() == PROGRESS_MEMORY {
-                    recent_errors.remove(0);
-                }
-                recent_errors.push(kkt_error);
+                remember(&mut recent_errors, kkt_error);
             }
         }
         let sigma = problem.barrier_curvature(&it);
@@ -1042,7 +1059,7 @@ pub(super) fn solve(
             trust_radius: 0.0,
             accepted: true,
             qp_iterations: 0,
-            kind: IterationKind::InteriorPointStep,
+            kind: IterationKind::InteriorPoint,
         };
         history.push(record);
         observer.observe(&Event::InteriorPointStep {

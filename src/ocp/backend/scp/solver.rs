@@ -288,7 +288,7 @@ impl<'t, 'o> Scp<'t, 'o> {
             trust_radius: self.radius,
             accepted,
             qp_iterations,
-            kind: IterationKind::Subproblem,
+            kind: IterationKind::TrustRegion,
         };
         self.history.push(record);
         record
