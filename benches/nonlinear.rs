@@ -11,7 +11,8 @@
 //! the sum, see tests/data/README.md). The two walking problems with De Groote activation take
 //! minutes: `cargo bench --bench walking -- --de-groote`.
 //!
-//! Run: `cargo bench --bench nonlinear` (5 runs each; `-- --quick` for 1).
+//! Run: `cargo bench --bench nonlinear` (5 runs each; `-- --quick` for 1; any other argument
+//! keeps only the problems whose file name contains it, e.g. `-- de_groote`).
 
 use std::path::{Path, PathBuf};
 use std::process::Command;
@@ -79,6 +80,10 @@ fn twin(script: &str, args: &[&str], runs: usize) -> Option<TwinTiming> {
 fn main() {
     let quick = std::env::args().any(|a| a == "--quick");
     let runs = if quick { 1 } else { 5 };
+    let filters: Vec<String> = std::env::args()
+        .skip(1)
+        .filter(|a| !a.starts_with("--"))
+        .collect();
     // (problem file, intervals override, twin script, its arguments); the De Groote elbow also
     // with its first three muscles (the flexors: issue 12's three-muscle measurement).
     let cases: [(&str, Option<usize>, &str, &[&str]); 11] = [
@@ -162,6 +167,9 @@ fn main() {
         "ΔJ/J"
     );
     for (file, intervals, script, args) in cases {
+        if !filters.is_empty() && !filters.iter().any(|f| file.contains(f.as_str())) {
+            continue;
+        }
         let mut problem: Problem =
             musco::ocp::problem::load(&root().join("problems").join(file)).expect("loads");
         if let Some(n) = intervals {

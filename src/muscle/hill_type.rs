@@ -504,22 +504,28 @@ impl HillTypeMuscle {
     /// fibre), and its partials (∂m/∂q, ∂m/∂l̃_M, ∂m/∂ṽ) at normalised length `l` and
     /// normalised lengthening velocity `v_tilde = −ν`.
     fn normalized_fiber_force(&self, activation: f64, l: f64, v_tilde: f64) -> [f64; 4] {
-        let (f_l, g) = (
-            self.force_length.value(l),
-            self.force_velocity.value(-v_tilde),
-        );
+        self.fiber_curves(l, v_tilde).normalized_force(activation)
+    }
+
+    /// The curves of the fibre force at normalised length `l` and lengthening velocity
+    /// `v_tilde`: every factor of m that does not depend on the activation.
+    fn fiber_curves(&self, l: f64, v_tilde: f64) -> FiberCurves {
         let (passive, passive_slope) = match self.passive_arrangement {
             PassiveArrangement::ParallelToFiber => {
                 (self.passive.value(l), self.passive.derivative(l))
             }
             PassiveArrangement::AcrossUnit => (0.0, 0.0),
         };
-        [
-            activation * f_l * g + passive + self.fiber_damping * v_tilde,
-            f_l * g,
-            activation * self.force_length.derivative(l) * g + passive_slope,
-            -activation * f_l * self.force_velocity.derivative(-v_tilde) + self.fiber_damping,
-        ]
+        FiberCurves {
+            force_length: self.force_length.value(l),
+            force_length_slope: self.force_length.derivative(l),
+            force_velocity: self.force_velocity.value(-v_tilde),
+            force_velocity_slope: self.force_velocity.derivative(-v_tilde),
+            passive,
+            passive_slope,
+            damping: self.fiber_damping,
+            damping_force: self.fiber_damping * v_tilde,
+        }
     }
 
     /// The implicit elastic-tendon residual (De Groote et al. 2016) and its exact partials at
@@ -590,18 +596,27 @@ impl HillTypeMuscle {
         muscle_tendon_length: f64,
         muscle_tendon_velocity: f64,
     ) -> Result<RigidTendonForce> {
+        Ok(self
+            .rigid_tendon_point(muscle_tendon_length, muscle_tendon_velocity)?
+            .force(activation))
+    }
+
+    /// The rigid-tendon unit at length l_MT and lengthening rate v_MT, ready to give F_mus at
+    /// any activation ([`RigidTendonPoint::force`]): with a rigid tendon the fibre's length,
+    /// velocity and pennation follow from l_MT and v_MT alone (eq. 3.5), so only the
+    /// activation's factor of eq. 3.5 is left.
+    pub fn rigid_tendon_point(
+        &self,
+        muscle_tendon_length: f64,
+        muscle_tendon_velocity: f64,
+    ) -> Result<RigidTendonPoint> {
         let l_opt = self.optimal_fiber_length;
         let velocity_scale = self.max_contraction_velocity * l_opt;
         let geometry = self.fiber_geometry(muscle_tendon_length - self.tendon_slack_length)?;
         let (fiber_length, cos_alpha) = (geometry.fiber_length, geometry.cos_pennation);
         let width = self.fiber_width();
         let fiber_velocity = muscle_tendon_velocity * cos_alpha;
-        let [m, dm_da, dm_dl, dm_dv] = self.normalized_fiber_force(
-            activation,
-            fiber_length / l_opt,
-            fiber_velocity / velocity_scale,
-        );
-        let d_cos = width * width / (fiber_length * fiber_length * fiber_length);
+        let curves = self.fiber_curves(fiber_length / l_opt, fiber_velocity / velocity_scale);
         let (across, across_slope) = match self.passive_arrangement {
             PassiveArrangement::ParallelToFiber => (0.0, 0.0),
             PassiveArrangement::AcrossUnit => {
@@ -609,17 +624,91 @@ impl HillTypeMuscle {
                 (self.passive.value(l), self.passive.derivative(l) / l_opt)
             }
         };
-        let f_max = self.max_isometric_force;
-        let d_length = (dm_dl * cos_alpha / l_opt
-            + dm_dv * muscle_tendon_velocity * d_cos / velocity_scale)
+        Ok(RigidTendonPoint {
+            curves,
+            max_isometric_force: self.max_isometric_force,
+            optimal_fiber_length: l_opt,
+            velocity_scale,
+            muscle_tendon_velocity,
+            cos_alpha,
+            d_cos: width * width / (fiber_length * fiber_length * fiber_length),
+            across,
+            across_slope,
+        })
+    }
+}
+
+/// The factors of the normalised fibre force `m = q·f_L·g + f_P + β·ṽ` at one fibre length
+/// and velocity (eq. 3.5 with the curves of eqs. 3.2–3.4), and their slopes.
+#[derive(Debug, Clone, Copy, PartialEq)]
+struct FiberCurves {
+    /// f_L(l̃_M).
+    force_length: f64,
+    /// f_L'(l̃_M).
+    force_length_slope: f64,
+    /// g(ν), ν = −ṽ.
+    force_velocity: f64,
+    /// g'(ν).
+    force_velocity_slope: f64,
+    /// f_P(l̃_M) (zero unless parallel to the fibre).
+    passive: f64,
+    /// f_P'(l̃_M).
+    passive_slope: f64,
+    /// β.
+    damping: f64,
+    /// β·ṽ.
+    damping_force: f64,
+}
+
+impl FiberCurves {
+    /// m and its partials (∂m/∂q, ∂m/∂l̃_M, ∂m/∂ṽ) at activation q.
+    fn normalized_force(&self, activation: f64) -> [f64; 4] {
+        let (f_l, g) = (self.force_length, self.force_velocity);
+        [
+            activation * f_l * g + self.passive + self.damping_force,
+            f_l * g,
+            activation * self.force_length_slope * g + self.passive_slope,
+            -activation * f_l * self.force_velocity_slope + self.damping,
+        ]
+    }
+}
+
+/// A rigid-tendon unit at one muscle–tendon length and lengthening rate (see
+/// [`HillTypeMuscle::rigid_tendon_point`]); F_mus is affine in the activation q, so a
+/// prescribed motion's points are computed once for every activation an optimiser tries.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct RigidTendonPoint {
+    curves: FiberCurves,
+    max_isometric_force: f64,
+    optimal_fiber_length: f64,
+    /// v_max·l_opt [m/s].
+    velocity_scale: f64,
+    /// v_MT [m/s].
+    muscle_tendon_velocity: f64,
+    cos_alpha: f64,
+    /// ∂cos α/∂l_MT [1/m].
+    d_cos: f64,
+    /// The passive force across the unit over F_max, and its slope in l_MT [1/m].
+    across: f64,
+    across_slope: f64,
+}
+
+impl RigidTendonPoint {
+    /// F_mus and its exact partials at activation q.
+    pub fn force(&self, activation: f64) -> RigidTendonForce {
+        let [m, dm_da, dm_dl, dm_dv] = self.curves.normalized_force(activation);
+        let (cos_alpha, d_cos) = (self.cos_alpha, self.d_cos);
+        let (f_max, velocity_scale) = (self.max_isometric_force, self.velocity_scale);
+        let d_length = (dm_dl * cos_alpha / self.optimal_fiber_length
+            + dm_dv * self.muscle_tendon_velocity * d_cos / velocity_scale)
             * cos_alpha
             + m * d_cos;
-        Ok(RigidTendonForce {
-            force: f_max * (m * cos_alpha + across),
+        RigidTendonForce {
+            force: f_max * (m * cos_alpha + self.across),
             d_activation: f_max * dm_da * cos_alpha,
-            d_muscle_tendon_length: f_max * (d_length + across_slope),
+            d_muscle_tendon_length: f_max * (d_length + self.across_slope),
             d_muscle_tendon_velocity: f_max * dm_dv * cos_alpha * cos_alpha / velocity_scale,
-        })
+        }
     }
 }
 

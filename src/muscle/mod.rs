@@ -23,7 +23,8 @@ pub use force_velocity::{
 };
 pub use geometry::{joint_moment, MusclePath};
 pub use hill_type::{
-    FiberGeometry, HillTypeMuscle, MuscleForces, MuscleState, PassiveArrangement, TendonCompliance,
+    FiberGeometry, HillTypeMuscle, MuscleForces, MuscleState, PassiveArrangement, RigidTendonPoint,
+    TendonCompliance,
 };
 pub use passive::{DeGrootePassive, ExponentialPassive, PassiveForceLengthCurve};
 pub use tendon::{DeGrooteTendon, ExponentialTendon, TendonForceLengthCurve};

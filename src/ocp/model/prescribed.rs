@@ -18,8 +18,10 @@
 //! The excitation is free at Hermite–Simpson midpoints, as in the convex transcription
 //! (`docs/transcription.md`), so a convex problem posed here is the convex program itself.
 
+use std::borrow::Cow;
+
 use crate::error::{Error, Result};
-use crate::muscle::{PassiveArrangement, TendonCompliance};
+use crate::muscle::{PassiveArrangement, RigidTendonPoint, TendonCompliance};
 use crate::ocp::model::muscle_block::{
     lay_out, muscle_switching_methods, Indices, Modes, MuscleBlock, MusclePoint,
     TENDON_FORCE_RATE_BOUND,
@@ -47,6 +49,33 @@ pub struct PrescribedModel<'a> {
     pub(crate) states: usize,
     controls: usize,
     pattern: Vec<JacobianEntry>,
+    /// The prescribed kinematics at the collocation points of the problem's own mesh.
+    mesh: MeshKinematics,
+}
+
+/// The prescribed kinematics at the collocation points, computed once: they do not depend
+/// on the iterate, and an optimiser evaluates the model at the same points hundreds of times
+/// (the finite-difference Hessian many times per iteration). Other times (a forward
+/// simulation's Runge–Kutta stages) are computed when asked for.
+#[derive(Debug, Clone, Default)]
+struct MeshKinematics {
+    /// Model times (from 0), exactly as the transcription computes them.
+    times: Vec<f64>,
+    points: Vec<PrescribedPoint>,
+    /// Per point, per muscle: the rigid-tendon unit (`None` for an elastic tendon, or where
+    /// the length is out of the fibre's reach, which evaluating reports).
+    rigid: Vec<Vec<Option<RigidTendonPoint>>>,
+}
+
+impl MeshKinematics {
+    /// The index of the collocation point at model time `t`, if `t` is one.
+    fn point(&self, t: f64) -> Option<usize> {
+        let last = self.times.len().checked_sub(1)?;
+        let duration = self.times[last];
+        let j = (t / duration * last as f64).round();
+        let j = (j >= 0.0 && j <= last as f64).then_some(j as usize)?;
+        (self.times[j] == t).then_some(j)
+    }
 }
 
 impl<'a> PrescribedModel<'a> {
@@ -100,9 +129,48 @@ impl<'a> PrescribedModel<'a> {
             states: next.state,
             controls,
             pattern: Vec::new(),
+            mesh: MeshKinematics::default(),
         };
         model.pattern = model.build_pattern(&point);
+        model.mesh = model.mesh_kinematics()?;
         Ok(model)
+    }
+
+    /// The kinematics at the points of the problem's mesh ([`MeshKinematics`]).
+    fn mesh_kinematics(&self) -> Result<MeshKinematics> {
+        let problem = self.problem;
+        let times = problem.scheme.times(
+            problem.intervals,
+            0.0,
+            problem.final_time - problem.initial_time,
+        );
+        let points = times
+            .iter()
+            .map(|&t| self.kinematics(t))
+            .collect::<Result<Vec<_>>>()?;
+        let rigid = points
+            .iter()
+            .map(|point| {
+                problem
+                    .muscles
+                    .iter()
+                    .zip(&self.layout)
+                    .zip(&point.muscles)
+                    .map(|((muscle, l), path)| match l.tendon_state {
+                        Some(_) => None,
+                        None => muscle
+                            .model
+                            .rigid_tendon_point(path.length, path.velocity)
+                            .ok(),
+                    })
+                    .collect()
+            })
+            .collect();
+        Ok(MeshKinematics {
+            times,
+            points,
+            rigid,
+        })
     }
 
     /// The pattern: the muscle blocks', then per muscle its force column in the balance of
@@ -171,7 +239,11 @@ impl<'a> PrescribedModel<'a> {
         mut modes: Modes,
         out: &mut PointEvaluation,
     ) -> Result<()> {
-        let point = self.kinematics(t)?;
+        let mesh_point = self.mesh.point(t);
+        let point = match mesh_point {
+            Some(j) => Cow::Borrowed(&self.mesh.points[j]),
+            None => Cow::Owned(self.kinematics(t)?),
+        };
         let absolute = self.absolute_time(t);
         let mut jacobian = Vec::with_capacity(self.pattern.len());
         let mut balance: Vec<f64> = point
@@ -180,12 +252,13 @@ impl<'a> PrescribedModel<'a> {
             .map(|c| c.passive - c.required)
             .collect();
         let mut force_partials = Vec::with_capacity(self.pattern.len());
-        for ((muscle, l), path) in self
+        for (i, ((muscle, l), path)) in self
             .problem
             .muscles
             .iter()
             .zip(&self.layout)
             .zip(&point.muscles)
+            .enumerate()
         {
             let (activation, activation_slope) = l.activation(muscle, x);
             let muscle_point = MusclePoint {
@@ -212,10 +285,14 @@ impl<'a> PrescribedModel<'a> {
                     (f_max * x[s], f_max)
                 }
                 None => {
-                    let f = muscle
-                        .model
-                        .rigid_tendon_force(activation, path.length, path.velocity)
-                        .map_err(locate)?;
+                    let cached = mesh_point.and_then(|j| self.mesh.rigid[j][i]);
+                    let f = match cached {
+                        Some(unit) => unit.force(activation),
+                        None => muscle
+                            .model
+                            .rigid_tendon_force(activation, path.length, path.velocity)
+                            .map_err(locate)?,
+                    };
                     (f.force, f.d_activation * activation_slope)
                 }
             };

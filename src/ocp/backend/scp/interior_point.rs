@@ -122,6 +122,11 @@ struct Barrier<'t> {
     /// P of ½ζᵀPζ = J/T (scaled), per variable.
     objective_diagonal: Vec<f64>,
     objective_scale: f64,
+    /// Whether a factorisation has needed δ_c with no δ_w: the constraint Jacobian is rank
+    /// deficient (e.g. periodic states with a redundant row), and every later factorisation
+    /// starts with δ_c instead of first failing without it (IPOPT's degeneracy memory,
+    /// Wächter & Biegler 2006, §3.1).
+    degenerate_jacobian: bool,
 }
 
 /// The outcome of a polishing step: the iterate, its scaled Jacobian and its stationarity.
@@ -224,6 +229,7 @@ impl<'t> Barrier<'t> {
             upper,
             objective_diagonal,
             objective_scale,
+            degenerate_jacobian: false,
         })
     }
 
@@ -404,7 +410,12 @@ impl<'t> Barrier<'t> {
             .map(|(&i, s)| self.objective_diagonal[i] + s)
             .collect();
         let mut correction = damping;
-        let mut dual_regularization = 0.0;
+        let degenerate_regularization = 1e-8 * mu.powf(0.25);
+        let mut dual_regularization = if self.degenerate_jacobian {
+            degenerate_regularization
+        } else {
+            0.0
+        };
         loop {
             let diagonal: Vec<f64> = base.iter().map(|d| d + correction).collect();
             if self.kkt.factor(
@@ -417,7 +428,7 @@ impl<'t> Barrier<'t> {
             }
             // A wrong inertia with no correction may be a singular Jacobian: try δ_c first.
             if dual_regularization == 0.0 {
-                dual_regularization = 1e-8 * mu.powf(0.25);
+                dual_regularization = degenerate_regularization;
                 let diagonal: Vec<f64> = base.iter().map(|d| d + correction).collect();
                 if self.kkt.factor(
                     &diagonal,
@@ -425,6 +436,7 @@ impl<'t> Barrier<'t> {
                     jacobian,
                     dual_regularization,
                 )? {
+                    self.degenerate_jacobian = correction == 0.0;
                     return Ok(Some(correction));
                 }
             }
