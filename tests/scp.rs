@@ -581,7 +581,12 @@ fn free_final_time_minimises_the_effort_over_t() {
     assert_eq!(solution.status, SolveStatus::Solved);
     let best = solution.final_time.value;
     assert!(best > 0.12 && best < 0.3, "T* = {best}");
-    assert!(solution.final_time.evaluations <= 40);
+    // The secant search on the slope the multipliers give: 6 solves (Brent's method took 12).
+    assert!(
+        solution.final_time.evaluations <= 8,
+        "{}",
+        solution.final_time.evaluations
+    );
     let effort_at = |final_time: f64| {
         let mut fixed = problem.clone();
         if let musco::ocp::problem::Motion::Skeleton {

@@ -2,7 +2,7 @@
 //! problem files or optimal control (it depends on [`crate::error`] only).
 //!
 //! * [`roots`]: safeguarded Newton iteration with bisection for scalar monotone equations.
-//! * [`minimize`]: Brent's derivative-free minimisation on an interval.
+//! * [`minimize`]: minimisation on an interval, derivative-free (Brent) or on the slope.
 //! * [`dense`]: fixed-size 3×3 dense algebra (pivoted Gaussian elimination, symmetric
 //!   eigenvalues).
 //! * [`spline`]: the natural cubic smoothing spline and its pentadiagonal solve.

@@ -1,11 +1,13 @@
 //! Solving a problem with a [`crate::ocp::problem::Skeleton`]: the motion
 //! is unknown and found with the excitations by sequential convex programming, with a free
-//! final time by Brent's method over T (each trial a fixed-T solve warm-started from the best
-//! solution so far).
+//! final time by a one-dimensional search over T (each trial a fixed-T solve warm-started
+//! from the best solution so far): the secant method on the slope dV/dT of the optimal
+//! effort, which the multipliers give (the envelope theorem), or Brent's method without it.
 
 use std::time::Instant;
 
 use crate::error::{Error, Result};
+use crate::numerics::minimize::{minimize_on_interval, minimize_with_slope, Sloped};
 use crate::ocp::backend::scp::guess;
 use crate::ocp::backend::scp::{solve_observed, ScpResult};
 use crate::ocp::model::predictive::PredictiveModel;
@@ -68,32 +70,52 @@ impl Predictive<'_> {
         let mut best = first;
         best.0.final_time.total_objective =
             best.0.solver_objective + weight * self.problem.final_time;
+        let first_value = Sloped {
+            value: best.0.final_time.total_objective,
+            slope: best.2.map(|s| s + weight),
+        };
         let mut evaluations = 1;
-        let found = crate::numerics::minimize::minimize_on_interval(
-            |final_time| {
-                let (solution, z) = self.solve_at(model, final_time, Some(&best.1), observer)?;
-                evaluations += 1;
-                if solution.status != SolveStatus::Solved {
-                    return Err(Error::NoSolution(format!(
-                        "free final time: the problem at T = {} s ended {}",
-                        crate::error::number(final_time),
-                        solution.status.name()
-                    )));
-                }
-                let total = solution.solver_objective + weight * final_time;
-                if total < best.0.final_time.total_objective {
-                    best = (solution, z);
-                    best.0.final_time.total_objective = total;
-                }
-                Ok(total)
-            },
+        let mut solve = |final_time: f64| -> Result<Sloped> {
+            let (solution, z, slope) = self.solve_at(model, final_time, Some(&best.1), observer)?;
+            evaluations += 1;
+            if solution.status != SolveStatus::Solved {
+                return Err(Error::NoSolution(format!(
+                    "free final time: the problem at T = {} s ended {}",
+                    crate::error::number(final_time),
+                    solution.status.name()
+                )));
+            }
+            let total = solution.solver_objective + weight * final_time;
+            if total < best.0.final_time.total_objective {
+                best = (solution, z, slope);
+                best.0.final_time.total_objective = total;
+            }
+            Ok(Sloped {
+                value: total,
+                slope: slope.map(|s| s + weight),
+            })
+        };
+        // With the slope dV/dT the secant method finds T in a few solves; without it (a solve
+        // that ended in the trust region, which gives no multipliers) Brent's method.
+        let sloped = minimize_with_slope(
+            &mut solve,
+            self.problem.final_time,
+            first_value,
             free.lower,
             free.upper,
             free.tolerance,
             MAX_FINAL_TIME_EVALUATIONS,
         )?;
+        if sloped.is_none() {
+            minimize_on_interval(
+                |final_time| solve(final_time).map(|s| s.value),
+                free.lower,
+                free.upper,
+                free.tolerance,
+                MAX_FINAL_TIME_EVALUATIONS,
+            )?;
+        }
         let mut solution = best.0;
-        debug_assert!(solution.final_time.total_objective <= found.value);
         solution.final_time.evaluations = evaluations;
         solution.final_time.free = true;
         solution.solve_time = start.elapsed().as_secs_f64();
@@ -101,15 +123,19 @@ impl Predictive<'_> {
     }
 
     /// Solves at the final time `final_time`, from `guess` (a solution at another T, reused
-    /// point for point on the normalised time) or the configured initial guess; the solution
-    /// and its variable vector.
+    /// point for point on the normalised time) or the configured initial guess; the solution,
+    /// its variable vector and the slope dV/dT of the optimal effort V(T) when the solver gave
+    /// multipliers. By the envelope theorem dV/dT is ∂L/∂T at the optimum with the multipliers
+    /// held: with the effort J = Σ_j q_j·Σ w·u² and the quadrature weights q_j ∝ h = T/N,
+    /// ∂J/∂T = J/T, and ∂c/∂T is [`Transcription::duration_derivative`] (the skeleton's model
+    /// does not depend on t).
     fn solve_at(
         &self,
         model: &PredictiveModel,
         final_time: f64,
         guess: Option<&[f64]>,
         observer: &mut dyn Observer,
-    ) -> Result<(Solution, Vec<f64>)> {
+    ) -> Result<(Solution, Vec<f64>, Option<f64>)> {
         let start = Instant::now();
         let transcription = Transcription::new(
             model,
@@ -132,11 +158,31 @@ impl Predictive<'_> {
         };
         let assembly_time = start.elapsed().as_secs_f64();
         let result = solve_observed(&transcription, guess, &self.problem.solver.scp, observer)?;
+        let slope = optimal_effort_slope(&transcription, &result)?;
         let mut solution = extract(self.problem, model, &transcription, &result);
         solution.assembly_time = assembly_time;
         solution.solve_time = start.elapsed().as_secs_f64() - assembly_time;
-        Ok((solution, result.z))
+        Ok((solution, result.z, slope))
     }
+}
+
+/// dV/dT at the solution `result` of `t` (see [`Predictive::solve_at`]); `None` without
+/// multipliers.
+fn optimal_effort_slope(t: &Transcription, result: &ScpResult) -> Result<Option<f64>> {
+    if result.multipliers.len() != t.constraint_count() {
+        return Ok(None);
+    }
+    let mut points: Vec<PointEvaluation> = (0..t.point_count())
+        .map(|_| PointEvaluation::for_model(t.model))
+        .collect();
+    t.evaluate_points(&result.z, None, &mut points)?;
+    let constraints: f64 = t
+        .duration_derivative(&points)
+        .iter()
+        .zip(&result.multipliers)
+        .map(|(d, y)| d * y)
+        .sum();
+    Ok(Some(result.objective / t.duration + constraints))
 }
 
 /// The continuous model of a problem with a skeleton.
@@ -200,4 +246,39 @@ fn extract(
     let mut solution = scp_solution(problem, t, result, times, vec![coordinate], found);
     solution.max_defect = defect;
     solution
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// The slope dV/dT of the hanging mass's optimal effort that the multipliers give (the
+    /// envelope theorem) equals the central difference of V from fixed-T solves: at T = 0.25 s,
+    /// away from the optimum, where V′ ≈ 0.017 s⁻¹; they agree to 2e-7, the difference's own
+    /// error (h²·V‴/6 with h = 1e-4 s).
+    #[test]
+    fn the_slope_of_the_optimal_effort_matches_a_central_difference() {
+        let dir = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("problems");
+        let problem = crate::ocp::problem::load(&dir.join("hanging-mass-free-time.toml")).unwrap();
+        let model = model(&problem).unwrap();
+        let fixed = Predictive {
+            problem: &problem,
+            free_final_time: None,
+        };
+        let solve = |final_time: f64| {
+            let (solution, _, slope) = fixed
+                .solve_at(&model, final_time, None, &mut NullObserver)
+                .unwrap();
+            assert_eq!(solution.status, SolveStatus::Solved);
+            (solution.objective, slope.unwrap())
+        };
+        let (t, h) = (0.25, 1e-4);
+        let slope = solve(t).1;
+        let difference = (solve(t + h).0 - solve(t - h).0) / (2.0 * h);
+        assert!(slope.abs() > 1e-3, "V′ = {slope:e}");
+        assert!(
+            (slope - difference).abs() < 1e-6 * slope.abs(),
+            "V′ = {slope:e}, central difference {difference:e}"
+        );
+    }
 }

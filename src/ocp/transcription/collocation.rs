@@ -375,6 +375,27 @@ impl<'a> Transcription<'a> {
         occurrences
     }
 
+    /// ∂c/∂T at fixed z, per row, for a model that does not depend on t explicitly (a
+    /// skeleton's), with `points` the model evaluated at z: every rate term of a defect is
+    /// h·(a constant)·f with h = T/N (`trapezoidal::defect`, `hermite_simpson::midpoint_defect`
+    /// and `simpson_defect`), and no other term or row involves T, so ∂c_r/∂T is the sum of
+    /// row r's rate terms over T.
+    pub fn duration_derivative(&self, points: &[PointEvaluation]) -> Vec<f64> {
+        let mut derivative = vec![0.0; self.constraint_count()];
+        self.defect_terms(|term| {
+            if let DefectTerm::Dynamics {
+                row,
+                point,
+                state,
+                coefficient,
+            } = term
+            {
+                derivative[row] += coefficient * points[point].dynamics[state] / self.duration;
+            }
+        });
+        derivative
+    }
+
     /// Row of path constraint p at point j.
     pub fn path_constraint_row(&self, j: usize, p: usize) -> usize {
         self.path_row(j) + p

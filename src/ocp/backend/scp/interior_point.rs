@@ -880,11 +880,22 @@ pub(super) fn solve(
     let mut damping = 0.0f64;
     let mut polished_at: Option<f64> = None;
     let mut history = Vec::new();
+    // The barrier problem minimises J·(objective scale) subject to the scaled rows: its
+    // multipliers, times the rows' scales over the objective's, are those of min J.
+    let multiplier_scales = problem
+        .sub
+        .physical_multipliers(&vec![1.0 / problem.objective_scale; t.constraint_count()]);
     let finish = |status, it: Iterate, kkt: f64, history| ScpResult {
         status,
         objective: it.at.objective,
         infeasibility: it.at.violation_max,
         kkt_residual: kkt,
+        multipliers: it
+            .y
+            .iter()
+            .zip(&multiplier_scales)
+            .map(|(y, s)| y * s)
+            .collect(),
         z: it.at.z,
         history,
     };

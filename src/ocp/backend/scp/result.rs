@@ -18,6 +18,9 @@ pub struct ScpResult {
     pub infeasibility: f64,
     /// Scaled stationarity residual at z.
     pub kkt_residual: f64,
+    /// The constraint multipliers λ at z, one per row of c, for min J: ∇J + Σ_r λ_r·∇c_r
+    /// equals the bound multipliers (the interior point's; empty from the trust region).
+    pub multipliers: Vec<f64>,
     /// Every iteration.
     pub history: Vec<ScpIteration>,
 }

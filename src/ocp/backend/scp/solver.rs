@@ -756,6 +756,7 @@ impl<'t, 'o> Scp<'t, 'o> {
             infeasibility: at.violation_max,
             kkt_residual,
             z: at.z,
+            multipliers: Vec::new(),
             history: self.history,
         }
     }
