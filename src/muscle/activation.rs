@@ -159,6 +159,39 @@ impl DeGrooteActivation {
         let d_da = (drate_df * (-df_de) + drate_dz * 1.5) * (e - a) - rate;
         (d_de, d_da)
     }
+
+    /// (∂²/∂e², ∂²/∂e∂a, ∂²/∂a²) of [`DeGrooteActivation::derivative`] g = R(f, z)·(e − a),
+    /// with f = tanh(b(e − a))/2, z = 0.5 + 1.5a and R = (f + ½)/(τ_a·z) + (½ − f)·z/τ_d (De
+    /// Groote et al. 2016): R is linear in f, so R_ff = 0, and (R·d)″ = R″·d + 2R′·d′ with
+    /// d = e − a.
+    pub fn second_partials(&self, e: f64, a: f64) -> [f64; 3] {
+        let (ta, td, b) = (
+            self.activation_time_constant,
+            self.deactivation_time_constant,
+            self.smoothing,
+        );
+        let d = e - a;
+        let th = (b * d).tanh();
+        let f = 0.5 * th;
+        // f′(d) and f″(d).
+        let f1 = 0.5 * b * (1.0 - th * th);
+        let f2 = -b * b * th * (1.0 - th * th);
+        let z = 0.5 + 1.5 * a;
+        let r_f = 1.0 / (ta * z) - z / td;
+        let r_z = -(f + 0.5) / (ta * z * z) + (0.5 - f) / td;
+        let r_fz = -1.0 / (ta * z * z) - 1.0 / td;
+        let r_zz = 2.0 * (f + 0.5) / (ta * z * z * z);
+        // R's partials in (e, a): d_e = 1, d_a = −1, z_a = 1.5.
+        let (r_e, r_a) = (r_f * f1, -r_f * f1 + 1.5 * r_z);
+        let r_ee = r_f * f2;
+        let r_ea = 1.5 * r_fz * f1 - r_f * f2;
+        let r_aa = -3.0 * r_fz * f1 + r_f * f2 + 2.25 * r_zz;
+        [
+            r_ee * d + 2.0 * r_e,
+            r_ea * d - r_e + r_a,
+            r_aa * d - 2.0 * r_a,
+        ]
+    }
 }
 
 impl Default for DeGrooteActivation {
@@ -339,6 +372,38 @@ impl ActivationDynamics {
             }
             Self::FirstOrder(fo) => {
                 require_positive(&format!("{prefix}.time_constant"), fo.time_constant)
+            }
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// The second partials equal central differences of the exact first partials, across
+    /// activation and deactivation and both smoothings (OpenSim's 0.1 and its recommended 10).
+    #[test]
+    fn de_groote_second_partials_match_differences_of_the_first() {
+        for smoothing in [0.1, 10.0] {
+            let dg = DeGrooteActivation {
+                smoothing,
+                ..DeGrooteActivation::default()
+            };
+            for (e, a) in [(0.8, 0.2), (0.1, 0.7), (0.45, 0.4), (0.0, 1.0)] {
+                let h = 1e-6;
+                let (de_e, da_e) = {
+                    let (p, m) = (dg.partials(e + h, a), dg.partials(e - h, a));
+                    ((p.0 - m.0) / (2.0 * h), (p.1 - m.1) / (2.0 * h))
+                };
+                let da_a = (dg.partials(e, a + h).1 - dg.partials(e, a - h).1) / (2.0 * h);
+                let [ee, ea, aa] = dg.second_partials(e, a);
+                for (exact, difference) in [(ee, de_e), (ea, da_e), (aa, da_a)] {
+                    assert!(
+                        (exact - difference).abs() <= 1e-6 * (1.0 + difference.abs()),
+                        "b = {smoothing}, (e, a) = ({e}, {a}): {exact} vs {difference}"
+                    );
+                }
             }
         }
     }

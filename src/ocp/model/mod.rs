@@ -87,6 +87,28 @@ pub trait ContinuousModel {
             .flat_map(|b| (0..=b).map(move |a| (a, b)))
             .collect()
     }
+    /// Whether [`ContinuousModel::lagrangian_hessian`] gives the Hessian in closed form (the
+    /// SCP backend otherwise differentiates the exact gradient, a coloured finite difference).
+    fn has_closed_form_hessian(&self) -> bool {
+        false
+    }
+    /// The exact Hessian of the constraint Lagrangian `Σ_s μ_s·f_s + Σ_p ν_p·g_p` at (t, x, u)
+    /// in `[x; u]`, for the multipliers `dynamics_weights` (μ) and `path_weights` (ν): entries
+    /// (a, b, value), a ≤ b, on [`ContinuousModel::hessian_pattern`], pushed onto `out`
+    /// (repeated pairs add up). Only called where [`ContinuousModel::has_closed_form_hessian`].
+    fn lagrangian_hessian(
+        &self,
+        _t: f64,
+        _x: &[f64],
+        _u: &[f64],
+        _dynamics_weights: &[f64],
+        _path_weights: &[f64],
+        _out: &mut Vec<(usize, usize, f64)>,
+    ) -> Result<()> {
+        Err(crate::error::Error::NoSolution(
+            "this model has no closed-form Hessian".into(),
+        ))
+    }
     /// Evaluates f, g and the Jacobian values at (t, x, u) into `out`.
     fn evaluate(&self, t: f64, x: &[f64], u: &[f64], out: &mut PointEvaluation) -> Result<()>;
     /// The switching functions of a piecewise-smooth model, one per entry of

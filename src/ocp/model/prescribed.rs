@@ -21,7 +21,7 @@
 use std::borrow::Cow;
 
 use crate::error::{Error, Result};
-use crate::muscle::{PassiveArrangement, RigidTendonPoint, TendonCompliance};
+use crate::muscle::{ActivationDynamics, PassiveArrangement, RigidTendonPoint, TendonCompliance};
 use crate::ocp::model::muscle_block::{
     lay_out, muscle_switching_methods, Indices, Modes, MuscleBlock, MusclePoint,
     TENDON_FORCE_RATE_BOUND,
@@ -434,5 +434,119 @@ impl ContinuousModel for PrescribedModel<'_> {
         pairs
     }
 
+    /// With rigid tendons and De Groote or first-order activation: a muscle's force is affine
+    /// in its activation state (the kinematics are known functions of time), so the balances,
+    /// the actuators' and the tracking rows are linear in the point's variables, and the only
+    /// curvature is that of De Groote's activation dynamics in (e, a).
+    fn has_closed_form_hessian(&self) -> bool {
+        self.problem
+            .muscles
+            .iter()
+            .zip(&self.layout)
+            .all(|(muscle, l)| {
+                l.tendon_state.is_none()
+                    && matches!(
+                        muscle.activation,
+                        ActivationDynamics::DeGroote2016(_) | ActivationDynamics::FirstOrder(_)
+                    )
+            })
+    }
+
+    fn lagrangian_hessian(
+        &self,
+        _t: f64,
+        x: &[f64],
+        u: &[f64],
+        dynamics_weights: &[f64],
+        _path_weights: &[f64],
+        out: &mut Vec<(usize, usize, f64)>,
+    ) -> Result<()> {
+        for (muscle, l) in self.problem.muscles.iter().zip(&self.layout) {
+            if let ActivationDynamics::DeGroote2016(dg) = &muscle.activation {
+                let state = l.activation.first_state;
+                let weight = dynamics_weights[state];
+                if weight == 0.0 {
+                    continue;
+                }
+                let column = l.activation.excitation_column;
+                let [ee, ea, aa] = dg.second_partials(u[l.excitation], x[state]);
+                out.extend([
+                    (state, state, weight * aa),
+                    (state, column, weight * ea),
+                    (column, column, weight * ee),
+                ]);
+            }
+        }
+        Ok(())
+    }
+
     muscle_switching_methods!(problem.muscles);
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// The closed-form Lagrangian Hessian equals the central difference of the exact gradient
+    /// Σ μ_s∇f_s + Σ ν_p∇g_p on every pair of the point's variables — so no curvature is
+    /// missing (the balances' is zero) — for De Groote and first-order activation.
+    #[test]
+    fn the_closed_form_hessian_matches_differences_of_the_exact_gradient() {
+        let dir = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("problems");
+        for file in [
+            "elbow_de_groote_activation.toml",
+            "elbow_effort_hermite_simpson.toml",
+        ] {
+            let mut problem = crate::ocp::problem::load(&dir.join(file)).unwrap();
+            problem.intervals = 4;
+            let model = PrescribedModel::new(&problem).unwrap();
+            assert!(model.has_closed_form_hessian(), "{file}");
+            let (nx, nu) = (model.states, model.controls);
+            let width = nx + nu;
+            let t = model.mesh.times[3];
+            let w: Vec<f64> = (0..width)
+                .map(|k| 0.2 + 0.6 * ((k * 7919) % 13) as f64 / 13.0)
+                .collect();
+            let mu: Vec<f64> = (0..nx).map(|s| 0.3 - 0.1 * s as f64).collect();
+            let nu_path: Vec<f64> = (0..model.path_count()).map(|p| 1.0 + p as f64).collect();
+            let pattern = model.jacobian_pattern();
+            let gradient = |w: &[f64]| {
+                let mut out = PointEvaluation::for_model(&model);
+                model.evaluate(t, &w[..nx], &w[nx..], &mut out).unwrap();
+                let mut g = vec![0.0; width];
+                for (entry, value) in pattern.iter().zip(&out.jacobian) {
+                    let weight = if entry.row < nx {
+                        mu[entry.row]
+                    } else {
+                        nu_path[entry.row - nx]
+                    };
+                    g[entry.column] += weight * value;
+                }
+                g
+            };
+            let mut entries = Vec::new();
+            model
+                .lagrangian_hessian(t, &w[..nx], &w[nx..], &mu, &nu_path, &mut entries)
+                .unwrap();
+            let mut exact = vec![vec![0.0; width]; width];
+            for (a, b, value) in entries {
+                exact[a][b] += value;
+            }
+            let h = 1e-6;
+            for b in 0..width {
+                let (mut plus, mut minus) = (w.clone(), w.clone());
+                plus[b] += h;
+                minus[b] -= h;
+                let (gp, gm) = (gradient(&plus), gradient(&minus));
+                for a in 0..=b {
+                    let difference = (gp[a] - gm[a]) / (2.0 * h);
+                    assert!(
+                        (exact[a][b] - difference).abs() <= 1e-5 * (1.0 + difference.abs()),
+                        "{file}: H[{a}][{b}] = {} vs {difference}",
+                        exact[a][b]
+                    );
+                }
+            }
+        }
+    }
 }

@@ -3,7 +3,9 @@
 //! constraint depends nonlinearly only on the model functions at single points.
 //!
 //! For point j it is `∇²_w [Σ_s μ_{j,s}·f_s(w) + Σ_p ν_{j,p}·g_p(w)]`, w = (x_j, u_j), with μ, ν
-//! the multipliers gathered from every row in which f_s(w_j) or g_p(w_j) appears. Each block is
+//! the multipliers gathered from every row in which f_s(w_j) or g_p(w_j) appears. A model that
+//! has it in closed form gives it ([`crate::ocp::model::ContinuousModel::lagrangian_hessian`]);
+//! otherwise it is differentiated as follows. Each block is
 //! sparse, on the pattern the model declares
 //! ([`crate::ocp::model::ContinuousModel::hessian_pattern`]): in a
 //! muscle model a muscle's nonlinearity couples only its own variables (and, in a predictive
@@ -257,6 +259,8 @@ pub fn lagrangian_hessian(
         ..
     } = out;
     let mut symmetric = vec![0.0; pairs.len()];
+    let closed_form = t.model.has_closed_form_hessian();
+    let (mut path_weights, mut entries) = (Vec::new(), Vec::new());
     for j in 0..points {
         let has_weight = dynamics_weight[j].iter().any(|&m| m != 0.0)
             || (0..paths).any(|p| multipliers[t.path_constraint_row(j, p)] != 0.0);
@@ -267,10 +271,34 @@ pub fn lagrangian_hessian(
         }
         let sigma = &variable_scale[j * width..(j + 1) * width];
         w.copy_from_slice(&z[j * width..(j + 1) * width]);
+        symmetric.fill(0.0);
+        if closed_form {
+            path_weights.clear();
+            path_weights.extend((0..paths).map(|p| multipliers[t.path_constraint_row(j, p)]));
+            entries.clear();
+            t.model.lagrangian_hessian(
+                times[j],
+                &w[..states],
+                &w[states..],
+                &dynamics_weight[j],
+                &path_weights,
+                &mut entries,
+            )?;
+            for &(a, b, value) in &entries {
+                let e = index[a * width + b];
+                if e == usize::MAX {
+                    return Err(Error::NoSolution(format!(
+                        "the model's closed-form Hessian has an entry ({a}, {b}) outside its \
+                         pattern"
+                    )));
+                }
+                symmetric[e] += sigma[a] * value * sigma[b];
+            }
+        }
         // Differences are taken on the smooth piece the point is on.
         let modes = t.model.modes(&w[..states]);
-        symmetric.fill(0.0);
-        for group in groups.iter() {
+        let differentiated: &[Vec<usize>] = if closed_form { &[] } else { groups };
+        for group in differentiated {
             let original: Vec<f64> = group.iter().map(|&k| w[k]).collect();
             for (&k, &o) in group.iter().zip(&original) {
                 w[k] = o + 1e-6 * sigma[k];
