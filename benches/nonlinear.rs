@@ -8,8 +8,8 @@
 //! `python3`; without Python and CasADi their columns read "not run".
 //!
 //! The Winters–Stark twins find the switch piece by piece (several IPOPT runs; their time is
-//! the sum, see tests/data/README.md). The two walking problems with De Groote activation take
-//! minutes: `cargo bench --bench walking -- --de-groote`.
+//! the sum, see tests/data/README.md). The two walking problems with De Groote activation (a
+//! few seconds each): `cargo bench --bench walking -- --de-groote`.
 //!
 //! Run: `cargo bench --bench nonlinear` (5 runs each; `-- --quick` for 1; any other argument
 //! keeps only the problems whose file name contains it, e.g. `-- de_groote`).
@@ -214,7 +214,7 @@ fn main() {
         }
     }
     println!(
-        "walking-mocoinverse, walking-mocoinverse-emg (De Groote, 80 muscles): minutes each; \
-         `cargo bench --bench walking -- --de-groote`"
+        "walking-mocoinverse, walking-mocoinverse-emg (De Groote, 80 muscles): a few seconds \
+         each; `cargo bench --bench walking -- --de-groote`"
     );
 }

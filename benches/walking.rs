@@ -6,8 +6,8 @@
 //! memory of the process.
 //!
 //! Run: `cargo bench --bench walking` (`-- --quick` for 1 run per case and no mesh study;
-//! `-- --de-groote` adds MocoInverse's De Groote activation, which sequential convex
-//! programming solves in one to three minutes, 50–75 iterations, with one run each).
+//! `-- --de-groote` adds MocoInverse's De Groote activation, which the interior-point method
+//! solves in a few seconds, 30–37 iterations, with one run each).
 
 use std::path::{Path, PathBuf};
 use std::process::Command;
