@@ -382,17 +382,9 @@ impl<'a> Transcription<'a> {
     /// row r's rate terms over T.
     pub fn duration_derivative(&self, points: &[PointEvaluation]) -> Vec<f64> {
         let mut derivative = vec![0.0; self.constraint_count()];
-        self.defect_terms(|term| {
-            if let DefectTerm::Dynamics {
-                row,
-                point,
-                state,
-                coefficient,
-            } = term
-            {
-                derivative[row] += coefficient * points[point].dynamics[state] / self.duration;
-            }
-        });
+        for (row, point, state, coefficient) in self.dynamics_occurrences() {
+            derivative[row] += coefficient * points[point].dynamics[state] / self.duration;
+        }
         derivative
     }
 
