@@ -261,9 +261,9 @@ pub struct PointMass {
 }
 
 /// A free final time: T is chosen in [lower, upper] to minimise ∫ Σ w e² dt + weight·T, by a
-/// search over T on the slope dV/dT (docs/scp.md) with the SCP solving the problem at each trial T from the best
-/// solution so far (a nested, not simultaneous, treatment: the same optimum where the
-/// outer function is unimodal on the interval).
+/// search over T on the slope dV/dT (docs/scp.md) with the SCP solving the problem at each
+/// trial T from the best solution so far (a nested, not simultaneous, treatment: the same
+/// optimum where the outer function is unimodal on the interval).
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct FreeFinalTime {

@@ -294,32 +294,32 @@ pub fn lagrangian_hessian(
                 }
                 symmetric[e] += sigma[a] * value * sigma[b];
             }
-        }
-        // Differences are taken on the smooth piece the point is on.
-        let modes = t.model.modes(&w[..states]);
-        let differentiated: &[Vec<usize>] = if closed_form { &[] } else { groups };
-        for group in differentiated {
-            let original: Vec<f64> = group.iter().map(|&k| w[k]).collect();
-            for (&k, &o) in group.iter().zip(&original) {
-                w[k] = o + 1e-6 * sigma[k];
-            }
-            gradient_at(&w, j, &modes, &mut gradient_plus, &mut evaluation)?;
-            for (&k, &o) in group.iter().zip(&original) {
-                w[k] = o - 1e-6 * sigma[k];
-            }
-            gradient_at(&w, j, &modes, &mut gradient_minus, &mut evaluation)?;
-            for (&k, &o) in group.iter().zip(&original) {
-                w[k] = o;
-            }
-            // Column k of H in ζ, σ_a·∂g_a/∂w_k·σ_k, on the rows the pattern gives k (no
-            // other column of the group has them), symmetrised as it is stored.
-            for &k in group {
-                let delta = 1e-6 * sigma[k];
-                for &a in &rows[k] {
-                    let raw = sigma[a] * (gradient_plus[a] - gradient_minus[a]) / (2.0 * delta)
-                        * sigma[k];
-                    let e = index[a * width + k];
-                    symmetric[e] += if a == k { raw } else { 0.5 * raw };
+        } else {
+            // Differences are taken on the smooth piece the point is on.
+            let modes = t.model.modes(&w[..states]);
+            for group in groups.iter() {
+                let original: Vec<f64> = group.iter().map(|&k| w[k]).collect();
+                for (&k, &o) in group.iter().zip(&original) {
+                    w[k] = o + 1e-6 * sigma[k];
+                }
+                gradient_at(&w, j, &modes, &mut gradient_plus, &mut evaluation)?;
+                for (&k, &o) in group.iter().zip(&original) {
+                    w[k] = o - 1e-6 * sigma[k];
+                }
+                gradient_at(&w, j, &modes, &mut gradient_minus, &mut evaluation)?;
+                for (&k, &o) in group.iter().zip(&original) {
+                    w[k] = o;
+                }
+                // Column k of H in ζ, σ_a·∂g_a/∂w_k·σ_k, on the rows the pattern gives k (no
+                // other column of the group has them), symmetrised as it is stored.
+                for &k in group {
+                    let delta = 1e-6 * sigma[k];
+                    for &a in &rows[k] {
+                        let raw = sigma[a] * (gradient_plus[a] - gradient_minus[a]) / (2.0 * delta)
+                            * sigma[k];
+                        let e = index[a * width + k];
+                        symmetric[e] += if a == k { raw } else { 0.5 * raw };
+                    }
                 }
             }
         }
