@@ -385,3 +385,45 @@ fn trapezoidal_nonlinear_elbow_converges_at_second_order() {
         );
     }
 }
+
+/// A free step the line search refuses is taken again monotone, and that retry takes the
+/// monotone direction. Before, the retry switched straight back to the free mode (the iterate
+/// met the monotone barrier's tolerance) and repeated the refused step without end: the
+/// walking problem with EMG tracking over 0.48–0.9 s, started from the convex solution with the
+/// barrier at 1e-10, ran for minutes without an iteration. Now it ends at the optimum the
+/// defaults find (the same to 1e-9), within a bounded time (the solve runs on a thread, so
+/// that a hang fails the test instead of stalling the suite).
+#[test]
+fn a_refused_free_step_retried_monotone_does_not_loop() {
+    let path =
+        PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("problems/walking-mocoinverse-emg.toml");
+    let load = |settings: &[&str]| {
+        let overrides: Vec<ocp::problem::Override> =
+            ["mesh.final_time=0.9", "solver.initial_guess=\"convex\""]
+                .iter()
+                .chain(settings)
+                .map(|s| ocp::problem::Override::parse(s).unwrap())
+                .collect();
+        ocp::problem::load_with_overrides(&path, &overrides).unwrap()
+    };
+    let retried = load(&["solver.scp.initial_barrier=1e-10"]);
+    let (sender, receiver) = std::sync::mpsc::channel();
+    std::thread::spawn(move || {
+        let _ = sender.send(ocp::solve(&retried).unwrap());
+    });
+    let solution = receiver
+        .recv_timeout(std::time::Duration::from_secs(120))
+        .expect("the solve ends");
+    let reference = ocp::solve(&load(&[])).unwrap();
+    for s in [&solution, &reference] {
+        assert_eq!(s.status, SolveStatus::Solved);
+        assert!(s.kkt_residual.unwrap() <= 1e-9, "{:?}", s.kkt_residual);
+    }
+    let relative = (solution.objective - reference.objective).abs() / reference.objective;
+    assert!(
+        relative <= 1e-9,
+        "J = {} vs {} ({relative:e})",
+        solution.objective,
+        reference.objective
+    );
+}

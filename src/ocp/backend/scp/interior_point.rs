@@ -879,6 +879,10 @@ pub(super) fn solve(
     // near the solution.
     let mut damping = 0.0f64;
     let mut polished_at: Option<f64> = None;
+    // Set when the line search refused a free step and the iteration is taken again monotone:
+    // that retry takes the monotone direction (switching straight back to the free mode
+    // would repeat the refused free step without end).
+    let mut monotone_retry = false;
     let mut history = Vec::new();
     // The barrier problem minimises J·(objective scale) subject to the scaled rows: its
     // multipliers, times the rows' scales over the objective's, are those of min J.
@@ -967,7 +971,9 @@ pub(super) fn solve(
             // fraction to the boundary leaves a stationarity spike that the next free step
             // removes; compared with the monotone iterate alone it would end the free mode at
             // once, so that every free step cost a monotone one).
-            if problem.errors(&it, &jacobian, mu).max() <= BARRIER_TOLERANCE_FACTOR * mu {
+            if !monotone_retry
+                && problem.errors(&it, &jacobian, mu).max() <= BARRIER_TOLERANCE_FACTOR * mu
+            {
                 mode = BarrierMode::Free;
                 remember(&mut recent_errors, kkt_error);
             }
@@ -1034,6 +1040,7 @@ pub(super) fn solve(
                 // The corrector's direction may not descend: the iteration again, monotone.
                 mode = BarrierMode::Monotone;
                 mu = (MONOTONE_START * problem.mean_complementarity(&it)).max(smallest_barrier);
+                monotone_retry = true;
                 continue;
             }
             return Ok(finish(
@@ -1056,6 +1063,7 @@ pub(super) fn solve(
             damping
         };
         it = accepted;
+        monotone_retry = false;
         // Keep the bound multipliers near the central path (IPOPT eq. 16).
         for k in 0..nf {
             let (sl, su) = problem.slacks(&it.zeta, k);
