@@ -395,16 +395,11 @@ fn trapezoidal_nonlinear_elbow_converges_at_second_order() {
 /// that a hang fails the test instead of stalling the suite).
 #[test]
 fn a_refused_free_step_retried_monotone_does_not_loop() {
-    let path =
-        PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("problems/walking-mocoinverse-emg.toml");
     let load = |settings: &[&str]| {
-        let overrides: Vec<ocp::problem::Override> =
-            ["mesh.final_time=0.9", "solver.initial_guess=\"convex\""]
-                .iter()
-                .chain(settings)
-                .map(|s| ocp::problem::Override::parse(s).unwrap())
-                .collect();
-        ocp::problem::load_with_overrides(&path, &overrides).unwrap()
+        walking_emg(
+            &["mesh.final_time=0.9", "solver.initial_guess=\"convex\""],
+            settings,
+        )
     };
     let retried = load(&["solver.scp.initial_barrier=1e-10"]);
     let (sender, receiver) = std::sync::mpsc::channel();
@@ -419,6 +414,48 @@ fn a_refused_free_step_retried_monotone_does_not_loop() {
         assert_eq!(s.status, SolveStatus::Solved);
         assert!(s.kkt_residual.unwrap() <= 1e-9, "{:?}", s.kkt_residual);
     }
+    let relative = (solution.objective - reference.objective).abs() / reference.objective;
+    assert!(
+        relative <= 1e-9,
+        "J = {} vs {} ({relative:e})",
+        solution.objective,
+        reference.objective
+    );
+}
+
+/// The walking problem with EMG tracking, edited by `--set`-style overrides.
+fn walking_emg(window: &[&str], settings: &[&str]) -> Problem {
+    let path =
+        PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("problems/walking-mocoinverse-emg.toml");
+    let overrides: Vec<ocp::problem::Override> = window
+        .iter()
+        .chain(settings)
+        .map(|s| ocp::problem::Override::parse(s).unwrap())
+        .collect();
+    ocp::problem::load_with_overrides(&path, &overrides).unwrap()
+}
+
+/// An interior-point attempt that stalls feasible short of the optimum starts once more from
+/// its own iterate: the walking problem with EMG tracking over 0.48–1.1 s, from the bounds'
+/// midpoints with the barrier at 1e-10, stalls at J = 2.31160677 with stationarity 5e-12, and
+/// the centred start from the guess stalls too; before, the trust region then took 56
+/// iterations (about 45 s). Now the interior point alone reaches the defaults' optimum (to
+/// 1e-9).
+#[test]
+fn a_stalled_interior_point_starts_again_from_its_feasible_iterate() {
+    let window = ["mesh.final_time=1.1"];
+    let solution =
+        ocp::solve(&walking_emg(&window, &["solver.scp.initial_barrier=1e-10"])).unwrap();
+    let reference = ocp::solve(&walking_emg(&window, &[])).unwrap();
+    for s in [&solution, &reference] {
+        assert_eq!(s.status, SolveStatus::Solved);
+        assert!(s.kkt_residual.unwrap() <= 1e-9, "{:?}", s.kkt_residual);
+    }
+    assert_eq!(
+        solution.interior_point_iterations(),
+        solution.scp_iterations(),
+        "the trust region ran"
+    );
     let relative = (solution.objective - reference.objective).abs() / reference.objective;
     assert!(
         relative <= 1e-9,

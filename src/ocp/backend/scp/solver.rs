@@ -58,7 +58,8 @@ pub fn solve(t: &Transcription, z0: Vec<f64>, settings: &ScpSettings) -> Result<
 ///
 /// A smooth model (no switching functions) is solved by the interior-point method
 /// (`interior_point`) unless the settings ask for the trust region; if that does not end
-/// solved, the trust-region SCP below starts again from `z0`.
+/// solved, it starts again (from its own feasible iterate once, and centred from `z0`), and
+/// then the trust-region SCP below starts again from `z0`.
 ///
 /// Each iteration first solves the subproblem with the linearised constraints imposed exactly
 /// (smaller and faster); only when that is infeasible (far from a solution, or with a small
@@ -74,22 +75,31 @@ pub fn solve_observed(
     if smooth && settings.second_order && settings.method == NonlinearMethod::InteriorPoint {
         let mut history = Vec::new();
         // A small barrier keeps a good guess; when that fails, IPOPT's μ₀ = 0.1 centres the
-        // start first; then the trust region starts again from the guess. The history keeps
-        // every attempt.
-        let mut barriers = vec![settings.initial_barrier];
+        // start first; then the trust region starts again from the guess. An attempt that
+        // stops feasible but short of the optimum (stalled, or at the iteration limit) has
+        // usually let the barrier fall faster than the stationarity, leaving slacks and bound
+        // multipliers squeezed: once, the interior point starts again from that iterate at the
+        // guess's barrier, before the cold start. The history keeps every attempt.
+        let mut attempts = vec![(z0.clone(), settings.initial_barrier)];
         if settings.initial_barrier < COLD_START_BARRIER {
-            barriers.push(COLD_START_BARRIER);
+            attempts.push((z0.clone(), COLD_START_BARRIER));
         }
-        for initial_barrier in barriers {
+        attempts.reverse();
+        let mut restarted = false;
+        while let Some((start, initial_barrier)) = attempts.pop() {
             let attempt = ScpSettings {
                 initial_barrier,
                 ..*settings
             };
-            let mut result = interior_point::solve(t, &z0, &attempt, observer)?;
+            let mut result = interior_point::solve(t, &start, &attempt, observer)?;
             history.append(&mut result.history);
             if result.status == SolveStatus::Solved {
                 result.history = history;
                 return Ok(result);
+            }
+            if !restarted && result.infeasibility <= settings.feasibility_tolerance {
+                restarted = true;
+                attempts.push((result.z, settings.initial_barrier));
             }
         }
         let mut fallback = trust_region(t, z0, settings, observer)?;
