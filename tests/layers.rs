@@ -514,11 +514,11 @@ fn the_scan_sees_paths_groups_and_climbing_supers_but_not_comments() {
 }
 
 /// What each part of the optimal-control front end may name: data flow one way, problem →
-/// model → transcription → backend → solution → study → report, with the status and the
-/// observer as leaves.
+/// model → transcription → backend → solution → study → report, with the status as a leaf and
+/// the observer naming only it (an event reports how an attempt ended).
 const OCP_ALLOWED: &[(&str, &[&str])] = &[
     ("status", &[]),
-    ("observer", &[]),
+    ("observer", &["status"]),
     ("problem", &[]),
     ("model", &["problem"]),
     ("transcription", &["model", "problem"]),

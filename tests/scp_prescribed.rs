@@ -8,6 +8,7 @@ use musco::muscle::{ActivationDynamics, TendonCompliance, WintersStark};
 use musco::ocp::backend::scp::ScpSettings;
 use musco::ocp::model::prescribed::PrescribedModel;
 use musco::ocp::model::{ContinuousModel, PointEvaluation};
+use musco::ocp::observer::{Event, Observer, Restart};
 use musco::ocp::problem::NonlinearMethod;
 use musco::ocp::study::prescribed;
 use musco::ocp::{self, Boundary, Problem, SolveStatus};
@@ -423,6 +424,18 @@ fn a_refused_free_step_retried_monotone_does_not_loop() {
     );
 }
 
+/// How each interior-point attempt that did not solve ended, and where the solver went next.
+#[derive(Default)]
+struct Attempts(Vec<(SolveStatus, Restart)>);
+
+impl Observer for Attempts {
+    fn observe(&mut self, event: &Event<'_>) {
+        if let Event::AttemptEnded { status, next, .. } = *event {
+            self.0.push((status, next));
+        }
+    }
+}
+
 /// The walking problem with EMG tracking, edited by `--set`-style overrides.
 fn walking_emg(window: &[&str], settings: &[&str]) -> Problem {
     let path =
@@ -439,13 +452,24 @@ fn walking_emg(window: &[&str], settings: &[&str]) -> Problem {
 /// its own iterate: the walking problem with EMG tracking over 0.48–1.1 s, from the bounds'
 /// midpoints with the barrier at 1e-10, stalls at J = 2.31160677 with stationarity 5e-12, and
 /// the centred start from the guess stalls too; before, the trust region then took 56
-/// iterations (about 45 s). Now the interior point alone reaches the defaults' optimum (to
-/// 1e-9).
+/// iterations (about 45 s). Now the one attempt that stalls starts again from its iterate and
+/// the interior point alone reaches the defaults' optimum (to 1e-9).
 #[test]
 fn a_stalled_interior_point_starts_again_from_its_feasible_iterate() {
     let window = ["mesh.final_time=1.1"];
-    let solution =
-        ocp::solve(&walking_emg(&window, &["solver.scp.initial_barrier=1e-10"])).unwrap();
+    let mut attempts = Attempts::default();
+    let solution = ocp::solve_observed(
+        &walking_emg(&window, &["solver.scp.initial_barrier=1e-10"]),
+        &mut attempts,
+    )
+    .unwrap();
+    assert_eq!(
+        attempts.0,
+        [(
+            SolveStatus::Stalled,
+            Restart::FromIterate { barrier: 1e-10 }
+        )]
+    );
     let reference = ocp::solve(&walking_emg(&window, &[])).unwrap();
     for s in [&solution, &reference] {
         assert_eq!(s.status, SolveStatus::Solved);

@@ -14,7 +14,7 @@ use crate::cli::{report_error, BatchArgs, Resumed, WorkArgs, EXIT_BAD_INPUT, EXI
 use musco::error::{Error, Result};
 use musco::io::output::{self, OutputSet};
 use musco::io::problem_file::line_of_key;
-use musco::ocp::observer::{Event, Observer};
+use musco::ocp::observer::{Event, Observer, Restart};
 use musco::ocp::problem::{load_with_limits, Override, Problem};
 use musco::ocp::{self, report, Solution, SolveStatus};
 
@@ -475,6 +475,24 @@ impl Observer for Progress {
             Event::BranchesAdopted { iteration, points } => {
                 eprintln!("scp {iteration:3}: {points} points take the branch they are on")
             }
+            Event::AttemptEnded {
+                status,
+                objective,
+                infeasibility,
+                next,
+            } => eprintln!(
+                "ipm attempt ended {} at J = {objective:.10e}, |c| = {infeasibility:.2e}: {}",
+                status.name(),
+                match next {
+                    Restart::FromIterate { barrier } => {
+                        format!("starting again from its iterate, mu = {barrier:.1e}")
+                    }
+                    Restart::FromGuess { barrier } => {
+                        format!("starting again from the guess, mu = {barrier:.1e}")
+                    }
+                    Restart::TrustRegion => "the trust-region SCP starts from the guess".into(),
+                }
+            ),
         }
     }
 }

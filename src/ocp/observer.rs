@@ -5,6 +5,8 @@
 
 use serde::Serialize;
 
+use crate::ocp::status::SolveStatus;
+
 /// One iteration of the nonlinear solver (an interior-point step or an SCP subproblem), as
 /// observers are shown it and the history records it.
 #[derive(Debug, Clone, Copy, PartialEq, Serialize)]
@@ -94,6 +96,34 @@ pub enum Event<'a> {
         /// Number of points.
         points: usize,
     },
+    /// An interior-point attempt ended without a solution, and the solver starts again.
+    AttemptEnded {
+        /// How the attempt ended.
+        status: SolveStatus,
+        /// Objective at its last iterate.
+        objective: f64,
+        /// Scaled constraint violation there.
+        infeasibility: f64,
+        /// Where the solver starts again.
+        next: Restart,
+    },
+}
+
+/// Where the nonlinear solver starts again after an interior-point attempt that did not solve.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub enum Restart {
+    /// The interior point again, from the attempt's own feasible iterate, at this barrier.
+    FromIterate {
+        /// The initial barrier parameter μ₀.
+        barrier: f64,
+    },
+    /// The interior point again, from the initial guess, at this barrier.
+    FromGuess {
+        /// The initial barrier parameter μ₀.
+        barrier: f64,
+    },
+    /// The trust-region SCP, from the initial guess.
+    TrustRegion,
 }
 
 /// The trial point of a subproblem step.

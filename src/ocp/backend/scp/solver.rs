@@ -38,7 +38,7 @@ use crate::ocp::backend::scp::switching::{
     adopt_own_branches, flip_modes, initial_modes, off_branch, STRICT_PHASE_ITERATIONS,
 };
 use crate::ocp::model::PointEvaluation;
-use crate::ocp::observer::{Event, NullObserver, Observer, Trial};
+use crate::ocp::observer::{Event, NullObserver, Observer, Restart, Trial};
 use crate::ocp::observer::{IterationKind, ScpIteration};
 use crate::ocp::problem::{NonlinearMethod, ScpSettings};
 use crate::ocp::status::SolveStatus;
@@ -80,13 +80,15 @@ pub fn solve_observed(
         // usually let the barrier fall faster than the stationarity, leaving slacks and bound
         // multipliers squeezed: once, the interior point starts again from that iterate at the
         // guess's barrier, before the cold start. The history keeps every attempt.
-        let mut attempts = vec![(z0.clone(), settings.initial_barrier)];
+        // The attempts still to make, the next last: (start, μ₀, whether the start is a
+        // stalled attempt's iterate).
+        let mut pending: Vec<(Vec<f64>, f64, bool)> = Vec::new();
         if settings.initial_barrier < COLD_START_BARRIER {
-            attempts.push((z0.clone(), COLD_START_BARRIER));
+            pending.push((z0.clone(), COLD_START_BARRIER, false));
         }
-        attempts.reverse();
+        let (mut start, mut initial_barrier) = (z0.clone(), settings.initial_barrier);
         let mut restarted = false;
-        while let Some((start, initial_barrier)) = attempts.pop() {
+        loop {
             let attempt = ScpSettings {
                 initial_barrier,
                 ..*settings
@@ -99,8 +101,22 @@ pub fn solve_observed(
             }
             if !restarted && result.infeasibility <= settings.feasibility_tolerance {
                 restarted = true;
-                attempts.push((result.z, settings.initial_barrier));
+                pending.push((result.z, settings.initial_barrier, true));
             }
+            observer.observe(&Event::AttemptEnded {
+                status: result.status,
+                objective: result.objective,
+                infeasibility: result.infeasibility,
+                next: match pending.last() {
+                    Some(&(_, barrier, true)) => Restart::FromIterate { barrier },
+                    Some(&(_, barrier, false)) => Restart::FromGuess { barrier },
+                    None => Restart::TrustRegion,
+                },
+            });
+            let Some((next, barrier, _)) = pending.pop() else {
+                break;
+            };
+            (start, initial_barrier) = (next, barrier);
         }
         let mut fallback = trust_region(t, z0, settings, observer)?;
         history.append(&mut fallback.history);
