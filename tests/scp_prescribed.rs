@@ -410,8 +410,12 @@ fn a_refused_free_step_retried_monotone_does_not_loop() {
     let solution = receiver
         .recv_timeout(std::time::Duration::from_secs(120))
         .expect("the solve ends");
-    let reference = ocp::solve(&load(&[])).unwrap();
-    for s in [&solution, &reference] {
+    assert_same_optimum(&solution, &ocp::solve(&load(&[])).unwrap());
+}
+
+/// Both solved with a KKT residual ≤ 1e-9, at the same objective to 1e-9 relative.
+fn assert_same_optimum(solution: &ocp::Solution, reference: &ocp::Solution) {
+    for s in [solution, reference] {
         assert_eq!(s.status, SolveStatus::Solved);
         assert!(s.kkt_residual.unwrap() <= 1e-9, "{:?}", s.kkt_residual);
     }
@@ -450,10 +454,10 @@ fn walking_emg(window: &[&str], settings: &[&str]) -> Problem {
 
 /// An interior-point attempt that stalls feasible short of the optimum starts once more from
 /// its own iterate: the walking problem with EMG tracking over 0.48–1.1 s, from the bounds'
-/// midpoints with the barrier at 1e-10, stalls at J = 2.31160677 with stationarity 5e-12, and
-/// the centred start from the guess stalls too; before, the trust region then took 56
-/// iterations (about 45 s). Now the one attempt that stalls starts again from its iterate and
-/// the interior point alone reaches the defaults' optimum (to 1e-9).
+/// midpoints with the barrier at 1e-10, stalls at J = 2.31160677 with stationarity 5e-12.
+/// Before, the centred start from the guess stalled too and the trust region then took 56
+/// iterations (about 45 s); now the stalled attempt starts again from its iterate, and the
+/// interior point alone reaches the defaults' optimum (to 1e-9).
 #[test]
 fn a_stalled_interior_point_starts_again_from_its_feasible_iterate() {
     let window = ["mesh.final_time=1.1"];
@@ -470,21 +474,10 @@ fn a_stalled_interior_point_starts_again_from_its_feasible_iterate() {
             Restart::FromIterate { barrier: 1e-10 }
         )]
     );
-    let reference = ocp::solve(&walking_emg(&window, &[])).unwrap();
-    for s in [&solution, &reference] {
-        assert_eq!(s.status, SolveStatus::Solved);
-        assert!(s.kkt_residual.unwrap() <= 1e-9, "{:?}", s.kkt_residual);
-    }
     assert_eq!(
         solution.interior_point_iterations(),
         solution.scp_iterations(),
         "the trust region ran"
     );
-    let relative = (solution.objective - reference.objective).abs() / reference.objective;
-    assert!(
-        relative <= 1e-9,
-        "J = {} vs {} ({relative:e})",
-        solution.objective,
-        reference.objective
-    );
+    assert_same_optimum(&solution, &ocp::solve(&walking_emg(&window, &[])).unwrap());
 }
