@@ -9,7 +9,7 @@ use std::time::Instant;
 use crate::error::{Error, Result};
 use crate::numerics::minimize::{minimize_on_interval, minimize_with_slope, Sloped};
 use crate::ocp::backend::scp::guess;
-use crate::ocp::backend::scp::{solve_observed, ScpResult};
+use crate::ocp::backend::scp::{solve_in, ScpResult, Workspace};
 use crate::ocp::model::predictive::PredictiveModel;
 use crate::ocp::model::{ContinuousModel, PointEvaluation};
 use crate::ocp::observer::{NullObserver, Observer};
@@ -53,7 +53,15 @@ pub fn solve_skeleton_observed(problem: &Problem, observer: &mut dyn Observer) -
 impl Predictive<'_> {
     fn solve(&self, model: &PredictiveModel, observer: &mut dyn Observer) -> Result<Solution> {
         let start = Instant::now();
-        let first = self.solve_at(model, self.problem.final_time, None, observer)?;
+        // Every trial T has the same pattern: one KKT ordering and symbolic factorisation.
+        let mut workspace = Workspace::default();
+        let first = self.solve_at(
+            model,
+            self.problem.final_time,
+            None,
+            observer,
+            &mut workspace,
+        )?;
         let Some(free) = self.free_final_time else {
             let mut solution = first.0;
             solution.solve_time = start.elapsed().as_secs_f64();
@@ -76,7 +84,8 @@ impl Predictive<'_> {
         };
         let mut evaluations = 1;
         let mut solve = |final_time: f64| -> Result<Sloped> {
-            let (solution, z, slope) = self.solve_at(model, final_time, Some(&best.1), observer)?;
+            let (solution, z, slope) =
+                self.solve_at(model, final_time, Some(&best.1), observer, &mut workspace)?;
             evaluations += 1;
             if solution.status != SolveStatus::Solved {
                 return Err(Error::NoSolution(format!(
@@ -135,6 +144,7 @@ impl Predictive<'_> {
         final_time: f64,
         guess: Option<&[f64]>,
         observer: &mut dyn Observer,
+        workspace: &mut Workspace,
     ) -> Result<(Solution, Vec<f64>, Option<f64>)> {
         let start = Instant::now();
         let transcription = Transcription::new(
@@ -157,7 +167,13 @@ impl Predictive<'_> {
             }
         };
         let assembly_time = start.elapsed().as_secs_f64();
-        let result = solve_observed(&transcription, guess, &self.problem.solver.scp, observer)?;
+        let result = solve_in(
+            &transcription,
+            guess,
+            &self.problem.solver.scp,
+            observer,
+            workspace,
+        )?;
         let slope = optimal_effort_slope(&transcription, &result)?;
         let mut solution = extract(self.problem, model, &transcription, &result);
         solution.assembly_time = assembly_time;
@@ -267,7 +283,13 @@ mod tests {
         };
         let solve = |final_time: f64| {
             let (solution, _, slope) = fixed
-                .solve_at(&model, final_time, None, &mut NullObserver)
+                .solve_at(
+                    &model,
+                    final_time,
+                    None,
+                    &mut NullObserver,
+                    &mut Workspace::default(),
+                )
                 .unwrap();
             assert_eq!(solution.status, SolveStatus::Solved);
             (solution.objective, slope.unwrap())

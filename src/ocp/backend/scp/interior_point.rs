@@ -33,7 +33,7 @@
 
 use crate::error::Result;
 use crate::ocp::backend::scp::hessian::{lagrangian_hessian, HessianBlocks};
-use crate::ocp::backend::scp::kkt::KktSystem;
+use crate::ocp::backend::scp::kkt::{KktSystem, Workspace};
 use crate::ocp::backend::scp::merit::{evaluate, Evaluated};
 use crate::ocp::backend::scp::result::ScpResult;
 use crate::ocp::backend::scp::subproblem::Subproblem;
@@ -195,11 +195,11 @@ impl Errors {
 }
 
 impl<'t> Barrier<'t> {
-    fn new(t: &'t Transcription<'t>) -> Result<Self> {
+    fn new(t: &'t Transcription<'t>, workspace: &mut Workspace) -> Result<Self> {
         let objective_scale = 1.0 / t.duration;
         let sub = Subproblem::new(t, objective_scale, false)?;
         let hessian = HessianBlocks::new(t);
-        let kkt = KktSystem::new(
+        let kkt = workspace.kkt(
             t.variable_count(),
             &sub.free,
             t.constraint_count(),
@@ -843,8 +843,22 @@ pub(super) fn solve(
     z0: &[f64],
     settings: &ScpSettings,
     observer: &mut dyn Observer,
+    workspace: &mut Workspace,
 ) -> Result<ScpResult> {
-    let mut problem = Barrier::new(t)?;
+    let mut problem = Barrier::new(t, workspace)?;
+    let result = iterate(&mut problem, z0, settings, observer);
+    workspace.keep(problem.kkt);
+    result
+}
+
+/// The iterations of [`solve`] on `problem`.
+fn iterate(
+    problem: &mut Barrier,
+    z0: &[f64],
+    settings: &ScpSettings,
+    observer: &mut dyn Observer,
+) -> Result<ScpResult> {
+    let t = problem.t;
     let mut mu = settings.initial_barrier;
     let tolerance = settings
         .feasibility_tolerance
@@ -1034,8 +1048,7 @@ pub(super) fn solve(
             merit0,
             directional: slope - penalty * violation,
         };
-        let Some((accepted, alpha)) = line_search(&mut problem, &it, &d, &search, alpha_max)?
-        else {
+        let Some((accepted, alpha)) = line_search(problem, &it, &d, &search, alpha_max)? else {
             if mode == BarrierMode::Free {
                 // The corrector's direction may not descend: the iteration again, monotone.
                 mode = BarrierMode::Monotone;

@@ -9,7 +9,8 @@
 //! on the free variables (D a diagonal per variable: the objective's P, the barrier's Σ and
 //! the inertia correction δ_w; H the Lagrangian curvature blocks; J̃ the scaled constraint
 //! Jacobian). Its pattern is fixed for a transcription, so the ordering (AMD) and the
-//! symbolic factorisation are done once and every iteration only refactors the values.
+//! symbolic factorisation are done once — and kept in a [`Workspace`] for the next solve of the
+//! same pattern — and every iteration only refactors the values.
 //!
 //! The step is a descent direction of the barrier problem only when the matrix has n positive
 //! and m negative eigenvalues (Wächter & Biegler 2006, §3.1); an LDLᵀ factorisation gives the
@@ -44,8 +45,81 @@ struct Slots {
     rows: Vec<usize>,
 }
 
+/// What a KKT system's pattern is built from: two systems with equal keys have the same
+/// pattern, ordering and symbolic factorisation.
+#[derive(Debug, Clone, PartialEq)]
+struct PatternKey {
+    variables: usize,
+    free: Vec<usize>,
+    rows: usize,
+    jacobian: Vec<(usize, usize)>,
+    hessian: Vec<(usize, usize)>,
+    width: usize,
+    points: usize,
+}
+
+/// What successive interior-point solves of transcriptions with the same pattern share (the
+/// trial final times of a free-time search, the restarts of one solve): the KKT system, whose
+/// ordering (AMD) and symbolic factorisation cost about as much as all the numeric
+/// factorisations of a small solve. Results are the same with or without it, bit for bit.
+#[derive(Default)]
+pub struct Workspace {
+    kkt: Option<KktSystem>,
+}
+
+impl Workspace {
+    /// The system for `n` variables of which `free` move, `m` constraint rows with the
+    /// Jacobian pattern `jacobian_pattern` (row, column), and the Hessian blocks' pattern of
+    /// `hessian` (points of `hessian.width()` variables each): the kept one if its pattern is
+    /// the same, a new one otherwise.
+    pub(super) fn kkt(
+        &mut self,
+        n: usize,
+        free: &[usize],
+        m: usize,
+        jacobian_pattern: &[(usize, usize)],
+        hessian: &HessianBlocks,
+    ) -> Result<KktSystem> {
+        let key = PatternKey::new(n, free, m, jacobian_pattern, hessian);
+        match self.kkt.take() {
+            Some(mut kept) if kept.key == key => {
+                kept.factored = false;
+                Ok(kept)
+            }
+            _ => KktSystem::with_key(key),
+        }
+    }
+
+    /// Keeps `kkt` for the next solve.
+    pub(super) fn keep(&mut self, kkt: KktSystem) {
+        self.kkt = Some(kkt);
+    }
+}
+
+impl PatternKey {
+    fn new(
+        n: usize,
+        free: &[usize],
+        m: usize,
+        jacobian_pattern: &[(usize, usize)],
+        hessian: &HessianBlocks,
+    ) -> Self {
+        Self {
+            variables: n,
+            free: free.to_vec(),
+            rows: m,
+            jacobian: jacobian_pattern.to_vec(),
+            hessian: hessian.pattern().to_vec(),
+            width: hessian.width(),
+            points: hessian.values.len(),
+        }
+    }
+}
+
 /// The KKT matrix of one transcription and its factorisation.
 pub(super) struct KktSystem {
+    /// The pattern's inputs.
+    key: PatternKey,
     /// Column of each variable in the system, or `usize::MAX` for a fixed one.
     column_of: Vec<usize>,
     slots: Slots,
@@ -60,16 +134,9 @@ pub(super) struct KktSystem {
 }
 
 impl KktSystem {
-    /// The system for `n` variables of which `free` move, `m` constraint rows with the
-    /// Jacobian pattern `jacobian_pattern` (row, column), and the Hessian blocks' pattern of
-    /// `hessian` (points of `hessian.width()` variables each).
-    pub(super) fn new(
-        n: usize,
-        free: &[usize],
-        m: usize,
-        jacobian_pattern: &[(usize, usize)],
-        hessian: &HessianBlocks,
-    ) -> Result<Self> {
+    /// Builds the system of `key`'s pattern: its slots, AMD ordering and symbolic factorisation.
+    fn with_key(key: PatternKey) -> Result<Self> {
+        let (n, free, m, jacobian_pattern) = (key.variables, &key.free, key.rows, &key.jacobian);
         let mut column_of = vec![usize::MAX; n];
         for (k, &i) in free.iter().enumerate() {
             column_of[i] = k;
@@ -77,10 +144,10 @@ impl KktSystem {
         let nf = free.len();
         let size = nf + m;
         let mut pairs: Vec<Pair<usize, usize>> = (0..nf).map(|k| Pair { row: k, col: k }).collect();
-        let width = hessian.width();
+        let width = key.width;
         let mut hessian_sources = Vec::new();
-        for j in 0..hessian.values.len() {
-            for (e, &(a, b)) in hessian.pattern().iter().enumerate() {
+        for j in 0..key.points {
+            for (e, &(a, b)) in key.hessian.iter().enumerate() {
                 let (ca, cb) = (column_of[j * width + a], column_of[j * width + b]);
                 if ca != usize::MAX && cb != usize::MAX {
                     pairs.push(Pair {
@@ -141,6 +208,7 @@ impl KktSystem {
         let factor_values = vec![0.0; cholesky.len_val()];
         let values = vec![0.0; symbolic.row_idx().len()];
         Ok(Self {
+            key,
             column_of,
             slots,
             symbolic,
@@ -267,12 +335,41 @@ mod tests {
     #[test]
     fn factors_with_the_inertia_and_solves() {
         let hessian = HessianBlocks::with_pattern(2, &[], 1);
-        let mut kkt = KktSystem::new(2, &[0, 1], 1, &[(0, 0), (0, 1)], &hessian).unwrap();
+        let mut kkt = Workspace::default()
+            .kkt(2, &[0, 1], 1, &[(0, 0), (0, 1)], &hessian)
+            .unwrap();
         assert!(kkt.factor(&[2.0, -1.0], None, &[1.0, 1.0], 0.0).unwrap());
         let mut rhs = vec![0.0, 0.0, 1.0];
         kkt.solve(&mut rhs).unwrap();
         assert!((rhs[0] + 1.0).abs() < 1e-12 && (rhs[1] - 2.0).abs() < 1e-12);
         assert!((rhs[2] - 2.0).abs() < 1e-12, "{rhs:?}");
         assert!(!kkt.factor(&[2.0, -3.0], None, &[1.0, 1.0], 0.0).unwrap());
+    }
+
+    /// A kept system is handed back for the same pattern (its buffers, not a rebuilt copy),
+    /// needs a new factorisation, and then solves as the first did, bit for bit; another
+    /// pattern gets a new system.
+    #[test]
+    fn the_workspace_hands_back_a_system_for_its_pattern_only() {
+        let hessian = HessianBlocks::with_pattern(2, &[], 1);
+        let solve = |kkt: &mut KktSystem| {
+            assert!(kkt.factor(&[2.0, -1.0], None, &[1.0, 1.0], 0.0).unwrap());
+            let mut rhs = vec![0.0, 0.0, 1.0];
+            kkt.solve(&mut rhs).unwrap();
+            rhs
+        };
+        let mut workspace = Workspace::default();
+        let pattern = [(0, 0), (0, 1)];
+        let mut first = workspace.kkt(2, &[0, 1], 1, &pattern, &hessian).unwrap();
+        let solution = solve(&mut first);
+        let buffer = first.factor_values.as_ptr();
+        workspace.keep(first);
+        let mut kept = workspace.kkt(2, &[0, 1], 1, &pattern, &hessian).unwrap();
+        assert_eq!(kept.factor_values.as_ptr(), buffer);
+        assert!(kept.solve(&mut [0.0; 3]).is_err());
+        assert_eq!(solve(&mut kept), solution);
+        workspace.keep(kept);
+        let other = workspace.kkt(2, &[0], 1, &pattern, &hessian).unwrap();
+        assert_eq!(other.size(), 2);
     }
 }

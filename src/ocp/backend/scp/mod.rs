@@ -19,5 +19,6 @@ mod switching;
 
 pub use crate::ocp::observer::{IterationKind, ScpIteration};
 pub use crate::ocp::problem::ScpSettings;
+pub use kkt::Workspace;
 pub use result::ScpResult;
-pub use solver::{solve, solve_observed};
+pub use solver::{solve, solve_in, solve_observed};

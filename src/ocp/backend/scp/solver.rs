@@ -27,6 +27,7 @@ use crate::error::Result;
 use crate::ocp::backend::clarabel::QpSolution;
 use crate::ocp::backend::scp::hessian::{lagrangian_hessian, HessianBlocks};
 use crate::ocp::backend::scp::interior_point;
+use crate::ocp::backend::scp::kkt::Workspace;
 use crate::ocp::backend::scp::merit::{
     evaluate, largest_magnitude, linearized_violation, merit, raised_penalty, Evaluated,
 };
@@ -70,6 +71,18 @@ pub fn solve_observed(
     settings: &ScpSettings,
     observer: &mut dyn Observer,
 ) -> Result<ScpResult> {
+    solve_in(t, z0, settings, observer, &mut Workspace::default())
+}
+
+/// [`solve_observed`] sharing `workspace` with earlier and later solves (of transcriptions
+/// with the same pattern, e.g. the trial final times of a free-time search).
+pub fn solve_in(
+    t: &Transcription,
+    z0: Vec<f64>,
+    settings: &ScpSettings,
+    observer: &mut dyn Observer,
+    workspace: &mut Workspace,
+) -> Result<ScpResult> {
     settings.validate("solver")?;
     let smooth = t.model.switching_functions().is_empty();
     if smooth && settings.second_order && settings.method == NonlinearMethod::InteriorPoint {
@@ -93,7 +106,7 @@ pub fn solve_observed(
                 initial_barrier,
                 ..*settings
             };
-            let mut result = interior_point::solve(t, &start, &attempt, observer)?;
+            let mut result = interior_point::solve(t, &start, &attempt, observer, workspace)?;
             history.append(&mut result.history);
             if result.status == SolveStatus::Solved {
                 result.history = history;
