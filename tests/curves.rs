@@ -426,6 +426,7 @@ proptest! {
             eccentric: EccentricBranch { plateau, slope_factor: slope },
         });
         check_derivative("Hill g(ν)", nu, curve.derivative(nu), |x| curve.value(x));
+        check_derivative("Hill g′(ν)", nu, curve.second_derivative(nu), |x| curve.derivative(x));
     }
 
     #[test]
@@ -448,6 +449,8 @@ proptest! {
         check_derivative("De Groote f_V(ν)", nu, curve.derivative(nu), |x| curve.value(x));
         let slope = inner.derivative_lengthening(-nu);
         check_derivative("De Groote f_V(ṽ)", -nu, slope, |x| inner.value_lengthening(x));
+        let second = curve.second_derivative(nu);
+        check_derivative("De Groote f_V′(ν)", nu, second, |x| curve.derivative(x));
         prop_assert!((curve.inverse(curve.value(nu)) - nu).abs() < 1e-12);
     }
 
@@ -455,6 +458,7 @@ proptest! {
     fn gaussian_force_length_matches_finite_differences(width in 0.2f64..1.0, l in 0.2f64..2.0) {
         let curve = ActiveForceLengthCurve::Gaussian(GaussianForceLength { width });
         check_derivative("Gaussian f(l)", l, curve.derivative(l), |x| curve.value(x));
+        check_derivative("Gaussian f′(l)", l, curve.second_derivative(l), |x| curve.derivative(x));
     }
 
     #[test]
@@ -464,6 +468,7 @@ proptest! {
             optimal_sarcomere_length_um: s_opt,
         });
         check_derivative("Gordon f(l)", l, curve.derivative(l), |x| curve.value(x));
+        check_derivative("Gordon f′(l)", l, curve.second_derivative(l), |x| curve.derivative(x));
     }
 
     #[test]
@@ -472,6 +477,8 @@ proptest! {
     ) {
         let curve = ActiveForceLengthCurve::DeGroote2016(DeGrooteForceLength { width_scale });
         check_derivative("De Groote f_L(l)", l, curve.derivative(l), |x| curve.value(x));
+        let second = curve.second_derivative(l);
+        check_derivative("De Groote f_L′(l)", l, second, |x| curve.derivative(x));
     }
 
     #[test]
@@ -486,11 +493,15 @@ proptest! {
         if (l - 1.0).abs() > 10.0 * STEP {
             let slope = exponential.derivative(l);
             check_derivative("exponential f_P", l, slope, |x| exponential.value(x));
+            let second = exponential.second_derivative(l);
+            check_derivative("exponential f_P′", l, second, |x| exponential.derivative(x));
         }
         let de_groote = PassiveForceLengthCurve::DeGroote2016(DeGrootePassive {
             strain_at_one_norm_force: e0,
         });
         check_derivative("De Groote f_P", l, de_groote.derivative(l), |x| de_groote.value(x));
+        let second = de_groote.second_derivative(l);
+        check_derivative("De Groote f_P′", l, second, |x| de_groote.derivative(x));
     }
 
     #[test]
@@ -506,11 +517,15 @@ proptest! {
             strain_at_one_norm_force: e0,
         });
         check_derivative("De Groote f_T", l, de_groote.derivative(l), |x| de_groote.value(x));
+        let third = de_groote.third_derivative(l);
+        check_derivative("De Groote f_T″", l, third, |x| de_groote.second_derivative(x));
         prop_assert!((de_groote.inverse(de_groote.value(l)) - l).abs() < 1e-12);
         if strain_fraction > 0.0 {
             if strain_fraction * e0 > 10.0 * STEP {
                 let slope = exponential.derivative(l);
                 check_derivative("exponential f_T", l, slope, |x| exponential.value(x));
+                let third = exponential.third_derivative(l);
+                check_derivative("exponential f_T″", l, third, |x| exponential.second_derivative(x));
             }
             prop_assert!((exponential.inverse(exponential.value(l)) - l).abs() < 1e-12);
         }

@@ -31,6 +31,12 @@ impl GaussianForceLength {
     pub fn derivative(&self, l: f64) -> f64 {
         -2.0 * (l - 1.0) / (self.width * self.width) * self.value(l)
     }
+
+    /// d²f/dl̃² = (4x² − 2)/w² · f, x = (l̃ − 1)/w.
+    pub fn second_derivative(&self, l: f64) -> f64 {
+        let x = (l - 1.0) / self.width;
+        (4.0 * x * x - 2.0) / (self.width * self.width) * self.value(l)
+    }
 }
 
 impl Default for GaussianForceLength {
@@ -93,6 +99,11 @@ impl GordonForceLength {
             Some(i) => (t[i + 1] - t[i]) / (p[i + 1] - p[i]) * self.optimal_sarcomere_length_um,
             None => 0.0,
         }
+    }
+
+    /// d²f/dl̃²: zero on every linear piece (the corners have none).
+    pub fn second_derivative(&self, _l: f64) -> f64 {
+        0.0
     }
 }
 
@@ -163,6 +174,25 @@ impl DeGrooteForceLength {
             .sum();
         sum / self.width_scale
     }
+
+    /// d²f/dl̃² = (1/s²) Σ b1·e^g·(g′² + g″), with g = −(x − b2)²/(2d²), d = b3 + b4·x,
+    /// g′ = −(x − b2)·k/d³ (k = b3 + b2·b4, OpenSim's first derivative) and
+    /// g″ = −k·(d − 3b4·(x − b2))/d⁴.
+    pub fn second_derivative(&self, l: f64) -> f64 {
+        let x = (l - 1.0) / self.width_scale + 1.0;
+        let sum: f64 = Self::COEFFICIENTS
+            .iter()
+            .map(|&[b1, b2, b3, b4]| {
+                let d = b3 + b4 * x;
+                let k = b3 + b2 * b4;
+                let g = -0.5 * (x - b2) * (x - b2) / (d * d);
+                let g1 = -(x - b2) * k / (d * d * d);
+                let g2 = -k * (d - 3.0 * b4 * (x - b2)) / (d * d * d * d);
+                b1 * g.exp() * (g1 * g1 + g2)
+            })
+            .sum();
+        sum / (self.width_scale * self.width_scale)
+    }
 }
 
 impl Default for DeGrooteForceLength {
@@ -209,6 +239,15 @@ impl ActiveForceLengthCurve {
             Self::Gaussian(c) => c.derivative(l),
             Self::Gordon1966(c) => c.derivative(l),
             Self::DeGroote2016(c) => c.derivative(l),
+        }
+    }
+
+    /// d²f/dl̃².
+    pub fn second_derivative(&self, l: f64) -> f64 {
+        match self {
+            Self::Gaussian(c) => c.second_derivative(l),
+            Self::Gordon1966(c) => c.second_derivative(l),
+            Self::DeGroote2016(c) => c.second_derivative(l),
         }
     }
 

@@ -201,6 +201,20 @@ impl HillForceVelocity {
         }
     }
 
+    /// d²g/dν²: 2c(1 + c)/(1 + cν)³ shortening, −2s²/(p1·(1 − sν/p1)³) lengthening.
+    pub fn second_derivative(&self, nu: f64) -> f64 {
+        let c = self.shape_factor;
+        if nu >= 0.0 {
+            let d = 1.0 + c * nu;
+            2.0 * c * (1.0 + c) / (d * d * d)
+        } else {
+            let p1 = self.eccentric.plateau - 1.0;
+            let s = self.eccentric.slope_factor * (1.0 + c);
+            let d = 1.0 - s * nu / p1;
+            -2.0 * s * s / (p1 * d * d * d)
+        }
+    }
+
     /// ν at which g(ν) = `force` (the exact inverse of both branches); NaN outside the curve's
     /// range (−1/c, plateau).
     pub fn inverse(&self, force: f64) -> f64 {
@@ -277,6 +291,13 @@ impl DeGrooteForceVelocity {
         Self::D1 * Self::D2 / (x * x + 1.0).sqrt()
     }
 
+    /// d² f_V / dṽ² = −d1·d2²·x/(x² + 1)^(3/2), x = d2ṽ + d3.
+    pub fn second_derivative_lengthening(&self, v_tilde: f64) -> f64 {
+        let x = Self::D2 * v_tilde + Self::D3;
+        let r = x * x + 1.0;
+        -Self::D1 * Self::D2 * Self::D2 * x / (r * r.sqrt())
+    }
+
     /// OpenSim's inverse: ṽ = (sinh((f_V − d4)/d1) − d3)/d2.
     pub fn inverse_lengthening(&self, force: f64) -> f64 {
         (((force - Self::D4) / Self::D1).sinh() - Self::D3) / Self::D2
@@ -290,6 +311,11 @@ impl DeGrooteForceVelocity {
     /// d f_V/dν.
     pub fn derivative(&self, nu: f64) -> f64 {
         -self.derivative_lengthening(-nu)
+    }
+
+    /// d² f_V/dν².
+    pub fn second_derivative(&self, nu: f64) -> f64 {
+        self.second_derivative_lengthening(-nu)
     }
 
     /// ν at which f_V(ν) = `force`.
@@ -329,6 +355,14 @@ impl ForceVelocityCurve {
         match self {
             Self::Hill(c) => c.derivative(nu),
             Self::DeGroote2016(c) => c.derivative(nu),
+        }
+    }
+
+    /// d²g/dν².
+    pub fn second_derivative(&self, nu: f64) -> f64 {
+        match self {
+            Self::Hill(c) => c.second_derivative(nu),
+            Self::DeGroote2016(c) => c.second_derivative(nu),
         }
     }
 

@@ -45,6 +45,11 @@ impl ExponentialPassive {
         let e0 = self.strain_at_one_norm_force;
         (k / e0) * (k * (l - 1.0) / e0).exp() / (k.exp() - 1.0)
     }
+
+    /// d²f_P/dl̃² = (k/ε₀)·df_P/dl̃ (0 below the slack length).
+    pub fn second_derivative(&self, l: f64) -> f64 {
+        self.shape_factor / self.strain_at_one_norm_force * self.derivative(l)
+    }
 }
 
 impl Default for ExponentialPassive {
@@ -93,6 +98,11 @@ impl DeGrootePassive {
         let e0 = self.strain_at_one_norm_force;
         (Self::K_PE / e0) * (Self::K_PE * (l - 1.0) / e0).exp() / (Self::K_PE.exp() - self.offset())
     }
+
+    /// d²f_P/dl̃² = (k_PE/ε₀)·df_P/dl̃.
+    pub fn second_derivative(&self, l: f64) -> f64 {
+        Self::K_PE / self.strain_at_one_norm_force * self.derivative(l)
+    }
 }
 
 impl Default for DeGrootePassive {
@@ -138,6 +148,15 @@ impl PassiveForceLengthCurve {
             Self::None => 0.0,
             Self::Exponential(c) => c.derivative(l),
             Self::DeGroote2016(c) => c.derivative(l),
+        }
+    }
+
+    /// d²f_P/dl̃².
+    pub fn second_derivative(&self, l: f64) -> f64 {
+        match self {
+            Self::None => 0.0,
+            Self::Exponential(c) => c.second_derivative(l),
+            Self::DeGroote2016(c) => c.second_derivative(l),
         }
     }
 

@@ -57,6 +57,11 @@ impl ExponentialTendon {
         (k / e0) * (k / e0) * (k * (l - 1.0) / e0).exp() / (k.exp() - 1.0)
     }
 
+    /// d³f_T/dl̃_T³ = (k/ε0)·d²f_T/dl̃_T².
+    pub fn third_derivative(&self, l: f64) -> f64 {
+        self.shape_factor / self.strain_at_one_norm_force * self.second_derivative(l)
+    }
+
     /// l̃_T at which f_T = `force`: `1 + (ε0/k)·ln(1 + force·(exp(k) − 1))`; the slack length
     /// for force ≤ 0.
     pub fn inverse(&self, force: f64) -> f64 {
@@ -122,6 +127,11 @@ impl DeGrooteTendon {
         Self::C1 * k * k * (k * (l - Self::C2)).exp()
     }
 
+    /// d³f_T/dl̃_T³ = c1·kT³·exp(kT(l̃_T − c2)).
+    pub fn third_derivative(&self, l: f64) -> f64 {
+        self.stiffness_exponent() * self.second_derivative(l)
+    }
+
     /// OpenSim's inverse: l̃_T = ln((f_T + c3)/c1)/kT + c2.
     pub fn inverse(&self, force: f64) -> f64 {
         ((force + Self::C3) / Self::C1).ln() / self.stiffness_exponent() + Self::C2
@@ -175,6 +185,14 @@ impl TendonForceLengthCurve {
         match self {
             Self::Exponential(c) => c.second_derivative(l),
             Self::DeGroote2016(c) => c.second_derivative(l),
+        }
+    }
+
+    /// d³f_T/dl̃_T³.
+    pub fn third_derivative(&self, l: f64) -> f64 {
+        match self {
+            Self::Exponential(c) => c.third_derivative(l),
+            Self::DeGroote2016(c) => c.third_derivative(l),
         }
     }
 
