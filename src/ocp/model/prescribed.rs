@@ -434,33 +434,64 @@ impl ContinuousModel for PrescribedModel<'_> {
         pairs
     }
 
-    /// With rigid tendons and De Groote or first-order activation: a muscle's force is affine
-    /// in its activation state (the kinematics are known functions of time), so the balances,
-    /// the actuators' and the tracking rows are linear in the point's variables, and the only
-    /// curvature is that of De Groote's activation dynamics in (e, a).
+    /// With De Groote or first-order activation (q is the activation state itself): a rigid
+    /// tendon's force is affine in q and an elastic one's is F_max·f̃_T (the kinematics are
+    /// known functions of time), so the balances, the actuators' and the tracking rows are
+    /// linear in the point's variables, and the only curvature is that of De Groote's
+    /// activation dynamics in (e, a) and of each elastic tendon's equilibrium in (a, f̃_T, ḟ_T)
+    /// ([`crate::muscle::HillTypeMuscle::tendon_equilibrium_hessian`]).
     fn has_closed_form_hessian(&self) -> bool {
-        self.problem
-            .muscles
-            .iter()
-            .zip(&self.layout)
-            .all(|(muscle, l)| {
-                l.tendon_state.is_none()
-                    && matches!(
-                        muscle.activation,
-                        ActivationDynamics::DeGroote2016(_) | ActivationDynamics::FirstOrder(_)
-                    )
-            })
+        self.problem.muscles.iter().all(|muscle| {
+            matches!(
+                muscle.activation,
+                ActivationDynamics::DeGroote2016(_) | ActivationDynamics::FirstOrder(_)
+            )
+        })
     }
 
     fn lagrangian_hessian(
         &self,
-        _t: f64,
+        t: f64,
         x: &[f64],
         u: &[f64],
         dynamics_weights: &[f64],
-        _path_weights: &[f64],
+        path_weights: &[f64],
         out: &mut Vec<(usize, usize, f64)>,
     ) -> Result<()> {
+        let kinematics = match self.mesh.point(t) {
+            Some(j) => Cow::Borrowed(&self.mesh.points[j]),
+            None => Cow::Owned(self.kinematics(t)?),
+        };
+        for ((muscle, l), path) in self
+            .problem
+            .muscles
+            .iter()
+            .zip(&self.layout)
+            .zip(&kinematics.muscles)
+        {
+            if let (Some(s), Some(rate), Some(p)) = (l.tendon_state, l.tendon_rate, l.tendon_path) {
+                let weight = path_weights[p];
+                if weight != 0.0 {
+                    let a = l.activation.last_state();
+                    let rate_column = self.states + rate;
+                    let h = muscle.model.tendon_equilibrium_hessian(
+                        x[a],
+                        x[s],
+                        u[rate],
+                        path.length,
+                        path.velocity,
+                    )?;
+                    let columns = [a, s, rate_column];
+                    for i in 0..3 {
+                        for k in i..3 {
+                            if h[i][k] != 0.0 {
+                                out.push((columns[i], columns[k], weight * h[i][k]));
+                            }
+                        }
+                    }
+                }
+            }
+        }
         for (muscle, l) in self.problem.muscles.iter().zip(&self.layout) {
             if let ActivationDynamics::DeGroote2016(dg) = &muscle.activation {
                 let state = l.activation.first_state;
@@ -489,13 +520,15 @@ mod tests {
 
     /// The closed-form Lagrangian Hessian equals the central difference of the exact gradient
     /// Σ μ_s∇f_s + Σ ν_p∇g_p on every pair of the point's variables — so no curvature is
-    /// missing (the balances' is zero) — for De Groote and first-order activation.
+    /// missing (the balances' is zero) — for De Groote and first-order activation, rigid and
+    /// elastic tendons.
     #[test]
     fn the_closed_form_hessian_matches_differences_of_the_exact_gradient() {
         let dir = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("problems");
         for file in [
             "elbow_de_groote_activation.toml",
             "elbow_effort_hermite_simpson.toml",
+            "elbow_compliant_tendon.toml",
         ] {
             let mut problem = crate::ocp::problem::load(&dir.join(file)).unwrap();
             problem.intervals = 4;

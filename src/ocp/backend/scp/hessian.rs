@@ -374,14 +374,19 @@ mod tests {
 
     /// The coloured finite differences on the model's pattern agree with the dense ones (one
     /// column at a time) to 1e-6 relative, and the dense ones vanish outside the pattern, on
-    /// the six elastic-tendon, De Groote muscles of `problems/elbow_compliant_tendon.toml`,
-    /// exactly and convexified.
+    /// the six elastic-tendon muscles of `problems/elbow_compliant_tendon.toml` given the
+    /// two-stage Winters–Stark activation of `problems/elbow_winters_stark_asymmetric.toml` (with De
+    /// Groote's the model has its Hessian in closed form), exactly and convexified.
     #[test]
     fn coloured_hessian_equals_the_dense_one_on_the_declared_pattern() {
-        let path = std::path::Path::new(env!("CARGO_MANIFEST_DIR"))
-            .join("problems/elbow_compliant_tendon.toml");
-        let problem = crate::ocp::load(&path).unwrap();
+        let dir = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("problems");
+        let mut problem = crate::ocp::load(&dir.join("elbow_compliant_tendon.toml")).unwrap();
+        let two_stage = crate::ocp::load(&dir.join("elbow_winters_stark_asymmetric.toml")).unwrap();
+        for muscle in &mut problem.muscles {
+            muscle.activation = two_stage.muscles[0].activation;
+        }
         let model = PrescribedModel::new(&problem).unwrap();
+        assert!(!model.has_closed_form_hessian());
         let duration = problem.final_time - problem.initial_time;
         let t = Transcription::new(&model, problem.scheme, problem.intervals, duration).unwrap();
         let (width, points) = (t.point_width(), t.point_count());
@@ -405,8 +410,9 @@ mod tests {
         let mut sparse = HessianBlocks::new(&t);
         let mut dense = HessianBlocks::with_pattern(width, &all_pairs(width), points);
         assert!(sparse.pattern().len() < dense.pattern().len());
-        // One perturbation pair per variable of a muscle (a, f̃_T, e, ḟ_T), not per variable.
-        assert_eq!(sparse.colours(), 4);
+        // One perturbation pair per variable of a muscle (its two activation states, f̃_T, e,
+        // ḟ_T), not per variable.
+        assert_eq!(sparse.colours(), 5);
         assert_eq!(dense.colours(), width);
         for convexify in [false, true] {
             lagrangian_hessian(
@@ -444,7 +450,9 @@ mod tests {
                     }
                 }
             }
-            assert!(compared > points * sparse_pattern.len() / 2, "{compared}");
+            // Not vacuous: the tendon equilibrium curves at least five pairs of each muscle's
+            // (a, f̃_T, ḟ_T) at every point.
+            assert!(compared >= 5 * problem.muscles.len() * points, "{compared}");
         }
     }
 
