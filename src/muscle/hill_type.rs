@@ -25,6 +25,7 @@ use crate::error::{number, require_non_negative, require_positive, Error, Result
 use crate::muscle::{
     ActiveForceLengthCurve, ForceVelocityCurve, PassiveForceLengthCurve, TendonForceLengthCurve,
 };
+use crate::numerics::jet::Jet;
 use crate::numerics::roots::{solve_bracketed, solve_monotone};
 
 /// Where the passive parallel element sits (fig. 3.12).
@@ -589,12 +590,11 @@ impl HillTypeMuscle {
     }
 
     /// The exact Hessian of the elastic-tendon residual r of [`HillTypeMuscle::tendon_equilibrium`]
-    /// in (q, f̃_T, ḟ_T) at fixed l_MT and v_MT, rows and columns in that order: the chain rule
-    /// of De Groote et al. (2016)'s construction twice over. With κ = dl̃_T/df̃_T = 1/f_T′,
-    /// the projection p = l_MT − l_ts·l̃_T, the fibre l_M = √(p² + w²) and cos α = p/l_M,
-    /// the relative velocity ρ = v_MT − l_ts·ḟ_T·κ and ṽ = ρ·cos α/(v_max·l_opt),
-    /// `r = f̃_T − m(q, l̃_M, ṽ)·cos α` with `m = q·f_L(l̃_M)·f_V(−ṽ) + f_P(l̃_M) + β·ṽ`; m is
-    /// affine in q, so ∂²r/∂q² = 0.
+    /// in (q, f̃_T, ḟ_T, l_MT, v_MT), rows and columns in that order: De Groote et al. (2016)'s
+    /// construction evaluated on second-order jets. With κ = dl̃_T/df̃_T = 1/f_T′ (so
+    /// κ′ = −f_T″κ³ and κ″ = −f_T‴κ⁴ + 3f_T″²κ⁵), the projection p = l_MT − l_ts·l̃_T and the
+    /// relative velocity ρ = v_MT − l_ts·ḟ_T·κ, `r = f̃_T − m·cos α` (see
+    /// [`HillTypeMuscle::fiber_force_along_tendon`]).
     pub fn tendon_equilibrium_hessian(
         &self,
         activation: f64,
@@ -602,11 +602,9 @@ impl HillTypeMuscle {
         normalized_tendon_force_rate: f64,
         muscle_tendon_length: f64,
         muscle_tendon_velocity: f64,
-    ) -> Result<[[f64; 3]; 3]> {
-        let (l_opt, l_ts) = (self.optimal_fiber_length, self.tendon_slack_length);
-        let velocity_scale = self.max_contraction_velocity * l_opt;
+    ) -> Result<[[f64; 5]; 5]> {
+        let l_ts = self.tendon_slack_length;
         let tendon = &self.tendon_curve;
-        let (q, rate) = (activation, normalized_tendon_force_rate);
         let tendon_length = tendon.inverse(normalized_tendon_force);
         let slope = tendon.derivative(tendon_length);
         if !(slope.is_finite() && slope > 0.0) {
@@ -615,7 +613,6 @@ impl HillTypeMuscle {
                  the implicit formulation needs a tendon force inside the curve's stiff range"
             )));
         }
-        // κ, κ′ = −f_T″κ³ and κ″ = −f_T‴κ⁴ + 3f_T″²κ⁵ (derivatives in f̃_T).
         let (f2, f3) = (
             tendon.second_derivative(tendon_length),
             tendon.third_derivative(tendon_length),
@@ -623,71 +620,90 @@ impl HillTypeMuscle {
         let kappa = 1.0 / slope;
         let kappa1 = -f2 * kappa.powi(3);
         let kappa2 = -f3 * kappa.powi(4) + 3.0 * f2 * f2 * kappa.powi(5);
-        let p = muscle_tendon_length - l_ts * tendon_length;
+        let q = Jet::<5>::variable(activation, 0);
+        let force = Jet::variable(normalized_tendon_force, 1);
+        let rate = Jet::variable(normalized_tendon_force_rate, 2);
+        let length = Jet::variable(muscle_tendon_length, 3);
+        let velocity = Jet::variable(muscle_tendon_velocity, 4);
+        let tendon_length = force.compose(tendon_length, kappa, kappa1);
+        let kappa = force.compose(kappa, kappa1, kappa2);
+        let projection = length - tendon_length * l_ts;
+        let relative_velocity = velocity - rate * kappa * l_ts;
+        let along = self.fiber_force_along_tendon(q, projection, relative_velocity)?;
+        Ok((force - along).hessian)
+    }
+
+    /// The exact Hessian of the rigid-tendon force F_mus of [`HillTypeMuscle::rigid_tendon_force`]
+    /// in (q, l_MT, v_MT) \[N per unit of each\]: `F_mus = F_max·(m·cos α + f_P,unit)` with the
+    /// projection l_MT − l_ts and the fibre's velocity v_MT·cos α (eq. 3.5), evaluated on
+    /// second-order jets ([`HillTypeMuscle::fiber_force_along_tendon`]).
+    pub fn rigid_tendon_force_hessian(
+        &self,
+        activation: f64,
+        muscle_tendon_length: f64,
+        muscle_tendon_velocity: f64,
+    ) -> Result<[[f64; 3]; 3]> {
+        let l_opt = self.optimal_fiber_length;
+        let q = Jet::<3>::variable(activation, 0);
+        let length = Jet::variable(muscle_tendon_length, 1);
+        let velocity = Jet::variable(muscle_tendon_velocity, 2);
+        let projection = length + (-self.tendon_slack_length);
+        let mut force = self.fiber_force_along_tendon(q, projection, velocity)?;
+        if self.passive_arrangement == PassiveArrangement::AcrossUnit {
+            let l = 1.0 + (muscle_tendon_length - self.slack_muscle_tendon_length()) / l_opt;
+            force = force
+                + length.compose(
+                    self.passive.value(l),
+                    self.passive.derivative(l) / l_opt,
+                    self.passive.second_derivative(l) / (l_opt * l_opt),
+                );
+        }
+        Ok(force.scale(self.max_isometric_force).hessian)
+    }
+
+    /// The normalised fibre force along the tendon, m·cos α, as a jet, from jets of the
+    /// activation q, the fibre's projection p on the line of pull and the relative velocity ρ
+    /// of the unit over the tendon: l_M = √(p² + w²) (so dl_M/dp = cos α), cos α = p/l_M
+    /// (d cos α/dp = w²/l_M³, d² cos α/dp² = −3w²p/l_M⁵), ṽ = ρ·cos α/(v_max·l_opt) and
+    /// `m = q·f_L(l̃_M)·f_V(−ṽ) + f_P(l̃_M) + β·ṽ` (eq. 3.5; f_P only parallel to the fibre).
+    fn fiber_force_along_tendon<const N: usize>(
+        &self,
+        activation: Jet<N>,
+        projection: Jet<N>,
+        relative_velocity: Jet<N>,
+    ) -> Result<Jet<N>> {
+        let l_opt = self.optimal_fiber_length;
+        let velocity_scale = self.max_contraction_velocity * l_opt;
+        let p = projection.value;
         let geometry = self.fiber_geometry(p)?;
         let (fiber_length, cos) = (geometry.fiber_length, geometry.cos_pennation);
         let w2 = self.fiber_width().powi(2);
-        // In f̃_T (subscript F) and ḟ_T (R); l̃_M and cos α depend on f̃_T only.
-        let (p_f, p_ff) = (-l_ts * kappa, -l_ts * kappa1);
         let cos_p = w2 / fiber_length.powi(3);
         let cos_pp = -3.0 * w2 * p / fiber_length.powi(5);
-        let (cos_f, cos_ff) = (cos_p * p_f, cos_pp * p_f * p_f + cos_p * p_ff);
-        let l_f = cos * p_f / l_opt;
-        let l_ff = (cos_p * p_f * p_f + cos * p_ff) / l_opt;
-        let rho = muscle_tendon_velocity - l_ts * rate * kappa;
-        let (rho_f, rho_r) = (-l_ts * rate * kappa1, -l_ts * kappa);
-        let (rho_ff, rho_fr) = (-l_ts * rate * kappa2, -l_ts * kappa1);
-        let v_f = (rho_f * cos + rho * cos_f) / velocity_scale;
-        let v_r = rho_r * cos / velocity_scale;
-        let v_ff = (rho_ff * cos + 2.0 * rho_f * cos_f + rho * cos_ff) / velocity_scale;
-        let v_fr = (rho_fr * cos + rho_r * cos_f) / velocity_scale;
-        // m and its partials in (q, l̃_M, ṽ); f_V is evaluated at ν = −ṽ.
-        let l = fiber_length / l_opt;
-        let nu = -rho * cos / velocity_scale;
-        let [passive, passive_1, passive_2] = match self.passive_arrangement {
-            PassiveArrangement::ParallelToFiber => [
-                self.passive.value(l),
-                self.passive.derivative(l),
-                self.passive.second_derivative(l),
-            ],
-            PassiveArrangement::AcrossUnit => [0.0; 3],
-        };
-        let (fl, fl1, fl2) = (
-            self.force_length.value(l),
-            self.force_length.derivative(l),
-            self.force_length.second_derivative(l),
+        let cos = projection.compose(cos, cos_p, cos_pp);
+        let l = projection.compose(fiber_length, cos.value, cos_p) * (1.0 / l_opt);
+        let v_tilde = relative_velocity * cos * (1.0 / velocity_scale);
+        let (l0, nu) = (l.value, -v_tilde.value);
+        let force_length = l.compose(
+            self.force_length.value(l0),
+            self.force_length.derivative(l0),
+            self.force_length.second_derivative(l0),
         );
-        let (g, g1, g2) = (
+        // f_V(−ṽ): the curve is a function of the shortening velocity ν = −ṽ.
+        let force_velocity = v_tilde.compose(
             self.force_velocity.value(nu),
-            self.force_velocity.derivative(nu),
+            -self.force_velocity.derivative(nu),
             self.force_velocity.second_derivative(nu),
         );
-        let m = q * fl * g + passive - self.fiber_damping * nu;
-        let (m_q, m_l, m_v) = (
-            fl * g,
-            q * fl1 * g + passive_1,
-            -q * fl * g1 + self.fiber_damping,
-        );
-        let (m_ql, m_qv) = (fl1 * g, -fl * g1);
-        let (m_ll, m_lv, m_vv) = (q * fl2 * g + passive_2, -q * fl1 * g1, q * fl * g2);
-        // m's first and second derivatives along f̃_T and ḟ_T.
-        let m_f = m_l * l_f + m_v * v_f;
-        let m_r = m_v * v_r;
-        let m_ff =
-            m_ll * l_f * l_f + 2.0 * m_lv * l_f * v_f + m_vv * v_f * v_f + m_l * l_ff + m_v * v_ff;
-        let m_fr = m_lv * l_f * v_r + m_vv * v_f * v_r + m_v * v_fr;
-        let m_rr = m_vv * v_r * v_r;
-        // h = m·cos α, r = f̃_T − h.
-        let h_qf = (m_ql * l_f + m_qv * v_f) * cos + m_q * cos_f;
-        let h_qr = m_qv * v_r * cos;
-        let h_ff = m_ff * cos + 2.0 * m_f * cos_f + m * cos_ff;
-        let h_fr = m_fr * cos + m_r * cos_f;
-        let h_rr = m_rr * cos;
-        Ok([
-            [0.0, -h_qf, -h_qr],
-            [-h_qf, -h_ff, -h_fr],
-            [-h_qr, -h_fr, -h_rr],
-        ])
+        let mut m = activation * force_length * force_velocity + v_tilde * self.fiber_damping;
+        if self.passive_arrangement == PassiveArrangement::ParallelToFiber {
+            m = m + l.compose(
+                self.passive.value(l0),
+                self.passive.derivative(l0),
+                self.passive.second_derivative(l0),
+            );
+        }
+        Ok(m * cos)
     }
 
     /// The rigid-tendon muscle-tendon force F_mus and its exact partials at activation q,
@@ -880,38 +896,64 @@ mod tests {
         }
     }
 
-    /// The closed-form Hessian in (q, f̃_T, ḟ_T) equals the central differences of the exact
+    /// The jets' Hessian of the tendon equilibrium in (q, f̃_T, ḟ_T, l_MT, v_MT) and of the
+    /// rigid-tendon force in (q, l_MT, v_MT) equal the central differences of the exact
     /// partials, for both passive arrangements, shortening and lengthening, at a pennate
     /// muscle (so that every term of cos α's chain rule counts).
     #[test]
-    fn tendon_equilibrium_hessian_matches_differences_of_the_partials() {
+    fn tendon_hessians_match_differences_of_the_partials() {
+        fn check<const N: usize>(
+            label: &str,
+            at: [f64; N],
+            exact: [[f64; N]; N],
+            gradient: impl Fn([f64; N]) -> [f64; N],
+        ) {
+            let scale = exact.iter().flatten().fold(1.0f64, |m, v| m.max(v.abs()));
+            for b in 0..N {
+                let h = 1e-6 * at[b].abs().max(1.0);
+                let (mut plus, mut minus) = (at, at);
+                plus[b] += h;
+                minus[b] -= h;
+                let (gp, gm) = (gradient(plus), gradient(minus));
+                for a in 0..N {
+                    let difference = (gp[a] - gm[a]) / (2.0 * h);
+                    assert!(
+                        (exact[a][b] - difference).abs() <= 1e-6 * scale,
+                        "{label} H[{a}][{b}] = {} vs {difference}",
+                        exact[a][b]
+                    );
+                }
+            }
+        }
         for arrangement in [
             PassiveArrangement::ParallelToFiber,
             PassiveArrangement::AcrossUnit,
         ] {
             let muscle = pennate_muscle(arrangement);
+            let label = format!("{arrangement:?}");
             for (q, f, rate, l, v) in [(0.6, 0.4, 2.5, 0.33, -0.15), (0.3, 0.8, -4.0, 0.34, 0.2)] {
-                let gradient = |w: [f64; 3]| {
-                    let e = muscle.tendon_equilibrium(w[0], w[1], w[2], l, v).unwrap();
-                    [e.d_activation, e.d_tendon_force, e.d_tendon_force_rate]
-                };
                 let exact = muscle.tendon_equilibrium_hessian(q, f, rate, l, v).unwrap();
-                let at = [q, f, rate];
-                for b in 0..3 {
-                    let h = 1e-6 * at[b].abs().max(1.0);
-                    let (mut plus, mut minus) = (at, at);
-                    plus[b] += h;
-                    minus[b] -= h;
-                    let (gp, gm) = (gradient(plus), gradient(minus));
-                    for a in 0..3 {
-                        let difference = (gp[a] - gm[a]) / (2.0 * h);
-                        assert!(
-                            (exact[a][b] - difference).abs() <= 1e-6 * (1.0 + difference.abs()),
-                            "{arrangement:?} H[{a}][{b}] = {} vs {difference}",
-                            exact[a][b]
-                        );
-                    }
-                }
+                check(&label, [q, f, rate, l, v], exact, |w| {
+                    let e = muscle
+                        .tendon_equilibrium(w[0], w[1], w[2], w[3], w[4])
+                        .unwrap();
+                    [
+                        e.d_activation,
+                        e.d_tendon_force,
+                        e.d_tendon_force_rate,
+                        e.d_muscle_tendon_length,
+                        e.d_muscle_tendon_velocity,
+                    ]
+                });
+                let exact = muscle.rigid_tendon_force_hessian(q, l, v).unwrap();
+                check(&label, [q, l, v], exact, |w| {
+                    let f = muscle.rigid_tendon_force(w[0], w[1], w[2]).unwrap();
+                    [
+                        f.d_activation,
+                        f.d_muscle_tendon_length,
+                        f.d_muscle_tendon_velocity,
+                    ]
+                });
             }
         }
     }

@@ -9,9 +9,11 @@
 //! * [`quintic_spline`]: the natural quintic interpolating spline (OpenSim's `GCVSplineSet`
 //!   of degree 5 with zero error variance).
 //! * [`banded`]: band matrices and their LU factorisation with partial pivoting.
+//! * [`jet`]: second-order forward differentiation (value, gradient and Hessian together).
 
 pub mod banded;
 pub mod dense;
+pub mod jet;
 pub mod minimize;
 pub mod quintic_spline;
 pub mod roots;
