@@ -174,3 +174,59 @@ impl PointEvaluation {
 pub(crate) mod muscle_block;
 pub mod predictive;
 pub mod prescribed;
+
+/// Asserts that `model`'s closed-form Lagrangian Hessian at (t, w = [x; u]) equals the central
+/// difference of its exact gradient Σ μ_s∇f_s + Σ ν_p∇g_p on every pair of the point's
+/// variables (so that no curvature is missing), for fixed multipliers μ, ν of both signs.
+#[cfg(test)]
+pub(crate) fn assert_hessian_matches_differences(
+    model: &dyn ContinuousModel,
+    t: f64,
+    w: &[f64],
+    label: &str,
+) {
+    assert!(model.has_closed_form_hessian(), "{label}");
+    let nx = model.state_names().len();
+    let width = w.len();
+    let mu: Vec<f64> = (0..nx).map(|s| 0.3 - 0.1 * s as f64).collect();
+    let nu: Vec<f64> = (0..model.path_count()).map(|p| 1.0 + p as f64).collect();
+    let pattern = model.jacobian_pattern();
+    let gradient = |w: &[f64]| {
+        let mut out = PointEvaluation::for_model(model);
+        model.evaluate(t, &w[..nx], &w[nx..], &mut out).unwrap();
+        let mut g = vec![0.0; width];
+        for (entry, value) in pattern.iter().zip(&out.jacobian) {
+            let weight = if entry.row < nx {
+                mu[entry.row]
+            } else {
+                nu[entry.row - nx]
+            };
+            g[entry.column] += weight * value;
+        }
+        g
+    };
+    let mut entries = Vec::new();
+    model
+        .lagrangian_hessian(t, &w[..nx], &w[nx..], &mu, &nu, &mut entries)
+        .unwrap();
+    let mut exact = vec![vec![0.0; width]; width];
+    for (a, b, value) in entries {
+        assert!(a <= b, "{label}: entry ({a}, {b}) below the diagonal");
+        exact[a][b] += value;
+    }
+    let h = 1e-6;
+    for b in 0..width {
+        let (mut plus, mut minus) = (w.to_vec(), w.to_vec());
+        plus[b] += h;
+        minus[b] -= h;
+        let (gp, gm) = (gradient(&plus), gradient(&minus));
+        for a in 0..=b {
+            let difference = (gp[a] - gm[a]) / (2.0 * h);
+            assert!(
+                (exact[a][b] - difference).abs() <= 1e-5 * (1.0 + difference.abs()),
+                "{label}: H[{a}][{b}] = {} vs {difference}",
+                exact[a][b]
+            );
+        }
+    }
+}

@@ -292,6 +292,91 @@ impl MuscleBlock {
         }
     }
 
+    /// Whether [`MuscleBlock::lagrangian_hessian`] gives the block's curvature: with De Groote
+    /// or first-order activation, whose q is the activation state itself.
+    pub fn has_closed_form_hessian(muscle: &Muscle) -> bool {
+        matches!(
+            muscle.activation,
+            ActivationDynamics::DeGroote2016(_) | ActivationDynamics::FirstOrder(_)
+        )
+    }
+
+    /// Appends the exact curvature of the block's rows at `point` (entries (a, b, value), a ≤ b,
+    /// of `[x; u]`; repeated pairs add up), for the multipliers `dynamics_weights` of the
+    /// states' rates and `path_weights` of the path rows: De Groote's activation dynamics in
+    /// (e, a) ([`crate::muscle::DeGrooteActivation::second_partials`]) and the elastic
+    /// tendon's equilibrium in (a, f̃_T, ḟ_T, l_MT, v_MT)
+    /// ([`crate::muscle::HillTypeMuscle::tendon_equilibrium_hessian`]), carried to the path
+    /// columns by the chain rule — l_MT and v_MT affine in them (constant moment arms), so only
+    /// their first partials enter. Only where [`MuscleBlock::has_closed_form_hessian`].
+    pub fn lagrangian_hessian(
+        &self,
+        muscle: &Muscle,
+        point: &MusclePoint,
+        dynamics_weights: &[f64],
+        path_weights: &[f64],
+        out: &mut Vec<(usize, usize, f64)>,
+    ) -> Result<()> {
+        let (x, u) = (point.x, point.u);
+        let state = self.activation.last_state();
+        if let ActivationDynamics::DeGroote2016(dg) = &muscle.activation {
+            let weight = dynamics_weights[state];
+            if weight != 0.0 {
+                let column = self.activation.excitation_column;
+                let [ee, ea, aa] = dg.second_partials(u[self.excitation], x[state]);
+                out.extend([
+                    (state, state, weight * aa),
+                    (state, column, weight * ea),
+                    (column, column, weight * ee),
+                ]);
+            }
+        }
+        let (Some(s), Some(rate), Some(p)) =
+            (self.tendon_state, self.tendon_rate, self.tendon_path)
+        else {
+            return Ok(());
+        };
+        let weight = path_weights[p];
+        if weight == 0.0 {
+            return Ok(());
+        }
+        let h = muscle.model.tendon_equilibrium_hessian(
+            point.activation.0,
+            x[s],
+            u[rate],
+            point.length,
+            point.velocity,
+        )?;
+        // Each of (q, f̃_T, ḟ_T, l_MT, v_MT) as (column, ∂/∂column) of `[x; u]`.
+        let mut columns: [Vec<(usize, f64)>; 5] = [
+            vec![(state, 1.0)],
+            vec![(s, 1.0)],
+            vec![(self.state_count + rate, 1.0)],
+            Vec::new(),
+            Vec::new(),
+        ];
+        for (&column, partial) in self.path_columns.iter().zip(point.path_partials) {
+            columns[3].extend(partial.length.map(|d| (column, d)));
+            columns[4].extend(partial.velocity.map(|d| (column, d)));
+        }
+        // Jᵀ·H·J on the upper triangle (each pair below it is the mirror of one above).
+        for (i, row) in h.iter().enumerate() {
+            for (k, &value) in row.iter().enumerate() {
+                if value == 0.0 {
+                    continue;
+                }
+                for &(a, da) in &columns[i] {
+                    for &(b, db) in &columns[k] {
+                        if a <= b {
+                            out.push((a, b, weight * value * da * db));
+                        }
+                    }
+                }
+            }
+        }
+        Ok(())
+    }
+
     /// The switching function of a Winters–Stark activation with τ_a ≠ τ_d
     /// ([`ActivationBlock::switching_function`]).
     pub fn switching_function(&self, muscle: &Muscle) -> Option<Vec<(usize, f64)>> {

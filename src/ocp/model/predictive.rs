@@ -212,6 +212,81 @@ impl ContinuousModel for PredictiveModel {
         pairs
     }
 
+    /// With De Groote or first-order activation: the curvature of the muscles' own rows
+    /// ([`MuscleBlock::lagrangian_hessian`]), of the rigid-tendon forces in the acceleration
+    /// ([`crate::muscle::HillTypeMuscle::rigid_tendon_force_hessian`], in (q, l_MT, v_MT) with
+    /// l_MT = l(q) and v_MT = (dl/dq)·q̇ affine for constant moment arms) and of the hinge's
+    /// gravity moment.
+    fn has_closed_form_hessian(&self) -> bool {
+        self.muscles
+            .iter()
+            .all(MuscleBlock::has_closed_form_hessian)
+    }
+
+    fn lagrangian_hessian(
+        &self,
+        _t: f64,
+        x: &[f64],
+        u: &[f64],
+        dynamics_weights: &[f64],
+        path_weights: &[f64],
+        out: &mut Vec<(usize, usize, f64)>,
+    ) -> Result<()> {
+        let (q, v) = (x[0], x[1]);
+        let inertia = match self.skeleton {
+            Skeleton::Slider { mass, .. } => mass,
+            Skeleton::Hinge { inertia, .. } => inertia,
+        };
+        // q̈ = Q/I: the rows' weight on Q.
+        let acceleration = dynamics_weights[1] / inertia;
+        out.push((
+            0,
+            0,
+            acceleration * self.skeleton.passive_generalized_force_curvature(q),
+        ));
+        for ((muscle, path), l) in self.muscles.iter().zip(&self.joint_paths).zip(&self.layout) {
+            let (length, slope) = (path.length(q), -path.moment_arm(q));
+            let velocity = slope * v;
+            let point = MusclePoint {
+                x,
+                u,
+                activation: l.activation(muscle, x),
+                length,
+                velocity,
+                path_partials: &[
+                    PathPartial {
+                        length: Some(slope),
+                        velocity: None,
+                    },
+                    PathPartial {
+                        length: None,
+                        velocity: Some(slope),
+                    },
+                ],
+            };
+            l.lagrangian_hessian(muscle, &point, dynamics_weights, path_weights, out)?;
+            // Q_i = −(dl/dq)·F_mus(a, l(q), (dl/dq)·q̇) for a rigid tendon (F_max·f̃_T, linear,
+            // for an elastic one).
+            if l.tendon_state.is_none() && acceleration != 0.0 {
+                let h = muscle.model.rigid_tendon_force_hessian(
+                    point.activation.0,
+                    length,
+                    velocity,
+                )?;
+                let columns = [(l.activation.last_state(), 1.0), (0, slope), (1, slope)];
+                for (i, row) in h.iter().enumerate() {
+                    for (k, &value) in row.iter().enumerate() {
+                        let ((a, da), (b, db)) = (columns[i], columns[k]);
+                        if a <= b && value != 0.0 {
+                            out.push((a, b, -slope * acceleration * value * da * db));
+                        }
+                    }
+                }
+            }
+        }
+        Ok(())
+    }
+
     muscle_switching_methods!(muscles);
 }
 
@@ -294,5 +369,48 @@ fn variable_info(bounds: &Bounds) -> VariableInfo {
         upper: bounds.upper,
         initial: bounds.initial,
         final_value: bounds.final_value,
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// The closed-form Lagrangian Hessian equals the central difference of the exact gradient
+    /// on every pair of the point's variables, on the slider with a rigid and an elastic tendon
+    /// and the hinge with three rigid-tendon muscles (gravity moment, moment arms of both
+    /// signs), at a point inside the coordinate's bounds.
+    #[test]
+    fn the_closed_form_hessian_matches_differences_of_the_exact_gradient() {
+        let dir = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("problems");
+        for file in [
+            "hanging-mass.toml",
+            "hanging-mass-compliant.toml",
+            "elbow-point-to-point.toml",
+        ] {
+            let problem = crate::ocp::problem::load(&dir.join(file)).unwrap();
+            let crate::ocp::problem::Motion::Skeleton { skeleton, .. } = problem.motion else {
+                panic!("{file} has no skeleton");
+            };
+            let model = PredictiveModel::new(skeleton, problem.muscles.clone()).unwrap();
+            let infos: Vec<VariableInfo> = model
+                .state_info()
+                .into_iter()
+                .chain(model.control_info())
+                .collect();
+            let w: Vec<f64> = infos
+                .iter()
+                .enumerate()
+                .map(|(k, info)| {
+                    let fraction = 0.2 + 0.6 * ((k * 7919) % 13) as f64 / 13.0;
+                    if k < 2 {
+                        info.lower + fraction * (info.upper - info.lower)
+                    } else {
+                        fraction
+                    }
+                })
+                .collect();
+            crate::ocp::model::assert_hessian_matches_differences(&model, 0.1, &w, file);
+        }
     }
 }

@@ -21,7 +21,7 @@
 use std::borrow::Cow;
 
 use crate::error::{Error, Result};
-use crate::muscle::{ActivationDynamics, PassiveArrangement, RigidTendonPoint, TendonCompliance};
+use crate::muscle::{PassiveArrangement, RigidTendonPoint, TendonCompliance};
 use crate::ocp::model::muscle_block::{
     lay_out, muscle_switching_methods, Indices, Modes, MuscleBlock, MusclePoint,
     TENDON_FORCE_RATE_BOUND,
@@ -437,16 +437,14 @@ impl ContinuousModel for PrescribedModel<'_> {
     /// With De Groote or first-order activation (q is the activation state itself): a rigid
     /// tendon's force is affine in q and an elastic one's is F_max·f̃_T (the kinematics are
     /// known functions of time), so the balances, the actuators' and the tracking rows are
-    /// linear in the point's variables, and the only curvature is that of De Groote's
-    /// activation dynamics in (e, a) and of each elastic tendon's equilibrium in (a, f̃_T, ḟ_T)
-    /// ([`crate::muscle::HillTypeMuscle::tendon_equilibrium_hessian`]).
+    /// linear in the point's variables, and the only curvature is the muscles' own rows'
+    /// ([`MuscleBlock::lagrangian_hessian`]: De Groote's activation dynamics, each elastic
+    /// tendon's equilibrium).
     fn has_closed_form_hessian(&self) -> bool {
-        self.problem.muscles.iter().all(|muscle| {
-            matches!(
-                muscle.activation,
-                ActivationDynamics::DeGroote2016(_) | ActivationDynamics::FirstOrder(_)
-            )
-        })
+        self.problem
+            .muscles
+            .iter()
+            .all(MuscleBlock::has_closed_form_hessian)
     }
 
     fn lagrangian_hessian(
@@ -469,44 +467,15 @@ impl ContinuousModel for PrescribedModel<'_> {
             .zip(&self.layout)
             .zip(&kinematics.muscles)
         {
-            if let (Some(s), Some(rate), Some(p)) = (l.tendon_state, l.tendon_rate, l.tendon_path) {
-                let weight = path_weights[p];
-                if weight != 0.0 {
-                    let a = l.activation.last_state();
-                    let rate_column = self.states + rate;
-                    let h = muscle.model.tendon_equilibrium_hessian(
-                        x[a],
-                        x[s],
-                        u[rate],
-                        path.length,
-                        path.velocity,
-                    )?;
-                    let columns = [a, s, rate_column];
-                    for i in 0..3 {
-                        for k in i..3 {
-                            if h[i][k] != 0.0 {
-                                out.push((columns[i], columns[k], weight * h[i][k]));
-                            }
-                        }
-                    }
-                }
-            }
-        }
-        for (muscle, l) in self.problem.muscles.iter().zip(&self.layout) {
-            if let ActivationDynamics::DeGroote2016(dg) = &muscle.activation {
-                let state = l.activation.first_state;
-                let weight = dynamics_weights[state];
-                if weight == 0.0 {
-                    continue;
-                }
-                let column = l.activation.excitation_column;
-                let [ee, ea, aa] = dg.second_partials(u[l.excitation], x[state]);
-                out.extend([
-                    (state, state, weight * aa),
-                    (state, column, weight * ea),
-                    (column, column, weight * ee),
-                ]);
-            }
+            let point = MusclePoint {
+                x,
+                u,
+                activation: l.activation(muscle, x),
+                length: path.length,
+                velocity: path.velocity,
+                path_partials: &[],
+            };
+            l.lagrangian_hessian(muscle, &point, dynamics_weights, path_weights, out)?;
         }
         Ok(())
     }
@@ -534,52 +503,16 @@ mod tests {
             problem.intervals = 4;
             let model = PrescribedModel::new(&problem).unwrap();
             assert!(model.has_closed_form_hessian(), "{file}");
-            let (nx, nu) = (model.states, model.controls);
-            let width = nx + nu;
-            let t = model.mesh.times[3];
+            let width = model.states + model.controls;
             let w: Vec<f64> = (0..width)
                 .map(|k| 0.2 + 0.6 * ((k * 7919) % 13) as f64 / 13.0)
                 .collect();
-            let mu: Vec<f64> = (0..nx).map(|s| 0.3 - 0.1 * s as f64).collect();
-            let nu_path: Vec<f64> = (0..model.path_count()).map(|p| 1.0 + p as f64).collect();
-            let pattern = model.jacobian_pattern();
-            let gradient = |w: &[f64]| {
-                let mut out = PointEvaluation::for_model(&model);
-                model.evaluate(t, &w[..nx], &w[nx..], &mut out).unwrap();
-                let mut g = vec![0.0; width];
-                for (entry, value) in pattern.iter().zip(&out.jacobian) {
-                    let weight = if entry.row < nx {
-                        mu[entry.row]
-                    } else {
-                        nu_path[entry.row - nx]
-                    };
-                    g[entry.column] += weight * value;
-                }
-                g
-            };
-            let mut entries = Vec::new();
-            model
-                .lagrangian_hessian(t, &w[..nx], &w[nx..], &mu, &nu_path, &mut entries)
-                .unwrap();
-            let mut exact = vec![vec![0.0; width]; width];
-            for (a, b, value) in entries {
-                exact[a][b] += value;
-            }
-            let h = 1e-6;
-            for b in 0..width {
-                let (mut plus, mut minus) = (w.clone(), w.clone());
-                plus[b] += h;
-                minus[b] -= h;
-                let (gp, gm) = (gradient(&plus), gradient(&minus));
-                for a in 0..=b {
-                    let difference = (gp[a] - gm[a]) / (2.0 * h);
-                    assert!(
-                        (exact[a][b] - difference).abs() <= 1e-5 * (1.0 + difference.abs()),
-                        "{file}: H[{a}][{b}] = {} vs {difference}",
-                        exact[a][b]
-                    );
-                }
-            }
+            crate::ocp::model::assert_hessian_matches_differences(
+                &model,
+                model.mesh.times[3],
+                &w,
+                file,
+            );
         }
     }
 }

@@ -150,6 +150,15 @@ impl Skeleton {
         }
     }
 
+    /// ∂²/∂q² of [`Skeleton::passive_generalized_force`]: m·g·d·cos θ for the hinge's gravity
+    /// moment, zero for the slider (its other second partials are zero).
+    pub fn passive_generalized_force_curvature(&self, q: f64) -> f64 {
+        match *self {
+            Skeleton::Slider { .. } => 0.0,
+            Skeleton::Hinge { gravity_moment, .. } => gravity_moment * q.cos(),
+        }
+    }
+
     /// The same skeleton with a hinge's angles and angular velocities given in the file's unit
     /// converted to radians (`scale` = π/180 for degrees, 1 for radians).
     pub fn with_angle_scale(&self, scale: f64) -> Self {
