@@ -148,14 +148,13 @@ mod tests {
             [2.0 * x0 * y0.cos() - x0.exp(), -x0 * x0 * y0.sin()],
         ];
         assert!((f.value - value).abs() < 1e-15);
-        for i in 0..2 {
+        for (i, row) in hessian.iter().enumerate() {
             assert!((f.gradient[i] - gradient[i]).abs() < 1e-14, "{i}");
-            for j in 0..2 {
+            for (j, &expected) in row.iter().enumerate() {
+                let found = f.hessian[i][j];
                 assert!(
-                    (f.hessian[i][j] - hessian[i][j]).abs() < 1e-14,
-                    "{i}{j}: {} vs {}",
-                    f.hessian[i][j],
-                    hessian[i][j]
+                    (found - expected).abs() < 1e-14,
+                    "{i}{j}: {found} vs {expected}"
                 );
             }
         }
