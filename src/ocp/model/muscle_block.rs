@@ -8,7 +8,7 @@
 //! ([`crate::muscle::HillTypeMuscle::tendon_equilibrium`]) with ḟ_T a control.
 
 use crate::error::Result;
-use crate::muscle::{ActivationDynamics, TendonCompliance};
+use crate::muscle::{ActivationDynamics, ActiveStateRelation, TendonCompliance};
 use crate::ocp::model::{JacobianEntry, PointEvaluation, VariableInfo};
 use crate::ocp::problem::Muscle;
 
@@ -292,13 +292,15 @@ impl MuscleBlock {
         }
     }
 
-    /// Whether [`MuscleBlock::lagrangian_hessian`] gives the block's curvature: with De Groote
-    /// or first-order activation, whose q is the activation state itself.
+    /// Whether [`MuscleBlock::lagrangian_hessian`] gives the block's curvature: wherever q is
+    /// the last activation state itself — De Groote and first-order activation, and
+    /// Winters–Stark's with the linear active-state relation h(ψ) = ψ, whose two stages are
+    /// linear on each branch (eq. 3.6) and so have no curvature.
     pub fn has_closed_form_hessian(muscle: &Muscle) -> bool {
-        matches!(
-            muscle.activation,
-            ActivationDynamics::DeGroote2016(_) | ActivationDynamics::FirstOrder(_)
-        )
+        match muscle.activation {
+            ActivationDynamics::DeGroote2016(_) | ActivationDynamics::FirstOrder(_) => true,
+            ActivationDynamics::WintersStark(ws) => ws.active_state == ActiveStateRelation::Linear,
+        }
     }
 
     /// Appends the exact curvature of the block's rows at `point` (entries (a, b, value), a ≤ b,

@@ -212,7 +212,8 @@ impl ContinuousModel for PredictiveModel {
         pairs
     }
 
-    /// With De Groote or first-order activation: the curvature of the muscles' own rows
+    /// Where q is the last activation state itself ([`MuscleBlock::has_closed_form_hessian`]):
+    /// the curvature of the muscles' own rows
     /// ([`MuscleBlock::lagrangian_hessian`]), of the rigid-tendon forces in the acceleration
     /// ([`crate::muscle::HillTypeMuscle::rigid_tendon_force_hessian`], in (q, l_MT, v_MT) with
     /// l_MT = l(q) and v_MT = (dl/dq)·q̇ affine for constant moment arms) and of the hinge's
@@ -379,7 +380,8 @@ mod tests {
     /// The closed-form Lagrangian Hessian equals the central difference of the exact gradient
     /// on every pair of the point's variables, on the slider with a rigid and an elastic tendon
     /// and the hinge with three rigid-tendon muscles (gravity moment, moment arms of both
-    /// signs), at a point inside the coordinate's bounds.
+    /// signs) with De Groote and with Winters–Stark activation, at a point inside the
+    /// coordinate's bounds.
     #[test]
     fn the_closed_form_hessian_matches_differences_of_the_exact_gradient() {
         let dir = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("problems");
@@ -387,6 +389,7 @@ mod tests {
             "hanging-mass.toml",
             "hanging-mass-compliant.toml",
             "elbow-point-to-point.toml",
+            "elbow-point-to-point-winters-stark.toml",
         ] {
             let problem = crate::ocp::problem::load(&dir.join(file)).unwrap();
             let crate::ocp::problem::Motion::Skeleton { skeleton, .. } = problem.motion else {

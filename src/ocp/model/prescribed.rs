@@ -434,7 +434,8 @@ impl ContinuousModel for PrescribedModel<'_> {
         pairs
     }
 
-    /// With De Groote or first-order activation (q is the activation state itself): a rigid
+    /// Where q is the last activation state itself ([`MuscleBlock::has_closed_form_hessian`]:
+    /// De Groote, first-order, and Winters–Stark activation with h(ψ) = ψ): a rigid
     /// tendon's force is affine in q and an elastic one's is F_max·f̃_T (the kinematics are
     /// known functions of time), so the balances, the actuators' and the tracking rows are
     /// linear in the point's variables, and the only curvature is the muscles' own rows'
@@ -489,8 +490,8 @@ mod tests {
 
     /// The closed-form Lagrangian Hessian equals the central difference of the exact gradient
     /// Σ μ_s∇f_s + Σ ν_p∇g_p on every pair of the point's variables — so no curvature is
-    /// missing (the balances' is zero) — for De Groote and first-order activation, rigid and
-    /// elastic tendons.
+    /// missing (the balances' is zero) — for De Groote, first-order and Winters–Stark
+    /// activation (τ_a ≠ τ_d, away from the switch), rigid and elastic tendons.
     #[test]
     fn the_closed_form_hessian_matches_differences_of_the_exact_gradient() {
         let dir = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("problems");
@@ -498,6 +499,7 @@ mod tests {
             "elbow_de_groote_activation.toml",
             "elbow_effort_hermite_simpson.toml",
             "elbow_compliant_tendon.toml",
+            "elbow_winters_stark_asymmetric.toml",
         ] {
             let mut problem = crate::ocp::problem::load(&dir.join(file)).unwrap();
             problem.intervals = 4;

@@ -361,6 +361,7 @@ pub fn lagrangian_hessian(
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::muscle::{ActivationDynamics, ActiveStateRelation, WintersStark};
     use crate::ocp::model::prescribed::PrescribedModel;
     use crate::ocp::model::ContinuousModel;
     use crate::ocp::transcription::collocation::Transcription;
@@ -375,15 +376,22 @@ mod tests {
     /// The coloured finite differences on the model's pattern agree with the dense ones (one
     /// column at a time) to 1e-6 relative, and the dense ones vanish outside the pattern, on
     /// the six elastic-tendon muscles of `problems/elbow_compliant_tendon.toml` given the
-    /// two-stage Winters–Stark activation of `problems/elbow_winters_stark_asymmetric.toml` (with De
-    /// Groote's the model has its Hessian in closed form), exactly and convexified.
+    /// two-stage Winters–Stark activation of `problems/elbow_winters_stark_asymmetric.toml` with
+    /// Lloyd & Besier's curvilinear active state (with De Groote's or the linear one the model
+    /// has its Hessian in closed form), exactly and convexified.
     #[test]
     fn coloured_hessian_equals_the_dense_one_on_the_declared_pattern() {
         let dir = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("problems");
         let mut problem = crate::ocp::load(&dir.join("elbow_compliant_tendon.toml")).unwrap();
         let two_stage = crate::ocp::load(&dir.join("elbow_winters_stark_asymmetric.toml")).unwrap();
+        let ActivationDynamics::WintersStark(ws) = two_stage.muscles[0].activation else {
+            panic!("elbow_winters_stark_asymmetric.toml has Winters–Stark activation");
+        };
         for muscle in &mut problem.muscles {
-            muscle.activation = two_stage.muscles[0].activation;
+            muscle.activation = ActivationDynamics::WintersStark(WintersStark {
+                active_state: ActiveStateRelation::Exponential { shape_factor: -2.0 },
+                ..ws
+            });
         }
         let model = PrescribedModel::new(&problem).unwrap();
         assert!(!model.has_closed_form_hessian());
