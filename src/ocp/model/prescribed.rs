@@ -55,7 +55,8 @@ pub struct PrescribedModel<'a> {
 
 /// The prescribed kinematics at the collocation points, computed once: they do not depend
 /// on the iterate, and an optimiser evaluates the model at the same points hundreds of times
-/// (the finite-difference Hessian many times per iteration). Other times (a forward
+/// (the Hessian, the line search, the finite-difference Hessian of a curvilinear active state
+/// many times per iteration). Other times (a forward
 /// simulation's Runge–Kutta stages) are computed when asked for.
 #[derive(Debug, Clone, Default)]
 struct MeshKinematics {
