@@ -1,5 +1,5 @@
-//! Every bundled nonlinear problem (interior point, or the trust-region SCP for switching
-//! dynamics) beside its independent CasADi + IPOPT twin (`tests/data/*_casadi.py`: the same
+//! Every bundled nonlinear problem (interior point; for switching dynamics on held branches,
+//! the trust-region SCP taking over where they do not settle) beside its independent CasADi + IPOPT twin (`tests/data/*_casadi.py`: the same
 //! discrete problem, exact Hessian, MUMPS), measured in the same run: musco's median wall time
 //! of `solve` (as `benches/walking.rs` measures it), its iterations and KKT residual, the twin's median
 //! time of the call `solver(...)` (expressions and `nlpsol` not included) at IPOPT tolerance

@@ -131,14 +131,29 @@ fn elbow_de_groote_activation_matches_its_ipopt_twin() {
 
 #[test]
 fn elbow_winters_stark_asymmetric_matches_its_ipopt_twin() {
-    // The twin finds the switch piece by piece (tests/data/README.md); 2.6e-8 relative above
-    // musco when written.
-    check(
-        "elbow_winters_stark_asymmetric.toml",
+    // The twin finds the switch piece by piece (tests/data/README.md); the trust region, whose
+    // sign constraints flip points as the twin's rounds do, reaches its optimum (2.6e-8
+    // relative below it when written).
+    let mut problem = load("elbow_winters_stark_asymmetric.toml");
+    problem.solver.scp.method = musco::ocp::problem::NonlinearMethod::TrustRegion;
+    check_problem(
+        problem,
         "elbow_winters_stark_asymmetric_casadi_hs50.csv",
         1e-6,
         1e-4, // up to 2.6e-5: other pieces at a few points
     );
+    // The interior point on held branches, each round's points taking the branch they end
+    // on, settles on another pattern 9.2e-5 lower when written, where musco's checks pass
+    // with every point's own dynamics.
+    let solution = musco::ocp::solve(&load("elbow_winters_stark_asymmetric.toml")).unwrap();
+    assert_eq!(solution.status, SolveStatus::Solved);
+    let ipopt = Twin::read("elbow_winters_stark_asymmetric_casadi_hs50.csv").number("objective");
+    assert!(
+        solution.objective < ipopt * (1.0 - 1e-5),
+        "J = {} vs IPOPT {ipopt}",
+        solution.objective
+    );
+    assert!(solution.kkt_residual.unwrap() <= 1e-9 && solution.max_defect <= 1e-9);
 }
 
 #[test]
@@ -183,12 +198,29 @@ fn elbow_compliant_tendon_matches_its_ipopt_twin() {
 }
 
 #[test]
-#[ignore = "musco ends 3.4e-5 above the twin, on Winters-Stark pieces a switch improves (tests/data/README.md): issue 12"]
 fn elbow_point_to_point_winters_stark_matches_its_ipopt_twin() {
-    check(
+    // The interior point on held branches (its branch pattern comes back after four rounds:
+    // two points at a kink), then four trust-region iterations from its iterate: 4.0e-8
+    // relative below the twin when written.
+    let solution = check(
         "elbow-point-to-point-winters-stark.toml",
         "elbow_point_to_point_winters_stark_casadi_hs50.csv",
         1e-6,
-        1e-4, // up to 1.9e-5 today
+        1e-4,
+    );
+    let ipopt =
+        Twin::read("elbow_point_to_point_winters_stark_casadi_hs50.csv").number("objective");
+    assert!(
+        solution.objective <= ipopt,
+        "J = {} vs IPOPT {ipopt}",
+        solution.objective
+    );
+    // The trust region starts from the rounds' iterate: a few subproblems (from the guess it
+    // took 50).
+    let subproblems =
+        solution.scp_iterations().unwrap() - solution.interior_point_iterations().unwrap();
+    assert!(
+        (1..=10).contains(&subproblems),
+        "{subproblems} trust-region subproblems"
     );
 }

@@ -112,12 +112,15 @@ fn files_of_other_subcommands_are_named_as_such() {
 
 #[test]
 fn prescribed_nonlinear_problems_read_their_scp_settings() {
-    // The SCP iteration limit of the file reaches the nonlinear prescribed solve.
+    // The SCP iteration limit of the file reaches the nonlinear prescribed solve: one
+    // interior-point iteration on held branches, then one trust-region subproblem from the
+    // guess.
     let text =
         bundled("elbow_winters_stark_asymmetric.toml") + "\n[solver.scp]\nmax_iterations = 1\n";
     let problem = load_text(&text).unwrap();
     let solution = musco::ocp::solve(&problem).unwrap();
-    assert_eq!(solution.scp_iterations(), Some(1));
+    assert_eq!(solution.scp_iterations(), Some(2));
+    assert_eq!(solution.interior_point_iterations(), Some(1));
     assert_ne!(solution.status, musco::ocp::SolveStatus::Solved);
 }
 

@@ -158,8 +158,11 @@ fn asymmetric_winters_stark_elbow_satisfies_the_exact_dynamics() {
     assert!(p.is_nonlinear());
     let solution = ocp::solve(&p).unwrap();
     assert_eq!(solution.status, SolveStatus::Solved);
+    // The interior point on held branches: 33 iterations over 7 rounds when written, no
+    // trust-region subproblem (which took 8 iterations of about 30 ms each).
     let iterations = solution.scp_iterations().unwrap();
-    assert!(iterations <= 20, "{iterations} SCP iterations");
+    assert_eq!(solution.interior_point_iterations(), Some(iterations));
+    assert!(iterations <= 40, "{iterations} interior-point iterations");
     assert!(solution.kkt_residual.unwrap() <= 1e-8);
     let h = (p.final_time - p.initial_time) / p.intervals as f64;
     let (mut activating, mut deactivating) = (0, 0);
@@ -292,7 +295,7 @@ fn periodic_asymmetric_winters_stark_elbow() {
     assert_eq!(solution.status, SolveStatus::Solved);
     assert!(solution.kkt_residual.unwrap() <= 1e-8);
     let iterations = solution.scp_iterations().unwrap();
-    assert!(iterations <= 30, "{iterations} SCP iterations");
+    assert!(iterations <= 40, "{iterations} iterations");
     let h = (p.final_time - p.initial_time) / p.intervals as f64;
     for (muscle, s) in p.muscles.iter().zip(&solution.muscles) {
         let ActivationDynamics::WintersStark(ws) = muscle.activation else {

@@ -491,6 +491,9 @@ impl Observer for Progress {
                         format!("starting again from the guess, mu = {barrier:.1e}")
                     }
                     Restart::TrustRegion => "the trust-region SCP starts from the guess".into(),
+                    Restart::TrustRegionFromIterate => {
+                        "the trust-region SCP starts from its iterate".into()
+                    }
                 }
             ),
         }

@@ -96,7 +96,8 @@ pub enum Event<'a> {
         /// Number of points.
         points: usize,
     },
-    /// An interior-point attempt ended without a solution, and the solver starts again.
+    /// An interior-point attempt ended without a solution (or, on held branches, with points
+    /// on the wrong side in a pattern that came back), and the solver starts again.
     AttemptEnded {
         /// How the attempt ended.
         status: SolveStatus,
@@ -124,6 +125,8 @@ pub enum Restart {
     },
     /// The trust-region SCP, from the initial guess.
     TrustRegion,
+    /// The trust-region SCP, from the attempt's own iterate.
+    TrustRegionFromIterate,
 }
 
 /// The trial point of a subproblem step.

@@ -573,8 +573,8 @@ pub fn old_dialect(table: &toml::Table) -> Option<String> {
 #[serde(rename_all = "kebab-case")]
 pub enum NonlinearMethod {
     /// A primal-dual interior-point method with the exact Lagrangian Hessian (Wächter &
-    /// Biegler 2006), one KKT factorisation per iteration; the trust region takes over if it
-    /// fails.
+    /// Biegler 2006), one KKT factorisation per iteration — for switching dynamics on held
+    /// branches, round by round; the trust region takes over if it fails.
     InteriorPoint,
     /// Sequential convex programming in a trust region, one Clarabel subproblem per iteration.
     TrustRegion,

@@ -127,6 +127,9 @@ struct Barrier<'t> {
     /// starts with δ_c instead of first failing without it (IPOPT's degeneracy memory,
     /// Wächter & Biegler 2006, §3.1).
     degenerate_jacobian: bool,
+    /// The branches every point's switching functions are held at (a piecewise-smooth model),
+    /// or `None` for a smooth one.
+    modes: Option<Vec<Vec<bool>>>,
 }
 
 /// The outcome of a polishing step: the iterate, its scaled Jacobian and its stationarity.
@@ -230,13 +233,20 @@ impl<'t> Barrier<'t> {
             objective_diagonal,
             objective_scale,
             degenerate_jacobian: false,
+            modes: None,
         })
     }
 
     /// Evaluates the constraints at the scaled point ζ.
     fn evaluate(&mut self, zeta: &[f64]) -> Result<Evaluated> {
         let z = self.sub.physical(zeta);
-        evaluate(self.t, &self.sub, z, None, &mut self.points)
+        evaluate(
+            self.t,
+            &self.sub,
+            z,
+            self.modes.as_deref(),
+            &mut self.points,
+        )
     }
 
     /// The scaled Jacobian values at `at` (pattern order).
@@ -833,7 +843,9 @@ fn remember(recent_errors: &mut Vec<f64>, error: f64) {
 const MONOTONE_START: f64 = 0.8;
 
 /// Solves the transcribed problem from `z0` (physical units) by the primal-dual
-/// interior-point method, reporting every iteration to `observer`.
+/// interior-point method, reporting every iteration to `observer`; a piecewise-smooth model
+/// is evaluated on the branches `modes` holds at every point (the smooth problem of that
+/// pattern).
 ///
 /// Returns a status other than solved (`Stalled`, `MaxIterations`, `NumericalError`) when the
 /// line search or the inertia correction fails, or the iterations run out: the caller may then
@@ -844,8 +856,10 @@ pub(super) fn solve(
     settings: &ScpSettings,
     observer: &mut dyn Observer,
     workspace: &mut Workspace,
+    modes: Option<Vec<Vec<bool>>>,
 ) -> Result<ScpResult> {
     let mut problem = Barrier::new(t, workspace)?;
+    problem.modes = modes;
     let result = iterate(&mut problem, z0, settings, observer);
     workspace.keep(problem.kkt);
     result

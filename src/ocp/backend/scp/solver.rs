@@ -36,7 +36,7 @@ use crate::ocp::backend::scp::result::ScpResult;
 use crate::ocp::backend::scp::stationarity::stationarity;
 use crate::ocp::backend::scp::steps::{second_order_correction, try_newton, NEWTON_START};
 use crate::ocp::backend::scp::switching::{
-    adopt_own_branches, flip_modes, initial_modes, off_branch, STRICT_PHASE_ITERATIONS,
+    adopt_own_branches, flip_modes, initial_modes, off_branch, wrong_side, STRICT_PHASE_ITERATIONS,
 };
 use crate::ocp::model::PointEvaluation;
 use crate::ocp::observer::{Event, NullObserver, Observer, Restart, Trial};
@@ -60,7 +60,9 @@ pub fn solve(t: &Transcription, z0: Vec<f64>, settings: &ScpSettings) -> Result<
 /// A smooth model (no switching functions) is solved by the interior-point method
 /// (`interior_point`) unless the settings ask for the trust region; if that does not end
 /// solved, it starts again (from its own feasible iterate once, and centred from `z0`), and
-/// then the trust-region SCP below starts again from `z0`.
+/// then the trust-region SCP below starts again from `z0`. A piecewise-smooth one is solved
+/// by the interior point on held branches (`on_held_branches`), the trust region taking over
+/// where the branches do not settle.
 ///
 /// Each iteration first solves the subproblem with the linearised constraints imposed exactly
 /// (smaller and faster); only when that is infeasible (far from a solution, or with a small
@@ -106,7 +108,7 @@ pub fn solve_in(
                 initial_barrier,
                 ..*settings
             };
-            let mut result = interior_point::solve(t, &start, &attempt, observer, workspace)?;
+            let mut result = interior_point::solve(t, &start, &attempt, observer, workspace, None)?;
             history.append(&mut result.history);
             if result.status == SolveStatus::Solved {
                 result.history = history;
@@ -136,7 +138,85 @@ pub fn solve_in(
         fallback.history = history;
         return Ok(fallback);
     }
+    if settings.second_order && settings.method == NonlinearMethod::InteriorPoint {
+        return on_held_branches(t, z0, settings, observer, workspace);
+    }
     trust_region(t, z0, settings, observer)
+}
+
+/// Interior-point solves on held branches before the trust region takes over.
+const MAX_BRANCH_ROUNDS: usize = 10;
+
+/// A piecewise-smooth model by the interior point on held branches: every point is held on
+/// the branch its states are on at the start and the smooth problem of that pattern is
+/// solved; the points it leaves beyond the switch tolerance on the wrong side take the branch
+/// they are on, and the new pattern is solved from there, until a solve leaves every point on
+/// its own side — a KKT point of the problem with every point's own dynamics, which musco's
+/// checks then confirm. An attempt that does not solve, a pattern that comes back (points at
+/// a kink, crossing back and forth) or [`MAX_BRANCH_ROUNDS`] rounds hand over to the
+/// trust-region SCP, whose sign constraints can hold a point at a kink: from the last solved
+/// round's iterate, or from the guess if none solved.
+fn on_held_branches(
+    t: &Transcription,
+    z0: Vec<f64>,
+    settings: &ScpSettings,
+    observer: &mut dyn Observer,
+    workspace: &mut Workspace,
+) -> Result<ScpResult> {
+    let functions = t.model.switching_functions();
+    let mut modes = initial_modes(t, &z0);
+    let mut seen = vec![modes.clone()];
+    let mut history = Vec::new();
+    let mut start: Option<Vec<f64>> = None;
+    for round in 0..MAX_BRANCH_ROUNDS {
+        let from = start.as_deref().unwrap_or(&z0);
+        let mut result =
+            interior_point::solve(t, from, settings, observer, workspace, Some(modes.clone()))?;
+        history.append(&mut result.history);
+        if result.status != SolveStatus::Solved {
+            observer.observe(&Event::AttemptEnded {
+                status: result.status,
+                objective: result.objective,
+                infeasibility: result.infeasibility,
+                next: if start.is_some() {
+                    Restart::TrustRegionFromIterate
+                } else {
+                    Restart::TrustRegion
+                },
+            });
+            break;
+        }
+        let changes = wrong_side(&functions, t, &result.z, &modes);
+        if changes.is_empty() {
+            result.history = history;
+            return Ok(result);
+        }
+        observer.observe(&Event::BranchesAdopted {
+            iteration: round,
+            points: changes.len(),
+        });
+        for (j, k) in changes {
+            modes[j][k] = !modes[j][k];
+        }
+        let recurred = seen.contains(&modes);
+        if recurred || round + 1 == MAX_BRANCH_ROUNDS {
+            observer.observe(&Event::AttemptEnded {
+                status: result.status,
+                objective: result.objective,
+                infeasibility: result.infeasibility,
+                next: Restart::TrustRegionFromIterate,
+            });
+        }
+        seen.push(modes.clone());
+        start = Some(result.z);
+        if recurred {
+            break;
+        }
+    }
+    let mut fallback = trust_region(t, start.unwrap_or(z0), settings, observer)?;
+    history.append(&mut fallback.history);
+    fallback.history = history;
+    Ok(fallback)
 }
 
 /// The trust-region SCP from `z0`.

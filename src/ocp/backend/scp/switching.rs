@@ -69,19 +69,33 @@ pub(super) fn adopt_own_branches(
     modes: &mut [Vec<bool>],
     crossed: &mut [Vec<bool>],
 ) -> usize {
+    let changes = wrong_side(&sub.switching, t, &at.z, modes);
+    for &(j, k) in &changes {
+        modes[j][k] = !modes[j][k];
+        crossed[j][k] = false;
+    }
+    changes.len()
+}
+
+/// The (point, switching function) pairs of `z` that lie beyond the switch tolerance on the
+/// wrong side of their held branch in `modes`.
+pub(super) fn wrong_side(
+    functions: &[Vec<(usize, f64)>],
+    t: &Transcription,
+    z: &[f64],
+    modes: &[Vec<bool>],
+) -> Vec<(usize, usize)> {
     let width = t.point_width();
-    let mut adopted = 0;
-    for (j, (point_modes, point_crossed)) in modes.iter_mut().zip(crossed.iter_mut()).enumerate() {
-        for (k, function) in sub.switching.iter().enumerate() {
-            let value = switching_value(function, &at.z[j * width..]);
+    let mut changes = Vec::new();
+    for (j, point_modes) in modes.iter().enumerate() {
+        for (k, function) in functions.iter().enumerate() {
+            let value = switching_value(function, &z[j * width..]);
             if value.abs() > SWITCH_TOLERANCE && (value > 0.0) != point_modes[k] {
-                point_modes[k] = value > 0.0;
-                point_crossed[k] = false;
-                adopted += 1;
+                changes.push((j, k));
             }
         }
     }
-    adopted
+    changes
 }
 
 /// Subproblems the strict final phase may take before the iterate that passed the KKT test
