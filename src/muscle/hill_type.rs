@@ -543,14 +543,7 @@ impl HillTypeMuscle {
         let (l_opt, l_ts) = (self.optimal_fiber_length, self.tendon_slack_length);
         let velocity_scale = self.max_contraction_velocity * l_opt;
         let tendon = &self.tendon_curve;
-        let normalized_tendon_length = tendon.inverse(normalized_tendon_force);
-        let slope = tendon.derivative(normalized_tendon_length);
-        if !(slope.is_finite() && slope > 0.0) {
-            return Err(Error::NoSolution(format!(
-                "the tendon curve is flat at the normalised tendon force {normalized_tendon_force}: \
-                 the implicit formulation needs a tendon force inside the curve's stiff range"
-            )));
-        }
+        let (normalized_tendon_length, slope) = self.stiff_tendon(normalized_tendon_force)?;
         // κ = dl̃_T/df̃_T = 1/f_T', dκ/df̃_T = −f_T''·κ³.
         let kappa = 1.0 / slope;
         let d_kappa = -tendon.second_derivative(normalized_tendon_length) * kappa * kappa * kappa;
@@ -589,6 +582,20 @@ impl HillTypeMuscle {
         })
     }
 
+    /// l̃_T = f_T⁻¹(f̃_T) and the slope f_T′ there; an error where the curve is flat (the
+    /// implicit formulation divides by the slope).
+    fn stiff_tendon(&self, normalized_tendon_force: f64) -> Result<(f64, f64)> {
+        let length = self.tendon_curve.inverse(normalized_tendon_force);
+        let slope = self.tendon_curve.derivative(length);
+        if !(slope.is_finite() && slope > 0.0) {
+            return Err(Error::NoSolution(format!(
+                "the tendon curve is flat at the normalised tendon force {normalized_tendon_force}: \
+                 the implicit formulation needs a tendon force inside the curve's stiff range"
+            )));
+        }
+        Ok((length, slope))
+    }
+
     /// The exact Hessian of the elastic-tendon residual r of [`HillTypeMuscle::tendon_equilibrium`]
     /// in (q, f̃_T, ḟ_T, l_MT, v_MT), rows and columns in that order: De Groote et al. (2016)'s
     /// construction evaluated on second-order jets. With κ = dl̃_T/df̃_T = 1/f_T′ (so
@@ -605,14 +612,7 @@ impl HillTypeMuscle {
     ) -> Result<[[f64; 5]; 5]> {
         let l_ts = self.tendon_slack_length;
         let tendon = &self.tendon_curve;
-        let tendon_length = tendon.inverse(normalized_tendon_force);
-        let slope = tendon.derivative(tendon_length);
-        if !(slope.is_finite() && slope > 0.0) {
-            return Err(Error::NoSolution(format!(
-                "the tendon curve is flat at the normalised tendon force {normalized_tendon_force}: \
-                 the implicit formulation needs a tendon force inside the curve's stiff range"
-            )));
-        }
+        let (tendon_length, slope) = self.stiff_tendon(normalized_tendon_force)?;
         let (f2, f3) = (
             tendon.second_derivative(tendon_length),
             tendon.third_derivative(tendon_length),

@@ -254,16 +254,7 @@ impl ContinuousModel for PredictiveModel {
                 activation: l.activation(muscle, x),
                 length,
                 velocity,
-                path_partials: &[
-                    PathPartial {
-                        length: Some(slope),
-                        velocity: None,
-                    },
-                    PathPartial {
-                        length: None,
-                        velocity: Some(slope),
-                    },
-                ],
+                path_partials: &joint_path_partials(slope),
             };
             l.lagrangian_hessian(muscle, &point, dynamics_weights, path_weights, out)?;
             // Q_i = −(dl/dq)·F_mus(a, l(q), (dl/dq)·q̇) for a rigid tendon (F_max·f̃_T, linear,
@@ -342,16 +333,7 @@ impl PredictiveModel {
                 activation: (activation, activation_slope),
                 length,
                 velocity,
-                path_partials: &[
-                    PathPartial {
-                        length: Some(slope),
-                        velocity: None,
-                    },
-                    PathPartial {
-                        length: None,
-                        velocity: Some(slope),
-                    },
-                ],
+                path_partials: &joint_path_partials(slope),
             };
             l.evaluate(muscle, &point, &mut modes, out, &mut jacobian)?;
         }
@@ -361,6 +343,21 @@ impl PredictiveModel {
         out.jacobian.copy_from_slice(&jacobian);
         Ok(())
     }
+}
+
+/// ∂l_MT/∂q = dl/dq and ∂v_MT/∂q̇ = dl/dq for a constant moment arm (so ∂v_MT/∂q = 0), in
+/// the order of [`PATH_COLUMNS`].
+fn joint_path_partials(slope: f64) -> [PathPartial; 2] {
+    [
+        PathPartial {
+            length: Some(slope),
+            velocity: None,
+        },
+        PathPartial {
+            length: None,
+            velocity: Some(slope),
+        },
+    ]
 }
 
 /// The bounds and boundary values of a skeleton variable as the transcription takes them.

@@ -133,10 +133,7 @@ pub fn solve_in(
             };
             (start, initial_barrier) = (next, barrier);
         }
-        let mut fallback = trust_region(t, z0, settings, observer)?;
-        history.append(&mut fallback.history);
-        fallback.history = history;
-        return Ok(fallback);
+        return trust_region_after(history, t, z0, settings, observer);
     }
     if settings.second_order && settings.method == NonlinearMethod::InteriorPoint {
         return on_held_branches(t, z0, settings, observer, workspace);
@@ -213,7 +210,19 @@ fn on_held_branches(
             break;
         }
     }
-    let mut fallback = trust_region(t, start.unwrap_or(z0), settings, observer)?;
+    trust_region_after(history, t, start.unwrap_or(z0), settings, observer)
+}
+
+/// The trust-region SCP from `z0` after interior-point attempts whose iterations are
+/// `history` (kept first in the result's).
+fn trust_region_after(
+    mut history: Vec<ScpIteration>,
+    t: &Transcription,
+    z0: Vec<f64>,
+    settings: &ScpSettings,
+    observer: &mut dyn Observer,
+) -> Result<ScpResult> {
+    let mut fallback = trust_region(t, z0, settings, observer)?;
     history.append(&mut fallback.history);
     fallback.history = history;
     Ok(fallback)
