@@ -1,8 +1,9 @@
 //! Solving a problem with a [`crate::ocp::problem::Skeleton`]: the motion
 //! is unknown and found with the excitations by sequential convex programming, with a free
-//! final time by a one-dimensional search over T (each trial a fixed-T solve warm-started
-//! from the best solution so far): the secant method on the slope dV/dT of the optimal
-//! effort, which the multipliers give (the envelope theorem), or Brent's method without it.
+//! final time by a one-dimensional search over T (each trial a fixed-T solve started from the
+//! line through the two latest trials' solutions): the secant method on the slope dV/dT of the
+//! optimal effort, which the multipliers give (the envelope theorem), or Brent's method without
+//! it.
 
 use std::time::Instant;
 
@@ -83,10 +84,26 @@ impl Predictive<'_> {
             slope: best.2.map(|s| s + weight),
         };
         let mut evaluations = 1;
+        // The two latest trials (T, z): the next starts from their line through T.
+        let mut latest = (self.problem.final_time, best.1.clone());
+        let mut before: Option<(f64, Vec<f64>)> = None;
         let mut solve = |final_time: f64| -> Result<Sloped> {
+            let guess = match &before {
+                Some((earlier, z_earlier)) => {
+                    let ratio = (final_time - latest.0) / (latest.0 - earlier);
+                    latest
+                        .1
+                        .iter()
+                        .zip(z_earlier)
+                        .map(|(z, z_earlier)| z + ratio * (z - z_earlier))
+                        .collect()
+                }
+                None => best.1.clone(),
+            };
             let (solution, z, slope) =
-                self.solve_at(model, final_time, Some(&best.1), observer, &mut workspace)?;
+                self.solve_at(model, final_time, Some(&guess), observer, &mut workspace)?;
             evaluations += 1;
+            before = Some(std::mem::replace(&mut latest, (final_time, z.clone())));
             if solution.status != SolveStatus::Solved {
                 return Err(Error::NoSolution(format!(
                     "free final time: the problem at T = {} s ended {}",
