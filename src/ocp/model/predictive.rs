@@ -325,8 +325,8 @@ impl PredictiveModel {
                     jacobian.push(-slope * f_max / inertia);
                 }
             }
-            // Activation dynamics, d f̃_T/dt = ḟ_T, the tendon equilibrium and their Jacobian:
-            // ∂l_MT/∂q = dl/dq, ∂v_MT/∂q̇ = dl/dq (constant, so ∂v_MT/∂q = 0).
+            // Activation dynamics, d f̃_T/dt = ḟ_T, the tendon equilibrium and their Jacobian
+            // through the path's partials (`joint_path_partials`).
             let point = MusclePoint {
                 x,
                 u,
