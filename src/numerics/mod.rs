@@ -10,8 +10,10 @@
 //!   of degree 5 with zero error variance).
 //! * [`banded`]: band matrices and their LU factorisation with partial pivoting.
 //! * [`jet`]: second-order forward differentiation (value, gradient and Hessian together).
+//! * [`components`]: the independent parts of a sparse structure (connected components).
 
 pub mod banded;
+pub mod components;
 pub mod dense;
 pub mod jet;
 pub mod minimize;

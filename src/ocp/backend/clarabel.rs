@@ -126,27 +126,86 @@ fn to_csc(m: &SparseColumns) -> CscMatrix<f64> {
     )
 }
 
-/// Solves the program with Clarabel's default direct solver (QDLDL).
+/// Solves the program with Clarabel's default direct solver (QDLDL), each of its
+/// independent parts ([`ConicProgram::independent_parts`]) as a program of its own, side by
+/// side on the available threads.
 ///
 /// Iterative refinement and presolve are off in a first attempt: on the benchmark QPs they
 /// took about 40 % of the solve time, and without them every bundled problem and test still
 /// ends with residuals below 1e-9 (row equilibration keeps these KKT systems well
-/// conditioned). Should that attempt end inaccurate or with a numerical error, the program is
-/// solved again with Clarabel's defaults ([`solve_carefully`], which the convex study
+/// conditioned). Should that attempt end inaccurate or with a numerical error, the program (the
+/// part) is solved again with Clarabel's defaults ([`solve_carefully`], which the convex study
 /// also uses when musco's own check of a solution finds it less accurate than the tolerance).
 pub fn solve(program: &ConicProgram, options: &SolverOptions) -> Result<ConicSolution> {
-    let fast = attempt(program, options, false)?;
-    match fast.status {
-        SolveStatus::SolvedInaccurate | SolveStatus::NumericalError => {
-            attempt(program, options, true)
+    in_parts(program, |part| {
+        let fast = attempt(part, options, false)?;
+        match fast.status {
+            SolveStatus::SolvedInaccurate | SolveStatus::NumericalError => {
+                attempt(part, options, true)
+            }
+            _ => Ok(fast),
         }
-        _ => Ok(fast),
+    })
+}
+
+/// Solves the program with Clarabel's defaults (iterative refinement and presolve on), in
+/// its independent parts as [`solve`] does.
+pub fn solve_carefully(program: &ConicProgram, options: &SolverOptions) -> Result<ConicSolution> {
+    in_parts(program, |part| attempt(part, options, true))
+}
+
+/// How bad a status is, for the status of a program solved in parts (the worst part's).
+fn severity(status: SolveStatus) -> u8 {
+    match status {
+        SolveStatus::Solved => 0,
+        SolveStatus::SolvedInaccurate => 1,
+        SolveStatus::MaxIterations => 2,
+        SolveStatus::Stalled => 3,
+        SolveStatus::NumericalError => 4,
+        SolveStatus::Infeasible => 5,
     }
 }
 
-/// Solves the program with Clarabel's defaults (iterative refinement and presolve on).
-pub fn solve_carefully(program: &ConicProgram, options: &SolverOptions) -> Result<ConicSolution> {
-    attempt(program, options, true)
+/// `solve_part` on the whole program when it is one part; otherwise on every part at once
+/// (rayon), their solutions put together: x in the program's order, the objectives and the
+/// iterations summed, the worst status and residuals, the wall time of the whole.
+fn in_parts(
+    program: &ConicProgram,
+    solve_part: impl Fn(&ConicProgram) -> Result<ConicSolution> + Sync,
+) -> Result<ConicSolution> {
+    use rayon::prelude::*;
+    let parts = program.independent_parts();
+    if parts.len() == 1 {
+        return solve_part(program);
+    }
+    let start = std::time::Instant::now();
+    let solutions: Vec<ConicSolution> = parts
+        .par_iter()
+        .map(|part| solve_part(&program.part(part)))
+        .collect::<Result<_>>()?;
+    let mut whole = ConicSolution {
+        status: SolveStatus::Solved,
+        x: vec![0.0; program.a.ncols],
+        objective: 0.0,
+        iterations: 0,
+        solve_time: 0.0,
+        primal_residual: 0.0,
+        dual_residual: 0.0,
+    };
+    for (part, solution) in parts.iter().zip(&solutions) {
+        for (&v, &x) in part.variables.iter().zip(&solution.x) {
+            whole.x[v] = x;
+        }
+        if severity(solution.status) > severity(whole.status) {
+            whole.status = solution.status;
+        }
+        whole.objective += solution.objective;
+        whole.iterations += solution.iterations;
+        whole.primal_residual = whole.primal_residual.max(solution.primal_residual);
+        whole.dual_residual = whole.dual_residual.max(solution.dual_residual);
+    }
+    whole.solve_time = start.elapsed().as_secs_f64();
+    Ok(whole)
 }
 
 fn attempt(

@@ -13,6 +13,7 @@
 pub mod collocation;
 pub mod convex;
 pub mod hermite_simpson;
+pub mod parts;
 pub mod program;
 pub mod trapezoidal;
 

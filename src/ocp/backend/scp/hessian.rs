@@ -25,6 +25,7 @@
 use faer::{Mat, Side};
 
 use crate::error::{Error, Result};
+use crate::numerics::components::connected_components;
 use crate::ocp::model::PointEvaluation;
 use crate::ocp::transcription::collocation::Transcription;
 
@@ -63,29 +64,11 @@ impl HessianBlocks {
             r.sort_unstable();
             r.dedup();
         }
-        // Connected components (union–find over the pairs).
-        let mut parent: Vec<usize> = (0..width).collect();
-        fn root(parent: &mut [usize], mut k: usize) -> usize {
-            while parent[k] != k {
-                parent[k] = parent[parent[k]];
-                k = parent[k];
-            }
-            k
-        }
-        for &(a, b) in pairs {
-            let (ra, rb) = (root(&mut parent, a), root(&mut parent, b));
-            if ra != rb {
-                parent[ra.max(rb)] = ra.min(rb);
-            }
-        }
-        let mut by_root: Vec<Vec<usize>> = vec![Vec::new(); width];
-        for (k, r) in rows.iter().enumerate() {
-            if !r.is_empty() {
-                let r = root(&mut parent, k);
-                by_root[r].push(k);
-            }
-        }
-        let components: Vec<Vec<usize>> = by_root.into_iter().filter(|c| !c.is_empty()).collect();
+        // Connected components of the pairs, without the variables no pair names.
+        let components: Vec<Vec<usize>> = connected_components(width, pairs.iter().copied())
+            .into_iter()
+            .filter(|c| !rows[c[0]].is_empty())
+            .collect();
         let mut pattern: Vec<(usize, usize)> = components
             .iter()
             .flat_map(|c| {
