@@ -433,3 +433,49 @@ fn muscle_analysis_tables_are_read_from_the_problem_file_and_checked_against_the
         &["opensim.uncrossed_coordinates", "knee_angle_x"],
     );
 }
+
+/// The walking model's conic program falls into three independent parts — the legs (no
+/// muscle spans a coordinate of both; the same number of variables each, the model being
+/// symmetric in its muscles) and the pelvis, lumbar and arm coordinates' actuators — which
+/// musco solves side by side (as the interior point factorises its KKT system's blocks), and
+/// `musco solve` writes the same files bit for bit with one thread and with two, on both the
+/// convex and MocoInverse's De Groote problem.
+#[test]
+fn the_legs_are_independent_parts_and_the_output_does_not_depend_on_the_thread_count() {
+    let convex = root().join("problems/walking-mocoinverse-convex.toml");
+    let problem = musco::ocp::load(&convex).unwrap();
+    let data = musco::ocp::transcription::convex::MeshData::new(&problem).unwrap();
+    let (program, _) = musco::ocp::transcription::convex::transcribe(&problem, &data);
+    let parts = program.independent_parts();
+    assert_eq!(parts.len(), 3);
+    assert_eq!(parts[0].variables.len(), parts[1].variables.len());
+    let covered: usize = parts.iter().map(|p| p.variables.len()).sum();
+    assert_eq!(covered, program.a.ncols);
+
+    for file in ["walking-mocoinverse-convex.toml", "walking-mocoinverse.toml"] {
+        let outputs: Vec<Vec<Vec<u8>>> = [1, 2]
+            .iter()
+            .map(|threads| {
+                let out = tempfile::tempdir().unwrap();
+                let status = std::process::Command::new(env!("CARGO_BIN_EXE_musco"))
+                    .env("RAYON_NUM_THREADS", threads.to_string())
+                    .arg("solve")
+                    .arg(root().join("problems").join(file))
+                    .args(["--set", "mesh.final_time=0.8", "--out"])
+                    .arg(out.path())
+                    .output()
+                    .unwrap();
+                assert!(status.status.success(), "{file}: {status:?}");
+                let mut names: Vec<PathBuf> = std::fs::read_dir(out.path())
+                    .unwrap()
+                    .map(|e| e.unwrap().path())
+                    .filter(|p| p.extension().is_some_and(|e| e == "csv" || e == "sto"))
+                    .collect();
+                names.sort();
+                assert_eq!(names.len(), 2, "{file}: {names:?}");
+                names.iter().map(|p| std::fs::read(p).unwrap()).collect()
+            })
+            .collect();
+        assert!(outputs[0] == outputs[1], "{file}: outputs differ");
+    }
+}

@@ -10,7 +10,10 @@
 //! the inertia correction δ_w; H the Lagrangian curvature blocks; J̃ the scaled constraint
 //! Jacobian). Its pattern is fixed for a transcription, so the ordering (AMD) and the
 //! symbolic factorisation are done once — and kept in a [`Workspace`] for the next solve of the
-//! same pattern — and every iteration only refactors the values.
+//! same pattern — and every iteration only refactors the values. A matrix whose graph falls
+//! into independent parts ([`crate::numerics::components`]: a whole-body model's legs) is
+//! factorised and solved block by block, the blocks side by side on rayon's threads; the
+//! blocks depend on the pattern only, so the steps are the same whatever the thread count.
 //!
 //! The step is a descent direction of the barrier problem only when the matrix has n positive
 //! and m negative eigenvalues (Wächter & Biegler 2006, §3.1); an LDLᵀ factorisation gives the
@@ -29,7 +32,10 @@ use faer::sparse::linalg::cholesky::{
 use faer::sparse::{Pair, SparseColMatRef, SymbolicSparseColMat};
 use faer::{Conj, MatMut, Par, Side};
 
+use rayon::prelude::*;
+
 use crate::error::{Error, Result};
+use crate::numerics::components::independent_parts;
 use crate::ocp::backend::scp::hessian::HessianBlocks;
 
 /// Where the entries of the KKT matrix come from, and where each goes in the CSC values.
@@ -116,6 +122,21 @@ impl PatternKey {
     }
 }
 
+/// One diagonal block of the KKT matrix (the whole matrix unless it falls apart) with its
+/// ordering and factorisation.
+struct Block {
+    /// The system's unknowns in the block, ascending: its order before AMD.
+    unknowns: Vec<usize>,
+    symbolic: SymbolicSparseColMat<usize>,
+    /// Where the block's values start among the system's.
+    offset: usize,
+    cholesky: SymbolicCholesky<usize>,
+    factor_values: Vec<f64>,
+    memory: MemBuffer,
+    /// The right-hand side in the block's order.
+    rhs: Vec<f64>,
+}
+
 /// The KKT matrix of one transcription and its factorisation.
 pub(super) struct KktSystem {
     /// The pattern's inputs.
@@ -123,14 +144,117 @@ pub(super) struct KktSystem {
     /// Column of each variable in the system, or `usize::MAX` for a fixed one.
     column_of: Vec<usize>,
     slots: Slots,
-    symbolic: SymbolicSparseColMat<usize>,
-    /// The matrix's values (upper triangle, CSC), rewritten by every factorisation.
+    /// The blocks' values (upper triangles, CSC, one block after another), rewritten by every
+    /// factorisation.
     values: Vec<f64>,
-    cholesky: SymbolicCholesky<usize>,
-    factor_values: Vec<f64>,
-    memory: MemBuffer,
-    /// Whether `factor_values` hold a factorisation.
+    blocks: Vec<Block>,
+    /// Whether the blocks hold a factorisation.
     factored: bool,
+}
+
+impl Block {
+    /// The block of the system's unknowns `unknowns` (ascending) whose upper-triangle entries
+    /// are `pairs` (in the block's numbering), its values from `offset` on.
+    fn new(unknowns: Vec<usize>, pairs: &[Pair<usize, usize>], offset: usize) -> Result<Self> {
+        let size = unknowns.len();
+        let (symbolic, _) = SymbolicSparseColMat::try_new_from_indices(size, size, pairs)
+            .map_err(|e| Error::NoSolution(format!("KKT pattern: {e:?}")))?;
+        let cholesky = factorize_symbolic_cholesky(
+            symbolic.as_ref(),
+            Side::Upper,
+            SymmetricOrdering::Amd,
+            CholeskySymbolicParams::default(),
+        )
+        .map_err(|e| Error::NoSolution(format!("KKT ordering: {e:?}")))?;
+        let scratch = cholesky
+            .factorize_numeric_ldlt_scratch::<f64>(Par::Seq, Default::default())
+            .or(cholesky.solve_in_place_scratch::<f64>(1, Par::Seq));
+        let memory = MemBuffer::try_new(scratch)
+            .map_err(|_| Error::NoSolution("KKT factorisation: out of memory".into()))?;
+        Ok(Self {
+            factor_values: vec![0.0; cholesky.len_val()],
+            rhs: vec![0.0; size],
+            unknowns,
+            symbolic,
+            offset,
+            cholesky,
+            memory,
+        })
+    }
+
+    /// Position of the entry `pair` (block numbering) among the system's values: its place
+    /// among the block's sorted, merged values, after the blocks before it.
+    fn position(&self, pair: &Pair<usize, usize>) -> usize {
+        let (start, end) = (
+            self.symbolic.col_ptr()[pair.col],
+            self.symbolic.col_ptr()[pair.col + 1],
+        );
+        let rows = &self.symbolic.row_idx()[start..end];
+        self.offset + start + rows.partition_point(|&r| r < pair.row)
+    }
+
+    /// Factorises the block with its values from `values` (the system's); the numbers of
+    /// positive and negative pivots, or `None` when the factorisation fails.
+    fn factor(&mut self, values: &[f64]) -> Option<(usize, usize)> {
+        let values = &values[self.offset..self.offset + self.symbolic.row_idx().len()];
+        let matrix = SparseColMatRef::new(self.symbolic.as_ref(), values);
+        self.cholesky
+            .factorize_numeric_ldlt(
+                &mut self.factor_values,
+                matrix,
+                Side::Upper,
+                Default::default(),
+                Par::Seq,
+                MemStack::new(&mut self.memory),
+                Default::default(),
+            )
+            .ok()?;
+        let (mut positive, mut negative) = (0, 0);
+        for d in self.pivots() {
+            positive += usize::from(d > 0.0);
+            negative += usize::from(d < 0.0);
+        }
+        Some((positive, negative))
+    }
+
+    /// The pivots D of the last factorisation (in the elimination order).
+    fn pivots(&self) -> Vec<f64> {
+        let values = &self.factor_values;
+        match self.cholesky.raw() {
+            SymbolicCholeskyRaw::Simplicial(s) => s.col_ptr()[..s.nrows()]
+                .iter()
+                .map(|&p| values[p])
+                .collect(),
+            SymbolicCholeskyRaw::Supernodal(s) => {
+                let begin = s.supernode_begin();
+                let end = s.supernode_end();
+                let offsets = s.col_ptr_for_val();
+                (0..s.n_supernodes())
+                    .flat_map(|k| {
+                        let columns = end[k] - begin[k];
+                        let rows = (offsets[k + 1] - offsets[k]) / columns;
+                        (0..columns).map(move |c| values[offsets[k] + c * rows + c])
+                    })
+                    .collect()
+            }
+        }
+    }
+
+    /// Solves the last factorised block for its part of `rhs` (the system's), into
+    /// `self.rhs`.
+    fn solve(&mut self, rhs: &[f64]) {
+        for (x, &u) in self.rhs.iter_mut().zip(&self.unknowns) {
+            *x = rhs[u];
+        }
+        let ldlt = LdltRef::new(&self.cholesky, &self.factor_values);
+        let len = self.rhs.len();
+        ldlt.solve_in_place_with_conj(
+            Conj::No,
+            MatMut::from_column_major_slice_mut(&mut self.rhs, len, 1),
+            Par::Seq,
+            MemStack::new(&mut self.memory),
+        );
+    }
 }
 
 impl KktSystem {
@@ -169,17 +293,35 @@ impl KktSystem {
             }
         }
         pairs.extend((nf..size).map(|k| Pair { row: k, col: k }));
-        let (symbolic, _) = SymbolicSparseColMat::try_new_from_indices(size, size, &pairs)
-            .map_err(|e| Error::NoSolution(format!("KKT pattern: {e:?}")))?;
-        // Each entry's place among the sorted, merged values of its column.
-        let position = |pair: &Pair<usize, usize>| {
-            let (start, end) = (
-                symbolic.col_ptr()[pair.col],
-                symbolic.col_ptr()[pair.col + 1],
-            );
-            start + symbolic.row_idx()[start..end].partition_point(|&r| r < pair.row)
+        // The blocks, and every unknown's block and place in it.
+        let parts = independent_parts(size, pairs.iter().map(|p| (p.row, p.col)));
+        let mut place = vec![(0, 0); size];
+        for (k, part) in parts.iter().enumerate() {
+            for (local, &u) in part.iter().enumerate() {
+                place[u] = (k, local);
+            }
+        }
+        let local = |pair: &Pair<usize, usize>| {
+            let ((k, row), (_, col)) = (place[pair.row], place[pair.col]);
+            (k, Pair { row, col })
         };
-        let mut positions = pairs.iter().map(position);
+        let mut block_pairs = vec![Vec::new(); parts.len()];
+        for pair in &pairs {
+            let (k, pair) = local(pair);
+            block_pairs[k].push(pair);
+        }
+        let mut blocks: Vec<Block> = Vec::with_capacity(parts.len());
+        let mut offset = 0;
+        for (unknowns, pairs) in parts.into_iter().zip(&block_pairs) {
+            let block = Block::new(unknowns, pairs, offset)?;
+            offset += block.symbolic.row_idx().len();
+            blocks.push(block);
+        }
+        // Each entry's place among the sorted, merged values of its block's column.
+        let mut positions = pairs.iter().map(|pair| {
+            let (k, pair) = local(pair);
+            blocks[k].position(&pair)
+        });
         let slots = Slots {
             diagonal: positions.by_ref().take(nf).collect(),
             hessian: hessian_sources
@@ -193,29 +335,12 @@ impl KktSystem {
                 .collect(),
             rows: positions.collect(),
         };
-        let cholesky = factorize_symbolic_cholesky(
-            symbolic.as_ref(),
-            Side::Upper,
-            SymmetricOrdering::Amd,
-            CholeskySymbolicParams::default(),
-        )
-        .map_err(|e| Error::NoSolution(format!("KKT ordering: {e:?}")))?;
-        let scratch = cholesky
-            .factorize_numeric_ldlt_scratch::<f64>(Par::Seq, Default::default())
-            .or(cholesky.solve_in_place_scratch::<f64>(1, Par::Seq));
-        let memory = MemBuffer::try_new(scratch)
-            .map_err(|_| Error::NoSolution("KKT factorisation: out of memory".into()))?;
-        let factor_values = vec![0.0; cholesky.len_val()];
-        let values = vec![0.0; symbolic.row_idx().len()];
         Ok(Self {
             key,
             column_of,
             slots,
-            symbolic,
-            values,
-            cholesky,
-            factor_values,
-            memory,
+            values: vec![0.0; offset],
+            blocks,
             factored: false,
         })
     }
@@ -259,50 +384,20 @@ impl KktSystem {
         for &p in &slots.rows {
             values[p] -= dual_regularization;
         }
-        let matrix = SparseColMatRef::new(self.symbolic.as_ref(), values);
         self.factored = false;
-        let factored = self.cholesky.factorize_numeric_ldlt(
-            &mut self.factor_values,
-            matrix,
-            Side::Upper,
-            Default::default(),
-            Par::Seq,
-            MemStack::new(&mut self.memory),
-            Default::default(),
-        );
-        if factored.is_err() {
+        let values = &self.values;
+        let inertias: Vec<Option<(usize, usize)>> = match &mut self.blocks[..] {
+            [block] => vec![block.factor(values)],
+            blocks => blocks.par_iter_mut().map(|b| b.factor(values)).collect(),
+        };
+        let Some(inertias) = inertias.into_iter().collect::<Option<Vec<_>>>() else {
             return Ok(false);
-        }
+        };
         self.factored = true;
-        let (mut positive, mut negative) = (0, 0);
-        for d in self.pivots() {
-            positive += usize::from(d > 0.0);
-            negative += usize::from(d < 0.0);
-        }
+        let (positive, negative) = inertias
+            .into_iter()
+            .fold((0, 0), |(p, n), (bp, bn)| (p + bp, n + bn));
         Ok(positive == self.slots.diagonal.len() && negative == self.slots.rows.len())
-    }
-
-    /// The pivots D of the last factorisation (in the elimination order).
-    fn pivots(&self) -> Vec<f64> {
-        let values = &self.factor_values;
-        match self.cholesky.raw() {
-            SymbolicCholeskyRaw::Simplicial(s) => s.col_ptr()[..s.nrows()]
-                .iter()
-                .map(|&p| values[p])
-                .collect(),
-            SymbolicCholeskyRaw::Supernodal(s) => {
-                let begin = s.supernode_begin();
-                let end = s.supernode_end();
-                let offsets = s.col_ptr_for_val();
-                (0..s.n_supernodes())
-                    .flat_map(|k| {
-                        let columns = end[k] - begin[k];
-                        let rows = (offsets[k + 1] - offsets[k]) / columns;
-                        (0..columns).map(move |c| values[offsets[k] + c * rows + c])
-                    })
-                    .collect()
-            }
-        }
     }
 
     /// Solves the last factorised system in place (`rhs`: free variables, then rows).
@@ -312,14 +407,15 @@ impl KktSystem {
                 "KKT solve without a factorisation".into(),
             ));
         }
-        let ldlt = LdltRef::new(&self.cholesky, &self.factor_values);
-        let len = rhs.len();
-        ldlt.solve_in_place_with_conj(
-            Conj::No,
-            MatMut::from_column_major_slice_mut(rhs, len, 1),
-            Par::Seq,
-            MemStack::new(&mut self.memory),
-        );
+        match &mut self.blocks[..] {
+            [block] => block.solve(rhs),
+            blocks => blocks.par_iter_mut().for_each(|b| b.solve(rhs)),
+        }
+        for block in &self.blocks {
+            for (&u, &x) in block.unknowns.iter().zip(&block.rhs) {
+                rhs[u] = x;
+            }
+        }
         Ok(())
     }
 }
@@ -346,6 +442,31 @@ mod tests {
         assert!(!kkt.factor(&[2.0, -3.0], None, &[1.0, 1.0], 0.0).unwrap());
     }
 
+    /// Two copies of the problem above on (x0, y0) and (x1, y1), with the rows
+    /// x0 + y0 = 1 and x1 + y1 = 3: two blocks, factorised apart, whose inertias add up and
+    /// whose solutions are put back in the system's order — (−1, 2) and (−3, 6) with
+    /// multipliers 2 and 6; the wrong inertia of one block is the system's.
+    #[test]
+    fn independent_blocks_factor_and_solve_apart() {
+        let hessian = HessianBlocks::with_pattern(4, &[], 1);
+        let pattern = [(0, 0), (0, 1), (1, 2), (1, 3)];
+        let mut kkt = Workspace::default()
+            .kkt(4, &[0, 1, 2, 3], 2, &pattern, &hessian)
+            .unwrap();
+        assert_eq!(kkt.blocks.len(), 2);
+        let diagonal = [2.0, -1.0, 2.0, -1.0];
+        assert!(kkt.factor(&diagonal, None, &[1.0; 4], 0.0).unwrap());
+        let mut rhs = vec![0.0, 0.0, 0.0, 0.0, 1.0, 3.0];
+        kkt.solve(&mut rhs).unwrap();
+        let expected = [-1.0, 2.0, -3.0, 6.0, 2.0, 6.0];
+        for (x, e) in rhs.iter().zip(expected) {
+            assert!((x - e).abs() < 1e-12, "{rhs:?}");
+        }
+        assert!(!kkt
+            .factor(&[2.0, -1.0, 2.0, -3.0], None, &[1.0; 4], 0.0)
+            .unwrap());
+    }
+
     /// A kept system is handed back for the same pattern (its buffers, not a rebuilt copy),
     /// needs a new factorisation, and then solves as the first did, bit for bit; another
     /// pattern gets a new system.
@@ -362,10 +483,10 @@ mod tests {
         let pattern = [(0, 0), (0, 1)];
         let mut first = workspace.kkt(2, &[0, 1], 1, &pattern, &hessian).unwrap();
         let solution = solve(&mut first);
-        let buffer = first.factor_values.as_ptr();
+        let buffer = first.blocks[0].factor_values.as_ptr();
         workspace.keep(first);
         let mut kept = workspace.kkt(2, &[0, 1], 1, &pattern, &hessian).unwrap();
-        assert_eq!(kept.factor_values.as_ptr(), buffer);
+        assert_eq!(kept.blocks[0].factor_values.as_ptr(), buffer);
         assert!(kept.solve(&mut [0.0; 3]).is_err());
         assert_eq!(solve(&mut kept), solution);
         workspace.keep(kept);
