@@ -452,7 +452,10 @@ fn the_legs_are_independent_parts_and_the_output_does_not_depend_on_the_thread_c
     let covered: usize = parts.iter().map(|p| p.variables.len()).sum();
     assert_eq!(covered, program.a.ncols);
 
-    for file in ["walking-mocoinverse-convex.toml", "walking-mocoinverse.toml"] {
+    for file in [
+        "walking-mocoinverse-convex.toml",
+        "walking-mocoinverse.toml",
+    ] {
         let outputs: Vec<Vec<Vec<u8>>> = [1, 2]
             .iter()
             .map(|threads| {

@@ -54,8 +54,9 @@ impl VariableInfo {
     }
 }
 
-/// A continuous-time model with exact derivatives.
-pub trait ContinuousModel {
+/// A continuous-time model with exact derivatives (`Sync`: the transcription evaluates its
+/// points side by side).
+pub trait ContinuousModel: Sync {
     /// Names of the states (output column labels).
     fn state_names(&self) -> Vec<String>;
     /// Names of the controls.

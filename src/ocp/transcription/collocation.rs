@@ -9,6 +9,8 @@
 //! has a fixed pattern ([`Transcription::jacobian_pattern`]); each evaluation fills the values
 //! in that order.
 
+use rayon::prelude::*;
+
 use crate::error::{Error, Result};
 use crate::ocp::model::{ContinuousModel, JacobianEntry, PointEvaluation, VariableInfo};
 use crate::ocp::transcription::{Quantity, Scheme};
@@ -65,6 +67,10 @@ pub struct ConstraintValues {
     /// Jacobian values in the order of [`Transcription::jacobian_pattern`].
     pub jacobian: Vec<f64>,
 }
+
+/// Points × variables per point from which the points are evaluated side by side (below it
+/// the threads' hand-over costs more than it saves).
+const PARALLEL_POINT_WORK: usize = 4096;
 
 impl<'a> Transcription<'a> {
     /// Transcribes `model` with `intervals` mesh intervals over [0, duration].
@@ -407,7 +413,7 @@ impl<'a> Transcription<'a> {
     ) -> Result<()> {
         let times = self.times();
         let switching = !self.model.switching_functions().is_empty();
-        for (j, evaluation) in out.iter_mut().enumerate() {
+        let evaluate = |j: usize, evaluation: &mut PointEvaluation| {
             let x = &z[self.state_index(j, 0)..self.state_index(j, 0) + self.states];
             let u = &z[self.control_index(j, 0)..self.control_index(j, 0) + self.controls];
             match modes {
@@ -423,9 +429,23 @@ impl<'a> Transcription<'a> {
                 )),
                 other => other,
             })?;
-            self.check_finite(times[j], x, u, evaluation)?;
+            self.check_finite(times[j], x, u, evaluation)
+        };
+        // The points are independent: side by side when there is enough work to share (each
+        // point's evaluation is the same either way, and the first error in time order is
+        // reported).
+        if out.len() * self.point_width() < PARALLEL_POINT_WORK {
+            return out
+                .iter_mut()
+                .enumerate()
+                .try_for_each(|(j, evaluation)| evaluate(j, evaluation));
         }
-        Ok(())
+        let results: Vec<Result<()>> = out
+            .par_iter_mut()
+            .enumerate()
+            .map(|(j, evaluation)| evaluate(j, evaluation))
+            .collect();
+        results.into_iter().collect()
     }
 
     /// An error naming the first non-finite rate, path value or Jacobian entry of a point,
