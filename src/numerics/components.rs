@@ -42,8 +42,9 @@ pub fn connected_components(
 
 /// The parts of the graph on the nodes `0..nodes` with the edges `edges`: every connected
 /// component with at least a tenth of the nodes, in the order of its first node, then the
-/// other components together; each part's nodes ascending. One part, all nodes, when no two
-/// parts form.
+/// other components together; each part's nodes ascending. One part, all nodes, unless at
+/// least two components are that large (one large component and a few loose nodes — a
+/// variable no row names — are not worth two solves).
 pub fn independent_parts(
     nodes: usize,
     edges: impl IntoIterator<Item = (usize, usize)>,
@@ -51,13 +52,13 @@ pub fn independent_parts(
     let (mut parts, small): (Vec<Vec<usize>>, Vec<Vec<usize>>) = connected_components(nodes, edges)
         .into_iter()
         .partition(|c| c.len() as f64 >= OWN_PART_SHARE * nodes as f64);
+    if parts.len() < 2 {
+        return vec![(0..nodes).collect()];
+    }
     let mut rest: Vec<usize> = small.concat();
     rest.sort_unstable();
     if !rest.is_empty() {
         parts.push(rest);
-    }
-    if parts.len() <= 1 {
-        return vec![(0..nodes).collect()];
     }
     parts
 }
@@ -68,16 +69,14 @@ mod tests {
 
     /// Nodes 0–3 and 4–7 form two chains (interleaved edges), 8, 9, 10 are alone: the chains
     /// (4/11 each) are parts, the singles (1/11 < 1/10 each) one more; an edge between the
-    /// chains joins them; edges to every single leave one part.
+    /// chains joins them, and one large component with loose nodes is one part.
     #[test]
     fn large_components_are_parts_and_small_ones_are_gathered() {
         let chains = [(0, 1), (4, 5), (1, 2), (5, 6), (3, 2), (7, 6)];
         let parts = independent_parts(11, chains);
         assert_eq!(parts, [vec![0, 1, 2, 3], vec![4, 5, 6, 7], vec![8, 9, 10]]);
         let joined = independent_parts(11, chains.into_iter().chain([(3, 4)]));
-        assert_eq!(joined, [(0..8).collect::<Vec<_>>(), vec![8, 9, 10]]);
-        let all = chains.into_iter().chain([(3, 4), (8, 0), (9, 7), (10, 9)]);
-        assert_eq!(independent_parts(11, all), [(0..11).collect::<Vec<_>>()]);
+        assert_eq!(joined, [(0..11).collect::<Vec<_>>()]);
         assert_eq!(independent_parts(3, []), [vec![0], vec![1], vec![2]]);
     }
 }

@@ -36,8 +36,8 @@ fn cone_rows(cones: &[Cone]) -> Vec<std::ops::Range<usize>> {
 impl ConicProgram {
     /// The program's independent parts ([`independent_parts`]) of the graph whose nodes are
     /// the variables and the rows, and whose edges are A's entries, P's entries and the rows
-    /// of one power cone: each part with at least a tenth of the nodes its own, the others
-    /// together; the whole program when nothing separates.
+    /// of one power cone: each component with at least a tenth of the nodes a part of its own,
+    /// the others together; the whole program unless two components are that large.
     pub fn independent_parts(&self) -> Vec<Part> {
         let n = self.a.ncols;
         let mut edges = Vec::with_capacity(self.a.rowval.len() + self.p.rowval.len());
@@ -163,8 +163,8 @@ mod tests {
 
     /// The two blocks (6 of the 22 nodes each) are parts of their own, the five single
     /// variables with their rows (2/22 < 1/10 each) are gathered into a last part, and each part's program
-    /// keeps its rows, cones and values in order; a P entry joining the blocks makes them one
-    /// part, and a row joining everything makes the whole program the only part.
+    /// keeps its rows, cones and values in order; a P entry joining the blocks leaves one large
+    /// component, and then the whole program is the only part.
     #[test]
     fn components_become_parts_and_a_part_keeps_its_rows_and_cones() {
         let diagonal: Vec<(usize, usize, f64)> = (0..13).map(|i| (i, i, 1.0)).collect();
@@ -199,12 +199,7 @@ mod tests {
         let rest = separate.part(&parts[2]);
         assert_eq!(rest.cones, [Cone::Nonnegative(5)]);
 
-        let joined = program(&[(3, 4, 1.0)], &[]).independent_parts();
-        assert_eq!(joined.len(), 2);
-        assert_eq!(joined[0].variables, (0..8).collect::<Vec<_>>());
-
-        let linked: Vec<(usize, usize, f64)> = (4..9).map(|row| (row, 0, 1.0)).collect();
-        let whole = program(&[(3, 4, 1.0)], &linked).independent_parts();
+        let whole = program(&[(3, 4, 1.0)], &[]).independent_parts();
         assert_eq!(whole.len(), 1);
         assert_eq!(whole[0].variables, (0..13).collect::<Vec<_>>());
         assert_eq!(whole[0].rows, (0..9).collect::<Vec<_>>());
