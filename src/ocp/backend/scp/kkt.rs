@@ -125,14 +125,8 @@ impl PatternKey {
 /// One diagonal block of the KKT matrix (the whole matrix unless it falls apart) with its
 /// ordering and factorisation.
 struct Block {
-    /// The system's unknowns in the block, in AMD's order: the block's matrix is built
-    /// permuted, so that faer factorises it as it stands instead of permuting it every time.
+    /// The system's unknowns in the block, ascending: its order before AMD.
     unknowns: Vec<usize>,
-    /// Where each of the part's unknowns (ascending) is in that order.
-    place: Vec<usize>,
-    /// Whether the matrix is stored as its lower triangle (what faer's supernodal
-    /// factorisation reads) rather than its upper one (the simplicial).
-    lower: bool,
     symbolic: SymbolicSparseColMat<usize>,
     /// Where the block's values start among the system's.
     offset: usize,
@@ -159,47 +153,19 @@ pub(super) struct KktSystem {
 }
 
 impl Block {
-    /// The block of the system's unknowns `part` (ascending) whose upper-triangle entries are
-    /// `pairs` (numbered in `part`), its values from `offset` on: AMD's ordering of the
-    /// pattern first, then the pattern permuted by it, in the triangle the factorisation reads.
-    fn new(part: Vec<usize>, pairs: &[Pair<usize, usize>], offset: usize) -> Result<Self> {
-        let size = part.len();
-        let pattern = |pairs: &[Pair<usize, usize>]| {
-            SymbolicSparseColMat::try_new_from_indices(size, size, pairs)
-                .map(|(symbolic, _)| symbolic)
-                .map_err(|e| Error::NoSolution(format!("KKT pattern: {e:?}")))
-        };
-        let symbolic = |pattern: &SymbolicSparseColMat<usize>, side, ordering| {
-            factorize_symbolic_cholesky(
-                pattern.as_ref(),
-                side,
-                ordering,
-                CholeskySymbolicParams::default(),
-            )
-            .map_err(|e| Error::NoSolution(format!("KKT ordering: {e:?}")))
-        };
-        let ordered = symbolic(&pattern(pairs)?, Side::Upper, SymmetricOrdering::Amd)?;
-        let (order, place): (Vec<usize>, Vec<usize>) = match ordered.perm() {
-            Some(perm) => {
-                let (forward, inverse) = perm.arrays();
-                (forward.to_vec(), inverse.to_vec())
-            }
-            None => ((0..size).collect(), (0..size).collect()),
-        };
-        let permuted = |lower: bool| -> Vec<Pair<usize, usize>> {
-            pairs
-                .iter()
-                .map(|p| Self::oriented(lower, place[p.row], place[p.col]))
-                .collect()
-        };
-        let upper = pattern(&permuted(false))?;
-        let cholesky = symbolic(&upper, Side::Upper, SymmetricOrdering::Identity)?;
-        let lower = matches!(cholesky.raw(), SymbolicCholeskyRaw::Supernodal(_));
-        let matrix = if lower {
-            pattern(&permuted(true))?
-        } else {
-            upper
-        };
+    /// The block of the system's unknowns `unknowns` (ascending) whose upper-triangle entries
+    /// are `pairs` (in the block's numbering), its values from `offset` on.
+    fn new(unknowns: Vec<usize>, pairs: &[Pair<usize, usize>], offset: usize) -> Result<Self> {
+        let size = unknowns.len();
+        let (symbolic, _) = SymbolicSparseColMat::try_new_from_indices(size, size, pairs)
+            .map_err(|e| Error::NoSolution(format!("KKT pattern: {e:?}")))?;
+        let cholesky = factorize_symbolic_cholesky(
+            symbolic.as_ref(),
+            Side::Upper,
+            SymmetricOrdering::Amd,
+            CholeskySymbolicParams::default(),
+        )
+        .map_err(|e| Error::NoSolution(format!("KKT ordering: {e:?}")))?;
         let scratch = cholesky
             .factorize_numeric_ldlt_scratch::<f64>(Par::Seq, Default::default())
             .or(cholesky.solve_in_place_scratch::<f64>(1, Par::Seq));
@@ -208,42 +174,23 @@ impl Block {
         Ok(Self {
             factor_values: vec![0.0; cholesky.len_val()],
             rhs: vec![0.0; size],
-            unknowns: order.iter().map(|&k| part[k]).collect(),
-            place,
-            lower,
-            symbolic: matrix,
+            unknowns,
+            symbolic,
             offset,
             cholesky,
             memory,
         })
     }
 
-    /// The entry between the block's unknowns `a` and `b` in the stored triangle.
-    fn oriented(lower: bool, a: usize, b: usize) -> Pair<usize, usize> {
-        let (low, high) = (a.min(b), a.max(b));
-        if lower {
-            Pair {
-                row: high,
-                col: low,
-            }
-        } else {
-            Pair {
-                row: low,
-                col: high,
-            }
-        }
-    }
-
-    /// Position of the entry `pair` (numbered in the part) among the system's values: its
-    /// place among the block's sorted, merged values, after the blocks before it.
+    /// Position of the entry `pair` (block numbering) among the system's values: its place
+    /// among the block's sorted, merged values, after the blocks before it.
     fn position(&self, pair: &Pair<usize, usize>) -> usize {
-        let entry = Self::oriented(self.lower, self.place[pair.row], self.place[pair.col]);
         let (start, end) = (
-            self.symbolic.col_ptr()[entry.col],
-            self.symbolic.col_ptr()[entry.col + 1],
+            self.symbolic.col_ptr()[pair.col],
+            self.symbolic.col_ptr()[pair.col + 1],
         );
         let rows = &self.symbolic.row_idx()[start..end];
-        self.offset + start + rows.partition_point(|&r| r < entry.row)
+        self.offset + start + rows.partition_point(|&r| r < pair.row)
     }
 
     /// Factorises the block with its values from `values` (the system's); the numbers of
@@ -251,12 +198,11 @@ impl Block {
     fn factor(&mut self, values: &[f64]) -> Option<(usize, usize)> {
         let values = &values[self.offset..self.offset + self.symbolic.row_idx().len()];
         let matrix = SparseColMatRef::new(self.symbolic.as_ref(), values);
-        let side = if self.lower { Side::Lower } else { Side::Upper };
         self.cholesky
             .factorize_numeric_ldlt(
                 &mut self.factor_values,
                 matrix,
-                side,
+                Side::Upper,
                 Default::default(),
                 Par::Seq,
                 MemStack::new(&mut self.memory),
