@@ -7,7 +7,8 @@
 //!
 //! Run: `cargo bench --bench walking` (`-- --quick` for 1 run per case and no mesh study;
 //! `-- --de-groote` adds MocoInverse's De Groote activation, which the interior-point method
-//! solves in a few seconds, 30–37 iterations, with one run each).
+//! solves in 1.5–2 s, 31–37 iterations, with three runs each: on MocoInverse's grid data beside
+//! the twin, and the bundled problem from the user's IK and ID files).
 
 use std::path::{Path, PathBuf};
 use std::process::Command;
@@ -94,6 +95,11 @@ fn main() {
             root().join("tests/data/opensim-walking/walking_grid_emg.toml"),
             &["--activation", "de-groote-2016", "--emg"][..],
         ),
+        (
+            "problems/walking-mocoinverse.toml (De Groote activation, from the user's IK and ID files)",
+            root().join("problems/walking-mocoinverse.toml"),
+            &["--activation", "de-groote-2016", "--no-twin"][..],
+        ),
     ];
     for (title, path, twin) in cases {
         let nonlinear = twin.contains(&"de-groote-2016");
@@ -101,19 +107,15 @@ fn main() {
             continue;
         }
         let problem = load(&path);
-        let start = Instant::now();
         let solution = solve(&problem).expect("solves");
-        let median = if nonlinear {
-            start.elapsed().as_secs_f64()
-        } else {
-            median_seconds(runs, || {
-                solve(&problem).expect("solves");
-            })
-        };
+        // A nonlinear solve takes seconds: 3 runs (1 with --quick).
+        let runs = if nonlinear { runs.min(3) } else { runs };
+        let median = median_seconds(runs, || {
+            solve(&problem).expect("solves");
+        });
         println!(
-            "{title}: musco median {median:.3} s over {} runs, {} ({} Clarabel iterations{}), \
+            "{title}: musco median {median:.3} s over {runs} runs, {} ({} Clarabel iterations{}), \
              J = {:.12e}",
-            if nonlinear { 1 } else { runs },
             solution.status.name(),
             solution.iterations,
             solution
@@ -122,6 +124,9 @@ fn main() {
                 .unwrap_or_default(),
             solution.objective
         );
+        if twin.contains(&"--no-twin") {
+            continue;
+        }
         match casadi(twin) {
             Some((seconds, objective)) => println!(
                 "    CasADi + IPOPT (exact Hessian, MUMPS, tol 1e-12) in the same run: {seconds:.2} \
