@@ -10,6 +10,7 @@ use clarabel::solver::{DefaultSettings, DefaultSolver, IPSolver, SolverStatus, S
 use crate::error::{Error, Result};
 use crate::ocp::problem::SolverOptions;
 use crate::ocp::status::SolveStatus;
+use crate::ocp::transcription::parts::Part;
 use crate::ocp::transcription::program::{Cone, ConicProgram, SparseColumns};
 
 /// The one mapping of Clarabel's statuses: dual infeasibility (an unbounded program, which
@@ -137,7 +138,7 @@ fn to_csc(m: &SparseColumns) -> CscMatrix<f64> {
 /// part) is solved again with Clarabel's defaults ([`solve_carefully`], which the convex study
 /// also uses when musco's own check of a solution finds it less accurate than the tolerance).
 pub fn solve(program: &ConicProgram, options: &SolverOptions) -> Result<ConicSolution> {
-    in_parts(program, |part| {
+    in_parts(program, options.verbose, |part| {
         let fast = attempt(part, options, false)?;
         match fast.status {
             SolveStatus::SolvedInaccurate | SolveStatus::NumericalError => {
@@ -151,7 +152,9 @@ pub fn solve(program: &ConicProgram, options: &SolverOptions) -> Result<ConicSol
 /// Solves the program with Clarabel's defaults (iterative refinement and presolve on), in
 /// its independent parts as [`solve`] does.
 pub fn solve_carefully(program: &ConicProgram, options: &SolverOptions) -> Result<ConicSolution> {
-    in_parts(program, |part| attempt(part, options, true))
+    in_parts(program, options.verbose, |part| {
+        attempt(part, options, true)
+    })
 }
 
 /// How bad a status is, for the status of a program solved in parts (the worst part's).
@@ -167,10 +170,12 @@ fn severity(status: SolveStatus) -> u8 {
 }
 
 /// `solve_part` on the whole program when it is one part; otherwise on every part at once
-/// (rayon), their solutions put together: x in the program's order, the objectives and the
-/// iterations summed, the worst status and residuals, the wall time of the whole.
+/// (rayon; one after another when Clarabel prints its progress, so that the parts' logs do not
+/// interleave), their solutions put together: x in the program's order, the objectives and
+/// the iterations summed, the worst status and residuals, the wall time of the whole.
 fn in_parts(
     program: &ConicProgram,
+    verbose: bool,
     solve_part: impl Fn(&ConicProgram) -> Result<ConicSolution> + Sync,
 ) -> Result<ConicSolution> {
     use rayon::prelude::*;
@@ -179,10 +184,12 @@ fn in_parts(
         return solve_part(program);
     }
     let start = std::time::Instant::now();
-    let solutions: Vec<ConicSolution> = parts
-        .par_iter()
-        .map(|part| solve_part(&program.part(part)))
-        .collect::<Result<_>>()?;
+    let solve = |part: &Part| solve_part(&program.part(part));
+    let solutions: Vec<ConicSolution> = if verbose {
+        parts.iter().map(solve).collect::<Result<_>>()?
+    } else {
+        parts.par_iter().map(solve).collect::<Result<_>>()?
+    };
     let mut whole = ConicSolution {
         status: SolveStatus::Solved,
         x: vec![0.0; program.a.ncols],
