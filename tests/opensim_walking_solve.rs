@@ -437,7 +437,8 @@ fn muscle_analysis_tables_are_read_from_the_problem_file_and_checked_against_the
 /// The walking model's conic program falls into three independent parts — the legs (no
 /// muscle spans a coordinate of both; the same number of variables each, the model being
 /// symmetric in its muscles) and the pelvis, lumbar and arm coordinates' actuators — which
-/// musco solves side by side (as the interior point factorises its KKT system's blocks), and
+/// musco solves side by side to the optimum Clarabel reaches on the program as one (to 1e-8;
+/// the interior point likewise factorises its KKT system's blocks apart), and
 /// `musco solve` writes the same files bit for bit with one thread and with two, on both the
 /// convex and MocoInverse's De Groote problem.
 #[test]
@@ -451,6 +452,15 @@ fn the_legs_are_independent_parts_and_the_output_does_not_depend_on_the_thread_c
     assert_eq!(parts[0].variables.len(), parts[1].variables.len());
     let covered: usize = parts.iter().map(|p| p.variables.len()).sum();
     assert_eq!(covered, program.a.ncols);
+    // The parts' optimum is the whole program's: Clarabel on the program as one, here.
+    let in_parts = musco::ocp::backend::clarabel::solve(&program, &problem.solver).unwrap();
+    let whole = solve_whole(&program, problem.solver.tolerance);
+    let relative = (in_parts.objective - whole).abs() / whole.abs();
+    assert!(
+        relative < 1e-8,
+        "in parts {} whole {whole}",
+        in_parts.objective
+    );
 
     for file in [
         "walking-mocoinverse-convex.toml",
@@ -481,4 +491,44 @@ fn the_legs_are_independent_parts_and_the_output_does_not_depend_on_the_thread_c
             .collect();
         assert!(outputs[0] == outputs[1], "{file}: outputs differ");
     }
+}
+
+/// The objective Clarabel reaches on `program` solved as one (the adapter would split it).
+fn solve_whole(program: &musco::ocp::transcription::program::ConicProgram, tolerance: f64) -> f64 {
+    use clarabel::algebra::CscMatrix;
+    use clarabel::solver::{DefaultSettings, DefaultSolver, IPSolver, SupportedConeT};
+    use musco::ocp::transcription::program::{Cone, SparseColumns};
+    let csc = |m: &SparseColumns| {
+        CscMatrix::new(
+            m.nrows,
+            m.ncols,
+            m.colptr.clone(),
+            m.rowval.clone(),
+            m.nzval.clone(),
+        )
+    };
+    let cones: Vec<SupportedConeT<f64>> = program
+        .cones
+        .iter()
+        .map(|c| match *c {
+            Cone::Zero(n) => SupportedConeT::ZeroConeT(n),
+            Cone::Nonnegative(n) => SupportedConeT::NonnegativeConeT(n),
+            Cone::Power(alpha) => SupportedConeT::PowerConeT(alpha),
+        })
+        .collect();
+    let settings = DefaultSettings {
+        verbose: false,
+        tol_feas: tolerance,
+        tol_gap_abs: tolerance,
+        tol_gap_rel: tolerance,
+        ..DefaultSettings::default()
+    };
+    let (p, a) = (csc(&program.p), csc(&program.a));
+    let mut solver = DefaultSolver::new(&p, &program.q, &a, &program.b, &cones, settings).unwrap();
+    solver.solve();
+    assert_eq!(
+        solver.solution.status,
+        clarabel::solver::SolverStatus::Solved
+    );
+    solver.solution.obj_val
 }
