@@ -583,8 +583,9 @@ impl ActivationBlock {
     ) {
         let states = self.state_values(x);
         let (values, partials) = activation_partials(dynamics, excitation, states, branch);
-        derivatives[self.first_state..self.first_state + self.states].copy_from_slice(&values);
-        for (a, row) in partials.iter().enumerate() {
+        derivatives[self.first_state..self.first_state + self.states]
+            .copy_from_slice(&values[..self.states]);
+        for (a, row) in partials[..self.states].iter().enumerate() {
             jacobian.extend_from_slice(&row[..self.states]);
             if a == 0 {
                 jacobian.push(row[self.states]);
@@ -593,7 +594,11 @@ impl ActivationBlock {
     }
 }
 
-/// Time derivatives of the activation states and their partials: `partials[a][b]` is
+/// The most activation states a muscle has (Winters–Stark's two stages).
+const MAX_ACTIVATION_STATES: usize = 2;
+
+/// Time derivatives of the n activation states and their partials (the first n entries, on the
+/// stack: this runs for every muscle at every point of every iterate): `partials[a][b]` is
 /// ∂ẋ_a/∂x_b, `partials[a][n]` is ∂ẋ_a/∂u. For Winters–Stark the branch (τ_a or τ_d) is the one
 /// given, or else the one the states are on: the exact, piecewise-linear dynamics.
 fn activation_partials(
@@ -601,11 +606,14 @@ fn activation_partials(
     u: f64,
     states: &[f64],
     branch: Option<bool>,
-) -> (Vec<f64>, Vec<Vec<f64>>) {
+) -> (
+    [f64; MAX_ACTIVATION_STATES],
+    [[f64; MAX_ACTIVATION_STATES + 1]; MAX_ACTIVATION_STATES],
+) {
     let n = states.len();
-    let mut derivatives = vec![0.0; n];
-    dynamics.derivatives_on_branch(u, states, branch, &mut derivatives);
-    let mut partials = vec![vec![0.0; n + 1]; n];
+    let mut derivatives = [0.0; MAX_ACTIVATION_STATES];
+    dynamics.derivatives_on_branch(u, states, branch, &mut derivatives[..n]);
+    let mut partials = [[0.0; MAX_ACTIVATION_STATES + 1]; MAX_ACTIVATION_STATES];
     match dynamics {
         ActivationDynamics::WintersStark(ws) => {
             let tau1 = ws.excitation_time_constant;
