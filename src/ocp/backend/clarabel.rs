@@ -40,7 +40,8 @@ pub struct ConicSolution {
     pub objective: f64,
     /// Interior-point iterations.
     pub iterations: u32,
-    /// Clarabel's own solve time \[s\].
+    /// Clarabel's own solve time \[s\] (of a program solved in parts: the wall time of them
+    /// all).
     pub solve_time: f64,
     /// Primal residual.
     pub primal_residual: f64,
