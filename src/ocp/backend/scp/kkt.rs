@@ -258,7 +258,8 @@ impl Block {
 }
 
 impl KktSystem {
-    /// Builds the system of `key`'s pattern: its slots, AMD ordering and symbolic factorisation.
+    /// Builds the system of `key`'s pattern: its blocks (each with its AMD ordering and
+    /// symbolic factorisation) and the slots of its entries.
     fn with_key(key: PatternKey) -> Result<Self> {
         let (n, free, m, jacobian_pattern) = (key.variables, &key.free, key.rows, &key.jacobian);
         let mut column_of = vec![usize::MAX; n];
