@@ -1,10 +1,10 @@
 //! The independent parts of a conic program ([`crate::numerics::components`]): sets of
-//! variables and rows that no row, cone or objective term links to the rest. A program whose objective is a sum of separate terms
-//! and whose constraints fall into such sets is the sum of smaller programs — its optimum is
-//! theirs, put side by side — so they can be solved apart and at the same time. A whole-body
-//! model's legs are two such parts: no muscle spans a coordinate of both, and the effort is
-//! a sum over muscles. Coupled terms (a min–max objective's peak variable, a power cone)
-//! keep what they couple in one part.
+//! variables and rows that no row, cone or objective term links to the rest. A program whose
+//! objective is a sum of separate terms and whose constraints fall into such sets is the sum
+//! of smaller programs — its optimum is theirs, put side by side — so they can be solved
+//! apart and at the same time. A whole-body model's legs are two such parts: no muscle spans a
+//! coordinate of both, and the effort is a sum over muscles. Coupled terms (a min–max
+//! objective's peak variable, a power cone) keep what they couple in one part.
 
 use crate::numerics::components::independent_parts;
 use crate::ocp::transcription::program::{Cone, ConicProgram, SparseColumns};
@@ -162,9 +162,9 @@ mod tests {
     }
 
     /// The two blocks (6 of the 22 nodes each) are parts of their own, the five single
-    /// variables with their rows (2/22 < 1/10 each) are gathered into a last part, and each part's program
-    /// keeps its rows, cones and values in order; a P entry joining the blocks leaves one large
-    /// component, and then the whole program is the only part.
+    /// variables with their rows (2/22 < 1/10 each) are gathered into a last part, and each
+    /// part's program keeps its rows, cones and values in order; a P entry joining the blocks
+    /// leaves one large component, and then the whole program is the only part.
     #[test]
     fn components_become_parts_and_a_part_keeps_its_rows_and_cones() {
         let diagonal: Vec<(usize, usize, f64)> = (0..13).map(|i| (i, i, 1.0)).collect();

@@ -209,35 +209,36 @@ impl Block {
                 Default::default(),
             )
             .ok()?;
-        let (mut positive, mut negative) = (0, 0);
-        for d in self.pivots() {
-            positive += usize::from(d > 0.0);
-            negative += usize::from(d < 0.0);
-        }
-        Some((positive, negative))
+        Some(self.inertia())
     }
 
-    /// The pivots D of the last factorisation (in the elimination order).
-    fn pivots(&self) -> Vec<f64> {
+    /// The numbers of positive and negative pivots D of the last factorisation.
+    fn inertia(&self) -> (usize, usize) {
         let values = &self.factor_values;
+        let (mut positive, mut negative) = (0, 0);
+        let mut count = |d: f64| {
+            positive += usize::from(d > 0.0);
+            negative += usize::from(d < 0.0);
+        };
         match self.cholesky.raw() {
-            SymbolicCholeskyRaw::Simplicial(s) => s.col_ptr()[..s.nrows()]
-                .iter()
-                .map(|&p| values[p])
-                .collect(),
+            SymbolicCholeskyRaw::Simplicial(s) => {
+                for &p in &s.col_ptr()[..s.nrows()] {
+                    count(values[p]);
+                }
+            }
             SymbolicCholeskyRaw::Supernodal(s) => {
-                let begin = s.supernode_begin();
-                let end = s.supernode_end();
+                let (begin, end) = (s.supernode_begin(), s.supernode_end());
                 let offsets = s.col_ptr_for_val();
-                (0..s.n_supernodes())
-                    .flat_map(|k| {
-                        let columns = end[k] - begin[k];
-                        let rows = (offsets[k + 1] - offsets[k]) / columns;
-                        (0..columns).map(move |c| values[offsets[k] + c * rows + c])
-                    })
-                    .collect()
+                for k in 0..s.n_supernodes() {
+                    let columns = end[k] - begin[k];
+                    let rows = (offsets[k + 1] - offsets[k]) / columns;
+                    for c in 0..columns {
+                        count(values[offsets[k] + c * rows + c]);
+                    }
+                }
             }
         }
+        (positive, negative)
     }
 
     /// Solves the last factorised block for its part of `rhs` (the system's), into
