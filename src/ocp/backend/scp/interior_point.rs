@@ -13,13 +13,16 @@
 //! the primal and bound-dual steps (eq. 15), and a backtracking line search on the exact
 //! ℓ1-penalty merit of the barrier problem (Nocedal & Wright 2006, "Numerical Optimization",
 //! Algorithm 19.2, with the penalty of eq. 18.36) with second-order corrections of a refused
-//! full step (Wächter & Biegler 2006, §2.4).
+//! full step (Wächter & Biegler 2006, §2.4; [`line_search`]), and at a first-order point an
+//! active-set Newton step with μ = 0 ([`polish`]).
 //!
 //! Every iteration factorises one sparse symmetric KKT system ([`super::kkt`]) — where the
 //! trust-region SCP needs an interior-point solve of a whole conic subproblem — and near the
 //! solution the steps are Newton's, so the convergence is superlinear with the active bounds
-//! found by the barrier itself. It applies to smooth models; a model with switching dynamics
-//! (branches decided by the sign of a switching function) is left to the trust-region SCP.
+//! found by the barrier itself. It applies to smooth models, and to a model with switching
+//! dynamics (branches decided by the sign of a switching function) with every point held on
+//! a branch (`Barrier::modes`); `super::solver` updates the branches between solves and leaves
+//! a pattern that does not settle to the trust-region SCP.
 //!
 //! Wächter, A. & Biegler, L. T. (2006). On the implementation of an interior-point filter
 //! line-search algorithm for large-scale nonlinear programming. Mathematical Programming
@@ -43,6 +46,11 @@ use crate::ocp::problem::ScpSettings;
 use crate::ocp::status::SolveStatus;
 use crate::ocp::transcription::collocation::Transcription;
 
+mod line_search;
+mod polish;
+
+use line_search::{dual_step_limit, line_search, Search};
+
 /// κ_ε: the barrier problem counts as solved when its error is below κ_ε·μ.
 const BARRIER_TOLERANCE_FACTOR: f64 = 10.0;
 /// κ₁, κ₂: how far the initial point is pushed inside its bounds (IPOPT's `bound_push`,
@@ -51,37 +59,8 @@ const BOUND_PUSH: f64 = 1e-5;
 const BOUND_FRACTION: f64 = 1e-5;
 /// κ_Σ: how far the bound multipliers may drift from the central path μ/slack.
 const CENTRAL_PATH_SPREAD: f64 = 1e10;
-/// η of the Armijo condition.
-const ARMIJO: f64 = 1e-8;
 /// ρ of the penalty update (Nocedal & Wright eq. 18.36).
 const PENALTY_MARGIN: f64 = 0.1;
-/// Second-order corrections tried on a refused full step.
-const MAX_CORRECTIONS: usize = 4;
-/// Which bound of a variable the polishing step holds it on.
-#[derive(Clone, Copy)]
-enum Side {
-    Lower,
-    Upper,
-}
-
-/// A variable closer than this to a bound (scaled) is held on it by the polishing step.
-const ACTIVE_DISTANCE: f64 = 1e-7;
-/// The diagonal weight that holds a variable on its bound in the polishing step's KKT
-/// system: its step is then exact to ~1e-14 relative, and the variable is put on the bound.
-const HOLD_WEIGHT: f64 = 1e14;
-/// The polishing step's dual regularisation δ_c: a constraint on held variables only keeps
-/// a finite multiplier.
-const POLISH_REGULARIZATION: f64 = 1e-10;
-/// How far (scaled) the polishing step may carry a free variable across its bound before it
-/// is held there and the step solved again; less is put onto the bound.
-const POLISH_CROSSING: f64 = 1e-9;
-/// Active-set passes of one polishing step at most: each frees or holds a few bounds (the
-/// 6-muscle De Groote elbow at 400 intervals settles its 2283 held bounds in 11).
-const POLISH_PASSES: usize = 20;
-/// Polishing steps at most.
-const POLISH_STEPS: usize = 3;
-/// Largest move of any scaled variable in the polishing step.
-const POLISH_LARGEST_STEP: f64 = 1e-2;
 /// The smallest slack a step leaves, relative to 1 + |bound| (a few units of rounding).
 const ROUNDING_SLACK: f64 = 8.0 * f64::EPSILON;
 /// The smallest barrier parameter.
@@ -130,13 +109,6 @@ struct Barrier<'t> {
     /// The branches every point's switching functions are held at (a piecewise-smooth model),
     /// or `None` for a smooth one.
     modes: Option<Vec<Vec<bool>>>,
-}
-
-/// The outcome of a polishing step: the iterate, its scaled Jacobian and its stationarity.
-struct Polished {
-    it: Iterate,
-    jacobian: Vec<f64>,
-    stationarity: f64,
 }
 
 /// An iterate of the primal-dual method.
@@ -597,155 +569,6 @@ impl<'t> Barrier<'t> {
         )
     }
 
-    /// The active-set Newton step at a first-order point (μ = 0; Nocedal & Wright 2006,
-    /// §18.1): the bounds whose multipliers exceed their slacks are held exactly, the rest are
-    /// free with zero multipliers, so the complementarity gap the barrier leaves (about μ per
-    /// bound) vanishes. It is solved with the barrier's own KKT system — a held variable gets
-    /// the diagonal weight [`HOLD_WEIGHT`] and the right-hand side that puts it on its bound
-    /// — so only the values are factorised again. A free variable the step carries across a
-    /// bound is held on it, a held bound whose multiplier pulls is freed, and the step solved
-    /// again (a primal-dual active-set pass, at most [`POLISH_PASSES`]). The polished iterate,
-    /// when it passes the KKT test with its own multipliers; `None` when the active set does
-    /// not settle, the reduced Hessian is not positive definite, or the step is long.
-    /// `jacobian` is the scaled Jacobian at `it`, and `self.hessian` must hold the Lagrangian
-    /// curvature there ([`Barrier::curvature_at`]).
-    fn polish(
-        &mut self,
-        it: &Iterate,
-        jacobian: &[f64],
-        settings: &ScpSettings,
-    ) -> Result<Option<Polished>> {
-        let nf = self.free.len();
-        let m = self.t.constraint_count();
-        let mut hold: Vec<Option<Side>> = (0..nf)
-            .map(|k| {
-                let (sl, su) = self.slacks(&it.zeta, k);
-                if sl <= ACTIVE_DISTANCE || it.lower_duals[k] > sl {
-                    Some(Side::Lower)
-                } else if su <= ACTIVE_DISTANCE || it.upper_duals[k] > su {
-                    Some(Side::Upper)
-                } else {
-                    None
-                }
-            })
-            .collect();
-        let residuals = self.sub.scaled_residuals(&it.at.constraints.values);
-        let jty = self.jacobian_transpose_times(jacobian, &it.y);
-        for _ in 0..POLISH_PASSES {
-            let diagonal: Vec<f64> = self
-                .free
-                .iter()
-                .zip(&hold)
-                .map(|(&i, h)| {
-                    self.objective_diagonal[i] + if h.is_some() { HOLD_WEIGHT } else { 0.0 }
-                })
-                .collect();
-            if !self.kkt.factor(
-                &diagonal,
-                Some(&self.hessian),
-                jacobian,
-                POLISH_REGULARIZATION,
-            )? {
-                return Ok(None);
-            }
-            let mut rhs = vec![0.0; nf + m];
-            for (k, &i) in self.free.iter().enumerate() {
-                rhs[k] = match hold[k] {
-                    Some(Side::Lower) => HOLD_WEIGHT * (self.lower[k] - it.zeta[i]),
-                    Some(Side::Upper) => HOLD_WEIGHT * (self.upper[k] - it.zeta[i]),
-                    None => -(self.objective_diagonal[i] * it.zeta[i] + jty[k]),
-                };
-            }
-            for (r, c) in rhs[nf..].iter_mut().zip(&residuals) {
-                *r = -c;
-            }
-            self.kkt.solve(&mut rhs)?;
-            if rhs.iter().any(|v| !v.is_finite())
-                || rhs[..nf].iter().any(|d| d.abs() > POLISH_LARGEST_STEP)
-            {
-                return Ok(None);
-            }
-            let mut zeta = it.zeta.clone();
-            let mut crossed = false;
-            for (k, &i) in self.free.iter().enumerate() {
-                zeta[i] = match hold[k] {
-                    Some(Side::Lower) => self.lower[k],
-                    Some(Side::Upper) => self.upper[k],
-                    None => it.zeta[i] + rhs[k],
-                };
-                // A variable the step carries just across its bound (a degenerate one: slack and
-                // multiplier both vanish) goes onto the bound; further, it is held there.
-                if hold[k].is_none() {
-                    if zeta[i] < self.lower[k] {
-                        if zeta[i] < self.lower[k] - POLISH_CROSSING {
-                            hold[k] = Some(Side::Lower);
-                            crossed = true;
-                        }
-                        zeta[i] = self.lower[k];
-                    } else if zeta[i] > self.upper[k] {
-                        if zeta[i] > self.upper[k] + POLISH_CROSSING {
-                            hold[k] = Some(Side::Upper);
-                            crossed = true;
-                        }
-                        zeta[i] = self.upper[k];
-                    }
-                }
-            }
-            if crossed {
-                continue;
-            }
-            let Ok(at) = self.evaluate(&zeta) else {
-                return Ok(None);
-            };
-            let y: Vec<f64> = it.y.iter().zip(&rhs[nf..]).map(|(y, dy)| y + dy).collect();
-            // The held bounds' multipliers close the stationarity rows at the new point.
-            let jacobian_new = self.jacobian(&at);
-            let jty_new = self.jacobian_transpose_times(&jacobian_new, &y);
-            let gradient: Vec<f64> = (0..nf)
-                .map(|k| self.objective_diagonal[self.free[k]] * zeta[self.free[k]] + jty_new[k])
-                .collect();
-            let scale = 1.0 + gradient.iter().fold(0.0f64, |a, g| a.max(g.abs()));
-            let (mut lower_duals, mut upper_duals) = (vec![0.0; nf], vec![0.0; nf]);
-            let mut pulling = false;
-            for k in 0..nf {
-                let multiplier = match hold[k] {
-                    Some(Side::Lower) => {
-                        lower_duals[k] = gradient[k];
-                        gradient[k]
-                    }
-                    Some(Side::Upper) => {
-                        upper_duals[k] = -gradient[k];
-                        -gradient[k]
-                    }
-                    None => continue,
-                };
-                if multiplier < -1e-8 * scale {
-                    hold[k] = None;
-                    pulling = true;
-                }
-            }
-            if pulling {
-                continue;
-            }
-            let polished = Iterate {
-                zeta,
-                at,
-                y,
-                lower_duals,
-                upper_duals,
-            };
-            let errors = self.errors(&polished, &jacobian_new, 0.0);
-            let passed = errors.infeasibility <= settings.feasibility_tolerance
-                && errors.stationarity <= settings.optimality_tolerance;
-            return Ok(passed.then_some(Polished {
-                it: polished,
-                jacobian: jacobian_new,
-                stationarity: errors.stationarity,
-            }));
-        }
-        Ok(None)
-    }
-
     /// The largest step in (0, 1] that keeps every slack above (1 − τ) of its value, and
     /// above a few units of rounding of its bound: with τ → 1 a slack (1 − τ)·s is not
     /// representable next to a bound of order one, and ζ + α·d would land on the bound.
@@ -958,22 +781,7 @@ fn iterate(
         // the active set it would hold is the same.
         if first_order && polished_at.is_none_or(|last| mu <= 0.01 * last) {
             polished_at = Some(mu);
-            if let Some(mut polished) = problem.polish(&it, &jacobian, settings)? {
-                // Newton's steps on the settled active set: each squares the residuals.
-                let residual = |p: &Polished| {
-                    (p.it.at.violation_max / settings.feasibility_tolerance)
-                        .max(p.stationarity / settings.optimality_tolerance)
-                };
-                for _ in 1..POLISH_STEPS {
-                    if residual(&polished) <= 1e-3 {
-                        break;
-                    }
-                    problem.curvature_at(&polished.it)?;
-                    match problem.polish(&polished.it, &polished.jacobian, settings)? {
-                        Some(next) if residual(&next) < residual(&polished) => polished = next,
-                        _ => break,
-                    }
-                }
+            if let Some(polished) = problem.polished_solution(&it, &jacobian, settings)? {
                 return Ok(finish(
                     SolveStatus::Solved,
                     polished.it,
@@ -1135,166 +943,4 @@ fn iterate(
         errors.stationarity,
         history,
     ))
-}
-
-/// What the line search of one iteration compares against.
-struct Search<'a> {
-    /// The scaled Jacobian at the iterate.
-    jacobian: &'a [f64],
-    /// The barrier parameter and the complementarity targets of the direction.
-    mu: f64,
-    targets: &'a Targets,
-    /// The merit's penalty ν, the fraction to the boundary τ, the merit at the iterate and its
-    /// directional derivative along the direction.
-    penalty: f64,
-    tau: f64,
-    merit0: f64,
-    directional: f64,
-}
-
-/// Backtracking from α_max on the merit, with second-order corrections of a refused full
-/// step; the accepted iterate and its step, or `None` when the step becomes negligible.
-fn line_search(
-    problem: &mut Barrier,
-    it: &Iterate,
-    d: &Direction,
-    search: &Search,
-    alpha_max: f64,
-) -> Result<Option<(Iterate, f64)>> {
-    let alpha_dual = dual_step_limit(problem, it, d, search.tau);
-    let mut alpha = alpha_max;
-    let largest = d.zeta.iter().fold(0.0f64, |a, v| a.max(v.abs()));
-    let size = it.zeta.iter().fold(1.0f64, |a, v| a.max(v.abs()));
-    // A step this small changes nothing representable: take it whole.
-    let tiny = largest <= 1e-14 * size;
-    for trial in 0.. {
-        let zeta = problem.moved(&it.zeta, &d.zeta, alpha);
-        let evaluated = problem.evaluate(&zeta).ok();
-        let merit = evaluated
-            .as_ref()
-            .and_then(|e| problem.merit(&zeta, e, search.mu, search.penalty));
-        let armijo = search.merit0 + ARMIJO * alpha * search.directional;
-        if let (Some(at), Some(merit)) = (evaluated.clone(), merit) {
-            if merit <= armijo + 1e-14 * search.merit0.abs() || tiny {
-                return Ok(Some((step_to(it, d, zeta, at, alpha, alpha_dual), alpha)));
-            }
-        }
-        if trial == 0 {
-            if let Some(at) = evaluated {
-                if let Some(corrected) = second_order_correction(problem, it, search, alpha, at)? {
-                    return Ok(Some((corrected, alpha)));
-                }
-            }
-        }
-        alpha *= 0.5;
-        if alpha * largest <= 1e-16 * size {
-            return Ok(None);
-        }
-    }
-    Ok(None)
-}
-
-/// The largest step in (0, 1] that keeps every bound multiplier above (1 − τ) of its value.
-fn dual_step_limit(problem: &Barrier, it: &Iterate, d: &Direction, tau: f64) -> f64 {
-    let mut alpha = 1.0f64;
-    for k in 0..problem.free.len() {
-        for (z, dz) in [
-            (it.lower_duals[k], d.lower_duals[k]),
-            (it.upper_duals[k], d.upper_duals[k]),
-        ] {
-            if z > 0.0 && dz < 0.0 {
-                alpha = alpha.min(-tau * z / dz);
-            }
-        }
-    }
-    alpha
-}
-
-/// The iterate after a primal step α (to `zeta`, evaluated as `at`) and a dual step α_z.
-fn step_to(
-    it: &Iterate,
-    d: &Direction,
-    zeta: Vec<f64>,
-    at: Evaluated,
-    alpha: f64,
-    alpha_dual: f64,
-) -> Iterate {
-    Iterate {
-        zeta,
-        at,
-        y: it
-            .y
-            .iter()
-            .zip(&d.y)
-            .map(|(y, dy)| y + alpha * dy)
-            .collect(),
-        lower_duals: it
-            .lower_duals
-            .iter()
-            .zip(&d.lower_duals)
-            .map(|(z, dz)| z + alpha_dual * dz)
-            .collect(),
-        upper_duals: it
-            .upper_duals
-            .iter()
-            .zip(&d.upper_duals)
-            .map(|(z, dz)| z + alpha_dual * dz)
-            .collect(),
-    }
-}
-
-/// Second-order corrections of a refused trial step α (IPOPT §2.4): the direction for the
-/// residual c̃_soc = α·c̃(ζ) + c̃(ζ + αd), repeated while the violation falls; the accepted
-/// iterate, or `None`.
-fn second_order_correction(
-    problem: &mut Barrier,
-    it: &Iterate,
-    search: &Search,
-    alpha: f64,
-    trial: Evaluated,
-) -> Result<Option<Iterate>> {
-    let mut residuals: Vec<f64> = problem
-        .sub
-        .scaled_residuals(&it.at.constraints.values)
-        .iter()
-        .map(|c| alpha * c)
-        .collect();
-    let mut previous_violation = trial.violation_l1;
-    let mut trial = trial;
-    for _ in 0..MAX_CORRECTIONS {
-        if trial.violation_l1 > 0.99 * previous_violation
-            && previous_violation != trial.violation_l1
-        {
-            return Ok(None);
-        }
-        previous_violation = trial.violation_l1;
-        for (r, c) in residuals
-            .iter_mut()
-            .zip(problem.sub.scaled_residuals(&trial.constraints.values))
-        {
-            *r += c;
-        }
-        let correction = problem.direction(it, search.jacobian, &residuals, search.targets)?;
-        let alpha_soc = problem.primal_step_limit(&it.zeta, &correction.zeta, search.tau);
-        let zeta = problem.moved(&it.zeta, &correction.zeta, alpha_soc);
-        let Ok(at) = problem.evaluate(&zeta) else {
-            return Ok(None);
-        };
-        let Some(merit) = problem.merit(&zeta, &at, search.mu, search.penalty) else {
-            return Ok(None);
-        };
-        if merit <= search.merit0 + ARMIJO * alpha * search.directional {
-            let alpha_dual = dual_step_limit(problem, it, &correction, search.tau);
-            return Ok(Some(step_to(
-                it,
-                &correction,
-                zeta,
-                at,
-                alpha_soc,
-                alpha_dual,
-            )));
-        }
-        trial = at;
-    }
-    Ok(None)
 }
