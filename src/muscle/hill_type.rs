@@ -601,7 +601,7 @@ impl HillTypeMuscle {
     /// construction evaluated on second-order jets. With κ = dl̃_T/df̃_T = 1/f_T′ (so
     /// κ′ = −f_T″κ³ and κ″ = −f_T‴κ⁴ + 3f_T″²κ⁵), the projection p = l_MT − l_ts·l̃_T and the
     /// relative velocity ρ = v_MT − l_ts·ḟ_T·κ, `r = f̃_T − m·cos α` (see
-    /// [`HillTypeMuscle::fiber_force_along_tendon`]).
+    /// `HillTypeMuscle::fiber_force_along_tendon`).
     pub fn tendon_equilibrium_hessian(
         &self,
         activation: f64,
@@ -636,7 +636,7 @@ impl HillTypeMuscle {
     /// The exact Hessian of the rigid-tendon force F_mus of [`HillTypeMuscle::rigid_tendon_force`]
     /// in (q, l_MT, v_MT) \[N per unit of each\]: `F_mus = F_max·(m·cos α + f_P,unit)` with the
     /// projection l_MT − l_ts and the fibre's velocity v_MT·cos α (eq. 3.5), evaluated on
-    /// second-order jets ([`HillTypeMuscle::fiber_force_along_tendon`]).
+    /// second-order jets (`HillTypeMuscle::fiber_force_along_tendon`).
     pub fn rigid_tendon_force_hessian(
         &self,
         activation: f64,

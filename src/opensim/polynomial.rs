@@ -18,7 +18,7 @@ pub const MAX_DIMENSION: usize = 6;
 /// The highest order read (the table of powers lives on the stack).
 pub const MAX_ORDER: usize = 12;
 
-/// One nonzero term: coefficient · Π xₖ^powers[k].
+/// One nonzero term: coefficient · Π xₖ^powers\[k\].
 #[derive(Debug, Clone, PartialEq)]
 struct Term {
     coefficient: f64,

@@ -212,9 +212,9 @@ impl ContinuousModel for PredictiveModel {
         pairs
     }
 
-    /// Where q is the last activation state itself ([`MuscleBlock::has_closed_form_hessian`]):
+    /// Where q is the last activation state itself (`MuscleBlock::has_closed_form_hessian`):
     /// the curvature of the muscles' own rows
-    /// ([`MuscleBlock::lagrangian_hessian`]), of the rigid-tendon forces in the acceleration
+    /// (`MuscleBlock::lagrangian_hessian`), of the rigid-tendon forces in the acceleration
     /// ([`crate::muscle::HillTypeMuscle::rigid_tendon_force_hessian`], in (q, l_MT, v_MT) with
     /// l_MT = l(q) and v_MT = (dl/dq)·q̇ affine for constant moment arms) and of the hinge's
     /// gravity moment.

@@ -435,12 +435,12 @@ impl ContinuousModel for PrescribedModel<'_> {
         pairs
     }
 
-    /// Where q is the last activation state itself ([`MuscleBlock::has_closed_form_hessian`]:
+    /// Where q is the last activation state itself (`MuscleBlock::has_closed_form_hessian`:
     /// De Groote, first-order, and Winters–Stark activation with h(ψ) = ψ): a rigid
     /// tendon's force is affine in q and an elastic one's is F_max·f̃_T (the kinematics are
     /// known functions of time), so the balances, the actuators' and the tracking rows are
     /// linear in the point's variables, and the only curvature is the muscles' own rows'
-    /// ([`MuscleBlock::lagrangian_hessian`]: De Groote's activation dynamics, each elastic
+    /// (`MuscleBlock::lagrangian_hessian`: De Groote's activation dynamics, each elastic
     /// tendon's equilibrium).
     fn has_closed_form_hessian(&self) -> bool {
         self.problem

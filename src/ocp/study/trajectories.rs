@@ -1,6 +1,6 @@
 //! From an SCP iterate to the muscles' trajectories, re-evaluated with the muscle model itself
 //! (exact dynamics, not the program's rows), with musco's own checks: the collocation defects
-//! of every activation and tendon state by the scheme's own defects ([`Scheme::max_defect`]),
+//! of every activation and tendon state by the scheme's own defects ([`crate::ocp::transcription::Scheme::max_defect`]),
 //! the bound violations, and the effort ∫ Σ w u² dt by the scheme's quadrature. Shared by the
 //! prescribed and the predictive solves, as is the [`scp_solution`] they build.
 

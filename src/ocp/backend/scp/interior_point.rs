@@ -13,8 +13,8 @@
 //! the primal and bound-dual steps (eq. 15), and a backtracking line search on the exact
 //! ℓ1-penalty merit of the barrier problem (Nocedal & Wright 2006, "Numerical Optimization",
 //! Algorithm 19.2, with the penalty of eq. 18.36) with second-order corrections of a refused
-//! full step (Wächter & Biegler 2006, §2.4; [`line_search`]), and at a first-order point an
-//! active-set Newton step with μ = 0 ([`polish`]).
+//! full step (Wächter & Biegler 2006, §2.4; [`line_search`](mod@line_search)), and at a
+//! first-order point an active-set Newton step with μ = 0 ([`polish`](mod@polish)).
 //!
 //! Every iteration factorises one sparse symmetric KKT system ([`super::kkt`]) — where the
 //! trust-region SCP needs an interior-point solve of a whole conic subproblem — and near the
