@@ -94,27 +94,15 @@ fn step_to(
     alpha: f64,
     alpha_dual: f64,
 ) -> Iterate {
+    let step = |x: &[f64], dx: &[f64], alpha: f64| -> Vec<f64> {
+        x.iter().zip(dx).map(|(x, dx)| x + alpha * dx).collect()
+    };
     Iterate {
         zeta,
         at,
-        y: it
-            .y
-            .iter()
-            .zip(&d.y)
-            .map(|(y, dy)| y + alpha * dy)
-            .collect(),
-        lower_duals: it
-            .lower_duals
-            .iter()
-            .zip(&d.lower_duals)
-            .map(|(z, dz)| z + alpha_dual * dz)
-            .collect(),
-        upper_duals: it
-            .upper_duals
-            .iter()
-            .zip(&d.upper_duals)
-            .map(|(z, dz)| z + alpha_dual * dz)
-            .collect(),
+        y: step(&it.y, &d.y, alpha),
+        lower_duals: step(&it.lower_duals, &d.lower_duals, alpha_dual),
+        upper_duals: step(&it.upper_duals, &d.upper_duals, alpha_dual),
     }
 }
 
