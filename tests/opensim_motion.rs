@@ -485,6 +485,19 @@ fn bad_generalized_forces_name_the_file_and_columns() {
         nan.contains("id.sto, line 7: column `knee_angle_r_beta_force`"),
         "{nan}"
     );
+    // Finite, but too large for the spline through the column (found by the fuzz suite).
+    let huge = read(
+        "inDegrees=no\nendheader\ntime\tknee_angle_r_moment\n0\t1\n0.1\t-1e308\n0.2\t1e308\n",
+        &["knee_angle_r"],
+        &[],
+    );
+    assert!(
+        huge.contains(
+            "id.sto: column `knee_angle_r_moment`: the spline through these values \
+                       overflows (the largest is 1e308 in magnitude)"
+        ),
+        "{huge}"
+    );
     let csv_path = temporary(&dir, "g.csv", "time,knee_angle_r\n0,1\n0.1,2\n0.2,3\n");
     let beta = [Coupling {
         dependent: "knee_angle_r_beta",

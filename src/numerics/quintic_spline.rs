@@ -158,7 +158,19 @@ impl QuinticSpline {
                     dot(&QUINTIC),
                 ]
             })
-            .collect();
+            .collect::<Vec<_>>();
+        // Values near the largest float pass the check above, but their differences and the
+        // band system's sums do not fit in one.
+        if coefficients.iter().flatten().any(|c| !c.is_finite()) {
+            let largest = values.iter().fold(0.0f64, |a, v| a.max(v.abs()));
+            return Err(Error::invalid(
+                "spline data",
+                format!(
+                    "the spline through these values overflows (the largest is {largest:e} in \
+                     magnitude); values must stay well inside ±1e300"
+                ),
+            ));
+        }
         Ok(Self {
             knots: times.to_vec(),
             coefficients,
@@ -224,6 +236,21 @@ mod tests {
                 u + 0.04 * (std::f64::consts::PI * u).sin() * (3.0 * u).cos()
             })
             .collect()
+    }
+
+    #[test]
+    fn values_whose_spline_would_overflow_are_refused() {
+        let times = [0.0, 0.1, 0.2, 0.3];
+        let large = QuinticSpline::natural_interpolant(&times, &[0.0, 1e300, -1e300, 0.0]).unwrap();
+        let s = large.sample(0.15);
+        assert!(s.value.is_finite() && s.second_derivative.is_finite());
+        let error = QuinticSpline::natural_interpolant(&times, &[0.0, 1e308, -1e308, 0.0])
+            .unwrap_err()
+            .to_string();
+        assert!(
+            error.contains("overflows (the largest is 1e308 in magnitude)"),
+            "{error}"
+        );
     }
 
     #[test]

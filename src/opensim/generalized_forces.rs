@@ -21,7 +21,7 @@ use crate::error::{Error, Result};
 use crate::io::sto::{self, TimeSeries};
 use crate::numerics::quintic_spline::QuinticSpline;
 
-use super::motion::TimeWindow;
+use super::motion::{column_spline, TimeWindow};
 
 /// A linear coupling qd = slope · qi + offset of a dependent coordinate to an independent one.
 #[derive(Debug, Clone, PartialEq)]
@@ -82,10 +82,11 @@ impl GeneralizedForces {
             ));
         }
         let free_hint = "run inverse dynamics on the model whose coordinates are asked for";
-        let mut columns = coordinates
+        let indices = coordinates
             .iter()
-            .map(|&name| Ok(table.column(force_column(&table, name, free_hint)?)))
+            .map(|&name| force_column(&table, name, free_hint))
             .collect::<Result<Vec<_>>>()?;
+        let mut columns: Vec<Vec<f64>> = indices.iter().map(|&i| table.column(i)).collect();
         let dependent_hint = "if the table already adds it to its independent coordinate, read \
                               it without the coupling";
         for (coupling, &target) in couplings.iter().zip(&targets) {
@@ -96,7 +97,8 @@ impl GeneralizedForces {
         }
         let splines = columns
             .iter()
-            .map(|values| QuinticSpline::natural_interpolant(&table.times, values))
+            .zip(&indices)
+            .map(|(values, &i)| column_spline(&table, &table.labels[i], values))
             .collect::<Result<Vec<_>>>()?;
         Ok(Self {
             names: coordinates.iter().map(|c| c.to_string()).collect(),

@@ -19,6 +19,18 @@ use crate::error::{Error, Result};
 use crate::io::sto::{self, TimeSeries};
 use crate::numerics::quintic_spline::QuinticSpline;
 
+/// The natural quintic spline through `values` at the table's times; a fault names the table
+/// and the column `label`.
+pub fn column_spline(table: &TimeSeries, label: &str, values: &[f64]) -> Result<QuinticSpline> {
+    QuinticSpline::natural_interpolant(&table.times, values).map_err(|e| {
+        let reason = match e {
+            Error::InvalidParameter { reason, .. } => reason,
+            other => other.to_string(),
+        };
+        table.error(None, format!("column `{label}`: {reason}"))
+    })
+}
+
 /// A time interval \[s\] that the data must cover.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct TimeWindow {
@@ -124,7 +136,7 @@ impl Motion {
                 if in_degrees && is_rotational(name) {
                     values.iter_mut().for_each(|v| *v = v.to_radians());
                 }
-                QuinticSpline::natural_interpolant(&table.times, &values)
+                column_spline(&table, &table.labels[index], &values)
             })
             .collect::<Result<Vec<_>>>()?;
         Ok(Self {

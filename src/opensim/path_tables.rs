@@ -25,7 +25,7 @@
 use std::path::{Path, PathBuf};
 
 use super::model::{Dependence, Model};
-use super::motion::TimeWindow;
+use super::motion::{column_spline, TimeWindow};
 use super::paths::{PathState, MAX_SPANNED};
 use crate::error::{Error, Result};
 use crate::io::sto::{self, TimeSeries};
@@ -249,10 +249,7 @@ impl TableGeometry {
                     ));
                 }
                 let values = table.column(column);
-                arms.push((
-                    j,
-                    QuinticSpline::natural_interpolant(&table.times, &values)?,
-                ));
+                arms.push((j, column_spline(table, &table.labels[column], &values)?));
             }
             arms.sort_by_key(|(j, _)| *j);
             if arms.len() > MAX_SPANNED {
@@ -340,7 +337,7 @@ fn column_of(table: &TimeSeries, muscle: &str, what: &str) -> Result<usize> {
 /// The spline of `muscle`'s column of `table`.
 fn spline(table: &TimeSeries, muscle: &str, what: &str) -> Result<QuinticSpline> {
     let column = column_of(table, muscle, what)?;
-    QuinticSpline::natural_interpolant(&table.times, &table.column(column))
+    column_spline(table, &table.labels[column], &table.column(column))
 }
 
 /// The table must cover the window with at least 3 rows (a quintic spline needs them).

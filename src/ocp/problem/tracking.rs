@@ -14,6 +14,7 @@ use crate::io::problem_file::{resolve_relative, unreadable_data_file};
 use crate::io::sto;
 use crate::numerics::quintic_spline::QuinticSpline;
 use crate::ocp::problem::Muscle;
+use crate::opensim::motion::column_spline;
 
 /// `[tracking]` as written.
 #[derive(Debug, Clone, Deserialize)]
@@ -161,7 +162,7 @@ pub fn resolve_tracking(
             muscle,
             column: control.column.clone(),
             scale: control.scale,
-            reference: QuinticSpline::natural_interpolant(&table.times, &table.column(column))?,
+            reference: column_spline(&table, &table.labels[column], &table.column(column))?,
         });
     }
     Ok(ControlTracking {
