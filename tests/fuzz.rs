@@ -11,7 +11,7 @@ use std::path::{Path, PathBuf};
 use std::sync::OnceLock;
 
 use fuzz_support::harness::{fuzz, replay_found, Case, KnownPanic, Outcome, Target};
-use fuzz_support::mutate::{mutate_bytes, mutate_table, mutate_toml};
+use fuzz_support::mutate::{mutate_bytes, mutate_table, mutate_toml, mutate_xml};
 use fuzz_support::rng::Rng;
 
 use musco::fit::series::{fit_table, SeriesOptions};
@@ -21,6 +21,7 @@ use musco::io::dataset::{parse_force_velocity, ColumnSelection, ForceVelocityTab
 use musco::io::table::read_columns;
 use musco::ocp::problem::kinematics::read_table;
 use musco::ocp::problem::{load, load_with_overrides, Override};
+use musco::ocp::transcription::convex::MeshData;
 use musco::ocp::{Solution, SolveStatus};
 use musco::sim::SimulationProblem;
 
@@ -642,6 +643,111 @@ fn table_readers() {
             name: "table_readers",
             generate: generate_table,
             execute: execute_table,
+        },
+        KNOWN_PANICS,
+    );
+}
+
+// ---------------------------------------------------------------------------------------
+// The OpenSim readers: a model, its function-based paths, IK coordinates, ID forces.
+
+/// The bundled walking problem's inputs (`problems/walking-mocoinverse-convex.toml` and the
+/// four files it names), read once: (name in a case, text), the problem file first.
+fn walking_inputs() -> &'static [(String, String)] {
+    static INPUTS: OnceLock<Vec<(String, String)>> = OnceLock::new();
+    INPUTS.get_or_init(|| {
+        let root = Path::new(env!("CARGO_MANIFEST_DIR"));
+        let read = |path: &str| std::fs::read_to_string(root.join(path)).unwrap();
+        let files = [
+            ("model.osim", "subject_walk_scaled.osim"),
+            ("paths.xml", "subject_walk_scaled_FunctionBasedPathSet.xml"),
+            ("coordinates.sto", "coordinates.sto"),
+            ("id.sto", "id_walk.sto"),
+        ];
+        let mut problem = read("problems/walking-mocoinverse-convex.toml");
+        let mut inputs = Vec::new();
+        for (local, bundled) in files {
+            let reference = format!("../datasets/opensim-walking/{bundled}");
+            assert!(problem.contains(&reference), "{reference}");
+            problem = problem.replace(&reference, local);
+            inputs.push((
+                local.to_string(),
+                read(&format!("datasets/opensim-walking/{bundled}")),
+            ));
+        }
+        inputs.insert(0, ("problem.toml".to_string(), problem));
+        inputs
+    })
+}
+
+/// The walking problem with one of its OpenSim files mutated (the model most often), the
+/// mutated file first.
+fn generate_opensim(rng: &mut Rng) -> Case {
+    let inputs = walking_inputs();
+    let target = match rng.below(20) {
+        0..=6 => 1,
+        7..=12 => 2,
+        13..=16 => 3,
+        _ => 4,
+    };
+    let (name, text) = &inputs[target];
+    let (bytes, mut what) = if name.ends_with(".sto") {
+        let harsh = rng.chance(0.7);
+        mutate_table(rng, text, harsh)
+    } else {
+        mutate_xml(rng, text)
+    };
+    what.insert(0, name.clone());
+    let mut files = vec![(name.clone(), bytes)];
+    files.extend(
+        inputs
+            .iter()
+            .enumerate()
+            .filter(|&(i, _)| i != target)
+            .map(|(_, (n, t))| (n.clone(), t.clone().into_bytes())),
+    );
+    case(files, what)
+}
+
+/// Loads the problem and evaluates its mesh data (path lengths, speeds and moment arms from
+/// the polynomials, splines of the coordinates and forces): finite wherever accepted.
+fn execute_opensim(dir: &Path, _: &Case) -> Result<Outcome, String> {
+    let problem = match load(&dir.join("problem.toml")) {
+        Ok(p) => p,
+        Err(e) => return Ok(message(e)),
+    };
+    revalidated(&problem)?;
+    let data = match MeshData::new(&problem) {
+        Ok(data) => data,
+        Err(e) => return Ok(message(e)),
+    };
+    let mut series: Vec<(&str, &[f64])> = Vec::new();
+    for c in &data.coordinates {
+        series.extend([("value", &c.value[..]), ("speed", &c.speed[..])]);
+        series.extend([("required", &c.required[..]), ("passive", &c.passive[..])]);
+    }
+    for m in &data.muscles {
+        series.extend([("length", &m.length[..]), ("velocity", &m.velocity[..])]);
+        series.extend([("active force", &m.active_force[..])]);
+        series.extend([("passive force", &m.passive_force[..])]);
+        series.extend(m.moment_arms.iter().map(|(_, r)| ("moment arm", &r[..])));
+    }
+    match series
+        .iter()
+        .find(|(_, v)| v.iter().any(|x| !x.is_finite()))
+    {
+        Some((name, _)) => Err(format!("accepted, with a non-finite {name} on the mesh")),
+        None => Ok(Outcome::Accepted),
+    }
+}
+
+#[test]
+fn opensim_readers() {
+    fuzz(
+        Target {
+            name: "opensim_readers",
+            generate: generate_opensim,
+            execute: execute_opensim,
         },
         KNOWN_PANICS,
     );

@@ -459,3 +459,73 @@ pub fn mutate_table(rng: &mut Rng, text: &str, harsh: bool) -> (Vec<u8>, Vec<Str
     }
     (bytes, done)
 }
+
+/// The byte spans of the text of every element of an XML document that holds text (between a
+/// `>` and the next `<`, not only whitespace).
+fn element_texts(text: &str) -> Vec<(usize, usize)> {
+    let bytes = text.as_bytes();
+    let mut spans = Vec::new();
+    let mut start = None;
+    for (i, &c) in bytes.iter().enumerate() {
+        match c {
+            b'>' => start = Some(i + 1),
+            b'<' => {
+                if let Some(a) = start.take() {
+                    if bytes[a..i].iter().any(|b| !b.is_ascii_whitespace()) {
+                        spans.push((a, i));
+                    }
+                }
+            }
+            _ => {}
+        }
+    }
+    spans
+}
+
+/// A mutated XML document (an OpenSim model or path set): 1–3 changes to the text of elements
+/// (a hostile cell, a rescaled number, a token of a list dropped or repeated: a polynomial's
+/// coefficients or coordinates), sometimes a text-level mutation as well.
+pub fn mutate_xml(rng: &mut Rng, text: &str) -> (Vec<u8>, Vec<String>) {
+    let mut text = text.to_string();
+    let mut done = Vec::new();
+    for _ in 0..1 + rng.below(3) {
+        let spans = element_texts(&text);
+        if spans.is_empty() {
+            break;
+        }
+        let (a, b) = *rng.pick(&spans);
+        let old = text[a..b].to_string();
+        let tokens: Vec<&str> = old.split_whitespace().collect();
+        let new = match rng.below(4) {
+            0 => rng.pick(HOSTILE_CELLS).to_string(),
+            1 => tokens
+                .iter()
+                .map(|t| match t.parse::<f64>() {
+                    Ok(x) if rng.chance(0.5) => format!("{}", rescale(rng, x, 10.0)),
+                    _ => t.to_string(),
+                })
+                .collect::<Vec<_>>()
+                .join(" "),
+            2 if tokens.len() > 1 => {
+                let drop = rng.below(tokens.len());
+                let kept: Vec<&str> = (0..tokens.len())
+                    .filter(|&i| i != drop)
+                    .map(|i| tokens[i])
+                    .collect();
+                kept.join(" ")
+            }
+            _ => {
+                let repeat = *rng.pick(&tokens);
+                format!("{old} {repeat}")
+            }
+        };
+        let shown: String = new.chars().take(40).collect();
+        done.push(format!("element text at byte {a} set to {shown:?}"));
+        text.replace_range(a..b, &new);
+    }
+    let mut bytes = text.into_bytes();
+    if rng.chance(0.25) {
+        done.push(mutate_bytes(rng, &mut bytes));
+    }
+    (bytes, done)
+}
