@@ -11,7 +11,7 @@ use std::path::{Path, PathBuf};
 use std::sync::OnceLock;
 
 use fuzz_support::harness::{fuzz, replay_found, Case, KnownPanic, Outcome, Target};
-use fuzz_support::mutate::{mutate_bytes, mutate_table, mutate_toml, mutate_xml};
+use fuzz_support::mutate::{element_block, mutate_bytes, mutate_table, mutate_toml, mutate_xml};
 use fuzz_support::rng::Rng;
 
 use musco::fit::series::{fit_table, SeriesOptions};
@@ -739,6 +739,17 @@ fn execute_opensim(dir: &Path, _: &Case) -> Result<Outcome, String> {
         Some((name, _)) => Err(format!("accepted, with a non-finite {name} on the mesh")),
         None => Ok(Outcome::Accepted),
     }
+}
+
+#[test]
+fn xml_element_blocks_end_at_their_own_end_tags() {
+    let text = "<a><b x=\"1\">t</b><b/><a>n</a></a>";
+    let block = |start: usize| element_block(text, start).map(|(a, b)| &text[a..b]);
+    assert_eq!(block(0), Some(text));
+    assert_eq!(block(3), Some("<b x=\"1\">t</b>"));
+    assert_eq!(block(17), Some("<b/>"));
+    assert_eq!(block(21), Some("<a>n</a>"));
+    assert_eq!(element_block("<a><a>", 0), None);
 }
 
 #[test]

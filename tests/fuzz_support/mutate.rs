@@ -482,13 +482,76 @@ fn element_texts(text: &str) -> Vec<(usize, usize)> {
     spans
 }
 
+/// The byte span of the element whose start tag begins at `start` (`<name…`), through its
+/// end tag (nested elements of the same name counted), or `None` if it has none.
+pub fn element_block(text: &str, start: usize) -> Option<(usize, usize)> {
+    let rest = &text[start + 1..];
+    let name_len = rest.find(|c: char| c.is_whitespace() || c == '>' || c == '/')?;
+    let name = &rest[..name_len];
+    let open_end = start + text[start..].find('>')?;
+    if text[..open_end].ends_with('/') {
+        return Some((start, open_end + 1));
+    }
+    let (open, close) = (format!("<{name}"), format!("</{name}>"));
+    let mut depth = 1;
+    let mut at = open_end + 1;
+    while depth > 0 {
+        let next_close = at + text[at..].find(&close)?;
+        let next_open = text[at..next_close]
+            .match_indices(&open)
+            .map(|(i, _)| at + i)
+            .find(|&i| {
+                let after = text.as_bytes().get(i + open.len()).copied();
+                matches!(after, Some(b' ' | b'>' | b'\t' | b'\n' | b'/'))
+            });
+        match next_open {
+            Some(i) => {
+                depth += 1;
+                at = i + open.len();
+            }
+            None => {
+                depth -= 1;
+                at = next_close + close.len();
+            }
+        }
+    }
+    Some((start, at))
+}
+
 /// A mutated XML document (an OpenSim model or path set): 1–3 changes to the text of elements
 /// (a hostile cell, a rescaled number, a token of a list dropped or repeated: a polynomial's
-/// coefficients or coordinates), sometimes a text-level mutation as well.
+/// coefficients or coordinates) or to whole elements (one deleted or duplicated: a muscle, a
+/// path, a joint, a property given twice), sometimes a text-level mutation as well.
 pub fn mutate_xml(rng: &mut Rng, text: &str) -> (Vec<u8>, Vec<String>) {
     let mut text = text.to_string();
     let mut done = Vec::new();
     for _ in 0..1 + rng.below(3) {
+        if rng.chance(0.3) {
+            let starts: Vec<usize> = text
+                .match_indices('<')
+                .map(|(i, _)| i)
+                .filter(|&i| {
+                    let next = text.as_bytes().get(i + 1).copied();
+                    next.is_some_and(|c| c.is_ascii_alphabetic())
+                })
+                .collect();
+            if starts.is_empty() {
+                continue;
+            }
+            let Some((a, b)) = element_block(&text, *rng.pick(&starts)) else {
+                continue;
+            };
+            let head: String = text[a..b].chars().take(40).collect();
+            if rng.chance(0.5) {
+                text.replace_range(a..b, "");
+                done.push(format!("deleted the element at byte {a} ({head:?}…)"));
+            } else {
+                let copy = text[a..b].to_string();
+                text.insert_str(b, &copy);
+                done.push(format!("duplicated the element at byte {a} ({head:?}…)"));
+            }
+            continue;
+        }
         let spans = element_texts(&text);
         if spans.is_empty() {
             break;
