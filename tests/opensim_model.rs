@@ -342,6 +342,32 @@ fn an_unsupported_muscle_names_the_muscle_the_element_and_the_line() {
     );
 }
 
+#[test]
+fn a_force_given_twice_names_both_lines() {
+    let dir = tempfile::tempdir().unwrap();
+    let single = tiny_model("Thelen2003Muscle", "");
+    let start = single.find("        <Thelen2003Muscle").unwrap();
+    let end = single.find("</Thelen2003Muscle>").unwrap() + "</Thelen2003Muscle>\n".len();
+    let mut text = single.clone();
+    text.insert_str(end, &single[start..end]);
+    let path = write(&dir, "twice.osim", &text);
+    let (file, line, message) = fault(Model::read(&path).unwrap_err());
+    assert_eq!(file, path);
+    let first = line_of(&text, "<Thelen2003Muscle");
+    let second = text[..text.rfind("<Thelen2003Muscle").unwrap()]
+        .matches('\n')
+        .count()
+        + 1;
+    assert!(second > first);
+    assert_eq!(line, second);
+    assert!(
+        message.contains(&format!(
+            "second force named 'biceps' (the first is at line {first})"
+        )),
+        "{message}"
+    );
+}
+
 /// The walking files in a temporary directory, with `edit` applied to the path set's text.
 fn edited_paths(edit: impl Fn(&str) -> String) -> (tempfile::TempDir, PathBuf, String) {
     let dir = tempfile::tempdir().unwrap();

@@ -222,7 +222,23 @@ impl Model {
             }
         }
         if let Some(set) = child(model, "ForceSet") {
+            // OpenSim requires the names in a set to be unique; a force given twice would
+            // otherwise reach the problem as two muscles or actuators of one name.
+            let mut seen: Vec<(&str, usize)> = Vec::new();
             for force in set_objects(set) {
+                let name = force.attribute("name").unwrap_or("");
+                if let Some(&(_, first)) = seen.iter().find(|(n, _)| !name.is_empty() && *n == name)
+                {
+                    return Err(source.error(
+                        force,
+                        format!(
+                            "{} is the second force named '{name}' (the first is at line \
+                             {first}); names in a ForceSet must be unique: rename or remove one",
+                            describe(force)
+                        ),
+                    ));
+                }
+                seen.push((name, source.line(force)));
                 read_force(&source, force, &mut result)?;
             }
         }
