@@ -242,8 +242,8 @@ fn cubic_minimizer(a: (f64, f64, f64), b: (f64, f64, f64)) -> Option<f64> {
     let ((x0, f0, g0), (x1, f1, g1)) = (a, b);
     let d1 = g0 + g1 - 3.0 * (f0 - f1) / (x0 - x1);
     let discriminant = d1 * d1 - g0 * g1;
-    // Near zero (f linear between the points) the minimiser is rounding.
-    if !(discriminant > 1e-10 * d1 * d1) {
+    // Near zero (f linear between the points) the minimiser is rounding; NaN has none either.
+    if discriminant.partial_cmp(&(1e-10 * d1 * d1)) != Some(std::cmp::Ordering::Greater) {
         return None;
     }
     let d2 = (x1 - x0).signum() * discriminant.sqrt();
