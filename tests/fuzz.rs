@@ -723,13 +723,20 @@ fn execute_opensim(dir: &Path, _: &Case) -> Result<Outcome, String> {
     };
     let mut series: Vec<(&str, &[f64])> = Vec::new();
     for c in &data.coordinates {
-        series.extend([("value", &c.value[..]), ("speed", &c.speed[..])]);
-        series.extend([("required", &c.required[..]), ("passive", &c.passive[..])]);
+        series.extend([
+            ("value", &c.value[..]),
+            ("speed", &c.speed[..]),
+            ("required", &c.required[..]),
+            ("passive", &c.passive[..]),
+        ]);
     }
     for m in &data.muscles {
-        series.extend([("length", &m.length[..]), ("velocity", &m.velocity[..])]);
-        series.extend([("active force", &m.active_force[..])]);
-        series.extend([("passive force", &m.passive_force[..])]);
+        series.extend([
+            ("length", &m.length[..]),
+            ("velocity", &m.velocity[..]),
+            ("active force", &m.active_force[..]),
+            ("passive force", &m.passive_force[..]),
+        ]);
         series.extend(m.moment_arms.iter().map(|(_, r)| ("moment arm", &r[..])));
     }
     match series
