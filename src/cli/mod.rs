@@ -36,7 +36,8 @@ pub enum Command {
     Huxley(huxley::Args),
     /// Identify Hill's constants a, b, F0 from force-velocity CSV files.
     Fit(fit::Args),
-    /// Minimal-effort muscle excitations by direct collocation (a convex conic program).
+    /// Minimal-effort muscle excitations by direct collocation (convex problems on Clarabel,
+    /// nonlinear and predictive ones by interior point and sequential convex programming).
     Solve(solve::Args),
     /// Join the `--summary` files of a batch's shards (`--shard K/N`) into the summary of the
     /// whole batch, as an unsharded run writes it.

@@ -1,8 +1,9 @@
-//! `musco solve`: minimal-effort excitations by direct collocation on Clarabel, for one problem
-//! file or a batch (files and directories of `*.toml`), solved in parallel. A problem file with
-//! a `[skeleton]` table is a predictive problem (the motion is unknown) and is solved by
-//! sequential convex programming (`musco::ocp::backend::scp`); the others are muscle-redundancy problems
-//! with prescribed kinematics (`musco::ocp`).
+//! `musco solve`: minimal-effort excitations by direct collocation, for one problem file or a
+//! batch (files and directories of `*.toml`), solved in parallel. A convex problem (rigid
+//! tendons, linear activation, prescribed motion) is one conic program on Clarabel; a
+//! nonlinear one (elastic tendons, De Groote or asymmetric Winters–Stark activation) and a
+//! predictive one (a `[skeleton]` table: the motion is unknown) go to the interior point and
+//! sequential convex programming of `musco::ocp::backend::scp`. `musco::ocp::solve` chooses.
 use std::collections::BTreeMap;
 use std::io::Write;
 use std::path::{Path, PathBuf};
@@ -34,7 +35,8 @@ pub struct Args {
     /// Overwrite existing output files.
     #[arg(long)]
     pub force: bool,
-    /// Show the iterations of sequential convex programming (nonlinear problems) on stderr.
+    /// Show the iterations of the nonlinear solvers (interior point, sequential convex
+    /// programming) on stderr.
     #[arg(long)]
     pub verbose: bool,
     /// Override a value of every problem file, e.g. `--set mesh.intervals=400` or
