@@ -432,13 +432,21 @@ fn assert_same_optimum(solution: &ocp::Solution, reference: &ocp::Solution) {
 }
 
 /// How each interior-point attempt that did not solve ended, and where the solver went next.
+/// (The second list: each attempt's final constraint violation.)
 #[derive(Default)]
-struct Attempts(Vec<(SolveStatus, Restart)>);
+struct Attempts(Vec<(SolveStatus, Restart)>, Vec<f64>);
 
 impl Observer for Attempts {
     fn observe(&mut self, event: &Event<'_>) {
-        if let Event::AttemptEnded { status, next, .. } = *event {
+        if let Event::AttemptEnded {
+            status,
+            next,
+            infeasibility,
+            ..
+        } = *event
+        {
             self.0.push((status, next));
+            self.1.push(infeasibility);
         }
     }
 }
@@ -453,6 +461,45 @@ fn walking_emg(window: &[&str], settings: &[&str]) -> Problem {
         .map(|s| ocp::problem::Override::parse(s).unwrap())
         .collect();
     ocp::problem::load_with_overrides(&path, &overrides).unwrap()
+}
+
+/// An attempt that stops at the iteration limit nearly feasible (|c| = 1.7e-7, above the
+/// tolerance of 1e-8) starts again from its own iterate, not from the guess: the De Groote
+/// elbow held to five iterations per attempt is then solved by the interior point alone, at
+/// the optimum of the unlimited solve. Before, the centred start from the guess did not solve
+/// within five iterations either, and the trust region took over.
+#[test]
+fn an_attempt_that_ends_nearly_feasible_starts_again_from_its_iterate() {
+    let path =
+        PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("problems/elbow_de_groote_activation.toml");
+    let limited = ocp::problem::load_with_overrides(
+        &path,
+        &[ocp::problem::Override::parse("solver.scp.max_iterations=5").unwrap()],
+    )
+    .unwrap();
+    let mut attempts = Attempts::default();
+    let solution = ocp::solve_observed(&limited, &mut attempts).unwrap();
+    assert_eq!(
+        attempts.0,
+        [(
+            SolveStatus::MaxIterations,
+            Restart::FromIterate {
+                barrier: limited.solver.scp.initial_barrier
+            }
+        )]
+    );
+    let violation = attempts.1[0];
+    let tolerance = limited.solver.scp.feasibility_tolerance;
+    assert!(
+        violation > tolerance && violation <= 1e-6,
+        "the attempt ended at |c| = {violation:e}, not between the tolerance {tolerance:e} and 1e-6"
+    );
+    assert_eq!(
+        solution.interior_point_iterations(),
+        solution.scp_iterations(),
+        "the trust region ran"
+    );
+    assert_same_optimum(&solution, &ocp::solve(&ocp::load(&path).unwrap()).unwrap());
 }
 
 /// An interior-point attempt that stalls feasible short of the optimum starts once more from

@@ -113,7 +113,8 @@ pub enum Event<'a> {
 /// Where the nonlinear solver starts again after an interior-point attempt that did not solve.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub enum Restart {
-    /// The interior point again, from the attempt's own feasible iterate, at this barrier.
+    /// The interior point again, from the attempt's own (nearly) feasible iterate, at this
+    /// barrier.
     FromIterate {
         /// The initial barrier parameter μ₀.
         barrier: f64,

@@ -48,6 +48,14 @@ use crate::ocp::transcription::collocation::Transcription;
 /// The interior-point method's second, centred start (IPOPT's default `mu_init`).
 const COLD_START_BARRIER: f64 = 0.1;
 
+/// An attempt that ends without a solution is started again from its own iterate when its
+/// constraint violation is at most this (or the feasibility tolerance, if larger): nearer
+/// the optimum than the guess. The walking problem with elastic tendons ended its first
+/// attempt at the iteration limit with |c| = 7e-8 against a tolerance of 1e-8; from its
+/// iterate it is solved in 17 more iterations, where the cold start from the guess took 316
+/// and ended 7.7e-5 higher.
+const NEARLY_FEASIBLE: f64 = 1e-6;
+
 /// Solves the transcribed problem from the initial guess `z0` (physical units), reporting to
 /// no observer (see [`solve_observed`]).
 pub fn solve(t: &Transcription, z0: Vec<f64>, settings: &ScpSettings) -> Result<ScpResult> {
@@ -59,7 +67,8 @@ pub fn solve(t: &Transcription, z0: Vec<f64>, settings: &ScpSettings) -> Result<
 ///
 /// A smooth model (no switching functions) is solved by the interior-point method
 /// (`interior_point`) unless the settings ask for the trust region; if that does not end
-/// solved, it starts again (from its own feasible iterate once, and centred from `z0`), and
+/// solved, it starts again (from its own nearly feasible iterate once, and centred from
+/// `z0`), and
 /// then the trust-region SCP below starts again from `z0`. A piecewise-smooth one is solved
 /// by the interior point on held branches (`on_held_branches`), the trust region taking over
 /// where the branches do not settle.
@@ -91,12 +100,12 @@ pub fn solve_in(
         let mut history = Vec::new();
         // A small barrier keeps a good guess; when that fails, IPOPT's μ₀ = 0.1 centres the
         // start first; then the trust region starts again from the guess. An attempt that
-        // stops feasible but short of the optimum (stalled, or at the iteration limit) has
-        // usually let the barrier fall faster than the stationarity, leaving slacks and bound
-        // multipliers squeezed: once, the interior point starts again from that iterate at the
-        // guess's barrier, before the cold start. The history keeps every attempt.
-        // The attempts still to make, the next last: (start, μ₀, whether the start is a
-        // stalled attempt's iterate).
+        // stops (nearly) feasible but short of the optimum (stalled, or at the iteration
+        // limit) has usually let the barrier fall faster than the stationarity, leaving
+        // slacks and bound multipliers squeezed: once, the interior point starts again from
+        // that iterate at the guess's barrier, before the cold start. The history keeps every
+        // attempt. The attempts still to make, the next last: (start, μ₀, whether the start
+        // is an earlier attempt's iterate).
         let mut pending: Vec<(Vec<f64>, f64, bool)> = Vec::new();
         if settings.initial_barrier < COLD_START_BARRIER {
             pending.push((z0.clone(), COLD_START_BARRIER, false));
@@ -114,7 +123,9 @@ pub fn solve_in(
                 result.history = history;
                 return Ok(result);
             }
-            if !restarted && result.infeasibility <= settings.feasibility_tolerance {
+            if !restarted
+                && result.infeasibility <= settings.feasibility_tolerance.max(NEARLY_FEASIBLE)
+            {
                 restarted = true;
                 pending.push((result.z, settings.initial_barrier, true));
             }
