@@ -432,9 +432,12 @@ fn assert_same_optimum(solution: &ocp::Solution, reference: &ocp::Solution) {
 }
 
 /// How each interior-point attempt that did not solve ended, and where the solver went next.
-/// (The second list: each attempt's final constraint violation.)
 #[derive(Default)]
-struct Attempts(Vec<(SolveStatus, Restart)>, Vec<f64>);
+struct Attempts {
+    ends: Vec<(SolveStatus, Restart)>,
+    /// Each attempt's final constraint violation.
+    violations: Vec<f64>,
+}
 
 impl Observer for Attempts {
     fn observe(&mut self, event: &Event<'_>) {
@@ -445,8 +448,8 @@ impl Observer for Attempts {
             ..
         } = *event
         {
-            self.0.push((status, next));
-            self.1.push(infeasibility);
+            self.ends.push((status, next));
+            self.violations.push(infeasibility);
         }
     }
 }
@@ -480,7 +483,7 @@ fn an_attempt_that_ends_nearly_feasible_starts_again_from_its_iterate() {
     let mut attempts = Attempts::default();
     let solution = ocp::solve_observed(&limited, &mut attempts).unwrap();
     assert_eq!(
-        attempts.0,
+        attempts.ends,
         [(
             SolveStatus::MaxIterations,
             Restart::FromIterate {
@@ -488,7 +491,7 @@ fn an_attempt_that_ends_nearly_feasible_starts_again_from_its_iterate() {
             }
         )]
     );
-    let violation = attempts.1[0];
+    let violation = attempts.violations[0];
     let tolerance = limited.solver.scp.feasibility_tolerance;
     assert!(
         violation > tolerance && violation <= 1e-6,
@@ -518,7 +521,7 @@ fn a_stalled_interior_point_starts_again_from_its_feasible_iterate() {
     )
     .unwrap();
     assert_eq!(
-        attempts.0,
+        attempts.ends,
         [(
             SolveStatus::Stalled,
             Restart::FromIterate { barrier: 1e-10 }

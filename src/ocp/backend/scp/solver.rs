@@ -68,10 +68,9 @@ pub fn solve(t: &Transcription, z0: Vec<f64>, settings: &ScpSettings) -> Result<
 /// A smooth model (no switching functions) is solved by the interior-point method
 /// (`interior_point`) unless the settings ask for the trust region; if that does not end
 /// solved, it starts again (from its own nearly feasible iterate once, and centred from
-/// `z0`), and
-/// then the trust-region SCP below starts again from `z0`. A piecewise-smooth one is solved
-/// by the interior point on held branches (`on_held_branches`), the trust region taking over
-/// where the branches do not settle.
+/// `z0`), and then the trust-region SCP below starts again from `z0`. A piecewise-smooth one
+/// is solved by the interior point on held branches (`on_held_branches`), the trust region
+/// taking over where the branches do not settle.
 ///
 /// Each iteration first solves the subproblem with the linearised constraints imposed exactly
 /// (smaller and faster); only when that is infeasible (far from a solution, or with a small
