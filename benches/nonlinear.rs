@@ -47,9 +47,9 @@ struct TwinTiming {
     objective: f64,
 }
 
-/// Runs `python3 tests/data/<script> --time --repeat <runs> <args>`; `None` when Python with
-/// CasADi is not there or the script fails.
-fn twin(script: &str, args: &[&str], runs: usize) -> Option<TwinTiming> {
+/// Runs `python3 tests/data/<script> --time --repeat <runs> <args>`; otherwise why it did
+/// not run: the last line the script wrote to stderr (CasADi missing, say).
+fn twin(script: &str, args: &[&str], runs: usize) -> Result<TwinTiming, String> {
     let output = Command::new("python3")
         .arg(root().join("tests/data").join(script))
         .arg("--time")
@@ -58,23 +58,33 @@ fn twin(script: &str, args: &[&str], runs: usize) -> Option<TwinTiming> {
         .args(args)
         .current_dir(root().join("tests/data"))
         .output()
-        .ok()?;
+        .map_err(|e| format!("python3: {e}"))?;
     if !output.status.success() {
-        return None;
+        return Err(last_line(&output.stderr));
     }
     let text = String::from_utf8_lossy(&output.stdout);
-    let value = |key: &str| -> Option<f64> {
+    let value = |key: &str| -> Result<f64, String> {
         text.lines()
-            .find_map(|l| l.strip_prefix(&format!("# {key} = ")))?
-            .trim()
-            .parse()
-            .ok()
+            .find_map(|l| l.strip_prefix(&format!("# {key} = ")))
+            .and_then(|v| v.trim().parse().ok())
+            .ok_or_else(|| format!("no `# {key} = ` line in its output"))
     };
-    Some(TwinTiming {
+    Ok(TwinTiming {
         seconds: [value("solve_time_s")?, value("solve_time_tol1e-9_s")?],
         iterations: [value("iterations")?, value("iterations_tol1e-9")?],
         objective: value("objective")?,
     })
+}
+
+/// The last non-empty line of a process's output.
+fn last_line(bytes: &[u8]) -> String {
+    let text = String::from_utf8_lossy(bytes);
+    text.lines()
+        .rev()
+        .find(|l| !l.trim().is_empty())
+        .unwrap_or("no output")
+        .trim()
+        .to_string()
 }
 
 fn main() {
@@ -200,7 +210,7 @@ fn main() {
             solution.objective
         );
         match twin(script, args, runs) {
-            Some(t) => println!(
+            Ok(t) => println!(
                 "{head} {:>10.4} ({:>3}) {:>10.4} ({:>3}) {:>8.2}× {:>9.2}× {:>9.1e}",
                 t.seconds[0],
                 t.iterations[0],
@@ -210,7 +220,7 @@ fn main() {
                 median / t.seconds[1],
                 (solution.objective - t.objective) / t.objective
             ),
-            None => println!("{head} CasADi + IPOPT: not run (python3 with casadi not available)"),
+            Err(why) => println!("{head} CasADi + IPOPT: not run ({why})"),
         }
     }
     println!(

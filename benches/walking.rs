@@ -46,8 +46,9 @@ fn peak_memory_mb() -> Option<f64> {
 }
 
 /// The CasADi twin's solve time \[s\] and objective, if Python with CasADi runs it; `args`
-/// pick the variant (`--activation`, `--emg`).
-fn casadi(args: &[&str]) -> Option<(f64, f64)> {
+/// pick the variant (`--activation`, `--emg`). Otherwise why not: the last line the script
+/// wrote to stderr (a missing module, say).
+fn casadi(args: &[&str]) -> Result<(f64, f64), String> {
     let script = root().join("tests/data/opensim-walking/walking_casadi.py");
     let out = std::env::temp_dir().join(format!("musco_bench_walking_{}.csv", args.join("_")));
     let output = Command::new("python3")
@@ -56,18 +57,29 @@ fn casadi(args: &[&str]) -> Option<(f64, f64)> {
         .arg("--out")
         .arg(&out)
         .output()
-        .ok()?;
+        .map_err(|e| format!("python3: {e}"))?;
     if !output.status.success() {
-        return None;
+        return Err(last_line(&output.stderr));
     }
     let text = String::from_utf8_lossy(&output.stdout);
-    let value = |key: &str| -> Option<f64> {
+    let value = |key: &str| -> Result<f64, String> {
         text.lines()
-            .find_map(|l| l.strip_prefix(&format!("# {key} = ")))?
-            .parse()
-            .ok()
+            .find_map(|l| l.strip_prefix(&format!("# {key} = ")))
+            .and_then(|v| v.parse().ok())
+            .ok_or_else(|| format!("no `# {key} = ` line in its output"))
     };
-    Some((value("solve_time_s")?, value("objective")?))
+    Ok((value("solve_time_s")?, value("objective")?))
+}
+
+/// The last non-empty line of a process's output.
+fn last_line(bytes: &[u8]) -> String {
+    let text = String::from_utf8_lossy(bytes);
+    text.lines()
+        .rev()
+        .find(|l| !l.trim().is_empty())
+        .unwrap_or("no output")
+        .trim()
+        .to_string()
 }
 
 fn main() {
@@ -86,7 +98,7 @@ fn main() {
             &["--activation", "first-order", "--emg"][..],
         ),
         (
-            "walking_grid (De Groote activation, sequential convex programming)",
+            "walking_grid (De Groote activation, interior point)",
             root().join("tests/data/opensim-walking/walking_grid.toml"),
             &["--activation", "de-groote-2016"][..],
         ),
@@ -113,27 +125,25 @@ fn main() {
         let median = median_seconds(runs, || {
             solve(&problem).expect("solves");
         });
+        let iterations = match solution.interior_point_iterations() {
+            Some(n) => format!("{n} interior-point iterations"),
+            None => format!("{} Clarabel iterations", solution.iterations),
+        };
         println!(
-            "{title}: musco median {median:.3} s over {runs} runs, {} ({} Clarabel iterations{}), \
-             J = {:.12e}",
+            "{title}: musco median {median:.3} s over {runs} runs, {} ({iterations}), J = {:.12e}",
             solution.status.name(),
-            solution.iterations,
-            solution
-                .scp_iterations()
-                .map(|n| format!(", {n} iterations"))
-                .unwrap_or_default(),
             solution.objective
         );
         if twin.contains(&"--no-twin") {
             continue;
         }
         match casadi(twin) {
-            Some((seconds, objective)) => println!(
+            Ok((seconds, objective)) => println!(
                 "    CasADi + IPOPT (exact Hessian, MUMPS, tol 1e-12) in the same run: {seconds:.2} \
                  s in the solver, J = {objective:.12e}; musco takes {:.2}× its time",
                 median / seconds
             ),
-            None => println!("    CasADi + IPOPT: not run (python3 with casadi not available)"),
+            Err(why) => println!("    CasADi + IPOPT: not run ({why})"),
         }
     }
     if !quick {
