@@ -14,28 +14,12 @@
 //! Run: `cargo bench --bench nonlinear` (5 runs each; `-- --quick` for 1; any other argument
 //! keeps only the problems whose file name contains it, e.g. `-- de_groote`).
 
-use std::path::{Path, PathBuf};
 use std::process::Command;
-use std::time::Instant;
 
 use musco::ocp::{solve, Problem};
 
-fn root() -> PathBuf {
-    Path::new(env!("CARGO_MANIFEST_DIR")).to_path_buf()
-}
-
-/// Median of `runs` wall times of `work` [s].
-fn median_seconds(runs: usize, mut work: impl FnMut()) -> f64 {
-    let mut times: Vec<f64> = (0..runs)
-        .map(|_| {
-            let start = Instant::now();
-            work();
-            start.elapsed().as_secs_f64()
-        })
-        .collect();
-    times.sort_by(f64::total_cmp);
-    times[times.len() / 2]
-}
+mod support;
+use support::{last_line, median_seconds, root};
 
 /// What a twin's `--time` run reports.
 struct TwinTiming {
@@ -74,17 +58,6 @@ fn twin(script: &str, args: &[&str], runs: usize) -> Result<TwinTiming, String> 
         iterations: [value("iterations")?, value("iterations_tol1e-9")?],
         objective: value("objective")?,
     })
-}
-
-/// The last non-empty line of a process's output.
-fn last_line(bytes: &[u8]) -> String {
-    let text = String::from_utf8_lossy(bytes);
-    text.lines()
-        .rev()
-        .find(|l| !l.trim().is_empty())
-        .unwrap_or("no output")
-        .trim()
-        .to_string()
 }
 
 fn main() {

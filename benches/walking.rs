@@ -10,31 +10,16 @@
 //! solves in 1.5–2 s, 31–37 iterations, with three runs each: on MocoInverse's grid data beside
 //! the twin, and the bundled problem from the user's IK and ID files).
 
-use std::path::{Path, PathBuf};
+use std::path::Path;
 use std::process::Command;
-use std::time::Instant;
 
 use musco::ocp::{solve, Problem};
 
-fn root() -> PathBuf {
-    Path::new(env!("CARGO_MANIFEST_DIR")).to_path_buf()
-}
+mod support;
+use support::{last_line, median_seconds, root};
 
 fn load(path: &Path) -> Problem {
     musco::ocp::problem::load(path).expect("the walking problem loads")
-}
-
-/// Median of `runs` wall times of `work` [s].
-fn median_seconds(runs: usize, mut work: impl FnMut()) -> f64 {
-    let mut times: Vec<f64> = (0..runs)
-        .map(|_| {
-            let start = Instant::now();
-            work();
-            start.elapsed().as_secs_f64()
-        })
-        .collect();
-    times.sort_by(f64::total_cmp);
-    times[times.len() / 2]
 }
 
 /// The peak resident memory of this process so far \[MB\] (Linux `VmHWM`).
@@ -69,17 +54,6 @@ fn casadi(args: &[&str]) -> Result<(f64, f64), String> {
             .ok_or_else(|| format!("no `# {key} = ` line in its output"))
     };
     Ok((value("solve_time_s")?, value("objective")?))
-}
-
-/// The last non-empty line of a process's output.
-fn last_line(bytes: &[u8]) -> String {
-    let text = String::from_utf8_lossy(bytes);
-    text.lines()
-        .rev()
-        .find(|l| !l.trim().is_empty())
-        .unwrap_or("no output")
-        .trim()
-        .to_string()
 }
 
 fn main() {
