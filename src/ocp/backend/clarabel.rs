@@ -82,14 +82,15 @@ impl Settings {
     }
 
     /// The subproblems of sequential convex programming: tolerance 1e-10 (until
-    /// [`ReusableQp::set_tolerance`] changes it), at most 200 iterations, iterative refinement
-    /// on, QDLDL. Presolve is off, as Clarabel's data-updating API requires.
+    /// [`ReusableQp::set_tolerance`] changes it), at most 200 iterations, QDLDL, iterative
+    /// refinement off until a solve needs it ([`ReusableQp::solve`]). Presolve is off, as
+    /// Clarabel's data-updating API requires.
     fn subproblem(verbose: bool) -> Self {
         Self {
             tolerance: 1e-10,
             max_iterations: 200,
             verbose,
-            refinement: true,
+            refinement: false,
             presolve: false,
             direct_solve_method: Some("qdldl"),
         }
@@ -320,6 +321,14 @@ impl ReusableQp {
             .map_err(|e| Error::NoSolution(format!("Clarabel data update: {e}")))
     }
 
+    /// Turns Clarabel's iterative refinement on or off for the next solves; whether Clarabel
+    /// took the change (it refuses only settings fixed at setup, which this is not).
+    fn set_refinement(&mut self, on: bool) -> bool {
+        let mut settings = self.solver.settings().clone();
+        settings.iterative_refinement_enable = on;
+        self.solver.update_settings(settings).is_ok()
+    }
+
     /// Sets Clarabel's feasibility and gap tolerances for the next solves.
     pub fn set_tolerance(&mut self, tolerance: f64) -> Result<()> {
         let mut settings = self.solver.settings().clone();
@@ -334,15 +343,28 @@ impl ReusableQp {
             .map_err(|e| Error::NoSolution(format!("Clarabel settings: {e}")))
     }
 
-    /// Solves the current QP.
+    /// Solves the current QP: first without iterative refinement, which costs about a third of
+    /// a solve on the Winters–Stark point-to-point elbow's subproblems; a solve that ends
+    /// inaccurate or in a numerical error is repeated with it, as [`solve`] repeats a conic
+    /// program carefully. The iterations are those of both solves.
     pub fn solve(&mut self) -> QpSolution {
         self.solver.solve();
+        let mut iterations = self.solver.solution.iterations;
+        let troubled = matches!(
+            SolveStatus::from(self.solver.solution.status),
+            SolveStatus::SolvedInaccurate | SolveStatus::NumericalError
+        );
+        if troubled && self.set_refinement(true) {
+            self.solver.solve();
+            iterations += self.solver.solution.iterations;
+            self.set_refinement(false);
+        }
         let solution = &self.solver.solution;
         QpSolution {
             status: solution.status.into(),
             x: solution.x.clone(),
             z: solution.z.clone(),
-            iterations: solution.iterations,
+            iterations,
         }
     }
 }
