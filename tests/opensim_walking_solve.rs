@@ -300,6 +300,33 @@ fn bad_opensim_input_is_refused_with_the_file_and_the_column_and_nothing_written
     );
 }
 
+/// MocoInverse's De Groote problem on a quarter of the bundled mesh interval (0.005 s: 227
+/// intervals, as `--set mesh.interval=0.005` gives them) is solved by the interior point
+/// alone. Its first attempt lets μ fall to 2.7e-13 while the KKT error stays at 3.3e-4:
+/// until 2026-12-25 it crawled there to the 200-iteration limit before it started again from
+/// its iterate (224 iterations in all); now a monotone phase that cannot finish ends the
+/// attempt after ten iterations without progress.
+#[test]
+fn the_de_groote_walking_problem_on_a_fine_mesh_is_solved_by_the_interior_point() {
+    let mut problem = musco::ocp::load(&root().join("problems/walking-mocoinverse.toml")).unwrap();
+    assert!(problem.is_nonlinear());
+    problem.intervals = 227;
+    let solution = musco::ocp::solve(&problem).unwrap();
+    assert_eq!(solution.status, SolveStatus::Solved);
+    let (all, interior_point) = (
+        solution.scp_iterations().unwrap(),
+        solution.interior_point_iterations().unwrap(),
+    );
+    assert_eq!(all, interior_point, "the trust region took over");
+    assert!(interior_point < 150, "{interior_point} iterations");
+    let kkt = solution.kkt_residual.unwrap();
+    assert!(kkt <= 1e-9, "KKT residual {kkt:e}");
+    println!(
+        "227 intervals: J = {}, {interior_point} iterations, KKT {kkt:e}",
+        solution.objective
+    );
+}
+
 #[test]
 fn mesh_refinement_of_the_walking_problem_converges() {
     // Halving the mesh interval twice: the objective's change must shrink by more than 2.5

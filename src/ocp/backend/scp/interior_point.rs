@@ -665,6 +665,51 @@ fn remember(recent_errors: &mut Vec<f64>, error: f64) {
 /// (IPOPT's `adaptive_mu_monotone_init_factor`).
 const MONOTONE_START: f64 = 0.8;
 
+/// An attempt that ends without a solution is started again from its own iterate when its
+/// constraint violation is at most this (or the feasibility tolerance, if larger): nearer
+/// the optimum than the guess (`super::solver`). The walking problem with elastic tendons
+/// ended its first attempt at the iteration limit with |c| = 7e-8 against a tolerance of
+/// 1e-8; from its iterate it is solved in 17 more iterations, where the cold start from the
+/// guess took 316 and ended 7.7e-5 higher.
+pub(super) const NEARLY_FEASIBLE: f64 = 1e-6;
+
+/// A monotone phase that cannot finish: μ below this fraction of the KKT error, and
+/// [`STALL_ITERATIONS`] monotone iterations that have not halved the error since it was
+/// last halved. The free mode had let μ fall far faster than the stationarity, and at that μ
+/// inertia corrections of 1–40 turn every step into a crawl: the walking problem at mesh
+/// interval 0.005 s sat at μ = 2.7e-13 with its KKT error at 3.3e-4 for 150 iterations. A
+/// nearly feasible iterate there ends the attempt stalled, so that the caller starts again
+/// from it at the guess's barrier (`super::solver`): 86 iterations instead of 224, at the
+/// same optimum. At 1e-6 more such crawls are cut short (the same problem on 226 intervals,
+/// μ = 9e-12 against 1e-4: 87 iterations instead of 195), but the compliant elbow started at
+/// μ₀ = 1e-3 (μ = 1.6e-12 against 1e-4) then restarts into another basin, and the trust
+/// region ends 1.1 % above the optimum it reaches today.
+const STALLED_BARRIER_RATIO: f64 = 1e-8;
+const STALL_ITERATIONS: usize = 10;
+
+/// The smallest KKT error of a monotone phase, and the iteration that last halved it.
+struct MonotoneProgress {
+    smallest: f64,
+    since: usize,
+}
+
+impl MonotoneProgress {
+    /// Records the error of monotone iteration `iteration`; returns the iterations since the
+    /// smallest error was last halved.
+    fn record(progress: &mut Option<Self>, error: f64, iteration: usize) -> usize {
+        match progress {
+            Some(p) if error >= 0.5 * p.smallest => iteration - p.since,
+            _ => {
+                *progress = Some(Self {
+                    smallest: error,
+                    since: iteration,
+                });
+                0
+            }
+        }
+    }
+}
+
 /// Solves the transcribed problem from `z0` (physical units) by the primal-dual
 /// interior-point method, reporting every iteration to `observer`; a piecewise-smooth model
 /// is evaluated on the branches `modes` holds at every point (the smooth problem of that
@@ -734,6 +779,7 @@ fn iterate(
     // that retry takes the monotone direction (switching straight back to the free mode
     // would repeat the refused free step without end).
     let mut monotone_retry = false;
+    let mut monotone_progress: Option<MonotoneProgress> = None;
     let mut history = Vec::new();
     // The barrier problem minimises J·(objective scale) subject to the scaled rows: its
     // multipliers, times the rows' scales over the objective's, are those of min J.
@@ -813,6 +859,22 @@ fn iterate(
                 mode = BarrierMode::Free;
                 remember(&mut recent_errors, kkt_error);
             }
+        }
+        if mode == BarrierMode::Monotone {
+            let stagnant = MonotoneProgress::record(&mut monotone_progress, kkt_error, iteration);
+            if stagnant >= STALL_ITERATIONS
+                && mu <= STALLED_BARRIER_RATIO * kkt_error
+                && it.at.violation_max <= settings.feasibility_tolerance.max(NEARLY_FEASIBLE)
+            {
+                return Ok(finish(
+                    SolveStatus::Stalled,
+                    it,
+                    errors.stationarity,
+                    history,
+                ));
+            }
+        } else {
+            monotone_progress = None;
         }
         let sigma = problem.barrier_curvature(&it);
         let Some(correction) = problem.factor(&jacobian, &sigma, last_correction, damping, mu)?
@@ -943,4 +1005,21 @@ fn iterate(
         errors.stationarity,
         history,
     ))
+}
+
+#[cfg(test)]
+mod tests {
+    use super::MonotoneProgress;
+
+    #[test]
+    fn monotone_progress_counts_the_iterations_since_the_error_was_last_halved() {
+        let mut progress = None;
+        // 1.0 at iteration 3, then 0.6 (not half), then 0.4 (half of 1.0: a new start).
+        assert_eq!(MonotoneProgress::record(&mut progress, 1.0, 3), 0);
+        assert_eq!(MonotoneProgress::record(&mut progress, 0.6, 4), 1);
+        assert_eq!(MonotoneProgress::record(&mut progress, 2.0, 6), 3);
+        assert_eq!(MonotoneProgress::record(&mut progress, 0.4, 7), 0);
+        assert_eq!(MonotoneProgress::record(&mut progress, 0.3, 9), 2);
+        assert_eq!(MonotoneProgress::record(&mut progress, 0.19, 10), 0);
+    }
 }

@@ -26,7 +26,7 @@ use std::ops::ControlFlow;
 use crate::error::Result;
 use crate::ocp::backend::clarabel::QpSolution;
 use crate::ocp::backend::scp::hessian::{lagrangian_hessian, HessianBlocks};
-use crate::ocp::backend::scp::interior_point;
+use crate::ocp::backend::scp::interior_point::{self, NEARLY_FEASIBLE};
 use crate::ocp::backend::scp::kkt::Workspace;
 use crate::ocp::backend::scp::merit::{
     evaluate, largest_magnitude, linearized_violation, merit, raised_penalty, Evaluated,
@@ -48,13 +48,8 @@ use crate::ocp::transcription::collocation::Transcription;
 /// The interior-point method's second, centred start (IPOPT's default `mu_init`).
 const COLD_START_BARRIER: f64 = 0.1;
 
-/// An attempt that ends without a solution is started again from its own iterate when its
-/// constraint violation is at most this (or the feasibility tolerance, if larger): nearer
-/// the optimum than the guess. The walking problem with elastic tendons ended its first
-/// attempt at the iteration limit with |c| = 7e-8 against a tolerance of 1e-8; from its
-/// iterate it is solved in 17 more iterations, where the cold start from the guess took 316
-/// and ended 7.7e-5 higher.
-const NEARLY_FEASIBLE: f64 = 1e-6;
+/// How many times the interior point starts again from an attempt's own iterate.
+const MAX_RESTARTS: usize = 3;
 
 /// Solves the transcribed problem from the initial guess `z0` (physical units), reporting to
 /// no observer (see [`solve_observed`]).
@@ -67,8 +62,8 @@ pub fn solve(t: &Transcription, z0: Vec<f64>, settings: &ScpSettings) -> Result<
 ///
 /// A smooth model (no switching functions) is solved by the interior-point method
 /// (`interior_point`) unless the settings ask for the trust region; if that does not end
-/// solved, it starts again (from its own nearly feasible iterate once, and centred from
-/// `z0`), and then the trust-region SCP below starts again from `z0`. A piecewise-smooth one
+/// solved, it starts again (from its own nearly feasible iterates while they improve, and
+/// centred from `z0`), and then the trust-region SCP below starts again from `z0`. A piecewise-smooth one
 /// is solved by the interior point on held branches (`on_held_branches`), the trust region
 /// taking over where the branches do not settle.
 ///
@@ -101,16 +96,18 @@ pub fn solve_in(
         // start first; then the trust region starts again from the guess. An attempt that
         // stops (nearly) feasible but short of the optimum (stalled, or at the iteration
         // limit) has usually let the barrier fall faster than the stationarity, leaving
-        // slacks and bound multipliers squeezed: once, the interior point starts again from
-        // that iterate at the guess's barrier, before the cold start. The history keeps every
-        // attempt. The attempts still to make, the next last: (start, μ₀, whether the start
-        // is an earlier attempt's iterate).
+        // slacks and bound multipliers squeezed: the interior point starts again from that
+        // iterate at the guess's barrier, before the cold start, and again from a later
+        // attempt's iterate while each is lower than every one it restarted from (at most
+        // MAX_RESTARTS times). The history keeps every attempt. The attempts still to make,
+        // the next last: (start, μ₀, whether the start is an earlier attempt's iterate).
         let mut pending: Vec<(Vec<f64>, f64, bool)> = Vec::new();
         if settings.initial_barrier < COLD_START_BARRIER {
             pending.push((z0.clone(), COLD_START_BARRIER, false));
         }
         let (mut start, mut initial_barrier) = (z0.clone(), settings.initial_barrier);
-        let mut restarted = false;
+        // The objectives of the iterates started again from.
+        let mut restarted_from: Vec<f64> = Vec::new();
         loop {
             let attempt = ScpSettings {
                 initial_barrier,
@@ -122,10 +119,11 @@ pub fn solve_in(
                 result.history = history;
                 return Ok(result);
             }
-            if !restarted
+            if restarted_from.len() < MAX_RESTARTS
                 && result.infeasibility <= settings.feasibility_tolerance.max(NEARLY_FEASIBLE)
+                && restarted_from.iter().all(|&j| result.objective < j)
             {
-                restarted = true;
+                restarted_from.push(result.objective);
                 pending.push((result.z, settings.initial_barrier, true));
             }
             observer.observe(&Event::AttemptEnded {
