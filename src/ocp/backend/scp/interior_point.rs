@@ -687,21 +687,21 @@ pub(super) const NEARLY_FEASIBLE: f64 = 1e-6;
 const STALLED_BARRIER_RATIO: f64 = 1e-8;
 const STALL_ITERATIONS: usize = 10;
 
-/// The smallest KKT error of a monotone phase, and the iteration that last halved it.
+/// The KKT error a monotone phase must halve, and the iteration it was recorded at.
 struct MonotoneProgress {
-    smallest: f64,
+    reference: f64,
     since: usize,
 }
 
 impl MonotoneProgress {
     /// Records the error of monotone iteration `iteration`; returns the iterations since the
-    /// smallest error was last halved.
+    /// error was last halved (0 when this one halves it, or starts the phase).
     fn record(progress: &mut Option<Self>, error: f64, iteration: usize) -> usize {
         match progress {
-            Some(p) if error >= 0.5 * p.smallest => iteration - p.since,
+            Some(p) if error >= 0.5 * p.reference => iteration - p.since,
             _ => {
                 *progress = Some(Self {
-                    smallest: error,
+                    reference: error,
                     since: iteration,
                 });
                 0

@@ -63,9 +63,9 @@ pub fn solve(t: &Transcription, z0: Vec<f64>, settings: &ScpSettings) -> Result<
 /// A smooth model (no switching functions) is solved by the interior-point method
 /// (`interior_point`) unless the settings ask for the trust region; if that does not end
 /// solved, it starts again (from its own nearly feasible iterates while they improve, and
-/// centred from `z0`), and then the trust-region SCP below starts again from `z0`. A piecewise-smooth one
-/// is solved by the interior point on held branches (`on_held_branches`), the trust region
-/// taking over where the branches do not settle.
+/// centred from `z0`), and then the trust-region SCP below starts again from `z0`. A
+/// piecewise-smooth one is solved by the interior point on held branches
+/// (`on_held_branches`), the trust region taking over where the branches do not settle.
 ///
 /// Each iteration first solves the subproblem with the linearised constraints imposed exactly
 /// (smaller and faster); only when that is infeasible (far from a solution, or with a small
@@ -106,8 +106,8 @@ pub fn solve_in(
             pending.push((z0.clone(), COLD_START_BARRIER, false));
         }
         let (mut start, mut initial_barrier) = (z0.clone(), settings.initial_barrier);
-        // The objectives of the iterates started again from.
-        let mut restarted_from: Vec<f64> = Vec::new();
+        // Restarts from an iterate so far, and the objective of the last one's (the lowest).
+        let (mut restarts, mut restarted_from) = (0, f64::INFINITY);
         loop {
             let attempt = ScpSettings {
                 initial_barrier,
@@ -119,11 +119,12 @@ pub fn solve_in(
                 result.history = history;
                 return Ok(result);
             }
-            if restarted_from.len() < MAX_RESTARTS
+            if restarts < MAX_RESTARTS
                 && result.infeasibility <= settings.feasibility_tolerance.max(NEARLY_FEASIBLE)
-                && restarted_from.iter().all(|&j| result.objective < j)
+                && result.objective < restarted_from
             {
-                restarted_from.push(result.objective);
+                restarts += 1;
+                restarted_from = result.objective;
                 pending.push((result.z, settings.initial_barrier, true));
             }
             observer.observe(&Event::AttemptEnded {
