@@ -437,6 +437,8 @@ struct Attempts {
     ends: Vec<(SolveStatus, Restart)>,
     /// Each attempt's final constraint violation.
     violations: Vec<f64>,
+    /// Each attempt's final objective.
+    objectives: Vec<f64>,
 }
 
 impl Observer for Attempts {
@@ -445,11 +447,12 @@ impl Observer for Attempts {
             status,
             next,
             infeasibility,
-            ..
+            objective,
         } = *event
         {
             self.ends.push((status, next));
             self.violations.push(infeasibility);
+            self.objectives.push(objective);
         }
     }
 }
@@ -503,6 +506,71 @@ fn an_attempt_that_ends_nearly_feasible_starts_again_from_its_iterate() {
         "the trust region ran"
     );
     assert_same_optimum(&solution, &ocp::solve(&ocp::load(&path).unwrap()).unwrap());
+}
+
+/// A restart from an attempt's iterate is followed by another from its own while each ends
+/// lower, at most three times: the point-to-point elbow held to eight iterations per attempt
+/// restarts from its first and second attempts' iterates (the second lower), not from the
+/// third's (higher); held to ten, from three in a row and not from the fourth (the limit).
+/// Before, a single restart from an iterate was allowed.
+#[test]
+fn restarts_from_iterates_follow_one_another_while_they_improve() {
+    let path = PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("problems/elbow-point-to-point.toml");
+    let attempts_at = |limit: u32| {
+        let problem = ocp::problem::load_with_overrides(
+            &path,
+            &[
+                ocp::problem::Override::parse(&format!("solver.scp.max_iterations={limit}"))
+                    .unwrap(),
+            ],
+        )
+        .unwrap();
+        let mut attempts = Attempts::default();
+        let solution = ocp::solve_observed(&problem, &mut attempts).unwrap();
+        assert_eq!(solution.status, SolveStatus::Solved);
+        (attempts, problem.solver.scp.initial_barrier)
+    };
+    let from_iterate = |barrier| (SolveStatus::MaxIterations, Restart::FromIterate { barrier });
+    let from_guess = (
+        SolveStatus::MaxIterations,
+        Restart::FromGuess { barrier: 0.1 },
+    );
+    let trust_region = (SolveStatus::MaxIterations, Restart::TrustRegion);
+
+    let (eight, barrier) = attempts_at(8);
+    assert_eq!(
+        eight.ends,
+        [
+            from_iterate(barrier),
+            from_iterate(barrier),
+            from_guess,
+            trust_region
+        ]
+    );
+    let j = &eight.objectives;
+    assert!(j[1] < j[0] && j[2] >= j[1], "objectives {j:?}");
+
+    let (ten, barrier) = attempts_at(10);
+    assert_eq!(
+        ten.ends,
+        [
+            from_iterate(barrier),
+            from_iterate(barrier),
+            from_iterate(barrier),
+            from_guess,
+            trust_region
+        ]
+    );
+    let j = &ten.objectives;
+    assert!(
+        j[1] < j[0] && j[2] < j[1] && j[3] < j[2],
+        "objectives {j:?}"
+    );
+    assert!(
+        ten.violations[..4].iter().all(|&c| c <= 1e-6),
+        "{:?}",
+        ten.violations
+    );
 }
 
 /// An interior-point attempt that stalls feasible short of the optimum starts once more from
