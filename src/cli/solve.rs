@@ -5,7 +5,7 @@
 //! predictive one (a `[skeleton]` table: the motion is unknown) go to the interior point and
 //! sequential convex programming of `musco::ocp::backend::scp`. `musco::ocp::solve` chooses.
 use std::collections::BTreeMap;
-use std::io::Write;
+use std::io::{IsTerminal, Write};
 use std::path::{Path, PathBuf};
 use std::process::ExitCode;
 use std::sync::atomic::{AtomicUsize, Ordering};
@@ -36,7 +36,8 @@ pub struct Args {
     #[arg(long)]
     pub force: bool,
     /// Show the iterations of the nonlinear solvers (interior point, sequential convex
-    /// programming) on stderr.
+    /// programming) on stderr (without it, a single problem on a terminal shows a spinner
+    /// with the latest iteration).
     #[arg(long)]
     pub verbose: bool,
     /// Override a value of every problem file, e.g. `--set mesh.intervals=400` or
@@ -393,7 +394,8 @@ fn resumed(file: &Path, problem: &Problem, args: &Args, batch: bool) -> Option<R
 /// `--plot`, its figure (in the plot directory), all or none.
 fn solve_one(problem: &Problem, args: &Args, batch: bool) -> Outcome {
     let run = || -> Result<Solution> {
-        let solution = ocp::solve_observed(problem, &mut Progress::new(args.verbose))?;
+        let solution =
+            ocp::solve_observed(problem, &mut Progress::new(args, batch, &problem.name))?;
         let mut outputs =
             OutputSet::new(&output_directory(args, &solution.name, batch), args.force)?;
         report::stage(&solution, &mut outputs)?;
@@ -410,95 +412,136 @@ fn solve_one(problem: &Problem, args: &Args, batch: bool) -> Outcome {
     }
 }
 
-/// `--verbose`: one line on stderr per SCP iteration and per switching decision; silent
-/// without `--verbose`.
+/// The solver's progress on stderr: with `--verbose` one line per SCP or interior-point
+/// iteration, per switching decision and per ended attempt; without it, for a single problem
+/// on a terminal, a spinner showing the latest of those lines (cleared when the solve ends), so
+/// that a solve of a minute is seen to move; otherwise silent (batches print a line per
+/// problem, scripts and logs get no control characters).
 struct Progress {
     verbose: bool,
+    spinner: Option<indicatif::ProgressBar>,
 }
 
 impl Progress {
-    fn new(verbose: bool) -> Self {
-        Self { verbose }
+    fn new(args: &Args, batch: bool, name: &str) -> Self {
+        let live = !args.verbose && !batch && std::io::stderr().is_terminal();
+        Self::with_spinner(args.verbose, live.then(|| spinner(name)))
+    }
+
+    fn with_spinner(verbose: bool, spinner: Option<indicatif::ProgressBar>) -> Self {
+        Self { verbose, spinner }
+    }
+}
+
+/// A spinner on stderr with the elapsed time, ticking on its own: a conic program reports no
+/// iterations while Clarabel runs.
+fn spinner(name: &str) -> indicatif::ProgressBar {
+    let bar = indicatif::ProgressBar::new_spinner();
+    if let Ok(style) =
+        indicatif::ProgressStyle::with_template("{spinner} {elapsed} {prefix}: {msg}")
+    {
+        bar.set_style(style);
+    }
+    bar.set_prefix(name.to_string());
+    bar.set_message("solving");
+    bar.enable_steady_tick(std::time::Duration::from_millis(120));
+    bar
+}
+
+impl Drop for Progress {
+    fn drop(&mut self) {
+        if let Some(bar) = &self.spinner {
+            bar.finish_and_clear();
+        }
     }
 }
 
 impl Observer for Progress {
     fn observe(&mut self, event: &Event<'_>) {
-        if !self.verbose {
+        if !self.verbose && self.spinner.is_none() {
             return;
         }
-        match *event {
-            Event::NewtonStep { iteration, record } => eprintln!(
-                "scp {iteration:3}: J = {:.10e}  |c| = {:.2e}  kkt = {:.2e}  Newton step",
-                record.objective, record.infeasibility, record.stationarity,
-            ),
-            Event::InteriorPointStep {
-                iteration,
-                record,
-                barrier,
-                step,
-                regularization,
-            } => eprintln!(
-                "ipm {iteration:3}: J = {:.10e}  |c| = {:.2e}  kkt = {:.2e}  mu = {barrier:.1e}  \
-                 alpha = {step:.2e}{}",
-                record.objective,
-                record.infeasibility,
-                record.stationarity,
-                if regularization > 0.0 {
-                    format!("  delta_w = {regularization:.1e}")
-                } else {
-                    String::new()
-                }
-            ),
-            Event::Subproblem {
-                iteration,
-                record,
-                trial,
-            } => eprintln!(
-                "scp {iteration:3}: J = {:.10e}  |c| = {:.2e}  kkt = {:.2e}  r = {:.2e}  ratio = {:.3}  qp it {}{}",
-                trial.objective,
-                trial.infeasibility,
-                record.stationarity,
-                record.trust_radius,
-                trial.ratio,
-                record.qp_iterations,
-                if trial.elastic { " (elastic)" } else { "" }
-            ),
-            Event::SecondOrderCorrection {
-                iteration,
-                ratio,
-                corrected_ratio,
-            } => eprintln!(
-                "scp {iteration:3}: second-order correction: ratio {ratio:.3} → {corrected_ratio:.3}"
-            ),
-            Event::SwitchCrossed { iteration, points } => {
-                eprintln!("scp {iteration:3}: {points} points cross the activation switch")
-            }
-            Event::BranchesAdopted { iteration, points } => {
-                eprintln!("scp {iteration:3}: {points} points take the branch they are on")
-            }
-            Event::AttemptEnded {
-                status,
-                objective,
-                infeasibility,
-                next,
-            } => eprintln!(
-                "ipm attempt ended {} at J = {objective:.10e}, |c| = {infeasibility:.2e}: {}",
-                status.name(),
-                match next {
-                    Restart::FromIterate { barrier } => {
-                        format!("starting again from its iterate, mu = {barrier:.1e}")
-                    }
-                    Restart::FromGuess { barrier } => {
-                        format!("starting again from the guess, mu = {barrier:.1e}")
-                    }
-                    Restart::TrustRegion => "the trust-region SCP starts from the guess".into(),
-                    Restart::TrustRegionFromIterate => {
-                        "the trust-region SCP starts from its iterate".into()
-                    }
-                }
-            ),
+        let line = progress_line(event);
+        match &self.spinner {
+            Some(bar) if !self.verbose => bar.set_message(line),
+            _ => eprintln!("{line}"),
         }
+    }
+}
+
+/// The line `--verbose` prints for one solver event.
+fn progress_line(event: &Event<'_>) -> String {
+    match *event {
+        Event::NewtonStep { iteration, record } => format!(
+            "scp {iteration:3}: J = {:.10e}  |c| = {:.2e}  kkt = {:.2e}  Newton step",
+            record.objective, record.infeasibility, record.stationarity,
+        ),
+        Event::InteriorPointStep {
+            iteration,
+            record,
+            barrier,
+            step,
+            regularization,
+        } => format!(
+            "ipm {iteration:3}: J = {:.10e}  |c| = {:.2e}  kkt = {:.2e}  mu = {barrier:.1e}  \
+             alpha = {step:.2e}{}",
+            record.objective,
+            record.infeasibility,
+            record.stationarity,
+            if regularization > 0.0 {
+                format!("  delta_w = {regularization:.1e}")
+            } else {
+                String::new()
+            }
+        ),
+        Event::Subproblem {
+            iteration,
+            record,
+            trial,
+        } => format!(
+            "scp {iteration:3}: J = {:.10e}  |c| = {:.2e}  kkt = {:.2e}  r = {:.2e}  ratio = {:.3}  qp it {}{}",
+            trial.objective,
+            trial.infeasibility,
+            record.stationarity,
+            record.trust_radius,
+            trial.ratio,
+            record.qp_iterations,
+            if trial.elastic { " (elastic)" } else { "" }
+        ),
+        Event::SecondOrderCorrection {
+            iteration,
+            ratio,
+            corrected_ratio,
+        } => format!(
+            "scp {iteration:3}: second-order correction: ratio {ratio:.3} → {corrected_ratio:.3}"
+        ),
+        Event::SwitchCrossed { iteration, points } => {
+            format!("scp {iteration:3}: {points} points cross the activation switch")
+        }
+        Event::BranchesAdopted { iteration, points } => {
+            format!("scp {iteration:3}: {points} points take the branch they are on")
+        }
+        Event::AttemptEnded {
+            status,
+            objective,
+            infeasibility,
+            next,
+        } => format!(
+            "ipm attempt ended {} at J = {objective:.10e}, |c| = {infeasibility:.2e}: {}",
+            status.name(),
+            match next {
+                Restart::FromIterate { barrier } => {
+                    format!("starting again from its iterate, mu = {barrier:.1e}")
+                }
+                Restart::FromGuess { barrier } => {
+                    format!("starting again from the guess, mu = {barrier:.1e}")
+                }
+                Restart::TrustRegion => "the trust-region SCP starts from the guess".into(),
+                Restart::TrustRegionFromIterate => {
+                    "the trust-region SCP starts from its iterate".into()
+                }
+            }
+        ),
     }
 }
 
@@ -608,4 +651,47 @@ fn write_summary(
     outputs.unchanged_since(&directory.join(&name), state);
     outputs.commit()?;
     Ok(())
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use musco::ocp::observer::{IterationKind, ScpIteration};
+
+    fn step(objective: f64) -> ScpIteration {
+        ScpIteration {
+            merit: objective,
+            objective,
+            infeasibility: 1e-6,
+            stationarity: 2e-4,
+            trust_radius: 0.0,
+            accepted: true,
+            qp_iterations: 0,
+            kind: IterationKind::InteriorPoint,
+        }
+    }
+
+    /// Without `--verbose` on a terminal the spinner shows the latest iteration's line, the
+    /// one `--verbose` would print.
+    #[test]
+    fn the_spinner_shows_the_latest_iteration() {
+        let bar = indicatif::ProgressBar::hidden();
+        let mut progress = Progress::with_spinner(false, Some(bar.clone()));
+        for (iteration, objective) in [(0, 2.5), (1, 1.25)] {
+            let record = step(objective);
+            progress.observe(&Event::InteriorPointStep {
+                iteration,
+                record: &record,
+                barrier: 1e-9,
+                step: 0.5,
+                regularization: 0.0,
+            });
+        }
+        assert_eq!(
+            bar.message(),
+            "ipm   1: J = 1.2500000000e0  |c| = 1.00e-6  kkt = 2.00e-4  mu = 1.0e-9  alpha = 5.00e-1"
+        );
+        drop(progress);
+        assert!(bar.is_finished());
+    }
 }
