@@ -6,6 +6,8 @@
 //! signal-hook's handler only records the signal (async-signal-safe); a thread waiting on its
 //! iterator does the cleanup. SIGHUP keeps its default, so a run under `nohup` is not stopped.
 
+use std::io::IsTerminal;
+
 use signal_hook::consts::{SIGINT, SIGTERM};
 use signal_hook::iterator::Signals;
 
@@ -28,8 +30,14 @@ pub fn install() {
         } else {
             "SIGTERM"
         };
+        // On a terminal the line may hold `musco solve`'s spinner: erase it first.
+        let erase = if std::io::stderr().is_terminal() {
+            "\r\x1b[2K"
+        } else {
+            ""
+        };
         eprintln!(
-            "interrupted by {name}: removed {removed} unfinished output file(s); outputs \
+            "{erase}interrupted by {name}: removed {removed} unfinished output file(s); outputs \
              already written are kept"
         );
         std::process::exit(128 + signal);

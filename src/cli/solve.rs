@@ -433,12 +433,12 @@ impl Progress {
     }
 }
 
-/// A spinner on stderr with the elapsed time, ticking on its own: a conic program reports no
-/// iterations while Clarabel runs.
+/// A spinner on stderr with the elapsed time, ticking on its own (a conic program reports no
+/// iterations while Clarabel runs), its line cut to the terminal's width.
 fn spinner(name: &str) -> indicatif::ProgressBar {
     let bar = indicatif::ProgressBar::new_spinner();
     if let Ok(style) =
-        indicatif::ProgressStyle::with_template("{spinner} {elapsed} {prefix}: {msg}")
+        indicatif::ProgressStyle::with_template("{spinner} {elapsed} {prefix}: {wide_msg}")
     {
         bar.set_style(style);
     }
