@@ -458,13 +458,10 @@ impl Drop for Progress {
 
 impl Observer for Progress {
     fn observe(&mut self, event: &Event<'_>) {
-        if !self.verbose && self.spinner.is_none() {
-            return;
-        }
-        let line = progress_line(event);
         match &self.spinner {
-            Some(bar) if !self.verbose => bar.set_message(line),
-            _ => eprintln!("{line}"),
+            Some(bar) => bar.set_message(progress_line(event)),
+            None if self.verbose => eprintln!("{}", progress_line(event)),
+            None => {}
         }
     }
 }
